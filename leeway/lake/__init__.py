@@ -1,0 +1,1 @@
+"""The lake experiment: its instruments' log formats, a physical simulation of it, and ingest."""

@@ -1,0 +1,139 @@
+"""Raw instrument logs -> ``observations.nc`` (paper §II-A).
+
+* wind: volts -> speed at the anemometer height -> 10 m speed by the power law of Eq. (1);
+  direction (blowing *from*) rotated from magnetic to true north by the declination
+  (``ingest.magnetic_declination_deg``, east positive: true = magnetic + declination)
+  when ``ingest.wind_direction_reference`` is ``magnetic``; then east/north components
+  of the velocity (pointing where the wind blows *to*).
+* current: ft/s -> m/s, bearing of travel (magnetic) -> true -> east/north, linearly
+  interpolated to the common grid (components, not speed and angle).
+* drift: GPS fixes -> local east/north metres about the site origin (geodetic -> ECEF ->
+  topocentric, :class:`leeway.geo.LocalFrame`), linearly interpolated to the grid.
+
+The common grid runs at ``sample_interval_s`` over the span every record covers.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from leeway.geo import LocalFrame, bearing_to_vector
+from leeway.lake.formats import (FT_TO_M, PROBE_HEADER, WIND_HEADER, LogError, format_utc,
+                                 read_csv_log, read_nmea_track)
+from leeway.objects import LeewayObject
+from leeway.params import Ingest, Instruments, Site
+from leeway.wind import power_law
+
+
+def _check_gaps(path, times: np.ndarray, lines: np.ndarray, max_gap: float, what: str) -> None:
+    gaps = np.diff(times)
+    bad = np.flatnonzero(gaps > max_gap)
+    if bad.size:
+        i = bad[0]
+        raise LogError(path, int(lines[i + 1]),
+                       f"gap of {gaps[i]:.1f} s in the {what} before this line "
+                       f"(longer than ingest.max_gap {max_gap} s)")
+
+
+def _check_range(log, column: str, lo: float, hi: float, units: str) -> None:
+    vals = log.columns[column]
+    bad = np.flatnonzero((vals < lo) | (vals > hi))
+    if bad.size:
+        i = bad[0]
+        raise LogError(log.path, int(log.lines[i]),
+                       f"{column} = {vals[i]} outside the instrument range [{lo}, {hi}] {units}")
+
+
+def read_wind(path: Path, instruments: Instruments, params: Ingest):
+    """Wind monitor log -> (POSIX time, 10 m wind east, north [m/s], from-bearing true [deg])."""
+    log = read_csv_log(path, WIND_HEADER)
+    fs = instruments.voltage_full_scale_v
+    for col in ("speed_v", "direction_v"):
+        _check_range(log, col, 0.0, fs, "V")
+    _check_gaps(path, log.time, log.lines, params.max_gap_s, "wind record")
+    speed_ref = log.columns["speed_v"] / fs * instruments.wind_speed_full_scale_mps
+    bearing_from = log.columns["direction_v"] / fs * instruments.wind_direction_full_scale_deg
+    if params.wind_direction_reference == "magnetic":
+        bearing_from = bearing_from + params.magnetic_declination_deg
+    speed10 = power_law(speed_ref, instruments.anemometer_height_m, params.wind_height_m,
+                        params.power_law_beta)
+    east, north = bearing_to_vector(speed10, bearing_from + 180.0)
+    return log.time, east, north, np.mod(bearing_from, 360.0)
+
+
+def read_current(path: Path, params: Ingest):
+    """Flow-probe log -> (POSIX time, current east, north [m/s])."""
+    log = read_csv_log(path, PROBE_HEADER)
+    _check_range(log, "speed_ftps", 0.0, 25.0, "ft/s")  # FP111 range 0.3-19.9 ft/s, with margin
+    _check_range(log, "direction_deg_magnetic", 0.0, 360.0, "deg")
+    _check_gaps(path, log.time, log.lines, params.max_probe_gap_s, "flow-probe readings")
+    speed = log.columns["speed_ftps"] * FT_TO_M
+    east, north = bearing_to_vector(speed, log.columns["direction_deg_magnetic"]
+                                    + params.magnetic_declination_deg)
+    return log.time, east, north
+
+
+def ingest(raw_dir: str | Path, objects: list[LeewayObject], site: Site, instruments: Instruments,
+           params: Ingest) -> xr.Dataset:
+    """Parse every log in ``raw_dir`` into the observations dataset (time x object)."""
+    raw_dir = Path(raw_dir)
+    if not raw_dir.is_dir():
+        raise LogError(raw_dir, None, "raw log directory not found (param ingest.raw_dir)")
+    wt, we, wn, wfrom = read_wind(raw_dir / "wind.csv", instruments, params)
+    ct, ce, cn = read_current(raw_dir / "flow_probe.csv", params)
+    frame = LocalFrame(site.origin_lat_deg, site.origin_lon_deg, site.lake_height_m)
+    tracks = []
+    for obj in objects:
+        tr = read_nmea_track(raw_dir / f"gps_{obj.id}.nmea")
+        _check_gaps(tr.path, tr.time, tr.lines, params.max_gap_s, "GPS fixes")
+        e, n, _ = frame.to_enu(tr.lat_deg, tr.lon_deg)
+        tracks.append((tr, e, n))
+
+    start = max([wt[0]] + [tr.time[0] for tr, _, _ in tracks])
+    end = min([wt[-1]] + [tr.time[-1] for tr, _, _ in tracks])
+    start = np.ceil(start)
+    if end - start < 10 * params.sample_interval_s:
+        raise LogError(raw_dir, None, f"the records overlap for only {max(end - start, 0):.0f} s "
+                       f"({format_utc(start)} to {format_utc(end)})")
+    for t_edge, which in ((start, "start"), (end, "end")):
+        if np.min(np.abs(ct - t_edge)) > params.max_probe_gap_s and not (ct[0] <= t_edge <= ct[-1]):
+            raise LogError(raw_dir / "flow_probe.csv", None,
+                           f"no flow-probe reading within ingest.max_probe_gap_s of the record {which}"
+                           f" ({format_utc(t_edge)})")
+    grid = np.arange(start, end + 1e-9, params.sample_interval_s)
+    tau = grid - start
+
+    def attrs(units, long_name):
+        return {"units": units, "long_name": long_name}
+
+    drift_e = np.stack([np.interp(grid, tr.time, e) for tr, e, _ in tracks], axis=1)
+    drift_n = np.stack([np.interp(grid, tr.time, n) for tr, _, n in tracks], axis=1)
+    wind_e, wind_n = np.interp(grid, wt, we), np.interp(grid, wt, wn)
+    ds = xr.Dataset(
+        {
+            "wind_east_mps": ("time", wind_e, attrs("m s-1", "10 m wind velocity, east component (Eq. 1)")),
+            "wind_north_mps": ("time", wind_n, attrs("m s-1", "10 m wind velocity, north component (Eq. 1)")),
+            "wind_speed_mps": ("time", np.hypot(wind_e, wind_n), attrs("m s-1", "10 m wind speed")),
+            "current_east_mps": ("time", np.interp(grid, ct, ce), attrs("m s-1", "water current, east component")),
+            "current_north_mps": ("time", np.interp(grid, ct, cn), attrs("m s-1", "water current, north component")),
+            "drift_east_m": (("time", "object"), drift_e, attrs("m", "drift d^x, east of the site origin")),
+            "drift_north_m": (("time", "object"), drift_n, attrs("m", "drift d^y, north of the site origin")),
+        },
+        coords={
+            "time": ("time", tau, attrs("s", "time since the start of the common record")),
+            "object": ("object", [o.id for o in objects], attrs("1", "object identifier")),
+        },
+        attrs={
+            "start_utc": format_utc(start, 0),
+            "origin_lat_deg": site.origin_lat_deg,
+            "origin_lon_deg": site.origin_lon_deg,
+            "origin_height_m": site.lake_height_m,
+            "frame": "local tangent plane (ENU) about the origin, WGS84; x = east, y = north",
+            "magnetic_declination_deg": params.magnetic_declination_deg,
+            "raw_dir": str(raw_dir),
+        },
+    )
+    return ds

@@ -1,0 +1,211 @@
+"""One typed, validated declaration of every knob in ``params.yaml``.
+
+Every field carries its type, default, range, units and a one-line help text
+(``leeway params show`` prints them).  :func:`load_params` validates the whole file
+before any stage does work and raises :class:`ParamsError` naming the key, the value
+and what was expected.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+DEFAULT_PATH = Path("params.yaml")
+
+
+class ParamsError(ValueError):
+    """A params file that cannot be used; the message names key, value and expectation."""
+
+
+def knob(default: Any, help: str, units: str = "-", **constraints: Any) -> Any:
+    """A params field: default, one-line help, units, and pydantic constraints (ge, gt, ...)."""
+    return Field(default, description=help, json_schema_extra={"units": units}, **constraints)
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Instruments(_Section):
+    """How the instruments encode what they measure (shared by the simulator and ingest)."""
+
+    anemometer_height_m: float = knob(
+        2.0066, "height of the wind monitor above the waterline (z_ref of Eq. 1)", "m", gt=0)
+    wind_speed_full_scale_mps: float = knob(
+        100.0, "wind speed at full-scale voltage (Young 05103V: 0-5 V = 0-100 m/s)", "m/s", gt=0)
+    wind_direction_full_scale_deg: float = knob(
+        360.0, "wind direction at full-scale voltage (Young 05103V: 0-5 V = 0-360 deg)", "deg",
+        gt=0, le=360)
+    voltage_full_scale_v: float = knob(5.0, "full-scale output voltage of both channels", "V", gt=0)
+
+
+class Site(_Section):
+    """Where the experiment happened: the origin of the local east/north/up frame."""
+
+    origin_lat_deg: float = knob(33.1130767, "latitude of the dock (ENU origin)", "deg", ge=-90, le=90)
+    origin_lon_deg: float = knob(-96.9735092, "longitude of the dock (ENU origin)", "deg",
+                                 ge=-180, le=180)
+    lake_height_m: float = knob(159.0, "ellipsoidal height of the lake surface", "m", ge=-500, le=9000)
+
+
+class Experiment(_Section):
+    """The simulated Lewisville Lake experiment (stands in for the paper's private lake data)."""
+
+    duration_s: float = knob(1500.0, "length of the experiment", "s", gt=60, le=86400)
+    dt_s: float = knob(0.05, "integration time step of the object dynamics", "s", gt=0, le=0.5)
+    start_utc: str = knob("2024-06-15T16:00:00Z", "UTC start time of the logs (ISO 8601, ends in Z)",
+                          pattern=r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ$")
+    magnetic_declination_deg: float = knob(
+        2.6, "true magnetic declination at the site, east positive (what the compass misreads)",
+        "deg", ge=-30, le=30)
+    wind_speed_min_mps: float = knob(0.8941, "lowest wind speed at the anemometer (paper: 2 mph)",
+                                     "m/s", ge=0)
+    wind_speed_max_mps: float = knob(2.2352, "highest wind speed at the anemometer (paper: 5 mph)",
+                                     "m/s", gt=0, le=30)
+    wind_from_deg: float = knob(160.0, "mean direction the wind blows from (true)", "deg", ge=0, lt=360)
+    wind_turn_deg: float = knob(35.0, "amplitude of the slow turning of the wind direction", "deg",
+                                ge=0, le=180)
+    gust_intensity: float = knob(0.15, "std of gust fluctuations relative to the mean wind", "-",
+                                 ge=0, le=1)
+    gust_time_s: float = knob(8.0, "correlation time of the gusts", "s", gt=0)
+    current_speed_min_mps: float = knob(0.0610, "lowest current speed (paper: 0.2 ft/s)", "m/s", ge=0)
+    current_speed_max_mps: float = knob(0.1219, "highest current speed (paper: 0.4 ft/s)", "m/s",
+                                        gt=0, le=3)
+    current_to_deg: float = knob(300.0, "mean direction the current flows towards (true)", "deg",
+                                 ge=0, lt=360)
+    current_turn_deg: float = knob(25.0, "amplitude of the slow veering of the current", "deg",
+                                   ge=0, le=180)
+    current_period_s: float = knob(2400.0, "period of the slow current variation", "s", gt=0)
+    wave_height_m: float = knob(0.06, "significant height of the wind chop", "m", ge=0, le=2)
+    wave_period_s: float = knob(1.7, "peak period of the wind chop", "s", gt=0.3, le=20)
+    cd_range: tuple[float, float] = knob(
+        (0.6, 1.4), "range of the hidden true drag coefficients (air and water)", "-")
+    cl_abs_max: float = knob(0.3, "largest magnitude of the hidden true lift coefficients", "-",
+                             ge=0, le=2)
+    added_mass_coefficient: float = knob(
+        0.5, "added-mass coefficient of the hulls (effective mass = m (1 + c_a))", "-", ge=0, le=5)
+    release_spacing_m: float = knob(4.0, "spacing of the objects along the dock at release", "m", ge=0)
+    gps_sigma_m: float = knob(0.8, "std of the slowly varying (Gauss-Markov) GPS error per axis",
+                              "m", ge=0, le=50)
+    gps_correlation_s: float = knob(90.0, "correlation time of the GPS error", "s", gt=0)
+    gps_white_sigma_m: float = knob(0.25, "std of white GPS jitter per axis", "m", ge=0, le=50)
+    adc_bits: int = knob(10, "resolution of the Arduino ADC that samples the wind monitor", "bit",
+                         ge=6, le=24)
+    probe_interval_s: float = knob(300.0, "interval between flow-probe readings (paper: 5 min)", "s",
+                                   gt=0)
+    probe_speed_resolution_ftps: float = knob(0.1, "display resolution of the flow probe", "ft/s", gt=0)
+    probe_direction_sigma_deg: float = knob(4.0, "std of the ribbon/phone-compass direction reading",
+                                            "deg", ge=0, le=45)
+
+    @model_validator(mode="after")
+    def _ranges_ordered(self) -> "Experiment":
+        for lo, hi in (("wind_speed_min_mps", "wind_speed_max_mps"),
+                       ("current_speed_min_mps", "current_speed_max_mps")):
+            if getattr(self, lo) >= getattr(self, hi):
+                raise ValueError(f"{lo} ({getattr(self, lo)}) must be below {hi} ({getattr(self, hi)})")
+        if not 0 < self.cd_range[0] <= self.cd_range[1]:
+            raise ValueError(f"cd_range must be [low, high] with 0 < low <= high, got {list(self.cd_range)}")
+        if self.probe_interval_s > self.duration_s:
+            raise ValueError("probe_interval_s must not exceed duration_s")
+        return self
+
+
+class Ingest(_Section):
+    """Turning raw instrument logs into ``observations.nc``."""
+
+    raw_dir: str = knob("data/raw/lake", "directory holding wind.csv, flow_probe.csv, gps_<id>.nmea",
+                        min_length=1)
+    magnetic_declination_deg: float = knob(
+        2.6, "declination used to rotate magnetic bearings to true north, east positive", "deg",
+        ge=-30, le=30)
+    wind_direction_reference: str = knob(
+        "magnetic", "north reference of the wind monitor's calibration", pattern="^(magnetic|true)$")
+    power_law_beta: float = knob(0.10, "power-law exponent beta of Eq. (1) (open water: 0.10)", "-",
+                                 gt=0, le=0.6)
+    wind_height_m: float = knob(10.0, "target height z of Eq. (1)", "m", gt=0)
+    sample_interval_s: float = knob(1.0, "interval of the common time grid", "s", gt=0, le=60)
+    max_gap_s: float = knob(5.0, "longest gap allowed in the 1 Hz wind and GPS records", "s", gt=0)
+    max_probe_gap_s: float = knob(600.0, "longest gap allowed between flow-probe readings", "s", gt=0)
+
+
+class Params(_Section):
+    """The whole ``params.yaml``."""
+
+    seed: int = knob(20240615, "master random seed; every stage derives its own stream from it",
+                     ge=0, lt=2**32)
+    site: Site = Site()
+    instruments: Instruments = Instruments()
+    experiment: Experiment = Experiment()
+    ingest: Ingest = Ingest()
+
+
+def _format_errors(path: Path, err: ValidationError) -> str:
+    lines = [f"{path}: invalid parameters"]
+    for e in err.errors():
+        key = ".".join(str(p) for p in e["loc"]) or "<top level>"
+        if e["type"] == "extra_forbidden":
+            lines.append(f"  {key}: unknown key (value {e['input']!r}); see `leeway params show`")
+            continue
+        shown = e["input"] if not isinstance(e["input"], dict) else "{...}"
+        lines.append(f"  {key} = {shown!r}: expected {e['msg'].removeprefix('Value error, ')}"
+                     f"{_units_of(key)}")
+    return "\n".join(lines)
+
+
+def _units_of(dotted: str) -> str:
+    model: Any = Params
+    field = None
+    for part in dotted.split("."):
+        fields = getattr(model, "model_fields", {})
+        if part not in fields:
+            return ""
+        field = fields[part]
+        model = field.annotation
+    extra = (field.json_schema_extra or {}) if field is not None else {}
+    units = extra.get("units", "-") if isinstance(extra, dict) else "-"
+    return f" [{units}]" if units != "-" else ""
+
+
+def load_params(path: str | Path = DEFAULT_PATH) -> Params:
+    """Read and validate a params file; raise :class:`ParamsError` on any problem."""
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ParamsError(f"{path}: no such params file") from None
+    except yaml.YAMLError as exc:
+        raise ParamsError(f"{path}: not valid YAML: {exc}") from None
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ParamsError(f"{path}: expected a mapping of sections at the top level, got {type(raw).__name__}")
+    try:
+        return Params.model_validate(raw)
+    except ValidationError as exc:
+        raise ParamsError(_format_errors(path, exc)) from None
+
+
+def params_hash(section: BaseModel | dict) -> str:
+    """sha256 of the canonical JSON of a params section (the provenance of an artifact)."""
+    data = section.model_dump(mode="json") if isinstance(section, BaseModel) else section
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def describe(model: type[BaseModel] = Params, prefix: str = "") -> list[tuple[str, str, str, str]]:
+    """Rows (key, default, units, help) for every knob, for ``leeway params show``."""
+    rows = []
+    for name, field in model.model_fields.items():
+        key = f"{prefix}{name}"
+        ann = field.annotation
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            rows.extend(describe(ann, key + "."))
+            continue
+        extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
+        rows.append((key, repr(field.default), str(extra.get("units", "-")), field.description or ""))
+    return rows

@@ -1,0 +1,43 @@
+"""Figures of pipeline results (matplotlib, Agg backend, written atomically as PNG)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from leeway.io import atomic_path  # noqa: E402
+
+
+def save_figure(fig, path: str | Path, dpi: int = 120) -> None:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight", metadata={"Software": None})
+    plt.close(fig)
+
+
+def plot_observations(obs: xr.Dataset):
+    """Drift tracks in the local frame, and the 10 m wind and current they drifted in."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [1.1, 1]})
+    ax = axes[0]
+    for obj in obs.object.values:
+        e, n = obs.drift_east_m.sel(object=obj), obs.drift_north_m.sel(object=obj)
+        ax.plot(e, n, lw=1.2, label=str(obj))
+        ax.plot(e[0], n[0], "k.", ms=5)
+    ax.set(xlabel="east [m]", ylabel="north [m]", title="observed drift (dots: release)", aspect="equal")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    ax2 = axes[1]
+    t = obs.time.values
+    ax2.plot(t, obs.wind_east_mps, lw=0.6, label="wind 10 m east")
+    ax2.plot(t, obs.wind_north_mps, lw=0.6, label="wind 10 m north")
+    ax2.plot(t, 10 * obs.current_east_mps, lw=1.2, label="current east x10")
+    ax2.plot(t, 10 * obs.current_north_mps, lw=1.2, label="current north x10")
+    ax2.set(xlabel="time [s]", ylabel="velocity [m/s]", title="forcing")
+    ax2.legend(fontsize=7)
+    ax2.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig

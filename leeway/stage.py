@@ -1,0 +1,28 @@
+"""Running a pipeline stage: one clear message and a non-zero exit for a user's error."""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from collections.abc import Callable
+
+from leeway.io import ArtifactError
+from leeway.lake.formats import LogError
+from leeway.params import ParamsError
+
+USER_ERRORS = (ParamsError, LogError, ArtifactError)
+log = logging.getLogger("leeway")
+
+
+def run_stage(name: str, main: Callable[[], None]) -> None:
+    """Run ``main``; report user errors as ``leeway <name>: error: ...`` and exit 1."""
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s",
+                        datefmt="%H:%M:%S")
+    t0 = time.perf_counter()
+    try:
+        main()
+    except USER_ERRORS as exc:
+        print(f"leeway {name}: error: {exc}", file=sys.stderr)
+        sys.exit(1)
+    log.info("%s finished in %.1f s", name, time.perf_counter() - t0)

@@ -1,0 +1,54 @@
+# leeway default profile. Every knob is declared (type, range, units, help) in
+# leeway/params.py; `leeway params show` lists them, `leeway params check` validates this file.
+seed: 20240615
+
+site:                          # origin of the local east/north frame (the dock)
+  origin_lat_deg: 33.1130767
+  origin_lon_deg: -96.9735092
+  lake_height_m: 159.0
+
+instruments:                   # how the instruments encode what they measure
+  anemometer_height_m: 2.0066
+  wind_speed_full_scale_mps: 100.0
+  wind_direction_full_scale_deg: 360.0
+  voltage_full_scale_v: 5.0
+
+experiment:                    # the simulated lake experiment (stage simulate_experiment)
+  duration_s: 1500.0
+  dt_s: 0.05
+  start_utc: "2024-06-15T16:00:00Z"
+  magnetic_declination_deg: 2.6
+  wind_speed_min_mps: 0.8941
+  wind_speed_max_mps: 2.2352
+  wind_from_deg: 160.0
+  wind_turn_deg: 35.0
+  gust_intensity: 0.15
+  gust_time_s: 8.0
+  current_speed_min_mps: 0.0610
+  current_speed_max_mps: 0.1219
+  current_to_deg: 300.0
+  current_turn_deg: 25.0
+  current_period_s: 2400.0
+  wave_height_m: 0.06
+  wave_period_s: 1.7
+  cd_range: [0.6, 1.4]
+  cl_abs_max: 0.3
+  added_mass_coefficient: 0.5
+  release_spacing_m: 4.0
+  gps_sigma_m: 0.8
+  gps_correlation_s: 90.0
+  gps_white_sigma_m: 0.25
+  adc_bits: 10
+  probe_interval_s: 300.0
+  probe_speed_resolution_ftps: 0.1
+  probe_direction_sigma_deg: 4.0
+
+ingest:                        # raw logs -> observations.nc (stage ingest)
+  raw_dir: data/raw/lake       # point this at your own logs (formats: README)
+  magnetic_declination_deg: 2.6
+  wind_direction_reference: magnetic
+  power_law_beta: 0.10
+  wind_height_m: 10.0
+  sample_interval_s: 1.0
+  max_gap_s: 5.0
+  max_probe_gap_s: 600.0

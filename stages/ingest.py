@@ -1,0 +1,27 @@
+"""Stage ingest: raw instrument logs (ingest.raw_dir) -> data/interim/observations.nc."""
+
+from pathlib import Path
+
+from leeway.io import provenance, write_dataset
+from leeway.lake.ingest import ingest
+from leeway.objects import load_objects
+from leeway.params import load_params, params_hash
+from leeway.plots import plot_observations, save_figure
+from leeway.stage import run_stage
+
+OUT = Path("data/interim/observations.nc")
+FIGURE = Path("reports/figures/observations.png")
+
+
+def main() -> None:
+    p = load_params()
+    objects = load_objects()
+    obs = ingest(p.ingest.raw_dir, objects, p.site, p.instruments, p.ingest)
+    used = {"ingest": p.ingest.model_dump(), "site": p.site.model_dump(),
+            "instruments": p.instruments.model_dump()}
+    write_dataset(obs, OUT, provenance("ingest", params_hash(used)))
+    save_figure(plot_observations(obs), FIGURE)
+
+
+if __name__ == "__main__":
+    run_stage("ingest", main)

@@ -1,0 +1,76 @@
+import numpy as np
+import pytest
+import xarray as xr
+
+from leeway.io import ArtifactError, atomic_directory, atomic_path, provenance, read_dataset, write_dataset
+
+
+def sample():
+    return xr.Dataset(
+        {"speed": ("time", np.linspace(0, 1, 5), {"units": "m s-1", "long_name": "speed"})},
+        coords={"time": ("time", np.arange(5.0), {"units": "s", "long_name": "time"})})
+
+
+def test_roundtrip_with_provenance(tmp_path):
+    path = tmp_path / "a.nc"
+    write_dataset(sample(), path, provenance("test", "abc123"))
+    ds = read_dataset(path, variables=["speed"], dims=["time"])
+    np.testing.assert_array_equal(ds.speed.values, np.linspace(0, 1, 5))
+    assert ds.attrs["stage"] == "test" and ds.attrs["params_hash"] == "abc123"
+    assert {"leeway_version", "git_revision"} <= set(ds.attrs)
+    assert ds.speed.attrs["units"] == "m s-1"
+
+
+def test_same_data_same_bytes(tmp_path):
+    a, b = tmp_path / "a.nc", tmp_path / "b.nc"
+    for p in (a, b):
+        write_dataset(sample(), p, {"stage": "t", "params_hash": "x"})
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_undescribed_or_nan_variable_is_refused(tmp_path):
+    ds = sample()
+    ds["bare"] = ("time", np.zeros(5))
+    with pytest.raises(ArtifactError, match=r"bare \(units\), bare \(long_name\)"):
+        write_dataset(ds, tmp_path / "x.nc", {})
+    ds = sample()
+    ds["speed"][2] = np.nan
+    with pytest.raises(ArtifactError, match="'speed' holds NaN"):
+        write_dataset(ds, tmp_path / "x.nc", {})
+    assert not list(tmp_path.iterdir())  # nothing left behind
+
+
+def test_reader_names_what_is_missing(tmp_path):
+    path = tmp_path / "a.nc"
+    write_dataset(sample(), path, {})
+    with pytest.raises(ArtifactError, match=r"missing variables drift_east_m, wind and dimensions object"):
+        read_dataset(path, variables=["speed", "drift_east_m", "wind"], dims=["time", "object"])
+    with pytest.raises(ArtifactError, match="not found"):
+        read_dataset(tmp_path / "nope.nc")
+    (tmp_path / "junk.nc").write_text("not netcdf")
+    with pytest.raises(ArtifactError, match="not a readable netCDF"):
+        read_dataset(tmp_path / "junk.nc")
+
+
+def test_atomic_writes_leave_nothing_on_failure(tmp_path):
+    target = tmp_path / "out.txt"
+    target.write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_path(target) as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("boom")
+    assert target.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+
+    d = tmp_path / "logs"
+    d.mkdir()
+    (d / "keep").write_text("1")
+    with pytest.raises(RuntimeError):
+        with atomic_directory(d) as tmp:
+            (tmp / "new").write_text("2")
+            raise RuntimeError("boom")
+    assert [p.name for p in d.iterdir()] == ["keep"]
+    with atomic_directory(d) as tmp:
+        (tmp / "new").write_text("2")
+    assert [p.name for p in d.iterdir()] == ["new"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["logs", "out.txt"]

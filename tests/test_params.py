@@ -1,0 +1,70 @@
+import pytest
+
+from leeway.params import Params, ParamsError, describe, load_params, params_hash
+
+from conftest import REPO
+
+
+def write(tmp_path, text):
+    path = tmp_path / "params.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_committed_params_file_is_valid_and_complete():
+    p = load_params(REPO / "params.yaml")
+    assert p.ingest.power_law_beta == 0.10
+    assert p.instruments.anemometer_height_m == pytest.approx(2.0066)
+    # every declared knob is spelled out in the committed file, so DVC tracks each one
+    import yaml
+    raw = yaml.safe_load((REPO / "params.yaml").read_text())
+    for key, *_ in describe():
+        node = raw
+        for part in key.split("."):
+            assert part in node, f"params.yaml lacks {key}"
+            node = node[part]
+
+
+def test_bad_value_names_key_value_and_expectation(tmp_path):
+    path = write(tmp_path, "experiment:\n  duration_s: -5\n")
+    with pytest.raises(ParamsError) as err:
+        load_params(path)
+    msg = str(err.value)
+    assert "experiment.duration_s" in msg and "-5" in msg and "greater than 60" in msg
+    assert "[s]" in msg  # units of the knob
+    assert str(path) in msg
+
+
+def test_wrong_type_and_unknown_key(tmp_path):
+    with pytest.raises(ParamsError, match=r"ingest.max_gap_s = 'soon'.*number"):
+        load_params(write(tmp_path, "ingest:\n  max_gap_s: soon\n"))
+    with pytest.raises(ParamsError, match=r"ingest.max_gapp_s: unknown key"):
+        load_params(write(tmp_path, "ingest:\n  max_gapp_s: 3\n"))
+
+
+def test_cross_field_ranges(tmp_path):
+    with pytest.raises(ParamsError, match="wind_speed_min_mps .* must be below wind_speed_max_mps"):
+        load_params(write(tmp_path, "experiment:\n  wind_speed_min_mps: 3.0\n  wind_speed_max_mps: 2.0\n"))
+    with pytest.raises(ParamsError, match="wind_direction_reference"):
+        load_params(write(tmp_path, "ingest:\n  wind_direction_reference: grid\n"))
+
+
+def test_not_yaml_and_not_a_mapping(tmp_path):
+    with pytest.raises(ParamsError, match="not valid YAML"):
+        load_params(write(tmp_path, "a: [1,\n"))
+    with pytest.raises(ParamsError, match="mapping"):
+        load_params(write(tmp_path, "- 1\n- 2\n"))
+
+
+def test_params_hash_tracks_values():
+    a, b = Params(), Params.model_validate({"seed": 1})
+    assert params_hash(a) == params_hash(Params())
+    assert params_hash(a) != params_hash(b)
+
+
+def test_every_knob_has_help_and_units():
+    rows = describe()
+    assert len(rows) > 40
+    assert all(help_ for _, _, _, help_ in rows)
+    units = {k: u for k, _, u, _ in rows}
+    assert units["experiment.duration_s"] == "s" and units["site.origin_lat_deg"] == "deg"
