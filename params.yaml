@@ -52,3 +52,39 @@ ingest:                        # raw logs -> observations.nc (stage ingest)
   sample_interval_s: 1.0
   max_gap_s: 5.0
   max_probe_gap_s: 600.0
+
+cfd:                           # finite-volume Navier-Stokes solver (cfd run, cfd_validate, cfd_label)
+  mach: 0.2                    # paper: 0.1 (profiles/paper.yaml)
+  cfl: 0.8
+  float64: true
+  limiter_k: 5.0
+  t_end: 60.0                  # t/t*; paper: 1000
+  t_avg_start: 30.0            # t/t*; paper: 500
+  steady_below_re: 47.0
+  steady_max_iters: 30000
+  steady_tol: 1.0e-4
+  mesh:
+    h_wall: 0.06
+    h_near: 0.15
+    h_wake: 0.25
+    h_far: 1.5
+    wake_length: 10.0
+    wake_width: 3.0
+    upstream: 10.0
+    downstream: 20.0
+    lateral: 12.0
+
+geometries:                    # random primitives (stage geometries)
+  n: 24                        # paper: 179
+  size_range: [0.6, 1.4]
+  aspect_range: [0.3, 0.8]
+  image_pixels: 128
+  image_extent: 2.5
+
+cfd_label:                     # the Cd/Cl sweep (stage cfd_label)
+  reynolds: 100.0
+  scheduler_address: ""
+  n_workers: 0
+
+cfd_validate:                  # circular cylinder vs literature (stage cfd_validate)
+  reynolds: [20.0, 40.0, 100.0, 150.0]

@@ -134,6 +134,79 @@ class Ingest(_Section):
     max_probe_gap_s: float = knob(600.0, "longest gap allowed between flow-probe readings", "s", gt=0)
 
 
+class CfdMesh(_Section):
+    """gmsh mesh around a body; lengths in characteristic lengths c of the body."""
+
+    h_wall: float = knob(0.06, "cell size at the wall", "c", gt=0.002, le=0.5)
+    h_near: float = knob(0.15, "cell size 0.6 c from the wall", "c", gt=0.005, le=1)
+    h_wake: float = knob(0.25, "cell size in the wake box", "c", gt=0.01, le=2)
+    h_far: float = knob(1.5, "cell size at the far field", "c", gt=0.05, le=5)
+    wake_length: float = knob(10.0, "length of the refined wake box behind the body", "c", gt=0)
+    wake_width: float = knob(3.0, "width of the refined wake box", "c", gt=0)
+    upstream: float = knob(10.0, "distance from the body to the inlet (paper: >= 10)", "c", ge=10)
+    downstream: float = knob(20.0, "distance from the body to the outlet", "c", ge=10)
+    lateral: float = knob(12.0, "distance from the body to each lateral edge (paper: >= 10)", "c", ge=10)
+
+
+class Cfd(_Section):
+    """The finite-volume Navier-Stokes solver (shared by cfd run, cfd_validate and cfd_label)."""
+
+    mach: float = knob(0.2, "free-stream Mach number (paper: 0.1)", "-", gt=0.01, le=0.5)
+    cfl: float = knob(0.8, "CFL number of the SSP-RK3 step", "-", gt=0, le=1.5)
+    float64: bool = knob(True, "solve in float64 (else float32)")
+    limiter_k: float = knob(5.0, "Venkatakrishnan limiter constant K (larger: less limiting)", "-", gt=0)
+    t_end: float = knob(60.0, "end of an unsteady run (paper: 1000)", "t*", gt=1)
+    t_avg_start: float = knob(30.0, "start of the averaging window (paper: 500)", "t*", ge=0)
+    steady_below_re: float = knob(47.0, "Re below which a case is solved as steady (local time steps)",
+                                  "-", ge=0)
+    steady_max_iters: int = knob(30000, "iteration cap of a steady solve", "-", ge=100)
+    steady_tol: float = knob(1e-4, "steady convergence: density residual drop", "-", gt=0, lt=1)
+    mesh: CfdMesh = CfdMesh()
+
+    @model_validator(mode="after")
+    def _window(self) -> "Cfd":
+        if self.t_avg_start >= self.t_end:
+            raise ValueError(f"t_avg_start ({self.t_avg_start}) must be below t_end ({self.t_end})")
+        return self
+
+
+class Geometries(_Section):
+    """Random primitives for the CFD dataset (paper §II-B.1: 179 of six families)."""
+
+    n: int = knob(24, "number of geometries (paper: 179)", "-", ge=1, le=100000)
+    size_range: tuple[float, float] = knob((0.6, 1.4), "range of characteristic lengths", "L_ref")
+    aspect_range: tuple[float, float] = knob((0.3, 0.8), "range of minor/major extent ratios", "-")
+    image_pixels: int = knob(128, "side of the grayscale geometry images", "px", ge=16, le=1024)
+    image_extent: float = knob(2.5, "side of the square window the images show", "L_ref", gt=0)
+
+    @model_validator(mode="after")
+    def _ranges(self) -> "Geometries":
+        for name in ("size_range", "aspect_range"):
+            lo, hi = getattr(self, name)
+            if not 0 < lo <= hi:
+                raise ValueError(f"{name} must be [low, high] with 0 < low <= high, got {[lo, hi]}")
+        if self.aspect_range[1] > 1:
+            raise ValueError("aspect_range must lie in (0, 1]")
+        if self.size_range[1] / 2 * 1.5 > self.image_extent / 2:
+            raise ValueError("image_extent must show the largest shape whole (>= 1.5 * size_range high)")
+        return self
+
+
+class CfdLabel(_Section):
+    """The Cd/Cl sweep over the geometries."""
+
+    reynolds: float = knob(100.0, "Reynolds number of a shape of size 1 L_ref (Re = this * size)", "-",
+                           gt=1, le=1000)
+    scheduler_address: str = knob("", "Dask scheduler to send the tasks to (empty: a LocalCluster)")
+    n_workers: int = knob(0, "LocalCluster worker processes (0: one per CPU core)", "-", ge=0)
+
+
+class CfdValidate(_Section):
+    """The circular-cylinder validation."""
+
+    reynolds: list[float] = knob([20.0, 40.0, 100.0, 150.0], "Reynolds numbers to validate", "-")
+
+
 class Params(_Section):
     """The whole ``params.yaml``."""
 
@@ -143,6 +216,10 @@ class Params(_Section):
     instruments: Instruments = Instruments()
     experiment: Experiment = Experiment()
     ingest: Ingest = Ingest()
+    cfd: Cfd = Cfd()
+    geometries: Geometries = Geometries()
+    cfd_label: CfdLabel = CfdLabel()
+    cfd_validate: CfdValidate = CfdValidate()
 
 
 def _format_errors(path: Path, err: ValidationError) -> str:

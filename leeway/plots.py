@@ -41,3 +41,37 @@ def plot_observations(obs: xr.Dataset):
     ax2.grid(alpha=0.3)
     fig.tight_layout()
     return fig
+
+
+def plot_cylinder_validation(runs: dict):
+    """C_D and C_L histories of the validation cases."""
+    fig, axes = plt.subplots(len(runs), 1, figsize=(8, 2.2 * len(runs)), squeeze=False)
+    for ax, (re, ds) in zip(axes[:, 0], runs.items()):
+        ax.plot(ds.time, ds.cd, lw=0.8, label="C_D")
+        ax.plot(ds.time, ds.cl, lw=0.8, label="C_L")
+        ax.set_title(f"cylinder Re = {re:g}: mean C_D {float(ds.cd_mean):.3f}, St {float(ds.strouhal):.3f}",
+                     fontsize=9)
+        ax.set_xlabel(ds.time.attrs.get("long_name", "time"), fontsize=8)
+        lo = float(min(ds.cd.min(), ds.cl.min()))
+        ax.set_ylim(max(lo, -2.0), min(float(ds.cd.max()), 4.0) + 0.2)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    return fig
+
+
+def plot_labels(labels: xr.Dataset):
+    """Time-averaged C_D and C_L of the CFD dataset by family and orientation."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fams = sorted(set(map(str, labels.family.values)))
+    for fam in fams:
+        sel = labels.family.values == fam
+        axes[0].scatter(labels.angle_deg.values[sel], labels.cd_mean.values[sel], label=fam, s=18)
+        axes[1].scatter(labels.angle_deg.values[sel], labels.cl_mean.values[sel], label=fam, s=18)
+    axes[0].set(xlabel="angle to the flow [deg]", ylabel="mean C_D", title="CFD labels: drag")
+    axes[1].set(xlabel="angle to the flow [deg]", ylabel="mean C_L", title="CFD labels: lift")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    return fig

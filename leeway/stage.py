@@ -7,11 +7,17 @@ import sys
 import time
 from collections.abc import Callable
 
+from leeway.cfd.mesh import MeshError
 from leeway.io import ArtifactError
 from leeway.lake.formats import LogError
 from leeway.params import ParamsError
 
-USER_ERRORS = (ParamsError, LogError, ArtifactError)
+
+class DivergenceError(RuntimeError):
+    """A numerical solve that produced NaN/Inf (raised by the CFD solver and the trainers)."""
+
+
+USER_ERRORS = (ParamsError, LogError, ArtifactError, MeshError, DivergenceError)
 log = logging.getLogger("leeway")
 
 

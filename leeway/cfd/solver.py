@@ -1,0 +1,131 @@
+"""Time integration of the finite-volume residual: SSP-RK3 (Shu & Osher) inside ``lax.scan``.
+
+Unsteady runs use the global stable time step (recomputed every step from the state, never
+guessed); steady runs (``steady=True``, for Re below vortex shedding) use local time stepping
+and stop when the density residual has fallen by ``tol``.  The loop runs in jitted chunks of
+``chunk`` steps; between chunks the host checks for NaN/Inf (a diverged run raises
+:class:`DivergenceError`) and advances the progress bar.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from leeway.cfd.finite_volume import (FlowConditions, conservative, freestream, make_residual,
+                                      mesh_arrays, primitive, spectral_dt)
+from leeway.cfd.mesh import FVMesh
+
+
+from leeway.stage import DivergenceError  # noqa: E402,F401  (re-exported)
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    mach: float = 0.2
+    cfl: float = 0.8
+    t_end: float = 100.0            # unsteady: end time in t*
+    t_avg_start: float = 60.0       # unsteady: start of the averaging window in t*
+    steady: bool = False
+    max_iters: int = 20000          # steady: iteration cap
+    tol: float = 1e-6               # steady: residual drop
+    chunk: int = 200
+    float64: bool = True
+    limiter_k: float = 5.0
+    low_mach: bool = True
+    perturbation: float = 0.3       # unsteady: initial transverse velocity bump in the wake
+
+
+@dataclass
+class History:
+    t: np.ndarray
+    cd: np.ndarray
+    cl: np.ndarray
+    residual: np.ndarray
+    steps: int
+    converged: bool
+    wall_s: float
+    state: np.ndarray = field(repr=False)
+
+
+def _stepper(residual, mesh, cond, cfl: float, local: bool):
+    def step(carry, _):
+        u, t = carry
+        dt_cell = spectral_dt(u, mesh, cond, cfl)
+        dt = dt_cell[:, None] if local else jnp.min(dt_cell)
+        r0, force = residual(u)
+        u1 = u + dt * r0
+        r1, _ = residual(u1)
+        u2 = 0.75 * u + 0.25 * (u1 + dt * r1)
+        r2, _ = residual(u2)
+        u3 = u / 3.0 + 2.0 / 3.0 * (u2 + dt * r2)
+        t_next = t + (1.0 if local else dt)
+        return (u3, t_next), (t, force, jnp.sqrt(jnp.mean(r0[:, 0] ** 2)))
+    return step
+
+
+def initial_state(fv: FVMesh, cond: FlowConditions, perturbation: float, dtype):
+    u = freestream(fv.n_cells, cond, dtype)
+    if perturbation:
+        x, y = fv.centroid[:, 0], fv.centroid[:, 1]
+        bump = perturbation * np.exp(-((x - 1.5) ** 2 + (y - 0.25) ** 2) / 0.5)
+        w = primitive(u).at[:, 2].add(jnp.asarray(bump, dtype))
+        u = conservative(w)
+    return u
+
+
+def run(fv: FVMesh, reynolds: float, s: SolverSettings, progress=None, label: str = "case") -> History:
+    """Integrate from the free stream; returns the force history (Cd, Cl per step)."""
+    if s.float64:
+        jax.config.update("jax_enable_x64", True)
+    dtype = jnp.float64 if s.float64 else jnp.float32
+    cond = FlowConditions(reynolds, s.mach)
+    mesh = mesh_arrays(fv, dtype)
+    residual = make_residual(mesh, cond, s.limiter_k, s.low_mach)
+    step = _stepper(residual, mesh, cond, s.cfl, local=s.steady)
+
+    @jax.jit
+    def chunk(u, t):
+        (u, t), out = jax.lax.scan(step, (u, t), None, length=s.chunk)
+        return u, t, out
+
+    u = initial_state(fv, cond, 0.0 if s.steady else s.perturbation, dtype)
+    t = jnp.asarray(0.0, dtype)
+    ts, fs, rs = [], [], []
+    steps, converged = 0, False
+    t0 = time.perf_counter()
+    target = s.max_iters if s.steady else s.t_end
+    r_ref = None
+    while True:
+        u, t, (tt, ff, rr) = chunk(u, t)
+        steps += s.chunk
+        ff, rr = np.asarray(ff), np.asarray(rr)
+        if not (np.isfinite(ff).all() and np.isfinite(rr).all() and bool(jnp.isfinite(u).all())):
+            raise DivergenceError(f"{label}: the solution diverged (NaN/Inf) by step {steps}, "
+                                  f"t/t* = {float(t):.2f}; reduce cfl or refine the mesh")
+        rho_min = float(u[:, 0].min())
+        if rho_min <= 0:
+            raise DivergenceError(f"{label}: negative density {rho_min:.3g} at step {steps}")
+        ts.append(np.asarray(tt))
+        fs.append(ff)
+        rs.append(rr)
+        done = float(t)
+        if progress is not None:
+            progress(min(done, target), target)
+        if s.steady:
+            r_ref = r_ref if r_ref is not None else float(rr[:10].max())
+            if float(rr[-1]) < s.tol * r_ref:
+                converged = True
+                break
+            if steps >= s.max_iters:
+                break
+        elif done >= s.t_end:
+            converged = True
+            break
+    f = np.concatenate(fs)
+    return History(np.concatenate(ts), 2.0 * f[:, 0], 2.0 * f[:, 1], np.concatenate(rs), steps,
+                   converged, time.perf_counter() - t0, np.asarray(u))

@@ -1,0 +1,61 @@
+"""Stage cfd_label: every geometry solved at the configured Re -> labels.nc (paper §II-B.1)."""
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from leeway.cfd.geometry import Shape
+from leeway.cfd.sweep import Task, run_sweep
+from leeway.io import provenance, read_dataset, write_dataset
+from leeway.params import load_params, params_hash
+from leeway.plots import plot_labels, save_figure
+from leeway.stage import run_stage
+
+GEOMETRIES = Path("data/cfd/geometries.nc")
+MESH_DIR = Path("data/cfd/meshes")
+OUT = Path("data/cfd/labels.nc")
+FIGURE = Path("reports/figures/cfd_labels.png")
+log = logging.getLogger("leeway.cfd_label")
+
+SCALARS = ("cd_mean", "cd_std", "cl_mean", "cl_std", "cl_amplitude", "strouhal", "converged",
+           "run_time_s", "n_cells")
+
+
+def main() -> None:
+    p = load_params()
+    geo = read_dataset(GEOMETRIES, variables=["family", "size", "angle_deg", "aspect", "mesh_file"],
+                       dims=["geometry"])
+    tasks = []
+    for i, name in enumerate(geo.geometry.values):
+        shape = Shape(str(geo.family.values[i]), float(geo["size"].values[i]),
+                      float(geo.angle_deg.values[i]), float(geo.aspect.values[i]))
+        tasks.append(Task(str(name), shape, p.cfd_label.reynolds * shape.size,
+                          str(MESH_DIR / str(geo.mesh_file.values[i]))))
+    results = run_sweep(tasks, p.cfd, p.cfd_label.scheduler_address, p.cfd_label.n_workers,
+                        desc="cfd_label")
+    ok = [i for i, r in enumerate(results) if r["ok"]]
+    failed = [f"{results[i]['name']}: {results[i]['reason']}" for i in range(len(results)) if i not in ok]
+    if not ok:
+        raise RuntimeError("every CFD case failed: " + "; ".join(failed))
+    sel = geo.isel(geometry=ok)
+    data = {k: np.array([float(results[i]["dataset"][k]) for i in ok]) for k in SCALARS}
+    ds = sel[["family", "size", "angle_deg", "aspect"]].copy()
+    ds["reynolds"] = ("geometry", np.array([tasks[i].reynolds for i in ok]),
+                      {"units": "1", "long_name": "Reynolds number u_inf c / nu"})
+    for k in SCALARS:
+        src = results[ok[0]]["dataset"][k]
+        ds[k] = ("geometry", data[k].astype(src.dtype), dict(src.attrs))
+    ds.attrs = {"failed": "; ".join(failed) or "none", "mach": p.cfd.mach,
+                "averaging_window": f"t/t* = {p.cfd.t_avg_start:g} to {p.cfd.t_end:g}"}
+    used = {"cfd": p.cfd.model_dump(), "cfd_label": p.cfd_label.model_dump(), "geometries": dict(geo.attrs)}
+    used["cfd_label"].pop("scheduler_address")
+    used["cfd_label"].pop("n_workers")
+    write_dataset(ds, OUT, provenance("cfd_label", params_hash(used)))
+    save_figure(plot_labels(ds), FIGURE)
+    log.info("%d geometries labelled, %d failed (excluded)", len(ok), len(failed))
+
+
+if __name__ == "__main__":
+    run_stage("cfd_label", main)

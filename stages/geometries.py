@@ -1,0 +1,72 @@
+"""Stage geometries: N seeded random primitives -> gmsh meshes + 128x128 images (paper §II-B.1)."""
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from tqdm import tqdm
+
+from leeway.cfd.case import mesh_spec
+from leeway.cfd.geometry import CHARACTERISTIC_LENGTH, outline, random_shapes, rasterise
+from leeway.cfd.mesh import MeshError, generate_mesh, read_mesh
+from leeway.io import atomic_directory, provenance, write_dataset
+from leeway.params import load_params, params_hash
+from leeway.stage import run_stage
+
+MESH_DIR = Path("data/cfd/meshes")
+OUT = Path("data/cfd/geometries.nc")
+log = logging.getLogger("leeway.geometries")
+
+
+def main() -> None:
+    p = load_params()
+    g = p.geometries
+    rng = np.random.default_rng([p.seed, 3])  # stream 3: geometries
+    shapes = random_shapes(g.n, rng, g.size_range, g.aspect_range)
+    spec = mesh_spec(p.cfd)
+    rows, images, failed = [], [], []
+    with atomic_directory(MESH_DIR) as tmp:
+        for i, shape in enumerate(tqdm(shapes, desc="geometries", unit="mesh", disable=None)):
+            name = f"g{i:04d}"
+            try:
+                path = generate_mesh(shape, tmp / f"{name}.msh", spec)
+                n_cells = read_mesh(path).n_cells
+            except MeshError as exc:
+                log.warning("%s excluded: %s", name, exc)
+                failed.append(f"{name}: {exc}")
+                continue
+            rows.append((name, shape, n_cells))
+            images.append(rasterise(outline(shape), g.image_pixels, g.image_extent))
+    if not rows:
+        raise MeshError("every geometry failed to mesh")
+    px = (np.arange(g.image_pixels) + 0.5) / g.image_pixels * g.image_extent - g.image_extent / 2
+    attrs = lambda u, n: {"units": u, "long_name": n}  # noqa: E731
+    ds = xr.Dataset(
+        {
+            "family": ("geometry", [s.family for _, s, _ in rows], attrs("1", "shape family")),
+            "size": ("geometry", [s.size for _, s, _ in rows], attrs("L_ref", "characteristic length c")),
+            "angle_deg": ("geometry", [s.angle_deg for _, s, _ in rows],
+                          attrs("degree", "orientation to the free stream, counter-clockwise")),
+            "aspect": ("geometry", [s.aspect for _, s, _ in rows], attrs("1", "minor/major extent ratio")),
+            "n_cells": ("geometry", np.array([n for *_, n in rows], np.int32), attrs("1", "mesh cells")),
+            "mesh_file": ("geometry", [f"{name}.msh" for name, *_ in rows], attrs("1", "mesh file in data/cfd/meshes")),
+            "image": (("geometry", "y", "x"), np.stack(images),
+                      attrs("1", "grayscale silhouette, 255 = body; row 0 is the top (largest y)")),
+        },
+        coords={
+            "geometry": ("geometry", [name for name, *_ in rows], attrs("1", "geometry identifier")),
+            "y": ("y", px[::-1], attrs("L_ref", "image row centre")),
+            "x": ("x", px, attrs("L_ref", "image column centre")),
+        },
+        attrs={"characteristic_length": "; ".join(f"{k}: {v}" for k, v in CHARACTERISTIC_LENGTH.items()),
+               "failed": "; ".join(failed) or "none"},
+    )
+    used = {"seed": p.seed, "geometries": g.model_dump(), "mesh": p.cfd.mesh.model_dump()}
+    write_dataset(ds, OUT, provenance("geometries", params_hash(used)))
+    log.info("%d geometries meshed (%d failed), %d-%d cells", len(rows), len(failed),
+             ds.n_cells.min(), ds.n_cells.max())
+
+
+if __name__ == "__main__":
+    run_stage("geometries", main)
