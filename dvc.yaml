@@ -41,3 +41,55 @@ stages:
     plots:
       - reports/figures/observations.png:
           cache: false
+
+  geometries:
+    # §II-B.1: seeded random primitives of six families -> gmsh meshes + 128x128 images
+    cmd: python stages/geometries.py
+    deps:
+      - stages/geometries.py
+      - leeway/cfd/geometry.py
+      - leeway/cfd/mesh.py
+    params:
+      - seed
+      - geometries
+      - cfd.mesh
+    outs:
+      - data/cfd/meshes
+      - data/cfd/geometries.nc
+
+  cfd_validate:
+    # §II-B.1: the solver on the circular cylinder at Re 20-150 against published values
+    cmd: python stages/cfd_validate.py
+    deps:
+      - stages/cfd_validate.py
+      - leeway/cfd
+    params:
+      - cfd
+      - cfd_validate
+    outs:
+      - data/cfd/validation.nc
+      - reports/cfd_validation.md:
+          cache: false
+    metrics:
+      - reports/cfd_validation.json:
+          cache: false
+    plots:
+      - reports/figures/cfd_validation.png:
+          cache: false
+
+  cfd_label:
+    # §II-B.1: every geometry solved at the configured Re (Dask tasks) -> time-averaged Cd, Cl
+    cmd: python stages/cfd_label.py
+    deps:
+      - stages/cfd_label.py
+      - leeway/cfd
+      - data/cfd/meshes
+      - data/cfd/geometries.nc
+    params:
+      - cfd
+      - cfd_label.reynolds
+    outs:
+      - data/cfd/labels.nc
+    plots:
+      - reports/figures/cfd_labels.png:
+          cache: false

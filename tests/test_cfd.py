@@ -61,19 +61,20 @@ def test_conservation_mass_flux_balance(cyl):
     u = np.asarray(conservative(jnp.asarray(w)))
     residual = make_residual(ma, cond, xp=np)
     rhs, _ = residual(u)
-    total = (rhs * cyl.area[:, None]).sum(axis=0)
-    boundary = residual.face_flux(u)[cyl.n_interior:].sum(axis=0)
-    scale = np.abs(residual.face_flux(u)).sum(axis=0)
+    total = (rhs * cyl.area).sum(axis=1)
+    flux = residual.face_flux(u)
+    boundary = flux[:, cyl.n_interior:].sum(axis=1)
+    scale = np.abs(flux).sum(axis=1)
     np.testing.assert_allclose(total, -boundary, rtol=0, atol=1e-12 * scale.max())
     # and the mass flux through the wall is zero: the body neither sucks nor blows
-    wall = residual.face_flux(u)[cyl.n_interior:][cyl.boundary_kind == KIND["wall"], 0]
+    wall = flux[0, cyl.n_interior:][cyl.boundary_kind == KIND["wall"]]
     assert np.abs(wall).max() < 1e-12 * scale[0]
 
 
 def test_numpy_and_jax_residuals_agree(cyl):
     cond = FlowConditions(100.0, 0.2)
     rng = np.random.default_rng(2)
-    u = np.asarray(freestream(cyl.n_cells, cond)) * (1 + 0.01 * rng.standard_normal((cyl.n_cells, 4)))
+    u = np.asarray(freestream(cyl.n_cells, cond)) * (1 + 0.01 * rng.standard_normal((4, cyl.n_cells)))
     rj, fj = jax.jit(make_residual(mesh_arrays(cyl), cond))(jnp.asarray(u))
     rn, fn = make_residual(mesh_arrays(cyl, np.float64, np), cond, xp=np)(u)
     np.testing.assert_allclose(np.asarray(rj), rn, rtol=1e-9, atol=1e-9 * np.abs(rn).max())
@@ -89,11 +90,12 @@ def _face_error(h, tmp_path):
     ma = mesh_arrays(m, jnp.float64, np)
     q = f(*m.centroid.T)
     qext = np.r_[q, f(*m.ghost_pos.T)]
-    grad = np.einsum("nkd,nk->nd", ma.lsq, qext[m.cell_nbr] - q[:, None])
-    side = q[:, None] + np.einsum("nkd,nd->nk", ma.r_side, grad)
-    exact = f(*m.face_mid[m.cell_faces].transpose(2, 0, 1))
+    dq = qext[ma.cell_nbr] - q                      # (3, N)
+    gx, gy = (ma.lsq_x * dq).sum(0), (ma.lsq_y * dq).sum(0)
+    side = q + ma.rx * gx + ma.ry * gy               # (3, N) values at the side midpoints
+    exact = f(*m.face_mid[m.cell_faces.T].transpose(2, 0, 1))
     inner = np.hypot(*m.centroid.T) < 6
-    return np.abs(side - exact)[inner].mean()
+    return np.abs(side - exact)[:, inner].mean()
 
 
 def test_reconstruction_is_second_order(tmp_path):
@@ -119,7 +121,7 @@ def test_force_integration_on_known_pressure_field():
 
 def test_quiescent_gas_feels_no_force(cyl):
     cond = FlowConditions(100.0, 0.2)
-    w = np.tile([1.0, 0.0, 0.0, cond.p_inf], (cyl.n_cells, 1))
+    w = np.tile(np.array([[1.0], [0.0], [0.0], [cond.p_inf]]), (1, cyl.n_cells))
     rhs, force = make_residual(mesh_arrays(cyl, jnp.float64, np), cond, xp=np)(
         np.asarray(conservative(jnp.asarray(w))))
     assert np.abs(force).max() < 1e-9 * cond.p_inf

@@ -56,7 +56,7 @@ def _stepper(residual, mesh, cond, cfl: float, local: bool):
     def step(carry, _):
         u, t = carry
         dt_cell = spectral_dt(u, mesh, cond, cfl)
-        dt = dt_cell[:, None] if local else jnp.min(dt_cell)
+        dt = dt_cell if local else jnp.min(dt_cell)
         r0, force = residual(u)
         u1 = u + dt * r0
         r1, _ = residual(u1)
@@ -64,7 +64,7 @@ def _stepper(residual, mesh, cond, cfl: float, local: bool):
         r2, _ = residual(u2)
         u3 = u / 3.0 + 2.0 / 3.0 * (u2 + dt * r2)
         t_next = t + (1.0 if local else dt)
-        return (u3, t_next), (t, force, jnp.sqrt(jnp.mean(r0[:, 0] ** 2)))
+        return (u3, t_next), (t, force, jnp.sqrt(jnp.mean(r0[0] ** 2)))
     return step
 
 
@@ -73,7 +73,7 @@ def initial_state(fv: FVMesh, cond: FlowConditions, perturbation: float, dtype):
     if perturbation:
         x, y = fv.centroid[:, 0], fv.centroid[:, 1]
         bump = perturbation * np.exp(-((x - 1.5) ** 2 + (y - 0.25) ** 2) / 0.5)
-        w = primitive(u).at[:, 2].add(jnp.asarray(bump, dtype))
+        w = primitive(u).at[2].add(jnp.asarray(bump, dtype))
         u = conservative(w)
     return u
 
@@ -107,7 +107,7 @@ def run(fv: FVMesh, reynolds: float, s: SolverSettings, progress=None, label: st
         if not (np.isfinite(ff).all() and np.isfinite(rr).all() and bool(jnp.isfinite(u).all())):
             raise DivergenceError(f"{label}: the solution diverged (NaN/Inf) by step {steps}, "
                                   f"t/t* = {float(t):.2f}; reduce cfl or refine the mesh")
-        rho_min = float(u[:, 0].min())
+        rho_min = float(u[0].min())
         if rho_min <= 0:
             raise DivergenceError(f"{label}: negative density {rho_min:.3g} at step {steps}")
         ts.append(np.asarray(tt))

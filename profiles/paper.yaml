@@ -1,0 +1,13 @@
+# The paper profile: the paper's settings where the default profile reduces them.
+# Apply with:  leeway profile apply profiles/paper.yaml   (rewrites params.yaml; then dvc repro)
+# or run as a DVC experiment:  dvc exp run $(leeway profile set-args profiles/paper.yaml)
+cfd:
+  mach: 0.1                    # paper: constant free-stream Mach number 0.1
+  t_end: 1000.0                # paper: averages between t/t* = 500 and 1000
+  t_avg_start: 500.0
+  mesh:
+    h_wall: 0.03
+    h_near: 0.10
+    h_wake: 0.18
+geometries:
+  n: 179                       # paper: 179 geometries
