@@ -93,3 +93,32 @@ stages:
     plots:
       - reports/figures/cfd_labels.png:
           cache: false
+
+  coefficients:
+    # §II-B.2, §IV-A: CNNs learn image -> (Cd, Cl); Table III; the five objects' coefficients
+    cmd: python stages/coefficients.py
+    deps:
+      - stages/coefficients.py
+      - leeway/coefficients
+      - data/cfd/geometries.nc
+      - data/cfd/labels.nc
+      - data/objects.yaml
+    params:
+      - seed
+      - coefficients
+      - geometries.image_pixels
+      - geometries.image_extent
+    outs:
+      - data/coefficients
+      - reports/table_iii.md:
+          cache: false
+    metrics:
+      - reports/coefficients.json:
+          cache: false
+    plots:
+      - reports/figures/cnn_loss_curves.png:
+          cache: false
+      - reports/figures/cnn_true_vs_predicted.png:
+          cache: false
+      - reports/figures/object_coefficients.png:
+          cache: false

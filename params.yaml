@@ -61,8 +61,9 @@ cfd:                           # finite-volume Navier-Stokes solver (cfd run, cf
   t_end: 60.0                  # t/t*; paper: 1000
   t_avg_start: 30.0            # t/t*; paper: 500
   steady_below_re: 47.0
-  steady_max_iters: 30000
+  steady_max_iters: 12000
   steady_tol: 1.0e-4
+  steady_force_tol: 1.0e-3
   mesh:
     h_wall: 0.06
     h_near: 0.15
@@ -75,16 +76,32 @@ cfd:                           # finite-volume Navier-Stokes solver (cfd run, cf
     lateral: 12.0
 
 geometries:                    # random primitives (stage geometries)
-  n: 24                        # paper: 179
+  n: 40                        # paper: 179
   size_range: [0.6, 1.4]
   aspect_range: [0.3, 0.8]
   image_pixels: 128
   image_extent: 2.5
 
 cfd_label:                     # the Cd/Cl sweep (stage cfd_label)
-  reynolds: 100.0
+  reynolds: 30.0               # Re = 30 * size: steady laminar flow (paper profile: 100)
   scheduler_address: ""
   n_workers: 0
 
 cfd_validate:                  # circular cylinder vs literature (stage cfd_validate)
   reynolds: [20.0, 40.0, 100.0, 150.0]
+  h_wall: 0.04
+  h_near: 0.12
+  h_wake: 0.2
+  t_end: 50.0
+  t_avg_start: 25.0
+  label_mesh_reynolds: [40.0]
+
+coefficients:                  # coefficient CNNs, Table III, the objects' Cd/Cl (stage coefficients)
+  variants: [lightweight_cnn, cnn_attention_1, cnn_attention_2, cnn_attention_4, cnn_attention_8]
+  learning_rate: 0.001
+  batch_size: 32
+  max_epochs: 200
+  patience: 30
+  val_fraction: 0.1
+  object_size_lref: 1.0
+  object_angle_deg: 0.0

@@ -161,6 +161,8 @@ class Cfd(_Section):
                                   "-", ge=0)
     steady_max_iters: int = knob(30000, "iteration cap of a steady solve", "-", ge=100)
     steady_tol: float = knob(1e-4, "steady convergence: density residual drop", "-", gt=0, lt=1)
+    steady_force_tol: float = knob(1e-3, "steady convergence: largest change of C_D, C_L over 500 iterations",
+                                   "-", gt=0, lt=1)
     mesh: CfdMesh = CfdMesh()
 
     @model_validator(mode="after")
@@ -195,16 +197,58 @@ class Geometries(_Section):
 class CfdLabel(_Section):
     """The Cd/Cl sweep over the geometries."""
 
-    reynolds: float = knob(100.0, "Reynolds number of a shape of size 1 L_ref (Re = this * size)", "-",
+    reynolds: float = knob(30.0, "Reynolds number of a shape of size 1 L_ref (Re = this * size)", "-",
                            gt=1, le=1000)
     scheduler_address: str = knob("", "Dask scheduler to send the tasks to (empty: a LocalCluster)")
     n_workers: int = knob(0, "LocalCluster worker processes (0: one per CPU core)", "-", ge=0)
 
 
 class CfdValidate(_Section):
-    """The circular-cylinder validation."""
+    """The circular-cylinder validation (its own, finer mesh and window; the sweep's mesh is
+    validated too, at ``label_mesh_reynolds``)."""
 
     reynolds: list[float] = knob([20.0, 40.0, 100.0, 150.0], "Reynolds numbers to validate", "-")
+    h_wall: float = knob(0.04, "cell size at the wall of the validation mesh", "D", gt=0.002, le=0.5)
+    h_near: float = knob(0.12, "cell size 0.6 D from the wall of the validation mesh", "D", gt=0.005, le=1)
+    h_wake: float = knob(0.2, "wake cell size of the validation mesh", "D", gt=0.01, le=2)
+    t_end: float = knob(50.0, "end of the unsteady validation runs", "t*", gt=1)
+    t_avg_start: float = knob(25.0, "start of their averaging window", "t*", ge=0)
+    label_mesh_reynolds: list[float] = knob([40.0], "Re at which the sweep's own mesh is validated too", "-")
+
+    @model_validator(mode="after")
+    def _window(self) -> "CfdValidate":
+        if self.t_avg_start >= self.t_end:
+            raise ValueError(f"t_avg_start ({self.t_avg_start}) must be below t_end ({self.t_end})")
+        if not self.reynolds or min(self.reynolds) <= 0:
+            raise ValueError("reynolds must be a non-empty list of positive numbers")
+        return self
+
+
+class Coefficients(_Section):
+    """The coefficient CNNs (paper §IV-A) and their use on the five objects."""
+
+    variants: list[str] = knob(["lightweight_cnn", "cnn_attention_1", "cnn_attention_2",
+                                "cnn_attention_4", "cnn_attention_8"], "CNN variants to train (Table III)")
+    learning_rate: float = knob(1e-3, "Adam learning rate (paper: 0.001)", "-", gt=0, le=1)
+    batch_size: int = knob(32, "batch size (paper: 32)", "-", ge=1)
+    max_epochs: int = knob(200, "maximum epochs (paper: 200)", "-", ge=1)
+    patience: int = knob(30, "early-stopping patience on the validation MSE (paper: 30)", "-", ge=1)
+    val_fraction: float = knob(0.1, "validation fraction of the train/validation split (paper: 0.1)", "-",
+                               gt=0, lt=1)
+    object_size_lref: float = knob(1.0, "characteristic length the object silhouettes are drawn at",
+                                   "L_ref", gt=0)
+    object_angle_deg: float = knob(0.0, "orientation of the object silhouettes to the flow", "deg",
+                                   ge=-180, le=180)
+
+    @model_validator(mode="after")
+    def _known_variants(self) -> "Coefficients":
+        from leeway.coefficients import VARIANTS
+        bad = [v for v in self.variants if v not in VARIANTS]
+        if bad or not self.variants:
+            raise ValueError(f"variants must be a non-empty subset of {list(VARIANTS)}, got {bad or '[]'}")
+        if "lightweight_cnn" not in self.variants:
+            raise ValueError("variants must include lightweight_cnn (it predicts the objects' coefficients)")
+        return self
 
 
 class Params(_Section):
@@ -220,6 +264,7 @@ class Params(_Section):
     geometries: Geometries = Geometries()
     cfd_label: CfdLabel = CfdLabel()
     cfd_validate: CfdValidate = CfdValidate()
+    coefficients: Coefficients = Coefficients()
 
 
 def _format_errors(path: Path, err: ValidationError) -> str:

@@ -8,6 +8,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from leeway.io import atomic_path  # noqa: E402
@@ -73,5 +74,48 @@ def plot_labels(labels: xr.Dataset):
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_cnn_curves(results: dict):
+    """Training and validation MSE/MAE per epoch of every CNN variant (paper Fig. CNN_Loss)."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for i, (name, res) in enumerate(results.items()):
+        col = f"C{i}"
+        for ax, metric in zip(axes, ("mse", "mae")):
+            ax.plot(res.history[f"train_{metric}"], color=col, lw=0.9, label=f"{name} train")
+            ax.plot(res.history[f"val_{metric}"], color=col, lw=0.9, ls="--", label=f"{name} val")
+    for ax, metric in zip(axes, ("MSE", "MAE")):
+        ax.set(xlabel="epoch", ylabel=metric, yscale="log", title=f"CNN training and validation {metric}")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def plot_cnn_scatter(results: dict):
+    """True vs predicted validation C_D and C_L (paper Figs. Val-CNN, Val-AttCNN)."""
+    fig, axes = plt.subplots(len(results), 2, figsize=(8, 3.6 * len(results)), squeeze=False)
+    for row, (name, res) in zip(axes, results.items()):
+        for ax, j, lab in zip(row, (0, 1), ("C_D", "C_L")):
+            t, pr = res.val_true[:, j], res.val_pred[:, j]
+            ax.scatter(t, pr, s=18)
+            lo, hi = float(min(t.min(), pr.min())), float(max(t.max(), pr.max()))
+            ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
+            ax.set(xlabel=f"true {lab}", ylabel=f"predicted {lab}", title=f"{name}: validation {lab}")
+            ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def plot_object_coefficients(ds: xr.Dataset, names: list[str]):
+    """The objects' silhouettes as the CNN saw them, with their predicted C_D and C_L."""
+    n = ds.sizes["object"]
+    fig, axes = plt.subplots(1, n, figsize=(2.6 * n, 3.0))
+    for ax, i in zip(np.atleast_1d(axes), range(n)):
+        ax.imshow(ds.image.values[i], cmap="gray")
+        ax.set_title(f"{names[i]}\nC_D {float(ds.cd[i]):.3f}  C_L {float(ds.cl[i]):+.3f}", fontsize=8)
+        ax.axis("off")
     fig.tight_layout()
     return fig

@@ -23,39 +23,51 @@ log = logging.getLogger("leeway.cfd_validate")
 
 def main() -> None:
     p = load_params()
-    tasks = [Task(f"cylinder_re{re:g}", Shape("circle"), re, None) for re in p.cfd_validate.reynolds]
+    v = p.cfd_validate
+    fine = p.cfd.model_copy(update={
+        "mesh": p.cfd.mesh.model_copy(update={"h_wall": v.h_wall, "h_near": v.h_near, "h_wake": v.h_wake}),
+        "t_end": v.t_end, "t_avg_start": v.t_avg_start})
+    tasks = [Task(f"cylinder_re{re:g}", Shape("circle"), re, None, fine) for re in v.reynolds]
+    tasks += [Task(f"cylinder_re{re:g}_label_mesh", Shape("circle"), re, None) for re in v.label_mesh_reynolds]
     results = run_sweep(tasks, p.cfd, p.cfd_label.scheduler_address, p.cfd_label.n_workers,
                         desc="cylinder validation")
     failed = [r for r in results if not r["ok"]]
     if failed:
         from leeway.cfd.solver import DivergenceError
         raise DivergenceError("; ".join(f"{r['name']}: {r['reason']}" for r in failed))
-    runs = {re: r["dataset"] for re, r in zip(p.cfd_validate.reynolds, results)}
-    m = p.cfd.mesh
+    n_fine = len(v.reynolds)
+    runs = {re: r["dataset"] for re, r in zip(v.reynolds, results[:n_fine])}
+    label_runs = {re: r["dataset"] for re, r in zip(v.label_mesh_reynolds, results[n_fine:])}
+
+    def describe(m, t_end, t_avg):
+        return (f"h_wall = {m.h_wall} D, h_near = {m.h_near} D, wake box {m.wake_length} D x "
+                f"{m.wake_width} D at {m.h_wake} D, far field {m.h_far} D; domain {m.upstream} D "
+                f"upstream, {m.downstream} D downstream, {m.lateral} D to each side; unsteady cases "
+                f"averaged over t/t* = {t_avg:g}-{t_end:g}")
+
     lines = [
         "# CFD validation: flow past a circular cylinder",
         "",
-        f"Mesh: h_wall = {m.h_wall} D, h_near = {m.h_near} D, wake box {m.wake_length} D x "
-        f"{m.wake_width} D at {m.h_wake} D, far field {m.h_far} D; domain {m.upstream} D upstream, "
-        f"{m.downstream} D downstream, {m.lateral} D to each side. Mach {p.cfd.mach}. "
-        f"Unsteady cases averaged over t/t* = {p.cfd.t_avg_start:g}-{p.cfd.t_end:g}; "
-        f"Re < {p.cfd.steady_below_re:g} solved as steady (local time stepping).",
+        f"Mach {p.cfd.mach}; Re < {p.cfd.steady_below_re:g} solved as steady (local time stepping).",
+        f"Validation mesh: {describe(fine.mesh, fine.t_end, fine.t_avg_start)}.",
+        f"Sweep (label) mesh, rows marked *: {describe(p.cfd.mesh, p.cfd.t_end, p.cfd.t_avg_start)}.",
         "",
-        "| Re | quantity | ours | literature | source | error vs band |",
-        "|---|---|---|---|---|---|",
+        "| Re | quantity | ours | literature | source | error vs band | cells | run time |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     metrics, checks = {}, {}
-    for re, ds in runs.items():
-        extra = f" ({int(ds.n_cells)} cells, {float(ds.run_time_s):.0f} s)"
-        for q, (lo, hi, src) in LITERATURE.get(re, {}).items():
-            ours = float(ds[q])
-            err = relative_error(ours, lo, hi)
-            lines.append(f"| {re:g} | {q} | {ours:.4f} | {lo:g}-{hi:g} | {src} | {100 * err:+.1f} %{extra} |")
-            metrics[f"re{re:g}_{q}"] = ours
-            metrics[f"re{re:g}_{q}_error_pct"] = round(100 * err, 2)
-            if (re, q) in REQUIRED:
-                checks[f"re{re:g}_{q}_within_{100 * REQUIRED[(re, q)]:g}pct"] = abs(err) <= REQUIRED[(re, q)]
-            extra = ""
+    for tag, group in (("", runs), ("*", label_runs)):
+        for re, ds in group.items():
+            for q, (lo, hi, src) in LITERATURE.get(re, {}).items():
+                ours = float(ds[q])
+                err = relative_error(ours, lo, hi)
+                lines.append(f"| {re:g}{tag} | {q} | {ours:.4f} | {lo:g}-{hi:g} | {src} | {100 * err:+.1f} % "
+                             f"| {int(ds.n_cells)} | {float(ds.run_time_s):.0f} s |")
+                key = f"re{re:g}{'_label_mesh' if tag else ''}_{q}"
+                metrics[key] = ours
+                metrics[f"{key}_error_pct"] = round(100 * err, 2)
+                if not tag and (re, q) in REQUIRED:
+                    checks[f"re{re:g}_{q}_within_{100 * REQUIRED[(re, q)]:g}pct"] = abs(err) <= REQUIRED[(re, q)]
     lines += ["", "Required bands (default profile): " + ", ".join(
         f"{k}: {'pass' if v else 'FAIL'}" for k, v in checks.items())]
     metrics["checks"] = checks
@@ -66,7 +78,7 @@ def main() -> None:
                           for ds in runs.values()], dim="reynolds")
     combined = combined.assign_coords(reynolds=("reynolds", list(runs), {"units": "1", "long_name": "Reynolds number"}))
     combined.attrs = {}
-    used = {"cfd": p.cfd.model_dump(), "cfd_validate": p.cfd_validate.model_dump()}
+    used = {"cfd": p.cfd.model_dump(), "cfd_validate": v.model_dump()}
     write_dataset(combined, OUT, provenance("cfd_validate", params_hash(used)))
     for k, v in checks.items():
         (log.info if v else log.warning)("%s: %s", k, "pass" if v else "FAIL")

@@ -24,6 +24,7 @@ def solver_settings(cfg: Cfd, reynolds: float) -> SolverSettings:
     steady = reynolds < cfg.steady_below_re
     return SolverSettings(mach=cfg.mach, cfl=cfg.cfl, t_end=cfg.t_end, t_avg_start=cfg.t_avg_start,
                           steady=steady, max_iters=cfg.steady_max_iters, tol=cfg.steady_tol,
+                          force_tol=cfg.steady_force_tol,
                           float64=cfg.float64, limiter_k=cfg.limiter_k,
                           chunk=500)
 

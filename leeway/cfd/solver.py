@@ -33,6 +33,7 @@ class SolverSettings:
     steady: bool = False
     max_iters: int = 20000          # steady: iteration cap
     tol: float = 1e-6               # steady: residual drop
+    force_tol: float = 1e-3         # steady: largest C_D/C_L change over the last chunk
     chunk: int = 200
     float64: bool = True
     limiter_k: float = 5.0
@@ -118,7 +119,9 @@ def run(fv: FVMesh, reynolds: float, s: SolverSettings, progress=None, label: st
             progress(min(done, target), target)
         if s.steady:
             r_ref = r_ref if r_ref is not None else float(rr[:10].max())
-            if float(rr[-1]) < s.tol * r_ref:
+            prev = fs[-2][-1] if len(fs) > 1 else None
+            settled = prev is not None and 2.0 * float(np.abs(ff[-1] - prev).max()) < s.force_tol
+            if float(rr[-1]) < s.tol * r_ref or settled:
                 converged = True
                 break
             if steps >= s.max_iters:

@@ -29,6 +29,7 @@ class Task:
     shape: Shape
     reynolds: float
     mesh_path: str | None
+    cfg: Cfd | None = None  # overrides the sweep's settings for this task
 
 
 def run_task(task: Task, cfg: Cfd) -> dict:
@@ -36,7 +37,7 @@ def run_task(task: Task, cfg: Cfd) -> dict:
     from leeway.cfd.case import solve_case
 
     try:
-        ds = solve_case(task.shape, task.reynolds, cfg, task.mesh_path)
+        ds = solve_case(task.shape, task.reynolds, task.cfg or cfg, task.mesh_path)
     except Exception as exc:  # a failed geometry is reported, not fatal to the sweep
         reason = f"{type(exc).__name__}: {exc}"
         return {"name": task.name, "ok": False, "reason": reason, "traceback": traceback.format_exc()}

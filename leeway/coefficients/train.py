@@ -1,0 +1,178 @@
+"""Training the coefficient CNNs (paper §IV-A).
+
+Images scaled to [0, 1]; a seeded 90/10 train/validation split; Adam (lr 1e-3), batch 32,
+up to 200 epochs, early stopping with patience 30 on the validation MSE, best weights
+restored.  Targets (C_D, C_L) are standardised with the training split's mean and std for
+the optimisation (the two coefficients have different scales); the reported MSE and MAE are
+in coefficient units, averaged over samples and both outputs (as Keras reports them).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+from flax import nnx
+
+from leeway.coefficients.cnn import build
+from leeway.stage import DivergenceError
+
+log = logging.getLogger("leeway.coefficients")
+
+
+class ImageError(ValueError):
+    """An image the CNN cannot use (wrong size, colour, empty)."""
+
+
+def check_images(images, size: int = 128, what: str = "image") -> np.ndarray:
+    """Validate grayscale uint8/float images (N, H, W) or (H, W); return float32 (N, H, W, 1) in [0, 1]."""
+    a = np.asarray(images)
+    if a.ndim == 2:
+        a = a[None]
+    if a.ndim == 4 and a.shape[-1] in (3, 4):
+        raise ImageError(f"{what}: has {a.shape[-1]} colour channels; expected a single-channel grayscale image")
+    if a.ndim == 4 and a.shape[-1] == 1:
+        a = a[..., 0]
+    if a.ndim != 3:
+        raise ImageError(f"{what}: array of shape {np.shape(images)}; expected (N, {size}, {size}) grayscale")
+    if a.shape[1:] != (size, size):
+        raise ImageError(f"{what}: size {a.shape[2]}x{a.shape[1]}; expected {size}x{size}")
+    a = a.astype(np.float32)
+    if a.max(initial=0) > 1.0 + 1e-6:
+        a = a / 255.0  # paper: I = I_original / 255
+    if a.min() < 0 or a.max() > 1.0 + 1e-6:
+        raise ImageError(f"{what}: values outside [0, 255]")
+    empty = np.flatnonzero(a.reshape(a.shape[0], -1).max(axis=1) < 0.5)
+    if empty.size:
+        raise ImageError(f"{what}: image {int(empty[0])} is empty (no body pixels)")
+    return a[..., None]
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    learning_rate: float = 1e-3
+    batch_size: int = 32
+    max_epochs: int = 200
+    patience: int = 30
+    val_fraction: float = 0.1
+    seed: int = 0
+
+
+@dataclass
+class TrainResult:
+    variant: str
+    model: nnx.Module
+    history: dict[str, list[float]]
+    best_epoch: int
+    train_idx: np.ndarray
+    val_idx: np.ndarray
+    val_pred: np.ndarray
+    val_true: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    metrics: dict[str, float] = field(default_factory=dict)
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        return predict(self.model, x, self.mean, self.std)
+
+
+def split(n: int, val_fraction: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    perm = rng.permutation(n)
+    n_val = max(1, int(round(val_fraction * n))) if n > 1 else 0
+    return np.sort(perm[n_val:]), np.sort(perm[:n_val])
+
+
+@nnx.jit
+def _train_step(model, optimizer, x, y):
+    def loss_fn(m):
+        return jnp.mean((m(x) - y) ** 2)
+    loss, grads = nnx.value_and_grad(loss_fn)(model)
+    optimizer.update(model, grads)
+    return loss
+
+
+@nnx.jit
+def _forward(model, x):
+    return model(x)
+
+
+def predict(model, x: np.ndarray, mean: np.ndarray, std: np.ndarray, batch: int = 64) -> np.ndarray:
+    out = [np.asarray(_forward(model, jnp.asarray(x[i:i + batch]))) for i in range(0, len(x), batch)]
+    return np.concatenate(out) * std + mean
+
+
+def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
+          train_idx: np.ndarray | None = None, val_idx: np.ndarray | None = None,
+          progress: bool = False) -> TrainResult:
+    """Train one variant on images ``x`` (N, H, W, 1) in [0, 1] and targets ``y`` (N, 2)."""
+    rng = np.random.default_rng([cfg.seed, 7])
+    if train_idx is None:
+        train_idx, val_idx = split(len(x), cfg.val_fraction, rng)
+    y = np.asarray(y, np.float32)
+    mean = y[train_idx].mean(axis=0)
+    std = np.where(y[train_idx].std(axis=0) > 1e-8, y[train_idx].std(axis=0), 1.0).astype(np.float32)
+    yz = (y - mean) / std
+    model = build(variant, cfg.seed, x.shape[1])
+    optimizer = nnx.Optimizer(model, optax.adam(cfg.learning_rate), wrt=nnx.Param)
+    hist = {k: [] for k in ("train_mse", "train_mae", "val_mse", "val_mae")}
+    best, best_epoch, best_state, wait = np.inf, -1, None, 0
+    has_val = val_idx is not None and len(val_idx) > 0
+    from tqdm import trange
+    for epoch in trange(cfg.max_epochs, desc=variant, unit="epoch", disable=not progress, leave=False):
+        order = rng.permutation(train_idx)
+        for i in range(0, len(order), cfg.batch_size):
+            b = order[i:i + cfg.batch_size]
+            loss = float(_train_step(model, optimizer, jnp.asarray(x[b]), jnp.asarray(yz[b])))
+            if not np.isfinite(loss):
+                raise DivergenceError(f"{variant}: loss is {loss} at epoch {epoch + 1}; lower the learning rate")
+        for part, idx in (("train", train_idx), ("val", val_idx if has_val else train_idx)):
+            err = predict(model, x[idx], mean, std) - y[idx]
+            hist[f"{part}_mse"].append(float(np.mean(err ** 2)))
+            hist[f"{part}_mae"].append(float(np.mean(np.abs(err))))
+        monitor = hist["val_mse"][-1]
+        if monitor < best:
+            best, best_epoch, wait = monitor, epoch, 0
+            best_state = jax.tree.map(jnp.copy, nnx.state(model))
+        else:
+            wait += 1
+            if wait >= cfg.patience:
+                break
+    nnx.update(model, best_state)
+    vidx = val_idx if has_val else train_idx
+    val_pred = predict(model, x[vidx], mean, std)
+    res = TrainResult(variant, model, hist, best_epoch, np.asarray(train_idx), np.asarray(vidx),
+                      val_pred, y[vidx], mean, std)
+    res.metrics = {"val_mse": float(np.mean((val_pred - y[vidx]) ** 2)),
+                   "val_mae": float(np.mean(np.abs(val_pred - y[vidx]))),
+                   "best_epoch": best_epoch + 1, "epochs_run": len(hist["val_mse"])}
+    return res
+
+
+def save_weights(model: nnx.Module, path, extra: dict[str, np.ndarray] | None = None) -> None:
+    """Model parameters (and e.g. the target scaling) as an .npz, written atomically."""
+    from leeway.io import atomic_path
+
+    flat = {"/".join(map(str, k)): np.asarray(v.get_value() if hasattr(v, "get_value") else v.value)
+            for k, v in nnx.to_flat_state(nnx.state(model))}
+    flat.update({f"__{k}": np.asarray(v) for k, v in (extra or {}).items()})
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
+            np.savez(f, **flat)
+
+
+def load_weights(model: nnx.Module, path) -> dict[str, np.ndarray]:
+    """Load parameters saved by :func:`save_weights` into ``model``; returns the extras."""
+    data = dict(np.load(path))
+    state = nnx.state(model)
+    flat = nnx.to_flat_state(state)
+    missing = ["/".join(map(str, k)) for k, _ in flat if "/".join(map(str, k)) not in data]
+    if missing:
+        raise ValueError(f"{path}: weights lack {missing[:3]} (a different model variant?)")
+    for k, v in flat:
+        v.set_value(jnp.asarray(data["/".join(map(str, k))])) if hasattr(v, "set_value") else setattr(v, "value", jnp.asarray(data["/".join(map(str, k))]))
+    nnx.update(model, nnx.from_flat_state(flat))
+    return {k[2:]: v for k, v in data.items() if k.startswith("__")}
