@@ -122,3 +122,49 @@ stages:
           cache: false
       - reports/figures/object_coefficients.png:
           cache: false
+
+  forces:
+    # §II-C, Table I: relative velocities, air/water drag and lift, submersion rate
+    cmd: python stages/forces.py
+    deps:
+      - stages/forces.py
+      - leeway/features.py
+      - leeway/forces.py
+      - data/interim/observations.nc
+      - data/coefficients/object_coefficients.nc
+      - data/objects.yaml
+    params:
+      - forces
+    outs:
+      - data/features/features.nc
+
+  embed:
+    # §III-A, Eq. (st): object descriptions -> all-MiniLM-L6-v2 embeddings (offline)
+    cmd: python stages/embed.py
+    deps:
+      - stages/embed.py
+      - leeway/embeddings.py
+      - data/objects.yaml
+    outs:
+      - data/features/text_embeddings.nc
+
+  windows:
+    # §III-A, Algorithm 2, §IV-B: windows per t_h and protocol, leave-one-object-out folds
+    matrix:
+      t_h: ${windows.t_h}
+      protocol: ${windows.protocols}
+    cmd: python stages/windows.py --t-h ${item.t_h} --protocol ${item.protocol}
+    deps:
+      - stages/windows.py
+      - leeway/windows.py
+      - leeway/features.py
+      - data/features/features.nc
+      - data/features/text_embeddings.nc
+    params:
+      - seed
+      - windows.encoder_length
+      - windows.decoder_length
+      - windows.train_fraction
+      - windows.augment_noise
+    outs:
+      - data/windows/${item.protocol}_th${item.t_h}.nc

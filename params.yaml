@@ -105,3 +105,14 @@ coefficients:                  # coefficient CNNs, Table III, the objects' Cd/Cl
   val_fraction: 0.1
   object_size_lref: 1.0
   object_angle_deg: 0.0
+
+forces:                        # Table I features (stage forces)
+  velocity_window_s: 31.0
+
+windows:                       # Algorithm 2 windows and leave-one-object-out folds (stage windows)
+  t_h: [1, 3, 5, 10]
+  protocols: [paper, forecast]
+  encoder_length: 10
+  decoder_length: 10
+  train_fraction: 0.5
+  augment_noise: 0.05

@@ -251,6 +251,33 @@ class Coefficients(_Section):
         return self
 
 
+class Forces(_Section):
+    """Table I features (stage forces)."""
+
+    velocity_window_s: float = knob(31.0, "Savitzky-Golay window of the drift derivative", "s", gt=2, le=600)
+
+
+class Windows(_Section):
+    """Encoder/decoder windows and folds (stage windows, Algorithm 2)."""
+
+    t_h: list[int] = knob([1, 3, 5, 10], "time horizons t_h (down-sampling steps)", "s")
+    protocols: list[str] = knob(["paper", "forecast"], "protocols: paper (Algorithm 2) and forecast")
+    encoder_length: int = knob(10, "encoder window l_e", "steps", ge=1, le=1000)
+    decoder_length: int = knob(10, "decoder window l_d", "steps", ge=1, le=1000)
+    train_fraction: float = knob(0.5, "fraction of the held-out object's series used for training", "-",
+                                 gt=0, lt=1)
+    augment_noise: float = knob(0.05, "uniform multiplicative noise of the augmented copy", "-", ge=0, le=0.5)
+
+    @model_validator(mode="after")
+    def _lists(self) -> "Windows":
+        if not self.t_h or min(self.t_h) < 1 or len(set(self.t_h)) != len(self.t_h):
+            raise ValueError(f"t_h must be distinct whole seconds >= 1, got {self.t_h}")
+        bad = [p for p in self.protocols if p not in ("paper", "forecast")]
+        if bad or not self.protocols:
+            raise ValueError(f"protocols must be a non-empty subset of [paper, forecast], got {self.protocols}")
+        return self
+
+
 class Params(_Section):
     """The whole ``params.yaml``."""
 
@@ -265,6 +292,8 @@ class Params(_Section):
     cfd_label: CfdLabel = CfdLabel()
     cfd_validate: CfdValidate = CfdValidate()
     coefficients: Coefficients = Coefficients()
+    forces: Forces = Forces()
+    windows: Windows = Windows()
 
 
 def _format_errors(path: Path, err: ValidationError) -> str:

@@ -1,0 +1,27 @@
+"""Stage forces: observations + object coefficients -> features.nc (Table I, paper §II-C)."""
+
+from pathlib import Path
+
+from leeway.features import build_features
+from leeway.io import provenance, read_dataset, write_dataset
+from leeway.objects import load_objects
+from leeway.params import load_params, params_hash
+from leeway.stage import run_stage
+
+OBS = Path("data/interim/observations.nc")
+COEF = Path("data/coefficients/object_coefficients.nc")
+OUT = Path("data/features/features.nc")
+
+
+def main() -> None:
+    p = load_params()
+    obs = read_dataset(OBS, variables=["wind_east_mps", "wind_north_mps", "current_east_mps",
+                                       "current_north_mps", "drift_east_m", "drift_north_m"],
+                       dims=["time", "object"])
+    coef = read_dataset(COEF, variables=["cd_air", "cl_air", "cd_water", "cl_water"], dims=["object"])
+    ds = build_features(obs, coef, load_objects(), p.forces.velocity_window_s)
+    write_dataset(ds, OUT, provenance("forces", params_hash(p.forces)))
+
+
+if __name__ == "__main__":
+    run_stage("forces", main)

@@ -1,0 +1,162 @@
+"""Table I features, text embeddings and Algorithm 2 windows, on small datasets built here."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from leeway.features import NUMERIC_FEATURES, build_features, drift_velocity
+from leeway.forces import RHO_AIR, RHO_WATER
+from leeway.windows import TEST, TRAIN, UNUSED, build_windows, cut
+
+
+def tiny_obs(n=200, ids=("a", "b")):
+    t = np.arange(n, dtype=float)
+    de = np.stack([0.1 * t, 0.2 * t], axis=1)
+    dn = np.stack([0.05 * t, -0.1 * t], axis=1)
+    return xr.Dataset(
+        {"wind_east_mps": ("time", np.full(n, 2.0)), "wind_north_mps": ("time", np.full(n, 1.0)),
+         "current_east_mps": ("time", np.full(n, 0.1)), "current_north_mps": ("time", np.zeros(n)),
+         "drift_east_m": (("time", "object"), de), "drift_north_m": (("time", "object"), dn)},
+        coords={"time": t, "object": list(ids)})
+
+
+def tiny_coef(ids=("a", "b")):
+    one = np.ones(len(ids))
+    return xr.Dataset({"cd_air": ("object", 0.8 * one), "cl_air": ("object", 0.2 * one),
+                       "cd_water": ("object", 1.1 * one), "cl_water": ("object", -0.1 * one)},
+                      coords={"object": list(ids)})
+
+
+class Obj:
+    def __init__(self, id, air, frac, mass):
+        self.id, self.air_area_m2, self.water_area_m2, self.mass_kg = id, air, air * frac, mass
+        self.submersion_rate = self.water_area_m2 / (self.water_area_m2 + air)
+
+
+def test_forces_on_a_hand_computed_case():
+    objs = [Obj("a", 2.0, 0.1, 1.5), Obj("b", 1.0, 0.25, 4.0)]
+    f = build_features(tiny_obs(), tiny_coef(), objs, 11.0)
+    # object a moves at (0.1, 0.05) m/s: relative air (1.9, 0.95), relative water (0.0, -0.05)
+    i = 100
+    a = f.sel(object="a").isel(time=i)
+    assert float(a.object_vel_east_mps) == pytest.approx(0.1) and float(a.object_vel_north_mps) == pytest.approx(0.05)
+    s = np.hypot(1.9, 0.95)
+    k = 0.5 * RHO_AIR * 0.8 * 2.0 * s
+    assert float(a.drag_air_east_n) == pytest.approx(k * 1.9) and float(a.drag_air_north_n) == pytest.approx(k * 0.95)
+    kl = 0.5 * RHO_AIR * 0.2 * 2.0 * s
+    assert float(a.lift_air_east_n) == pytest.approx(-kl * 0.95) and float(a.lift_air_north_n) == pytest.approx(kl * 1.9)
+    kw = 0.5 * RHO_WATER * 1.1 * 0.2 * 0.05
+    assert float(a.drag_water_east_n) == pytest.approx(0.0, abs=1e-9)
+    assert float(a.drag_water_north_n) == pytest.approx(-kw * 0.05)
+    # lift is perpendicular to the relative flow
+    assert float(a.lift_water_east_n * a.rel_water_east_mps + a.lift_water_north_n * a.rel_water_north_mps) == pytest.approx(0.0, abs=1e-12)
+    assert float(a.submersion_rate) == pytest.approx(0.1 / 1.1)
+    assert float(f.sel(object="b").submersion_rate[0]) == pytest.approx(0.2)
+    assert len(NUMERIC_FEATURES) == 15
+    for name in f.variables:
+        assert "units" in f[name].attrs or name in ("time", "object")
+
+
+def test_velocity_smooths_noise():
+    rng = np.random.default_rng(0)
+    t = np.arange(600.0)
+    d = 0.2 * t + rng.normal(0, 0.8, t.size)
+    v = drift_velocity(d, 1.0, 31.0)
+    assert np.abs(v[50:-50] - 0.2).max() < 0.06
+    assert np.abs(np.diff(d)).std() > 5 * np.abs(v[50:-50] - 0.2).std()
+
+
+def test_embedding_of_the_paper_example_is_unit_384_and_repeatable():
+    from leeway.embeddings import embed
+    text = "Inflatable orange raft with rounded front and flat rear. Constructed of lightweight PVC with no canopy."
+    a = embed([text, "A long yellow banana boat."])
+    b = embed([text])
+    assert a.shape == (2, 384)
+    assert np.linalg.norm(a[0]) == pytest.approx(1.0, abs=1e-5)
+    np.testing.assert_array_equal(a[0], b[0])
+    assert float(a[0] @ a[1]) < 0.95
+
+
+def test_missing_model_files_give_a_clear_error(tmp_path):
+    from leeway.embeddings import EmbeddingModelError, embed
+    with pytest.raises(EmbeddingModelError, match="model files are missing"):
+        embed(["x"], tmp_path)
+
+
+def series_features(n=40, ids=("a", "b", "c")):
+    t = np.arange(n, dtype=float)
+    data = {}
+    for j, name in enumerate(NUMERIC_FEATURES):
+        data[name] = (("time", "object"), np.stack([t * (j + 1) + k for k in range(len(ids))], 1))
+    data["drift_east_m"] = (("time", "object"), np.stack([1000 * (k + 1) + t for k in range(len(ids))], 1))
+    data["drift_north_m"] = (("time", "object"), np.stack([-t * (k + 1) for k in range(len(ids))], 1))
+    return xr.Dataset(data, coords={"time": t, "object": list(ids)})
+
+
+def embeddings(ids=("a", "b", "c")):
+    e = np.eye(len(ids), 384, dtype=np.float32)
+    return xr.Dataset({"embedding": (("object", "embedding_dim"), e)}, coords={"object": list(ids)})
+
+
+def test_window_indexing_on_a_known_series():
+    x = np.arange(30, dtype=float)[:, None] * np.ones((1, 15))
+    y = np.stack([np.arange(30.0), -np.arange(30.0)], 1)
+    starts, x_enc, y_dec, y_out, origin = cut(x[::3], y[::3], 3, 2, "paper")  # t_h = 3: samples 0, 3, ..., 27
+    assert len(starts) == 10 - 5 + 1
+    np.testing.assert_array_equal(x_enc[1, :, 0], [3, 6, 9])
+    np.testing.assert_array_equal(y_out[1, :, 0], [12, 15])
+    np.testing.assert_array_equal(y_dec[1, :, 0], [0, 12])  # zero start token, then the truth shifted by one
+    np.testing.assert_array_equal(y_dec[:, 0], 0.0)
+    np.testing.assert_array_equal(origin[1], [9, -9])
+
+
+def test_forecast_protocol_is_relative_and_causal():
+    x = np.random.default_rng(0).normal(size=(30, 15))
+    y = np.cumsum(np.ones((30, 2)), axis=0)
+    starts, x_enc, y_dec, y_out, origin = cut(x, y, 4, 3, "forecast")
+    assert x_enc.shape[2] == 17
+    np.testing.assert_array_equal(x_enc[:, -1, 15:], 0.0)  # the track is relative to the origin
+    i = 5
+    np.testing.assert_array_equal(x_enc[i, :, :15], x[i:i + 4])  # no input after the origin (sample i+3)
+    np.testing.assert_array_equal(origin[i], y[i + 3])
+    np.testing.assert_array_equal(y_out[i], y[i + 4:i + 7] - y[i + 3])
+    np.testing.assert_array_equal(y_dec[i, 1:], y_out[i, :-1])
+
+
+def test_folds_do_not_leak_and_stats_come_from_training():
+    f = series_features()
+    w = build_windows(f, embeddings(), 1, 4, 3, "paper", 0.5, 0.05, seed=1)
+    n, half = 40, 20
+    for k, oid in enumerate(w.fold.values):
+        role = w.role.values[k]
+        own = w.window_object.values == k
+        st = w.window_start.values
+        assert np.all(st[own & (role == TRAIN)] + 7 <= half)  # train windows end before the boundary
+        assert np.all(st[own & (role == TEST)] >= half)       # test windows start after it
+        assert np.any(own & (role == UNUSED))                 # the straddling ones are dropped
+        assert np.all(role[~own] == TRAIN)
+        tr = role == TRAIN
+        np.testing.assert_allclose(w.x_mean.values[k], w.x_enc.values[tr].reshape(-1, 15).mean(0), rtol=1e-5)
+        assert not np.allclose(w.x_mean.values[k], w.x_enc.values.reshape(-1, 15).mean(0))
+    assert w.attrs["p"] == 399 and w.sizes["feature"] == 15
+
+
+def test_augmentation_leaves_embedding_and_targets_untouched():
+    f = series_features()
+    w = build_windows(f, embeddings(), 1, 4, 3, "forecast", 0.5, 0.05, seed=1)
+    ratio = w.x_enc_aug.values / np.where(w.x_enc.values == 0, 1, w.x_enc.values)
+    nz = w.x_enc.values != 0
+    assert np.all(np.abs(ratio[nz] - 1) <= 0.05 + 1e-6) and np.abs(ratio[nz] - 1).max() > 0.02
+    np.testing.assert_array_equal(w.embedding.values, embeddings().embedding.values)
+    assert "x_enc_aug" in w and "y_out_aug" not in w  # one set of targets serves both copies
+    w2 = build_windows(f, embeddings(), 1, 4, 3, "forecast", 0.5, 0.05, seed=1)
+    np.testing.assert_array_equal(w.x_enc_aug.values, w2.x_enc_aug.values)
+
+
+def test_downsampling_by_t_h():
+    f = series_features(n=60)
+    w = build_windows(f, embeddings(), 5, 3, 2, "paper")
+    assert w.sizes["window"] == 3 * (12 - 5 + 1)
+    np.testing.assert_array_equal(w.lead.values, [5.0, 10.0])
+    first = w.isel(window=0)
+    np.testing.assert_array_equal(first.x_enc.values[:, NUMERIC_FEATURES.index("wind_east_mps")], [0, 5, 10])
