@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -69,6 +70,82 @@ def _cfd_run(args) -> None:
           f"({int(ds.n_cells)} cells, {float(ds.run_time_s):.0f} s)")
 
 
+def _coef_predict(args) -> None:
+    import json
+
+    import numpy as np
+    import yaml
+
+    from leeway.coefficients.cnn import build
+    from leeway.coefficients.silhouettes import normalised_silhouette
+    from leeway.coefficients.train import ImageError, check_images, load_weights, predict
+    from leeway.cfd.geometry import rasterise
+    from leeway.params import ParamsError, load_params
+
+    p = load_params(args.params)
+    g = p.geometries
+    src = Path(args.shape)
+    if not src.is_file():
+        raise ParamsError(f"{src}: no such file")
+    if src.suffix.lower() in (".yaml", ".yml", ".json"):
+        data = yaml.safe_load(src.read_text())
+        poly = data.get("silhouette_m", data) if isinstance(data, dict) else data
+        try:
+            pts = normalised_silhouette(poly, args.size, args.angle)
+        except (ValueError, TypeError) as exc:
+            raise ImageError(f"{src}: {exc}") from None
+        img = rasterise(pts, g.image_pixels, g.image_extent)
+    else:
+        from PIL import Image, UnidentifiedImageError
+        try:
+            im = Image.open(src)
+        except (UnidentifiedImageError, OSError) as exc:
+            raise ImageError(f"{src}: not an image: {exc}") from None
+        if im.mode not in ("L", "1", "I;16", "I", "F"):
+            raise ImageError(f"{src}: mode {im.mode}; expected a single-channel grayscale image")
+        img = np.asarray(im.convert("L"))
+    x = check_images(img, g.image_pixels, str(src))
+    model = build(args.model, 0, g.image_pixels)
+    weights = Path(args.weights or f"data/coefficients/{args.model}.npz")
+    if not weights.is_file():
+        raise ParamsError(f"{weights}: no trained weights (run `dvc repro coefficients`)")
+    extra = load_weights(model, weights)
+    cd, cl = predict(model, x, extra["mean"], extra["std"])[0]
+    print(json.dumps({"source": str(src), "model": args.model, "cd": float(cd), "cl": float(cl)}))
+
+
+def _profile(args) -> None:
+    import yaml
+
+    from leeway.params import Params, ParamsError, _format_errors
+    from pydantic import ValidationError
+
+    def flatten(d, prefix=""):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                yield from flatten(v, f"{prefix}{k}.")
+            else:
+                yield f"{prefix}{k}", v
+
+    def merge(base, over):
+        for k, v in over.items():
+            base[k] = merge(base.get(k, {}), v) if isinstance(v, dict) else v
+        return base
+
+    profile = yaml.safe_load(Path(args.profile).read_text()) or {}
+    if args.action == "set-args":
+        print(" ".join(f"-S '{k}={json.dumps(v) if isinstance(v, list) else v}'" for k, v in flatten(profile)))
+        return
+    merged = merge(yaml.safe_load(Path(args.params).read_text()) or {}, profile)
+    try:
+        Params.model_validate(merged)
+    except ValidationError as exc:
+        raise ParamsError(_format_errors(Path(args.profile), exc)) from None
+    from leeway.io import atomic_write_text
+    atomic_write_text(args.params, yaml.safe_dump(merged, sort_keys=False))
+    print(f"{args.params}: applied {args.profile} ({len(list(flatten(profile)))} values)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="leeway", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -102,6 +179,27 @@ def build_parser() -> argparse.ArgumentParser:
     fr.add_argument("--params", type=Path, default=Path("params.yaml"))
     fr.add_argument("--out", type=Path, default=Path("cfd_case.nc"))
     fr.set_defaults(fn=_cfd_run)
+
+    pc2 = sub.add_parser("coefficients", help="the coefficient CNN")
+    csub = pc2.add_subparsers(dest="action", required=True)
+    cp = csub.add_parser("predict", help="C_D, C_L of a silhouette: a 128x128 grayscale image "
+                                         "(body white) or a YAML/JSON polygon [[x, y], ...] in metres")
+    cp.add_argument("shape")
+    cp.add_argument("--model", default="lightweight_cnn")
+    cp.add_argument("--weights", help="weights .npz (default data/coefficients/<model>.npz)")
+    cp.add_argument("--size", type=float, default=1.0, help="polygon: characteristic length to draw it at (L_ref)")
+    cp.add_argument("--angle", type=float, default=0.0, help="polygon: orientation to the flow, degrees")
+    cp.add_argument("--params", type=Path, default=Path("params.yaml"))
+    cp.set_defaults(fn=_coef_predict)
+
+    pp2 = sub.add_parser("profile", help="apply a profile (e.g. profiles/paper.yaml) to params.yaml")
+    ppsub = pp2.add_subparsers(dest="action", required=True)
+    for name, help_ in (("apply", "merge the profile into params.yaml (validated)"),
+                        ("set-args", "print `dvc exp run` -S arguments for the profile")):
+        q = ppsub.add_parser(name, help=help_)
+        q.add_argument("profile", type=Path)
+        q.add_argument("--params", type=Path, default=Path("params.yaml"))
+        q.set_defaults(fn=_profile)
     return ap
 
 

@@ -8,6 +8,7 @@ import time
 from collections.abc import Callable
 
 from leeway.cfd.mesh import MeshError
+from leeway.coefficients import ImageError
 from leeway.io import ArtifactError
 from leeway.lake.formats import LogError
 from leeway.params import ParamsError
@@ -17,7 +18,7 @@ class DivergenceError(RuntimeError):
     """A numerical solve that produced NaN/Inf (raised by the CFD solver and the trainers)."""
 
 
-USER_ERRORS = (ParamsError, LogError, ArtifactError, MeshError, DivergenceError)
+USER_ERRORS = (ParamsError, LogError, ArtifactError, MeshError, DivergenceError, ImageError)
 log = logging.getLogger("leeway")
 
 

@@ -3,3 +3,7 @@
 # name -> number of attention heads (None: the lightweight CNN of Algorithm 1)
 VARIANTS = {"lightweight_cnn": None, "cnn_attention_1": 1, "cnn_attention_2": 2,
             "cnn_attention_4": 4, "cnn_attention_8": 8}
+
+
+class ImageError(ValueError):
+    """An image the CNN cannot use (wrong size, colour, empty)."""

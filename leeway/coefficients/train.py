@@ -18,14 +18,11 @@ import numpy as np
 import optax
 from flax import nnx
 
+from leeway.coefficients import ImageError
 from leeway.coefficients.cnn import build
 from leeway.stage import DivergenceError
 
 log = logging.getLogger("leeway.coefficients")
-
-
-class ImageError(ValueError):
-    """An image the CNN cannot use (wrong size, colour, empty)."""
 
 
 def check_images(images, size: int = 128, what: str = "image") -> np.ndarray:
