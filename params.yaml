@@ -88,13 +88,13 @@ cfd_label:                     # the Cd/Cl sweep (stage cfd_label)
   n_workers: 0
 
 cfd_validate:                  # circular cylinder vs literature (stage cfd_validate)
-  reynolds: [20.0, 40.0, 100.0, 150.0]
+  reynolds: [100.0, 150.0]     # unsteady cases, on the finer validation mesh below
   h_wall: 0.04
   h_near: 0.12
   h_wake: 0.2
   t_end: 50.0
   t_avg_start: 25.0
-  label_mesh_reynolds: [40.0]
+  label_mesh_reynolds: [20.0, 40.0]   # steady cases, on the sweep mesh the labels use
 
 coefficients:                  # coefficient CNNs, Table III, the objects' Cd/Cl (stage coefficients)
   variants: [lightweight_cnn, cnn_attention_1, cnn_attention_2, cnn_attention_4, cnn_attention_8]

@@ -49,6 +49,37 @@ def main() -> int:
     if "ingest" not in status or "simulate_experiment" in status:
         problems.append(f"changing ingest.max_gap_s changed stages {sorted(status)}; expected ingest "
                         "(and its dependents) but not simulate_experiment")
+    # changing the encoder length must invalidate the windows (and later) stages only
+    try:
+        params.write_text(original.replace("  encoder_length: 10", "  encoder_length: 12"))
+        status = json.loads(dvc("status", "--json") or "{}")
+    finally:
+        params.write_text(original)
+    upstream = {"simulate_experiment", "ingest", "geometries", "cfd_validate", "cfd_label",
+                "coefficients", "forces", "embed"}
+    windows = [s for s in status if s.startswith("windows")]
+    if not windows or upstream & set(status):
+        problems.append(f"changing windows.encoder_length changed stages {sorted(status)}; expected the "
+                        "windows stages (and later) only")
+
+    # every number of the reports is there and finite
+    import math
+    for path in sorted(Path("reports").glob("*.json")):
+        def walk(node, where):
+            if isinstance(node, dict):
+                for k, v in node.items():
+                    walk(v, f"{where}.{k}")
+            elif isinstance(node, float) and not math.isfinite(node):
+                problems.append(f"{where} is {node}")
+        walk(json.loads(path.read_text()), path.name)
+    for path in sorted(Path("reports").glob("*.md")):
+        text = path.read_text()
+        for bad in ("nan", "inf"):
+            if f"| {bad} " in text.lower() or f" {bad} |" in text.lower():
+                problems.append(f"{path}: a table cell is {bad}")
+    checks = json.loads(Path("reports/cfd_validation.json").read_text()).get("checks", {})
+    for name, ok in checks.items():
+        print(f"cfd validation {name}: {'pass' if ok else 'FAIL (see reports/cfd_validation.md)'}")
 
     for p in problems:
         print("FAIL:", p)

@@ -207,13 +207,13 @@ class CfdValidate(_Section):
     """The circular-cylinder validation (its own, finer mesh and window; the sweep's mesh is
     validated too, at ``label_mesh_reynolds``)."""
 
-    reynolds: list[float] = knob([20.0, 40.0, 100.0, 150.0], "Reynolds numbers to validate", "-")
+    reynolds: list[float] = knob([100.0, 150.0], "Reynolds numbers validated on the validation mesh", "-")
     h_wall: float = knob(0.04, "cell size at the wall of the validation mesh", "D", gt=0.002, le=0.5)
     h_near: float = knob(0.12, "cell size 0.6 D from the wall of the validation mesh", "D", gt=0.005, le=1)
     h_wake: float = knob(0.2, "wake cell size of the validation mesh", "D", gt=0.01, le=2)
     t_end: float = knob(50.0, "end of the unsteady validation runs", "t*", gt=1)
     t_avg_start: float = knob(25.0, "start of their averaging window", "t*", ge=0)
-    label_mesh_reynolds: list[float] = knob([40.0], "Re at which the sweep's own mesh is validated too", "-")
+    label_mesh_reynolds: list[float] = knob([20.0, 40.0], "Re validated on the sweep's own mesh", "-")
 
     @model_validator(mode="after")
     def _window(self) -> "CfdValidate":

@@ -50,7 +50,7 @@ def plot_cylinder_validation(runs: dict):
     for ax, (re, ds) in zip(axes[:, 0], runs.items()):
         ax.plot(ds.time, ds.cd, lw=0.8, label="C_D")
         ax.plot(ds.time, ds.cl, lw=0.8, label="C_L")
-        ax.set_title(f"cylinder Re = {re:g}: mean C_D {float(ds.cd_mean):.3f}, St {float(ds.strouhal):.3f}",
+        ax.set_title(f"cylinder Re = {re}: mean C_D {float(ds.cd_mean):.3f}, St {float(ds.strouhal):.3f}",
                      fontsize=9)
         ax.set_xlabel(ds.time.attrs.get("long_name", "time"), fontsize=8)
         lo = float(min(ds.cd.min(), ds.cl.min()))

@@ -26,6 +26,8 @@ def run_stage(name: str, main: Callable[[], None]) -> None:
     """Run ``main``; report user errors as ``leeway <name>: error: ...`` and exit 1."""
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s",
                         datefmt="%H:%M:%S")
+    for noisy in ("distributed", "jax", "absl", "sentence_transformers", "httpx"):
+        logging.getLogger(noisy).setLevel(logging.WARNING)
     t0 = time.perf_counter()
     try:
         main()

@@ -51,9 +51,11 @@ def main() -> None:
         f"Mach {p.cfd.mach}; Re < {p.cfd.steady_below_re:g} solved as steady (local time stepping).",
         f"Validation mesh: {describe(fine.mesh, fine.t_end, fine.t_avg_start)}.",
         f"Sweep (label) mesh, rows marked *: {describe(p.cfd.mesh, p.cfd.t_end, p.cfd.t_avg_start)}.",
+        "Steady cases report the mean over the last 2000 iterations; `converged` below says whether "
+        "the block means had settled.",
         "",
-        "| Re | quantity | ours | literature | source | error vs band | cells | run time |",
-        "|---|---|---|---|---|---|---|---|",
+        "| Re | quantity | ours | literature | source | error vs band | cells | run time | converged |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     metrics, checks = {}, {}
     for tag, group in (("", runs), ("*", label_runs)):
@@ -62,21 +64,25 @@ def main() -> None:
                 ours = float(ds[q])
                 err = relative_error(ours, lo, hi)
                 lines.append(f"| {re:g}{tag} | {q} | {ours:.4f} | {lo:g}-{hi:g} | {src} | {100 * err:+.1f} % "
-                             f"| {int(ds.n_cells)} | {float(ds.run_time_s):.0f} s |")
+                             f"| {int(ds.n_cells)} | {float(ds.run_time_s):.0f} s | {'yes' if int(ds.converged) else 'no'} |")
                 key = f"re{re:g}{'_label_mesh' if tag else ''}_{q}"
                 metrics[key] = ours
                 metrics[f"{key}_error_pct"] = round(100 * err, 2)
-                if not tag and (re, q) in REQUIRED:
-                    checks[f"re{re:g}_{q}_within_{100 * REQUIRED[(re, q)]:g}pct"] = abs(err) <= REQUIRED[(re, q)]
+                if (re, q) in REQUIRED:
+                    checks[f"re{re:g}{'_label_mesh' if tag else ''}_{q}_within_{100 * REQUIRED[(re, q)]:g}pct"] = \
+                        abs(err) <= REQUIRED[(re, q)]
     lines += ["", "Required bands (default profile): " + ", ".join(
         f"{k}: {'pass' if v else 'FAIL'}" for k, v in checks.items())]
     metrics["checks"] = checks
     atomic_write_text(TABLE, "\n".join(lines) + "\n")
     atomic_write_text(METRICS, json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    save_figure(plot_cylinder_validation(runs), FIGURE)
-    combined = xr.concat([ds[["cd_mean", "cl_mean", "cl_amplitude", "strouhal", "n_cells", "run_time_s"]]
-                          for ds in runs.values()], dim="reynolds")
-    combined = combined.assign_coords(reynolds=("reynolds", list(runs), {"units": "1", "long_name": "Reynolds number"}))
+    every = [(re, "validation", ds) for re, ds in runs.items()] + [(re, "sweep", ds) for re, ds in label_runs.items()]
+    save_figure(plot_cylinder_validation({f"{re:g} ({mesh} mesh)": ds for re, mesh, ds in every}), FIGURE)
+    combined = xr.concat([ds[["cd_mean", "cl_mean", "cl_amplitude", "strouhal", "n_cells", "run_time_s", "converged"]]
+                          for _, _, ds in every], dim="case")
+    combined = combined.assign_coords(
+        reynolds=("case", [re for re, _, _ in every], {"units": "1", "long_name": "Reynolds number"}),
+        mesh=("case", [m for _, m, _ in every], {"units": "1", "long_name": "mesh the case ran on"}))
     combined.attrs = {}
     used = {"cfd": p.cfd.model_dump(), "cfd_validate": v.model_dump()}
     write_dataset(combined, OUT, provenance("cfd_validate", params_hash(used)))

@@ -45,11 +45,11 @@ def solve_case(shape: Shape, reynolds: float, cfg: Cfd, mesh_path: str | Path | 
     s = solver_settings(cfg, reynolds)
     label = f"{shape.family} (size {shape.size:.3g}, angle {shape.angle_deg:.1f} deg) at Re {reynolds:.4g}"
     h = run(fv, reynolds, s, progress=progress, label=label)
-    if s.steady:
-        tail = max(1, len(h.cd) // 50)
-        cd_mean, cl_mean = float(np.mean(h.cd[-tail:])), float(np.mean(h.cl[-tail:]))
-        summary = dict(cd_mean=cd_mean, cd_std=0.0, cl_mean=cl_mean, cl_std=0.0, cl_amplitude=0.0,
-                       strouhal=0.0)
+    if s.steady:  # the mean (and remaining scatter) over the last block of iterations
+        tail = min(len(h.cd), s.block)
+        cd_t, cl_t = h.cd[-tail:], h.cl[-tail:]
+        summary = dict(cd_mean=float(cd_t.mean()), cd_std=float(cd_t.std()), cl_mean=float(cl_t.mean()),
+                       cl_std=float(cl_t.std()), cl_amplitude=0.0, strouhal=0.0)
         window = (float(h.t[-tail]), float(h.t[-1]))
         time_units, time_name = "1", "pseudo-time iteration (local time stepping)"
     else:

@@ -33,7 +33,8 @@ class SolverSettings:
     steady: bool = False
     max_iters: int = 20000          # steady: iteration cap
     tol: float = 1e-6               # steady: residual drop
-    force_tol: float = 1e-3         # steady: largest C_D/C_L change over the last chunk
+    force_tol: float = 1e-3         # steady: largest change of the block-averaged C_D, C_L
+    block: int = 2000               # steady: iterations per averaging block
     chunk: int = 200
     float64: bool = True
     limiter_k: float = 5.0
@@ -119,8 +120,14 @@ def run(fv: FVMesh, reynolds: float, s: SolverSettings, progress=None, label: st
             progress(min(done, target), target)
         if s.steady:
             r_ref = r_ref if r_ref is not None else float(rr[:10].max())
-            prev = fs[-2][-1] if len(fs) > 1 else None
-            settled = prev is not None and 2.0 * float(np.abs(ff[-1] - prev).max()) < s.force_tol
+            # the forces of a steady solve can settle through a slowly decaying oscillation:
+            # compare the means of the last two blocks of iterations, not two snapshots
+            settled = False
+            if steps >= 2 * s.block:
+                f_all = np.concatenate(fs)
+                m1 = f_all[-s.block:].mean(axis=0)
+                m0 = f_all[-2 * s.block:-s.block].mean(axis=0)
+                settled = 2.0 * float(np.abs(m1 - m0).max()) < s.force_tol
             if float(rr[-1]) < s.tol * r_ref or settled:
                 converged = True
                 break
