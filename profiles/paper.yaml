@@ -1,6 +1,7 @@
 # The paper profile: the paper's settings where the default profile reduces them.
 # Apply with:  leeway profile apply profiles/paper.yaml   (rewrites params.yaml; then dvc repro)
-# or run as a DVC experiment:  dvc exp run $(leeway profile set-args profiles/paper.yaml)
+# or as a DVC experiment:  eval dvc exp run $(leeway profile set-args profiles/paper.yaml)
+# Cost: ~15 core-hours per geometry, ~2,700 core-hours for the sweep (README, "Profiles").
 cfd:
   mach: 0.1                    # paper: constant free-stream Mach number 0.1
   t_end: 1000.0                # paper: averages between t/t* = 500 and 1000
@@ -9,5 +10,14 @@ cfd:
     h_wall: 0.03
     h_near: 0.10
     h_wake: 0.18
+cfd_validate:
+  reynolds: [20.0, 40.0, 100.0, 150.0]
+  t_end: 1000.0
+  t_avg_start: 500.0
+  h_wall: 0.03
+  h_near: 0.10
+  h_wake: 0.18
+cfd_label:
+  reynolds: 100.0              # unsteady, shedding labels (the paper does not state its label Re)
 geometries:
   n: 179                       # paper: 179 geometries

@@ -51,6 +51,7 @@ def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_worker
     from tqdm import tqdm
 
     os.environ.update(SINGLE_THREAD_ENV)
+    logging.getLogger("distributed").setLevel(logging.WARNING)  # importing it reset the level
     if scheduler_address:
         client, cluster = Client(scheduler_address), None
     else:

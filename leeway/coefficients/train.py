@@ -119,7 +119,7 @@ def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
     best, best_epoch, best_state, wait = np.inf, -1, None, 0
     has_val = val_idx is not None and len(val_idx) > 0
     from tqdm import trange
-    for epoch in trange(cfg.max_epochs, desc=variant, unit="epoch", disable=not progress, leave=False):
+    for epoch in trange(cfg.max_epochs, desc=variant, unit="epoch", disable=None if progress else True, leave=False):
         order = rng.permutation(train_idx)
         for i in range(0, len(order), cfg.batch_size):
             b = order[i:i + cfg.batch_size]
