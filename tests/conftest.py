@@ -3,7 +3,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-import xarray as xr
 
 from leeway.lake.instruments import write_raw_logs
 from leeway.lake.simulate import simulate, truth_dataset
@@ -50,6 +49,3 @@ def raw_copy(lake, tmp_path) -> Path:
     """A private, mutable copy of the simulated raw logs."""
     return copy_logs(lake[0], tmp_path / "raw")
 
-
-def open_truth(ds: xr.Dataset) -> xr.Dataset:
-    return ds
