@@ -51,13 +51,13 @@ def solve_case(shape: Shape, reynolds: float, cfg: Cfd, mesh_path: str | Path | 
         summary = dict(cd_mean=float(cd_t.mean()), cd_std=float(cd_t.std()), cl_mean=float(cl_t.mean()),
                        cl_std=float(cl_t.std()), cl_amplitude=0.0, strouhal=0.0)
         window = (float(h.t[-tail]), float(h.t[-1]))
-        time_units, time_name = "1", "pseudo-time iteration (local time stepping)"
+        time_name = "pseudo-time iteration (local time stepping)"
     else:
         sm = summarise(h.t, h.cd, h.cl, s.t_avg_start, s.t_end)
         summary = dict(cd_mean=sm.cd_mean, cd_std=sm.cd_std, cl_mean=sm.cl_mean, cl_std=sm.cl_std,
                        cl_amplitude=sm.cl_amplitude, strouhal=sm.strouhal)
         window = sm.window
-        time_units, time_name = "1", "time t/t* (t* = c / u_inf)"
+        time_name = "time t/t* (t* = c / u_inf)"
     stride = max(1, len(h.t) // 4000)  # keep the stored history to a few thousand samples
     scalar_doc = {
         "cd_mean": "time-averaged drag coefficient", "cd_std": "std of the drag coefficient",
@@ -76,7 +76,7 @@ def solve_case(shape: Shape, reynolds: float, cfg: Cfd, mesh_path: str | Path | 
             "n_cells": ((), np.int32(fv.n_cells), {"units": "1", "long_name": "number of mesh cells"}),
             "steps": ((), np.int32(h.steps), {"units": "1", "long_name": "time steps taken"}),
         },
-        coords={"time": ("time", h.t[::stride], {"units": time_units, "long_name": time_name})},
+        coords={"time": ("time", h.t[::stride], {"units": "1", "long_name": time_name})},
         attrs={**{f"shape_{k}": v for k, v in shape.as_dict().items()},
                "characteristic_length": CHARACTERISTIC_LENGTH[shape.family],
                "reynolds": reynolds, "mach": s.mach, "steady": int(s.steady),

@@ -62,6 +62,13 @@ def format_utc(posix: float, decimals: int = 3) -> str:
     return text + "Z"
 
 
+def _check_after(path, lineno: int, t: float, times: list[float], what: str) -> None:
+    """Times must strictly increase: name a duplicated or backwards one."""
+    if times and t <= times[-1]:
+        kind = "duplicated" if t == times[-1] else "non-monotonic (goes back in time)"
+        raise LogError(path, lineno, f"{kind} {what} after {format_utc(times[-1])}")
+
+
 # ---------------------------------------------------------------- CSV logs
 
 @dataclass(frozen=True)
@@ -107,9 +114,7 @@ def read_csv_log(path: str | Path, header: tuple[str, ...]) -> CsvLog:
             if not math.isfinite(v):
                 raise LogError(path, lineno, f"{name} = {f!r} is not finite")
             row.append(v)
-        if times and t <= times[-1]:
-            kind = "duplicated" if t == times[-1] else "non-monotonic (goes back in time)"
-            raise LogError(path, lineno, f"{kind} timestamp {fields[0]} after {format_utc(times[-1])}")
+        _check_after(path, lineno, t, times, f"timestamp {fields[0]}")
         times.append(t)
         values.append(row)
         lines.append(lineno)
@@ -227,9 +232,7 @@ def read_nmea_track(path: str | Path) -> Track:
             raise LogError(path, lineno, f"bad RMC fields: {exc}") from None
         if not (-90 <= lat <= 90 and -180 <= lon <= 180):
             raise LogError(path, lineno, f"position out of range: {lat}, {lon}")
-        if times and t <= times[-1]:
-            kind = "duplicated" if t == times[-1] else "non-monotonic (goes back in time)"
-            raise LogError(path, lineno, f"{kind} fix time {format_utc(t)} after {format_utc(times[-1])}")
+        _check_after(path, lineno, t, times, f"fix time {format_utc(t)}")
         times.append(t)
         lats.append(lat)
         lons.append(lon)
