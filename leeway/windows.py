@@ -48,11 +48,13 @@ def window_indices(n: int, l_e: int, l_d: int) -> np.ndarray:
 
 
 def cut(x: np.ndarray, y: np.ndarray, l_e: int, l_d: int, protocol: str):
-    """Windows of one down-sampled series: numeric encoder inputs, decoder inputs, targets, origin."""
+    """Windows of one down-sampled series: numeric encoder inputs, decoder inputs, targets, origin,
+    and the numeric inputs at the decoder steps (for rolling a one-step model forward)."""
     starts = window_indices(len(x), l_e, l_d)
     enc_idx = starts[:, None] + np.arange(l_e)
     out_idx = starts[:, None] + l_e + np.arange(l_d)
     x_enc = x[enc_idx]                                   # (W, l_e, F)
+    x_future = x[out_idx]                                # (W, l_d, F) forcing at the lead times
     y_out = y[out_idx]                                   # (W, l_d, 2)
     origin = y[starts + l_e - 1]                         # position at the forecast origin
     if protocol == "forecast":
@@ -62,7 +64,13 @@ def cut(x: np.ndarray, y: np.ndarray, l_e: int, l_d: int, protocol: str):
     elif protocol != "paper":
         raise ValueError(f"unknown protocol {protocol!r}; expected one of {PROTOCOLS}")
     y_dec = np.concatenate([np.zeros_like(y_out[:, :1]), y_out[:, :-1]], axis=1)
-    return starts, x_enc, y_dec, y_out, origin
+    return starts, x_enc, y_dec, y_out, origin, x_future
+
+
+def cumulative_integral(v: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Trapezoidal int_0^t v dtau along axis 0 (the curve fit's regressors)."""
+    inc = 0.5 * (v[1:] + v[:-1]) * np.diff(t)[:, None]
+    return np.concatenate([np.zeros_like(v[:1]), np.cumsum(inc, axis=0)])
 
 
 def build_windows(features: xr.Dataset, embeddings: xr.Dataset, t_h: int, l_e: int, l_d: int,
@@ -85,12 +93,19 @@ def build_windows(features: xr.Dataset, embeddings: xr.Dataset, t_h: int, l_e: i
         f = features.sel(object=oid)
         x = np.stack([f[name].values for name in NUMERIC_FEATURES], axis=1)[::stride]
         y = np.stack([f.drift_east_m.values, f.drift_north_m.values], axis=1)[::stride]
-        starts, x_enc, y_dec, y_out, origin = cut(x, y, l_e, l_d, protocol)
+        # int_0^t v_w and int_0^t v_a at the full sampling rate, then sampled like the rest
+        t_full = f.time_s.values
+        i_cur = cumulative_integral(np.stack([f.current_east_mps.values, f.current_north_mps.values], 1), t_full)
+        i_wind = cumulative_integral(np.stack([f.wind_east_mps.values, f.wind_north_mps.values], 1), t_full)
+        integ = np.stack([i_cur, i_wind], axis=1)[::stride]        # (N', 2 terms, 2 xy)
+        starts, x_enc, y_dec, y_out, origin, x_future = cut(x, y, l_e, l_d, protocol)
         if len(starts) == 0:
             raise ValueError(f"object {oid}: {len(x)} samples at t_h = {t_h} s are fewer than l_e + l_d = {l_e + l_d}")
         half = int(np.floor(train_fraction * len(x)))
         own = np.where(starts + l_e + l_d <= half, TRAIN, np.where(starts >= half, TEST, UNUSED))
-        parts.append((j, starts, x_enc, y_dec, y_out, origin, own))
+        lead_idx = starts[:, None] + l_e - 1 + np.arange(l_d + 1)   # origin, then each lead
+        parts.append((j, starts, x_enc, y_dec, y_out, origin, own, x_future, integ[lead_idx],
+                      (t_full[::stride] - t_full[0])[lead_idx]))
     obj = np.concatenate([np.full(len(p[1]), p[0]) for p in parts])
     start = np.concatenate([p[1] for p in parts])
     x_enc = np.concatenate([p[2] for p in parts]).astype(np.float32)
@@ -98,6 +113,9 @@ def build_windows(features: xr.Dataset, embeddings: xr.Dataset, t_h: int, l_e: i
     y_out = np.concatenate([p[4] for p in parts]).astype(np.float32)
     origin = np.concatenate([p[5] for p in parts]).astype(np.float32)
     own = np.concatenate([p[6] for p in parts])
+    x_future = np.concatenate([p[7] for p in parts]).astype(np.float32)
+    integ = np.concatenate([p[8] for p in parts])                      # (W, l_d + 1, 2, 2)
+    elapsed = np.concatenate([p[9] for p in parts])                    # (W, l_d + 1)
     role = np.where(obj[None, :] == np.arange(len(ids))[:, None], own[None, :], TRAIN).astype(np.int8)
 
     rng = np.random.default_rng([seed, 5, t_h])
@@ -128,6 +146,15 @@ def build_windows(features: xr.Dataset, embeddings: xr.Dataset, t_h: int, l_e: i
             "y_dec": (("window", "lead", "xy"), y_dec, A("m", f"teacher-forcing decoder input Y^d ({target})")),
             "y_out": (("window", "lead", "xy"), y_out, A("m", f"decoder target Y^out ({target})")),
             "y_next": (("window", "xy"), y_out[:, 0], A("m", f"one-step-ahead target ({target})")),
+            "x_future": (("window", "lead", "feature_numeric"), x_future,
+                          A("various", "numeric inputs at the lead times (forcing; for rolling one-step models)")),
+            "integral_origin": (("window", "term", "xy"), integ[:, 0],
+                                A("m", "int_0^t v dtau of current and wind at the forecast origin")),
+            "integral_lead": (("window", "lead", "term", "xy"), integ[:, 1:],
+                              A("m", "int_0^t v dtau of current and wind at each lead time")),
+            "elapsed_origin_s": ("window", elapsed[:, 0], A("s", "time since the object's first sample at the origin")),
+            "elapsed_lead_s": (("window", "lead"), elapsed[:, 1:],
+                               A("s", "time since the object's first sample at each lead time")),
             "origin": (("window", "xy"), origin, A("m", "absolute drift at the forecast origin (last encoder step)")),
             "window_object": ("window", obj.astype(np.int32), A("1", "index of the window's object")),
             "window_start": ("window", start.astype(np.int32), A("1", "first encoder sample (down-sampled index)")),
@@ -143,6 +170,8 @@ def build_windows(features: xr.Dataset, embeddings: xr.Dataset, t_h: int, l_e: i
             "object": ("object", ids, A("1", "object identifier")),
             "fold": ("fold", ids, A("1", "held-out object of the fold")),
             "feature": ("feature", feats, A("1", "numeric input name")),
+            "feature_numeric": ("feature_numeric", list(NUMERIC_FEATURES), A("1", "Table I numeric input name")),
+            "term": ("term", ["current", "wind"], A("1", "curve-fit regressor: water current or wind")),
             "xy": ("xy", ["east", "north"], A("1", "component")),
             "lead": ("lead", np.arange(1, l_d + 1) * float(t_h), A("s", "lead time after the forecast origin")),
             "step": ("step", np.arange(-l_e + 1, 1) * float(t_h), A("s", "encoder step time relative to the origin")),

@@ -24,7 +24,8 @@ def main() -> None:
     if args.t_h not in w.t_h or args.protocol not in w.protocols:
         raise ParamsError(f"--t-h {args.t_h} --protocol {args.protocol}: not in windows.t_h {w.t_h} "
                           f"and windows.protocols {w.protocols}")
-    feats = read_dataset(FEATURES, variables=["drift_east_m", "drift_north_m", "time_s"], dims=["time", "object"])
+    feats = read_dataset(FEATURES, variables=["drift_east_m", "drift_north_m", "time_s", "current_east_mps",
+                                              "current_north_mps", "wind_east_mps", "wind_north_mps"], dims=["time", "object"])
     emb = read_dataset(EMBED, variables=["embedding"], dims=["object", "embedding_dim"])
     ds = build_windows(feats, emb, args.t_h, w.encoder_length, w.decoder_length, args.protocol,
                        w.train_fraction, w.augment_noise, p.seed)

@@ -1,0 +1,44 @@
+"""Recurrent layers shared by the drift models.
+
+Flax's fused-gate cells (``OptimizedLSTMCell``, ``SimpleCell``) stepped through the window, every
+layer at each step.  The windows are short (l_e, l_d ~ 10), so the loop is unrolled in Python:
+XLA compiles it into one straight-line program, faster on CPU than a ``lax.scan`` of the same
+cell (and than precomputing each layer's input projections over the whole sequence: 24 vs 29 ms
+for a forward+backward of 160 windows x 20 steps here).
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+from flax import nnx
+
+
+class StackedRNN(nnx.Module):
+    """Recurrent layers one on top of the other; returns the top layer's outputs and every final carry."""
+
+    def __init__(self, kind: str, sizes: tuple[int, ...], n_in: int, *, rngs: nnx.Rngs):
+        make = {"lstm": nnx.OptimizedLSTMCell, "simple": nnx.SimpleCell}[kind]
+        dims = (n_in,) + tuple(sizes)
+        self.cells = nnx.List([make(dims[i], dims[i + 1], rngs=rngs) for i in range(len(sizes))])
+        self.kind = kind
+        self.sizes = tuple(sizes)
+
+    def zero_carry(self, batch: int, dtype=jnp.float32):
+        z = lambda n: jnp.zeros((batch, n), dtype)  # noqa: E731
+        return [(z(n), z(n)) if self.kind == "lstm" else z(n) for n in self.sizes]
+
+    def __call__(self, x, carries=None, extra=None):
+        """x (B, T, n) -> outputs (B, T, sizes[-1]) and the final carries ((c, h) for an LSTM).
+
+        ``extra`` (B, E), a per-window constant input (the text embedding), is appended to every
+        step's input: the first layer sees [x_t ; e], p = n + E inputs."""
+        if extra is not None:
+            x = jnp.concatenate([x, jnp.broadcast_to(extra[:, None, :], x.shape[:2] + extra.shape[-1:])], axis=-1)
+        carries = list(carries) if carries is not None else self.zero_carry(x.shape[0], x.dtype)
+        outs = []
+        for t in range(x.shape[1]):
+            h = x[:, t]
+            for i, cell in enumerate(self.cells):
+                carries[i], h = cell(carries[i], h)
+            outs.append(h)
+        return jnp.stack(outs, axis=1), carries

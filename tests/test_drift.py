@@ -1,0 +1,183 @@
+"""Drift models and their fold-batched trainer (paper §III-B, §III-C, §IV-B) on small synthetic windows."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import xarray as xr
+
+from leeway.drift import MODELS, build
+from leeway.drift.curve_fit import fit_folds, regressors
+from leeway.drift.data import FoldData, validation_split
+from leeway.drift.train import (TrainConfig, _flat, decode, load_stack, predict_folds, save_stack,
+                                train_folds)
+from leeway.stage import DivergenceError
+from leeway.windows import TRAIN
+
+NEURAL = [m for m, s in MODELS.items() if s.neural]
+SEQ2SEQ = [m for m, s in MODELS.items() if s.seq2seq]
+L_E, L_D, F, E = 5, 4, 3, 8
+
+
+def tiny_data(n_per_fold: int = 12, folds: int = 2, protocol: str = "paper", seed: int = 0,
+              nan: bool = False) -> FoldData:
+    """Windows whose targets are a smooth function of their inputs; fold k trains on its own windows."""
+    rng = np.random.default_rng(seed)
+    W = n_per_fold * folds
+    x = rng.normal(size=(W, L_E, F)).astype(np.float32)
+    y = np.cumsum(np.tanh(x.mean(axis=1, keepdims=True)[:, :, :2]) * np.ones((1, L_D, 1)), axis=1).astype(np.float32)
+    if nan:
+        x[0, 0, 0] = np.nan
+    obj = np.repeat(np.arange(folds), n_per_fold).astype(np.int32)
+    idx = [np.flatnonzero(obj == k) for k in range(folds)]
+    return FoldData(protocol, 1.0, [f"obj{k}" for k in range(folds)], np.concatenate([x, x]),
+                    rng.normal(size=(W, L_D, F - (2 if protocol == "forecast" else 0))).astype(np.float32),
+                    y, np.zeros((W, 2), np.float32), obj, rng.normal(size=(folds, E)).astype(np.float32),
+                    np.zeros((folds, F), np.float32), np.ones((folds, F), np.float32),
+                    np.zeros((folds, 2), np.float32), np.ones((folds, 2), np.float32),
+                    [np.concatenate([i, i + W]) for i in idx], idx, idx)
+
+
+@pytest.mark.parametrize("name", NEURAL)
+def test_output_shapes(name):
+    m = build(name, F, L_D, 0, n_text=E)
+    x, y_dec, e = jnp.ones((3, L_E, F)), jnp.zeros((3, L_D, 2)), jnp.ones((3, E))
+    out = m(x, y_dec, emb=e)
+    assert out.shape == ((3, L_D, 2) if MODELS[name].seq2seq else (3, 1, 2))
+    assert np.isfinite(np.asarray(out)).all()
+
+
+@pytest.mark.parametrize("name", SEQ2SEQ)
+def test_decoder_is_causal(name):
+    m = build(name, F, L_D, 1, n_text=E)
+    rng = np.random.default_rng(1)
+    x, e = jnp.asarray(rng.normal(size=(2, L_E, F)), jnp.float32), jnp.asarray(rng.normal(size=(2, E)), jnp.float32)
+    y_dec = jnp.asarray(rng.normal(size=(2, L_D, 2)), jnp.float32)
+    base = np.asarray(m(x, y_dec, emb=e))
+    for u in range(1, L_D):
+        changed = np.asarray(m(x, y_dec.at[:, u].add(5.0), emb=e))
+        np.testing.assert_allclose(changed[:, :u], base[:, :u], atol=1e-6, err_msg=f"{name}: step {u} leaked backwards")
+        assert np.abs(changed[:, u:] - base[:, u:]).max() > 1e-6   # and it is used from step u on
+
+
+@pytest.mark.parametrize("name", SEQ2SEQ)
+def test_autoregressive_equals_teacher_forcing_when_fed_the_truth(name):
+    m = build(name, F, L_D, 2, n_text=E)
+    rng = np.random.default_rng(2)
+    x, e = jnp.asarray(rng.normal(size=(3, L_E, F)), jnp.float32), jnp.asarray(rng.normal(size=(3, E)), jnp.float32)
+    truth = jnp.asarray(rng.normal(size=(3, L_D, 2)), jnp.float32)
+    tf = m(x, jnp.concatenate([jnp.zeros((3, 1, 2)), truth[:, :-1]], axis=1), emb=e)
+    np.testing.assert_allclose(np.asarray(decode(m, x, e, L_D, feed=truth)), np.asarray(tf), atol=1e-5)
+    free = np.asarray(decode(m, x, e, L_D))          # its own predictions fed back: a different forecast
+    np.testing.assert_allclose(free[:, 0], np.asarray(tf)[:, 0], atol=1e-5)   # step 1 sees only the start token
+
+
+@pytest.mark.parametrize("name", NEURAL)
+def test_every_model_overfits_a_tiny_dataset(name):
+    d = tiny_data(n_per_fold=8, folds=1)
+    cfg = TrainConfig(learning_rate=3e-3, batch_size=8, max_epochs=60, patience=1000, steps_per_epoch=10)
+    res = train_folds(name, d, cfg)
+    first, last = res.history["train_loss"][0, 0], np.nanmin(res.history["val_loss"][:, 0])
+    assert last < first / 100, f"{name}: loss {first:.3g} -> {last:.3g}"
+
+
+def test_fold_batched_training_equals_one_fold_at_a_time():
+    d = tiny_data(folds=2)
+    cfg = TrainConfig(batch_size=4, max_epochs=3, patience=10)
+    both = train_folds("sts_lstm", d, cfg)
+    for k in range(2):
+        alone = train_folds("sts_lstm", d.subset([k]), cfg)
+        a = _flat(jax.tree.map(lambda v: v[k], both.state))
+        b = _flat(jax.tree.map(lambda v: v[0], alone.state))
+        for key in a:
+            np.testing.assert_allclose(a[key], b[key], rtol=1e-4, atol=1e-6, err_msg=key)
+
+
+def test_same_seed_same_weights_and_other_seed_differs():
+    d = tiny_data()
+    cfg = TrainConfig(batch_size=4, max_epochs=2, patience=10, seed=3)
+    a, b = (_flat(train_folds("mm_sts_transformer", d, cfg).state) for _ in range(2))
+    c = _flat(train_folds("mm_sts_transformer", d, TrainConfig(batch_size=4, max_epochs=2, patience=10, seed=4)).state)
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    assert any(not np.array_equal(a[k], c[k]) for k in a)
+
+
+def test_early_stopping_restores_the_best_epoch():
+    # validation windows from another input distribution: training on 4 windows overfits and validation worsens
+    d = tiny_data(n_per_fold=16, folds=1, seed=5)
+    d.train_idx = [np.array([0, 1, 2, 3])]
+    d.val_idx = [np.arange(8, 16)]
+    d.y_out[8:] = -d.y_out[8:]
+    cfg = TrainConfig(learning_rate=1e-2, batch_size=4, max_epochs=200, patience=5, steps_per_epoch=5)
+    res = train_folds("rnn", d, cfg)
+    val = res.history["val_loss"][:, 0]
+    assert res.epochs_run == res.best_epoch[0] + cfg.patience      # it stopped on patience, after the best
+    best = res.best_epoch[0] - 1
+    assert val[best] == np.nanmin(val) and val[-1] > val[best]
+    # the returned weights are the best epoch's: their validation loss is the recorded minimum
+    m = res.fold_model(0)
+    x = jnp.asarray(d.x[d.val_idx[0]])
+    y = d.y_out[d.val_idx[0]][:, :1]
+    np.testing.assert_allclose(np.mean((np.asarray(m(x, None)) - y) ** 2), val[best], rtol=1e-4)
+
+
+def test_nan_loss_names_model_fold_and_epoch():
+    d = tiny_data(nan=True)
+    with pytest.raises(DivergenceError, match=r"tcn: training loss is nan for fold obj0 .* at epoch 1"):
+        train_folds("tcn", d, TrainConfig(batch_size=4, max_epochs=3))
+
+
+def test_predictions_are_absolute_and_rolled_to_every_lead(tmp_path):
+    d = tiny_data(protocol="forecast")
+    d.origin[:] = np.array([100.0, -50.0], np.float32)
+    res = train_folds("rnn", d, TrainConfig(batch_size=4, max_epochs=1))
+    preds = predict_folds(res, d)
+    assert [p.shape for p in preds] == [(12, L_D, 2)] * 2
+    m = res.fold_model(0)
+    one = np.asarray(m(jnp.asarray(d.x[d.test_idx[0]]), None))[:, 0]
+    np.testing.assert_allclose(preds[0][:, 0], one + d.origin[d.test_idx[0]], rtol=1e-5, atol=1e-4)
+    # a saved stack loads back to the same predictions
+    save_stack(res, tmp_path / "w.npz")
+    graphdef, state = load_stack("rnn", tmp_path / "w.npz", F, L_D, 2, E)
+    res.graphdef, res.state = graphdef, state
+    np.testing.assert_allclose(predict_folds(res, d)[0], preds[0], rtol=1e-6)
+
+
+def test_validation_slice_is_the_tail_and_never_overlaps_training():
+    role = np.full(40, TRAIN)
+    obj = np.repeat([0, 1], 20)
+    start = np.tile(np.arange(20), 2)
+    tr, va = validation_split(role, obj, start, 0.25, span=3)
+    for o in (0, 1):
+        v, t = start[va][obj[va] == o], start[tr][obj[tr] == o]
+        assert list(v) == list(range(15, 20)) and t.max() + 3 <= v.min()
+
+
+def _curve_windows(protocol: str, c: np.ndarray, noise: float = 0.0) -> xr.Dataset:
+    rng = np.random.default_rng(7)
+    W, l_d = 300, 3
+    i0 = rng.normal(size=(W, 2, 2)) * 50
+    il = i0[:, None] + np.cumsum(rng.normal(size=(W, l_d, 2, 2)), axis=1)
+    t0 = rng.uniform(0, 1000, W)
+    tl = t0[:, None] + np.arange(1, l_d + 1)
+    ds = xr.Dataset({"integral_origin": (("window", "term", "xy"), i0),
+                     "integral_lead": (("window", "lead", "term", "xy"), il),
+                     "elapsed_origin_s": ("window", t0), "elapsed_lead_s": (("window", "lead"), tl),
+                     "origin": (("window", "xy"), rng.normal(size=(W, 2)) * 10),
+                     "role": (("fold", "window"), np.where(np.arange(W) < 200, 1, 2)[None].repeat(2, 0))},
+                    attrs={"protocol": protocol})
+    x = regressors(ds)
+    y = np.einsum("wltj,tj->wlj", x, c) + noise * rng.normal(size=(W, l_d, 2))
+    return ds.assign(y_out=(("window", "lead", "xy"), y))
+
+
+@pytest.mark.parametrize("protocol", ["paper", "forecast"])
+def test_curve_fit_recovers_known_coefficients(protocol):
+    c = np.array([[0.9, 1.1], [0.03, 0.025], [0.01, -0.02]])
+    ds = _curve_windows(protocol, c)
+    coef, idx, preds = fit_folds(ds)
+    np.testing.assert_allclose(coef[0], c, rtol=1e-8, atol=1e-10)
+    expect = ds.y_out.values[idx[0]] + (ds.origin.values[idx[0]][:, None] if protocol == "forecast" else 0)
+    np.testing.assert_allclose(preds[0], expect, rtol=1e-4, atol=1e-3)
+    noisy, *_ = fit_folds(_curve_windows(protocol, c, noise=0.05))
+    np.testing.assert_allclose(noisy[0], c, atol=0.02)
