@@ -168,3 +168,61 @@ stages:
       - windows.augment_noise
     outs:
       - data/windows/${item.protocol}_th${item.t_h}.nc
+
+  train:
+    # §IV-B, Table V: one stage per drift model, each training every t_h x protocol x fold
+    matrix:
+      model: ${train.common.models}
+    cmd: python stages/train.py --model ${item.model}
+    deps:
+      - stages/train.py
+      - leeway/drift
+      - leeway/windows.py
+      - data/windows
+    params:
+      - seed
+      - windows
+      - train.common
+      - train.${item.model}
+    outs:
+      - data/models/${item.model}
+      - data/predictions/${item.model}
+    plots:
+      - reports/figures/train_${item.model}.png:
+          cache: false
+
+  evaluate:
+    # §IV-B: Table IV, error vs lead time with persistence, figures, DVC metrics and plots
+    cmd: python stages/evaluate.py
+    deps:
+      - stages/evaluate.py
+      - leeway/evaluation
+      - leeway/plots.py
+      - data/predictions
+      - data/windows
+      - data/objects.yaml
+    params:
+      - evaluate
+      - windows.t_h
+      - windows.protocols
+      - train.common.models
+    outs:
+      - reports/table_iv.md:
+          cache: false
+      - reports/lead_time.md:
+          cache: false
+      - reports/drift_metrics.csv:
+          cache: false
+      - reports/README.md:
+          cache: false
+      - reports/figures/evaluation:
+          cache: false
+    metrics:
+      - reports/metrics.json:
+          cache: false
+    plots:
+      - reports/lead_time_rmse.csv:
+          cache: false
+          x: lead_s
+          y: rmse_m
+          template: linear

@@ -116,3 +116,19 @@ windows:                       # Algorithm 2 windows and leave-one-object-out fo
   decoder_length: 10
   train_fraction: 0.5
   augment_noise: 0.05
+train:                         # §IV-B, Table V: drift models, one train stage per model (stage train)
+  common:
+    models: [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm, mm_sts_transformer]
+    max_epochs: 20             # paper: 1000 (profiles/paper.yaml)
+    patience: 6                # paper: 30
+    steps_per_epoch: 20        # paper: null (one pass over the training pool)
+    val_fraction: 0.1
+  curve_fit:
+    terms: [current, wind, time]
+  rnn: {learning_rate: 0.001, batch_size: 64}
+  tcn: {learning_rate: 0.001, batch_size: 64}
+  sts_lstm: {learning_rate: 0.001, batch_size: 32}
+  mm_attention_sts_lstm: {learning_rate: 0.001, batch_size: 32}   # Table V: 32, 16
+  mm_sts_transformer: {learning_rate: 0.001, batch_size: 32}
+evaluate:                      # §IV-B: Table IV, lead-time errors, persistence baseline (stage evaluate)
+  mape_min_abs_m: 1.0

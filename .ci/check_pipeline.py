@@ -62,6 +62,31 @@ def main() -> int:
         problems.append(f"changing windows.encoder_length changed stages {sorted(status)}; expected the "
                         "windows stages (and later) only")
 
+    # one model's params re-run that model's train stage (and evaluate), no other
+    try:
+        params.write_text(original.replace("  rnn: {learning_rate: 0.001,", "  rnn: {learning_rate: 0.002,"))
+        status = json.loads(dvc("status", "--json") or "{}")
+    finally:
+        params.write_text(original)
+    if sorted(status) != ["evaluate", "train@rnn"]:
+        problems.append(f"changing train.rnn.learning_rate changed stages {sorted(status)}; expected "
+                        "train@rnn and evaluate only")
+
+    # predictions for every model x t_h x protocol x fold
+    pv = yaml.safe_load(original)
+    import xarray as xr
+    for m in pv["train"]["common"]["models"]:
+        for pr in pv["windows"]["protocols"]:
+            for th in pv["windows"]["t_h"]:
+                f = Path(f"data/predictions/{m}/{pr}_th{th}.nc")
+                if not f.exists():
+                    problems.append(f"{f} missing")
+                    continue
+                with xr.open_dataset(f) as ds:
+                    folds = set(ds.fold_index.values.tolist())
+                    if folds != set(range(ds.sizes["fold"])):
+                        problems.append(f"{f}: predictions for folds {sorted(folds)} only")
+
     # every number of the reports is there and finite
     import math
     for path in sorted(Path("reports").glob("*.json")):
@@ -73,10 +98,19 @@ def main() -> int:
                 problems.append(f"{where} is {node}")
         walk(json.loads(path.read_text()), path.name)
     for path in sorted(Path("reports").glob("*.md")):
-        text = path.read_text()
-        for bad in ("nan", "inf"):
-            if f"| {bad} " in text.lower() or f" {bad} |" in text.lower():
-                problems.append(f"{path}: a table cell is {bad}")
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            if not line.startswith("|") or set(line) <= set("|-: "):
+                continue
+            cells = [c.strip().strip("*_").lower() for c in line.strip().strip("|").split("|")]
+            bad = [c for c in cells if c in ("nan", "inf", "-inf", "n/a") or "nan" == c]
+            if bad or (path.name == "table_iv.md" and "" in cells[1:]):
+                problems.append(f"{path}:{n}: missing or non-finite table cell: {line}")
+    import csv
+    with open("reports/drift_metrics.csv") as f:
+        for n, row in enumerate(csv.DictReader(f), 2):
+            for k in ("rmse_m", "mae_m"):
+                if not math.isfinite(float(row[k] or "nan")):
+                    problems.append(f"reports/drift_metrics.csv:{n}: {k} = {row[k]!r}")
     checks = json.loads(Path("reports/cfd_validation.json").read_text()).get("checks", {})
     for name, ok in checks.items():
         print(f"cfd validation {name}: {'pass' if ok else 'FAIL (see reports/cfd_validation.md)'}")

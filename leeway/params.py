@@ -278,6 +278,66 @@ class Windows(_Section):
         return self
 
 
+DRIFT_MODELS = ["curve_fit", "rnn", "tcn", "sts_lstm", "mm_attention_sts_lstm", "mm_sts_transformer"]
+
+
+class TrainCommon(_Section):
+    """Training shared by the neural drift models (stage train, paper §IV-B)."""
+
+    models: list[str] = knob(list(DRIFT_MODELS), "drift models to train (one train stage each)")
+    max_epochs: int = knob(20, "maximum epochs (paper: 1000)", "-", ge=1)
+    patience: int = knob(6, "early-stopping patience on the validation MSE (paper: 30)", "epochs", ge=1)
+    steps_per_epoch: int | None = knob(
+        20, "optimiser steps per epoch; null = one pass over the fold's training pool (paper)", "-", ge=1)
+    val_fraction: float = knob(0.1, "validation slice: last fraction of each training object's training "
+                               "windows", "-", gt=0, lt=1)
+
+    @model_validator(mode="after")
+    def _known(self) -> "TrainCommon":
+        bad = [m for m in self.models if m not in DRIFT_MODELS]
+        if bad or not self.models or len(set(self.models)) != len(self.models):
+            raise ValueError(f"models must be distinct names from {DRIFT_MODELS}, got {self.models}")
+        return self
+
+
+class ModelTraining(_Section):
+    """Optimiser settings of one neural drift model (Table V)."""
+
+    learning_rate: float = knob(1e-3, "Adam learning rate (Table V: 0.001)", "-", gt=0, le=1)
+    batch_size: int = knob(32, "batch size per fold (Table V)", "-", ge=1, le=4096)
+
+
+class CurveFit(_Section):
+    """The integral physics model d = c1 int v_w + c2 int v_a + c3 t (§IV-B)."""
+
+    terms: list[str] = knob(["current", "wind", "time"], "regressors: any of current, wind, time")
+
+    @model_validator(mode="after")
+    def _terms(self) -> "CurveFit":
+        bad = [t for t in self.terms if t not in ("current", "wind", "time")]
+        if bad or not self.terms or len(set(self.terms)) != len(self.terms):
+            raise ValueError(f"terms must be distinct names from [current, wind, time], got {self.terms}")
+        return self
+
+
+class Train(_Section):
+    """Drift models: fold-batched training over t_h and protocol (stage train, one per model)."""
+
+    common: TrainCommon = TrainCommon()
+    curve_fit: CurveFit = CurveFit()
+    rnn: ModelTraining = ModelTraining(batch_size=64)
+    tcn: ModelTraining = ModelTraining(batch_size=64)
+    sts_lstm: ModelTraining = ModelTraining(batch_size=32)
+    mm_attention_sts_lstm: ModelTraining = ModelTraining(batch_size=32)
+    mm_sts_transformer: ModelTraining = ModelTraining(batch_size=32)
+
+
+class Evaluate(_Section):
+    """Evaluation of the drift forecasts (stage evaluate)."""
+
+    mape_min_abs_m: float = knob(1.0, "MAPE leaves out components whose true |drift| is below this", "m", gt=0)
+
+
 class Params(_Section):
     """The whole ``params.yaml``."""
 
@@ -294,6 +354,8 @@ class Params(_Section):
     coefficients: Coefficients = Coefficients()
     forces: Forces = Forces()
     windows: Windows = Windows()
+    train: Train = Train()
+    evaluate: Evaluate = Evaluate()
 
 
 def _format_errors(path: Path, err: ValidationError) -> str:

@@ -119,3 +119,84 @@ def plot_object_coefficients(ds: xr.Dataset, names: list[str]):
         ax.axis("off")
     fig.tight_layout()
     return fig
+
+
+def plot_training_curves(curves_csv: str, label: str):
+    """Training and validation MSE (standardised units) per epoch, one panel per protocol;
+    one colour per t_h, the mean over the five folds."""
+    import io
+
+    import pandas as pd
+
+    df = pd.read_csv(io.StringIO(curves_csv))
+    protocols = list(dict.fromkeys(df.protocol))
+    fig, axes = plt.subplots(1, len(protocols), figsize=(5.5 * len(protocols), 4), squeeze=False)
+    for ax, pr in zip(axes[0], protocols):
+        for i, (th, g) in enumerate(df[df.protocol == pr].groupby("t_h_s")):
+            m = g.groupby("epoch")[["train_loss", "val_loss"]].mean()
+            ax.plot(m.index, m.train_loss, color=f"C{i}", lw=1, label=f"t_h = {th} s train")
+            ax.plot(m.index, m.val_loss, color=f"C{i}", lw=1, ls="--", label=f"t_h = {th} s validation")
+        ax.set(xlabel="epoch", ylabel="MSE (standardised)", yscale="log", title=f"{label}: {pr} protocol")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def plot_curve_fit_coefficients(coefs: dict, terms: list[str]):
+    """Fitted curve-fit coefficients per fold, t_h and protocol (east filled, north open markers)."""
+    protocols = list(dict.fromkeys(pr for pr, _ in coefs))
+    fig, axes = plt.subplots(len(protocols), len(terms), figsize=(3.6 * len(terms), 3 * len(protocols)),
+                             squeeze=False)
+    for r, pr in enumerate(protocols):
+        ths = sorted(th for p_, th in coefs if p_ == pr)
+        for c, term in enumerate(terms):
+            ax = axes[r, c]
+            for i, th in enumerate(ths):
+                co = coefs[(pr, th)]                       # (fold, term, xy)
+                x = np.arange(co.shape[0]) + 0.15 * (i - len(ths) / 2)
+                ax.plot(x, co[:, c, 0], "o", color=f"C{i}", ms=4, label=f"t_h = {th} s")
+                ax.plot(x, co[:, c, 1], "o", mfc="none", color=f"C{i}", ms=4)
+            ax.set(title=f"{pr}: c ({term})", xlabel="fold (held-out object)")
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=6)
+    fig.tight_layout()
+    return fig
+
+
+def plot_lead_time(curves: dict, t_h: float, labels: dict[str, str]):
+    """RMSE vs lead time, one panel per protocol: every model (one-step models rolled) and persistence.
+
+    ``curves[protocol][model] = (lead_s, rmse_m)``."""
+    protocols = list(curves)
+    fig, axes = plt.subplots(1, len(protocols), figsize=(5.5 * len(protocols), 4), squeeze=False)
+    for ax, pr in zip(axes[0], protocols):
+        for i, (model, (lead, rmse)) in enumerate(curves[pr].items()):
+            style = dict(color="k", ls="--", lw=1.5) if model == "persistence" else dict(color=f"C{i}", lw=1.2)
+            ax.plot(lead, rmse, marker="o", ms=3, label=labels.get(model, model), **style)
+        ax.set(xlabel="lead time after the last fix (s)", ylabel="RMSE (m)", yscale="log",
+               title=f"{pr} protocol, t_h = {t_h:g} s")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_trajectories(tracks: dict, t_h: float, labels: dict[str, str], names: dict[str, str], lead_s: float):
+    """Per held-out object: the observed test track and each model's forecast positions
+    ``lead_s`` after every origin (paper Figs. 12-16).
+
+    ``tracks[object] = {"truth": (N, 2), model: (N, 2), ...}`` (east, north in m)."""
+    n = len(tracks)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.2), squeeze=False)
+    for ax, (oid, tr) in zip(axes[0], tracks.items()):
+        ax.plot(tr["truth"][:, 0], tr["truth"][:, 1], "k-", lw=2, label="observed (GPS)")
+        for i, (model, xy) in enumerate((m, v) for m, v in tr.items() if m != "truth"):
+            ax.plot(xy[:, 0], xy[:, 1], "-", color=f"C{i}", lw=1, label=labels.get(model, model))
+        ax.set(xlabel="east (m)", ylabel="north (m)", title=names.get(oid, oid))
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"Held-out test halves, t_h = {t_h:g} s: forecasts {lead_s:g} s ahead of each origin")
+    fig.tight_layout()
+    return fig

@@ -34,4 +34,27 @@ def run_stage(name: str, main: Callable[[], None]) -> None:
     except USER_ERRORS as exc:
         print(f"leeway {name}: error: {exc}", file=sys.stderr)
         sys.exit(1)
-    log.info("%s finished in %.1f s", name, time.perf_counter() - t0)
+    seconds = time.perf_counter() - t0
+    log.info("%s finished in %.1f s", name, seconds)
+    record_time(" ".join([name] + [a for a in sys.argv[1:]]), seconds)
+
+
+TIMES = "logs/stage_times.json"
+
+
+def record_time(key: str, seconds: float, path: str = TIMES) -> None:
+    """Keep the latest wall time of every stage run (a local log, read by reports/README.md;
+    not a pipeline artifact, so it never invalidates a stage)."""
+    import json
+    from datetime import datetime, timezone
+    from pathlib import Path
+
+    from leeway.io import atomic_write_text
+
+    f = Path(path)
+    try:
+        times = json.loads(f.read_text()) if f.exists() else {}
+    except ValueError:
+        times = {}
+    times[key] = {"seconds": round(seconds, 1), "finished_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+    atomic_write_text(f, json.dumps(times, indent=1, sort_keys=True) + "\n")

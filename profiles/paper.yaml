@@ -21,3 +21,9 @@ cfd_label:
   reynolds: 100.0              # unsteady, shedding labels (the paper does not state its label Re)
 geometries:
   n: 179                       # paper: 179 geometries
+train:
+  common:
+    max_epochs: 1000           # paper: up to 1000 epochs
+    patience: 30               # paper: early stopping, patience 30
+    steps_per_epoch: null      # an epoch is one pass over the training pool
+  mm_attention_sts_lstm: {learning_rate: 0.001, batch_size: 16}   # Table V lists 32, 16

@@ -181,3 +181,14 @@ def test_curve_fit_recovers_known_coefficients(protocol):
     np.testing.assert_allclose(preds[0], expect, rtol=1e-4, atol=1e-3)
     noisy, *_ = fit_folds(_curve_windows(protocol, c, noise=0.05))
     np.testing.assert_allclose(noisy[0], c, atol=0.02)
+
+
+def test_bad_training_params_are_refused_with_the_key(tmp_path):
+    from leeway.params import ParamsError, load_params
+
+    f = tmp_path / "params.yaml"
+    f.write_text("train:\n  common:\n    models: [rnn, lstm9]\n  rnn: {learning_rate: -1, batch_size: 64}\n")
+    with pytest.raises(ParamsError) as e:
+        load_params(f)
+    msg = str(e.value)
+    assert "train.common" in msg and "lstm9" in msg and "train.rnn.learning_rate = -1" in msg
