@@ -14,6 +14,15 @@ from leeway.drift.train import (TrainConfig, _flat, decode, load_stack, predict_
 from leeway.stage import DivergenceError
 from leeway.windows import TRAIN
 
+@pytest.fixture(autouse=True)
+def float32_jax():
+    """The drift models run in float32; the CFD tests switch JAX to float64 process-wide."""
+    before = jax.config.jax_enable_x64
+    jax.config.update("jax_enable_x64", False)
+    yield
+    jax.config.update("jax_enable_x64", before)
+
+
 NEURAL = [m for m, s in MODELS.items() if s.neural]
 SEQ2SEQ = [m for m, s in MODELS.items() if s.seq2seq]
 L_E, L_D, F, E = 5, 4, 3, 8

@@ -101,9 +101,10 @@ def embeddings(ids=("a", "b", "c")):
 def test_window_indexing_on_a_known_series():
     x = np.arange(30, dtype=float)[:, None] * np.ones((1, 15))
     y = np.stack([np.arange(30.0), -np.arange(30.0)], 1)
-    starts, x_enc, y_dec, y_out, origin = cut(x[::3], y[::3], 3, 2, "paper")  # t_h = 3: samples 0, 3, ..., 27
+    starts, x_enc, y_dec, y_out, origin, x_future = cut(x[::3], y[::3], 3, 2, "paper")  # t_h = 3: samples 0, 3, ..., 27
     assert len(starts) == 10 - 5 + 1
     np.testing.assert_array_equal(x_enc[1, :, 0], [3, 6, 9])
+    np.testing.assert_array_equal(x_future[1, :, 0], [12, 15])   # the forcing at the lead times
     np.testing.assert_array_equal(y_out[1, :, 0], [12, 15])
     np.testing.assert_array_equal(y_dec[1, :, 0], [0, 12])  # zero start token, then the truth shifted by one
     np.testing.assert_array_equal(y_dec[:, 0], 0.0)
@@ -113,7 +114,8 @@ def test_window_indexing_on_a_known_series():
 def test_forecast_protocol_is_relative_and_causal():
     x = np.random.default_rng(0).normal(size=(30, 15))
     y = np.cumsum(np.ones((30, 2)), axis=0)
-    starts, x_enc, y_dec, y_out, origin = cut(x, y, 4, 3, "forecast")
+    starts, x_enc, y_dec, y_out, origin, x_future = cut(x, y, 4, 3, "forecast")
+    assert x_future.shape[2] == 15                          # numeric forcing only: no future track
     assert x_enc.shape[2] == 17
     np.testing.assert_array_equal(x_enc[:, -1, 15:], 0.0)  # the track is relative to the origin
     i = 5
