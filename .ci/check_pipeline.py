@@ -62,15 +62,16 @@ def main() -> int:
         problems.append(f"changing windows.encoder_length changed stages {sorted(status)}; expected the "
                         "windows stages (and later) only")
 
-    # one model's params re-run that model's train stage (and evaluate), no other
+    # one model's params invalidate that model's train stage only (evaluate follows once its
+    # predictions change; `dvc status` lists the stages whose own deps changed)
     try:
         params.write_text(original.replace("  rnn: {learning_rate: 0.001,", "  rnn: {learning_rate: 0.002,"))
         status = json.loads(dvc("status", "--json") or "{}")
     finally:
         params.write_text(original)
-    if sorted(status) != ["evaluate", "train@rnn"]:
+    if sorted(status) != ["train@rnn"]:
         problems.append(f"changing train.rnn.learning_rate changed stages {sorted(status)}; expected "
-                        "train@rnn and evaluate only")
+                        "train@rnn only")
 
     # predictions for every model x t_h x protocol x fold
     pv = yaml.safe_load(original)

@@ -12,7 +12,7 @@ from leeway.io import atomic_write_text
 
 FIGURES = {
     "observations.png": "ingested lake observations: drift tracks in local east/north, 10-m wind and current",
-    "cylinder_validation.png": "CFD validation: circular-cylinder C_D, C_L histories and Strouhal vs published bands",
+    "cfd_validation.png": "CFD validation: circular-cylinder C_D, C_L histories and Strouhal vs published bands",
     "cfd_labels.png": "CFD labels: C_D and C_L of the sweep geometries",
     "geometries.png": "the sweep geometries as rasterised for the CNN",
     "cnn_loss_curves.png": "coefficient CNNs: training and validation MSE/MAE per epoch (Table III runs)",
