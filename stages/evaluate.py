@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from leeway.drift import MODELS
-from leeway.evaluation import metrics, native_leads, paper_table_iv, persistence, table_iv
+from leeway.evaluation import fmt, metrics, native_leads, paper_table_iv, persistence, rank_marks, table_iv
 from leeway.evaluation.report import write_reports_readme
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
 from leeway.objects import load_objects
@@ -117,7 +117,6 @@ def main() -> None:
           "predicted positions fed back), sequence-to-sequence models decoded autoregressively, and the "
           "persistence baseline (constant velocity from the last two observed positions). Bold: best "
           "per column; italics: second best.", ""]
-    from leeway.evaluation import fmt, rank_marks
     for th in t_hs:
         for pr in protocols:
             curves = lead_curves[th][pr]

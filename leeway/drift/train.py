@@ -125,9 +125,8 @@ class Batcher:
         return xz, e, y_dec, (yz if self.spec.seq2seq else yz[:, :1])
 
 
-def _stats(a, k=None):
-    keys = ("xm", "xs", "ym", "ys")
-    return {key: a[key] for key in keys} if k is None else {key: a[key][k] for key in keys}
+def _stats(a):
+    return {key: a[key] for key in ("xm", "xs", "ym", "ys")}
 
 
 _FUNCTIONS: dict = {}
@@ -249,10 +248,6 @@ def init_stack(name: str, n_inputs: int, l_d: int, seeds: list[int], n_text: int
     return graphdef, stack([p for p, _ in ps]), stack([r for _, r in ps])
 
 
-def n_inputs(data: FoldData, spec) -> int:
-    return data.x.shape[-1]
-
-
 def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = False,
                 desc: str | None = None) -> TrainResult:
     """Train model ``name`` on every fold of ``data`` at once; best weights per fold."""
@@ -263,7 +258,7 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
     spec = MODELS[name]
     K = len(data.folds)
     seeds = [fold_seed(cfg.seed, int(data.t_h), list(MODELS).index(name), zlib.crc32(f.encode())) for f in data.folds]
-    graphdef, params, rest = init_stack(name, n_inputs(data, spec), data.l_d, seeds, data.emb.shape[-1])
+    graphdef, params, rest = init_stack(name, data.x.shape[-1], data.l_d, seeds, data.emb.shape[-1])
     opt_state = optax.adam(cfg.learning_rate).init(params)
     batcher = Batcher(data, spec, cfg.capacity)
     epoch_fn, val_fn, _ = make_functions(graphdef, batcher, cfg.learning_rate)
