@@ -169,6 +169,62 @@ stages:
     outs:
       - data/windows/${item.protocol}_th${item.t_h}.nc
 
+  windows_ablation:
+    # split studies of the paper's Table IV: a random and a purged-random split of the held-out object
+    matrix:
+      t_h: ${windows.ablation_t_h}
+      protocol: ${windows.ablations}
+    cmd: python stages/windows.py --t-h ${item.t_h} --protocol ${item.protocol}
+    deps:
+      - stages/windows.py
+      - leeway/windows.py
+      - leeway/features.py
+      - data/features/features.nc
+      - data/features/text_embeddings.nc
+    params:
+      - seed
+      - windows.encoder_length
+      - windows.decoder_length
+      - windows.train_fraction
+      - windows.augment_noise
+      - windows.purge_block
+    outs:
+      - data/windows/${item.protocol}_th${item.t_h}.nc
+
+  baselines:
+    # persistence (naive, least-squares velocity) and the fitted leeway model, on every windows file
+    cmd: python stages/baselines.py --windows data/windows --out data/predictions
+    deps:
+      - stages/baselines.py
+      - leeway/baselines.py
+      - leeway/windows.py
+      - leeway/evaluation/predictions.py
+      - data/windows
+    params:
+      - seed
+      - windows
+    outs:
+      - data/predictions/persistence_naive
+      - data/predictions/persistence_ls
+      - data/predictions/leeway_fit
+
+  opendrift_leeway:
+    # OpenDrift's own Leeway model at every test window's last fix, both forcing modes (main splits)
+    cmd: python stages/opendrift_leeway.py --windows data/windows --out data/predictions
+    deps:
+      - stages/opendrift_leeway.py
+      - leeway/opendrift_leeway.py
+      - leeway/evaluation/predictions.py
+      - data/windows
+      - data/objects.yaml
+    params:
+      - seed
+      - windows.t_h
+      - windows.protocols
+      - opendrift
+    outs:
+      - data/predictions/opendrift_leeway
+
   train:
     # §IV-B, Table V: one stage per drift model, each training every t_h x protocol x fold
     matrix:
@@ -177,7 +233,9 @@ stages:
     deps:
       - stages/train.py
       - leeway/drift
+      - leeway/features.py
       - leeway/windows.py
+      - leeway/evaluation/predictions.py
       - data/windows
     params:
       - seed
@@ -192,21 +250,28 @@ stages:
           cache: false
 
   evaluate:
-    # §IV-B: Table IV, error vs lead time with persistence, figures, DVC metrics and plots
-    cmd: python stages/evaluate.py
+    # §IV-B: Table IV, error vs lead time with every baseline and intervals, the headline, split studies
+    cmd: python stages/evaluate.py --predictions data/predictions --reports reports
     deps:
       - stages/evaluate.py
       - leeway/evaluation
+      - leeway/baselines.py
       - leeway/plots.py
       - data/predictions
-      - data/windows
       - data/objects.yaml
     params:
+      - seed
       - evaluate
       - windows.t_h
       - windows.protocols
+      - windows.ablations
+      - windows.ablation_t_h
       - train.common.models
     outs:
+      - reports/headline.md:
+          cache: false
+      - reports/ablations.md:
+          cache: false
       - reports/table_iv.md:
           cache: false
       - reports/lead_time.md:

@@ -31,6 +31,13 @@ experiment:                    # the simulated lake experiment (stage simulate_e
   current_period_s: 2400.0
   wave_height_m: 0.06
   wave_period_s: 1.7
+  object_gust_intensity: 0.10  # each object's own wind: gusts and veer about the anemometer's
+  object_gust_time_s: 5.0
+  object_veer_deg: 8.0
+  object_veer_time_s: 40.0
+  heading_equilibrium_deg: 30.0  # heading dynamics: the objects yaw and jibe (not in the features)
+  yaw_time_s: 15.0
+  heading_noise_deg: 10.0     # ~3-11 jibes per object in 25 min
   cd_range: [0.6, 1.4]
   cl_abs_max: 0.3
   added_mass_coefficient: 0.5
@@ -107,7 +114,8 @@ coefficients:                  # coefficient CNNs, Table III, the objects' Cd/Cl
   object_angle_deg: 0.0
 
 forces:                        # Table I features (stage forces)
-  velocity_window_s: 31.0
+  velocity_window_s: 30.0     # causal: a line through the fixes of the last 30 s
+  velocity_polyorder: 1
 
 windows:                       # Algorithm 2 windows and leave-one-object-out folds (stage windows)
   t_h: [1, 3, 5, 10]
@@ -116,6 +124,9 @@ windows:                       # Algorithm 2 windows and leave-one-object-out fo
   decoder_length: 10
   train_fraction: 0.5
   augment_noise: 0.05
+  ablations: [paper_random, paper_purged]   # split studies of the paper's Table IV (labelled so)
+  ablation_t_h: [1, 10]
+  purge_block: 40
 train:                         # §IV-B, Table V: drift models, one train stage per model (stage train)
   common:
     models: [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm, mm_sts_transformer]
@@ -132,3 +143,10 @@ train:                         # §IV-B, Table V: drift models, one train stage 
   mm_sts_transformer: {learning_rate: 0.001, batch_size: 32}
 evaluate:                      # §IV-B: Table IV, lead-time errors, persistence baseline (stage evaluate)
   mape_min_abs_m: 1.0
+  bootstrap_samples: 1000
+  bootstrap_block_s: 60.0
+  confidence: 0.95
+opendrift:                     # OpenDrift's Leeway as a baseline (stage opendrift_leeway)
+  inflatable: LIFE-RAFT-NB-2   # life-raft, no ballast, no canopy, no drogue
+  rigid: SKIFF-2               # skiff, V-hull
+  members: 10

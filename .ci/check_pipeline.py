@@ -3,6 +3,7 @@ and a change to one stage's params invalidates that stage and its dependents onl
 
 from __future__ import annotations
 
+import csv
 import json
 import subprocess
 import sys
@@ -73,20 +74,37 @@ def main() -> int:
         problems.append(f"changing train.rnn.learning_rate changed stages {sorted(status)}; expected "
                         "train@rnn only")
 
-    # predictions for every model x t_h x protocol x fold
-    pv = yaml.safe_load(original)
+    # predictions for every model and baseline x t_h x protocol (split studies included) x fold x mode
     import xarray as xr
-    for m in pv["train"]["common"]["models"]:
-        for pr in pv["windows"]["protocols"]:
-            for th in pv["windows"]["t_h"]:
-                f = Path(f"data/predictions/{m}/{pr}_th{th}.nc")
-                if not f.exists():
-                    problems.append(f"{f} missing")
-                    continue
-                with xr.open_dataset(f) as ds:
-                    folds = set(ds.fold_index.values.tolist())
-                    if folds != set(range(ds.sizes["fold"])):
-                        problems.append(f"{f}: predictions for folds {sorted(folds)} only")
+
+    from leeway.baselines import BASELINES, EXTERNAL_BASELINES
+    from leeway.params import load_params
+    from leeway.windows import FORCING_MODES
+    pv = load_params()
+    main = {(t, q) for q in pv.windows.protocols for t in pv.windows.t_h}
+    for m in list(pv.train.common.models) + list(BASELINES) + list(EXTERNAL_BASELINES):
+        for th, pr in pv.windows.combos():
+            if m in EXTERNAL_BASELINES and (th, pr) not in main:
+                continue
+            f = Path(f"data/predictions/{m}/{pr}_th{th}.nc")
+            if not f.exists():
+                problems.append(f"{f} missing")
+                continue
+            with xr.open_dataset(f) as ds:
+                folds = set(ds.fold_index.values.tolist())
+                if folds != set(range(ds.sizes["fold"])):
+                    problems.append(f"{f}: predictions for folds {sorted(folds)} only")
+                if list(ds.mode.values) != list(FORCING_MODES):
+                    problems.append(f"{f}: forcing modes {list(ds.mode.values)}, expected {list(FORCING_MODES)}")
+    with open("reports/drift_metrics.csv") as f:
+        seen = {(r["protocol"], r["mode"], r["model"]) for r in csv.DictReader(f)}
+    for m in list(pv.train.common.models) + list(BASELINES) + list(EXTERNAL_BASELINES):
+        for th, pr in pv.windows.combos():
+            if m in EXTERNAL_BASELINES and (th, pr) not in main:
+                continue
+            for mode in FORCING_MODES:
+                if (pr, mode, m) not in seen:
+                    problems.append(f"reports/drift_metrics.csv: no rows for {m}, {pr}, {mode} forcing")
 
     # every number of the reports is there and finite
     import math
@@ -106,7 +124,6 @@ def main() -> int:
             bad = [c for c in cells if c in ("nan", "inf", "-inf", "n/a") or "nan" == c]
             if bad or (path.name == "table_iv.md" and "" in cells[1:]):
                 problems.append(f"{path}:{n}: missing or non-finite table cell: {line}")
-    import csv
     with open("reports/drift_metrics.csv") as f:
         for n, row in enumerate(csv.DictReader(f), 2):
             for k in ("rmse_m", "mae_m"):

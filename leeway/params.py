@@ -90,6 +90,19 @@ class Experiment(_Section):
                              ge=0, le=2)
     added_mass_coefficient: float = knob(
         0.5, "added-mass coefficient of the hulls (effective mass = m (1 + c_a))", "-", ge=0, le=5)
+    object_gust_intensity: float = knob(
+        0.10, "std of each object's own gusts relative to the anemometer's wind (spatial decorrelation)",
+        "-", ge=0, le=1)
+    object_gust_time_s: float = knob(5.0, "correlation time of each object's own gusts", "s", gt=0)
+    object_veer_deg: float = knob(8.0, "std of each object's own wind direction offset", "deg", ge=0, le=90)
+    object_veer_time_s: float = knob(40.0, "correlation time of the wind direction offset", "s", gt=0)
+    heading_equilibrium_deg: float = knob(
+        30.0, "stable angle between an object's axis and the relative wind (either side: it jibes)",
+        "deg", gt=0, lt=90)
+    yaw_time_s: float = knob(15.0, "relaxation time of the heading towards its equilibrium", "s", gt=0)
+    heading_noise_deg: float = knob(
+        10.0, "stationary std of the heading fluctuations (sets how often an object jibes)", "deg",
+        ge=0, le=90)
     release_spacing_m: float = knob(4.0, "spacing of the objects along the dock at release", "m", ge=0)
     gps_sigma_m: float = knob(0.8, "std of the slowly varying (Gauss-Markov) GPS error per axis",
                               "m", ge=0, le=50)
@@ -254,7 +267,10 @@ class Coefficients(_Section):
 class Forces(_Section):
     """Table I features (stage forces)."""
 
-    velocity_window_s: float = knob(31.0, "Savitzky-Golay window of the drift derivative", "s", gt=2, le=600)
+    velocity_window_s: float = knob(30.0, "past window of the causal least-squares drift derivative", "s",
+                                    gt=2, le=600)
+    velocity_polyorder: int = knob(1, "degree of the polynomial fitted to the past fixes (1: a line)", "-",
+                                   ge=1, le=3)
 
 
 class Windows(_Section):
@@ -267,15 +283,30 @@ class Windows(_Section):
     train_fraction: float = knob(0.5, "fraction of the held-out object's series used for training", "-",
                                  gt=0, lt=1)
     augment_noise: float = knob(0.05, "uniform multiplicative noise of the augmented copy", "-", ge=0, le=0.5)
+    ablations: list[str] = knob(["paper_random", "paper_purged"],
+                                "split studies of the paper's Table IV: paper_random, paper_purged")
+    ablation_t_h: list[int] = knob([1, 10], "time horizons of the split studies", "s")
+    purge_block: int = knob(40, "windows per randomly assigned block of the paper_purged split", "windows",
+                            ge=1, le=100000)
 
     @model_validator(mode="after")
     def _lists(self) -> "Windows":
-        if not self.t_h or min(self.t_h) < 1 or len(set(self.t_h)) != len(self.t_h):
-            raise ValueError(f"t_h must be distinct whole seconds >= 1, got {self.t_h}")
+        for name in ("t_h", "ablation_t_h"):
+            v = getattr(self, name)
+            if (name == "t_h" and not v) or (v and min(v) < 1) or len(set(v)) != len(v):
+                raise ValueError(f"{name} must be distinct whole seconds >= 1, got {v}")
         bad = [p for p in self.protocols if p not in ("paper", "forecast")]
         if bad or not self.protocols:
             raise ValueError(f"protocols must be a non-empty subset of [paper, forecast], got {self.protocols}")
+        bad = [p for p in self.ablations if p not in ("paper_random", "paper_purged")]
+        if bad or len(set(self.ablations)) != len(self.ablations):
+            raise ValueError(f"ablations must be distinct names from [paper_random, paper_purged], got {self.ablations}")
         return self
+
+    def combos(self) -> list[tuple[int, str]]:
+        """Every (t_h, protocol) the windows stages write: the main grid, then the split studies."""
+        return [(t, p) for p in self.protocols for t in self.t_h] + \
+            [(t, a) for a in self.ablations for t in self.ablation_t_h]
 
 
 DRIFT_MODELS = ["curve_fit", "rnn", "tcn", "sts_lstm", "mm_attention_sts_lstm", "mm_sts_transformer"]
@@ -336,6 +367,20 @@ class Evaluate(_Section):
     """Evaluation of the drift forecasts (stage evaluate)."""
 
     mape_min_abs_m: float = knob(1.0, "MAPE leaves out components whose true |drift| is below this", "m", gt=0)
+    bootstrap_samples: int = knob(1000, "block-bootstrap resamples of the RMSE intervals", "-", ge=10, le=100000)
+    bootstrap_block_s: float = knob(60.0, "length of the blocks of consecutive forecast origins resampled "
+                                    "together (per object)", "s", gt=0)
+    confidence: float = knob(0.95, "level of the bootstrap intervals", "-", gt=0.5, lt=1)
+
+
+class OpenDrift(_Section):
+    """OpenDrift's Leeway model as a baseline (stage opendrift_leeway)."""
+
+    inflatable: str = knob("LIFE-RAFT-NB-2", "OpenDrift Leeway category of the catalogue's inflatables "
+                           "(OBJKEY in opendrift/models/OBJECTPROP.DAT)", min_length=1)
+    rigid: str = knob("SKIFF-2", "OpenDrift Leeway category of the catalogue's rigid boats", min_length=1)
+    members: int = knob(10, "elements per forecast (even: half drift left, half right of downwind)", "-",
+                        ge=2, le=1000)
 
 
 class Params(_Section):
@@ -356,6 +401,7 @@ class Params(_Section):
     windows: Windows = Windows()
     train: Train = Train()
     evaluate: Evaluate = Evaluate()
+    opendrift: OpenDrift = OpenDrift()
 
 
 def _format_errors(path: Path, err: ValidationError) -> str:

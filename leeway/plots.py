@@ -164,21 +164,34 @@ def plot_curve_fit_coefficients(coefs: dict, terms: list[str]):
     return fig
 
 
-def plot_lead_time(curves: dict, t_h: float, labels: dict[str, str]):
-    """RMSE vs lead time, one panel per protocol: every model (one-step models rolled) and persistence.
+def plot_lead_time(panels: dict, t_h: float):
+    """RMSE vs lead time with bootstrap intervals, one panel per (protocol, forcing mode): every
+    learned model (solid) and every baseline (dashed, black/grey).
 
-    ``curves[protocol][model] = (lead_s, rmse_m)``."""
-    protocols = list(curves)
-    fig, axes = plt.subplots(1, len(protocols), figsize=(5.5 * len(protocols), 4), squeeze=False)
-    for ax, pr in zip(axes[0], protocols):
-        for i, (model, (lead, rmse)) in enumerate(curves[pr].items()):
-            style = dict(color="k", ls="--", lw=1.5) if model == "persistence" else dict(color=f"C{i}", lw=1.2)
-            ax.plot(lead, rmse, marker="o", ms=3, label=labels.get(model, model), **style)
-        ax.set(xlabel="lead time after the last fix (s)", ylabel="RMSE (m)", yscale="log",
-               title=f"{pr} protocol, t_h = {t_h:g} s")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
+    ``panels[(protocol, mode)] = [Score, ...]`` (:class:`leeway.evaluation.drift.Score`)."""
+    keys = list(panels)
+    protocols = list(dict.fromkeys(k[0] for k in keys))
+    modes = list(dict.fromkeys(k[1] for k in keys))
+    fig, axes = plt.subplots(len(protocols), len(modes), figsize=(5.2 * len(modes), 3.8 * len(protocols)),
+                             squeeze=False, sharey=True)
+    for r, pr in enumerate(protocols):
+        for c, mode in enumerate(modes):
+            ax = axes[r, c]
+            n_base = 0
+            for i, s in enumerate(panels[(pr, mode)]):
+                if s.kind == "baseline":
+                    style = dict(color=str(0.45 * n_base), ls=("--", ":", "-.")[n_base % 3], lw=1.6)
+                    n_base += 1
+                else:
+                    style = dict(color=f"C{i}", lw=1.2)
+                ax.plot(s.lead_s, s.rmse, marker="o", ms=2.5, label=s.label, **style)
+                ax.fill_between(s.lead_s, s.lo, s.hi, color=style["color"], alpha=0.12, lw=0)
+            ax.set(xlabel="lead time after the last fix (s)", ylabel="RMSE (m)", yscale="log",
+                   title=f"{pr} protocol, {mode} forcing, t_h = {t_h:g} s")
+            ax.grid(alpha=0.3, which="both")
+    handles, lbls = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, lbls, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
     return fig
 
 

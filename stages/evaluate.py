@@ -1,5 +1,9 @@
-"""Stage evaluate: Table IV, lead-time errors with the persistence baseline, figures, metrics, reports/README.md."""
+"""Stage evaluate: every learned model beside every baseline, per split, t_h, forcing mode and
+lead, with block-bootstrap intervals -> Table IV, lead-time tables, the headline, the split
+studies, metrics, figures and reports/README.md."""
 
+import argparse
+from dataclasses import replace
 import csv
 import io
 import json
@@ -8,166 +12,199 @@ from pathlib import Path
 
 import numpy as np
 
+from leeway.baselines import BASELINES, EXTERNAL_BASELINES
 from leeway.drift import MODELS
-from leeway.evaluation import fmt, metrics, native_leads, paper_table_iv, persistence, rank_marks, table_iv
+from leeway.evaluation import paper_table_iv, table_iv
+from leeway.evaluation.drift import scorer_for, score, windows_key
 from leeway.evaluation.report import write_reports_readme
+from leeway.evaluation.tables import (MODE_TEXT, ablation_table, finite_or_raise, headline_rows, headline_table,
+                                      lead_table, verdict_summary)
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
 from leeway.objects import load_objects
 from leeway.params import load_params
 from leeway.plots import plot_lead_time, plot_trajectories, save_figure
 from leeway.stage import run_stage
+from leeway.windows import FORCING_MODES
 
-WINDOWS = Path("data/windows")
-PRED = Path("data/predictions")
-REPORTS = Path("reports")
-FIGDIR = REPORTS / "figures" / "evaluation"
 log = logging.getLogger("leeway.evaluate")
 TRAJECTORY_MODELS = ("mm_attention_sts_lstm", "mm_sts_transformer")
+PRED_VARS = ["prediction", "truth", "window_index", "window_start", "fold_index", "origin_time_s"]
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--predictions", type=Path, default=Path("data/predictions"))
+    ap.add_argument("--reports", type=Path, default=Path("reports"))
+    args = ap.parse_args()
     p = load_params()
     ev = p.evaluate
     models = list(p.train.common.models)
+    names = models + list(BASELINES) + list(EXTERNAL_BASELINES)
+    all_baselines = list(BASELINES) + list(EXTERNAL_BASELINES)
+    kinds = {m: "learned" if m != "curve_fit" else "physics fit (paper)" for m in models} | \
+            {b: "baseline" for b in all_baselines}
+    labels = {m: MODELS[m].label for m in models} | dict(BASELINES) | dict(EXTERNAL_BASELINES)
     protocols, t_hs = list(p.windows.protocols), list(p.windows.t_h)
+    names_for = lambda pr: names if pr in protocols else models + list(BASELINES)  # noqa: E731
+    combos = p.windows.combos()
     objects = {o.id: o.name for o in load_objects()}
-    labels = {m: MODELS[m].label for m in MODELS} | {"persistence": "Persistence (constant velocity)"}
+    modes = list(FORCING_MODES)
 
-    preds = {(m, pr, th): read_dataset(PRED / m / f"{pr}_th{th}.nc", variables=["prediction", "truth", "window_index",
-                                                                          "fold_index"], dims=["window", "lead", "xy"])
-             for m in models for pr in protocols for th in t_hs}
-    track = {}
-    if "forecast" in protocols:
-        for th in t_hs:
-            w = read_dataset(WINDOWS / f"forecast_th{th}.nc", variables=["x_enc", "origin"], dims=["window", "feature"])
-            fi = list(w.feature.values)
-            prev = w.x_enc.values[:, -2, [fi.index("track_east_rel_m"), fi.index("track_north_rel_m")]]
-            track[th] = (w.origin.values + prev, w.origin.values)
-
-    rows = []            # long form: protocol, object, model, t_h_s, lead_s, metrics
-    whole = {}           # (protocol, object, model, t_h) -> metrics over the native leads
-    lead_curves = {}     # (t_h) -> protocol -> model -> (lead_s, rmse)
-    for pr in protocols:
-        for th in t_hs:
-            sets = {}
-            for m in models:
-                ds = preds[(m, pr, th)]
-                sets[m] = (ds.prediction.values, ds.truth.values, ds.fold_index.values, bool(ds.attrs["seq2seq"]))
-            if th in track:
-                ds = preds[(models[0], pr, th)]
-                w = ds.window_index.values
-                prev, origin = track[th]
-                sets["persistence"] = (persistence(prev[w], origin[w], ds.sizes["lead"]), ds.truth.values,
-                                       ds.fold_index.values, True)
-            lead_s = preds[(models[0], pr, th)].lead.values
-            for m, (pd_, tr, fold, seq) in sets.items():
-                curve = []
-                for k, oid in enumerate(preds[(models[0], pr, th)].fold.values):
-                    sel = fold == k
-                    if not sel.any():
-                        continue
-                    nat = native_leads(seq, len(lead_s))
-                    mt = metrics(pd_[sel][:, nat], tr[sel][:, nat], ev.mape_min_abs_m)
-                    whole[(pr, str(oid), m, th)] = mt
-                    rows.append((pr, str(oid), m, th, "", mt))
-                    for j, ls in enumerate(lead_s):
-                        rows.append((pr, str(oid), m, th, ls, metrics(pd_[sel][:, j], tr[sel][:, j], ev.mape_min_abs_m)))
-                for j, ls in enumerate(lead_s):
-                    mt = metrics(pd_[:, j], tr[:, j], ev.mape_min_abs_m)
-                    rows.append((pr, "all", m, th, ls, mt))
-                    curve.append(mt["rmse_m"])
-                lead_curves.setdefault(th, {}).setdefault(pr, {})[m] = (lead_s, np.array(curve))
-
-    for r in rows:
-        bad = [k for k in ("rmse_m", "mae_m") if not np.isfinite(r[5][k])]
-        if bad:
-            raise ValueError(f"evaluate: non-finite {bad} for {r[:5]}; the predictions hold NaN or Inf")
+    scores = {}           # (split, th) -> {(mode, name): Score}
+    preds_traj = {}
+    for th in sorted(set(t for t, _ in combos)):
+        splits = [pr for t, pr in combos if t == th]
+        loaded = {pr: {n: read_dataset(args.predictions / n / f"{pr}_th{th}.nc", variables=PRED_VARS,
+                                       dims=["mode", "window", "lead"]) for n in names_for(pr)} for pr in splits}
+        # one bootstrap draw for the splits that share their test windows (paper, forecast): paired
+        scorers = {}
+        for pr in splits:
+            first = next(iter(loaded[pr].values()))
+            k = windows_key(first)
+            if k not in scorers:
+                scorers[k] = scorer_for(first, ev.bootstrap_block_s, ev.bootstrap_samples, ev.confidence,
+                                        [p.seed, 17, th, len(scorers)])
+            obj_ids = [str(o) for o in first.fold.values]
+            scores[(pr, th)] = score(loaded[pr], kinds, scorers[k], obj_ids, ev.mape_min_abs_m, modes)
+            finite_or_raise(scores[(pr, th)])
+        preds_traj[th] = loaded.get("paper", loaded[splits[0]])
+    obj_list = [(o, objects.get(o, o)) for o in obj_ids]
+    R = args.reports
 
     # drift_metrics.csv (long form)
     buf = io.StringIO()
     cw = csv.writer(buf, lineterminator="\n")
-    cw.writerow(["protocol", "object", "model", "t_h_s", "lead_s", "rmse_m", "mae_m", "mape_pct"])
-    for pr, oid, m, th, ls, mt in rows:
-        cw.writerow([pr, oid, m, th, "" if ls == "" else f"{float(ls):g}", f"{mt['rmse_m']:.6g}", f"{mt['mae_m']:.6g}",
-                     "" if not np.isfinite(mt["mape_pct"]) else f"{mt['mape_pct']:.6g}"])
-    atomic_write_text(REPORTS / "drift_metrics.csv", buf.getvalue())
+    cw.writerow(["protocol", "mode", "object", "model", "kind", "t_h_s", "lead_s", "rmse_m", "rmse_lo_m", "rmse_hi_m",
+                 "mae_m", "mape_pct"])
+    for (pr, th), sc in scores.items():
+        for (mode, name), s in sc.items():
+            for oid, mt in s.per_object.items():
+                cw.writerow([pr, mode, oid, name, s.kind, th, "", f"{mt['rmse_m']:.6g}", "", "", f"{mt['mae_m']:.6g}",
+                             "" if not np.isfinite(mt["mape_pct"]) else f"{mt['mape_pct']:.6g}"])
+                rm, lo, hi = s.per_object_lead[oid]
+                for j, ls in enumerate(s.lead_s):
+                    cw.writerow([pr, mode, oid, name, s.kind, th, f"{float(ls):g}", f"{rm[j]:.6g}", f"{lo[j]:.6g}",
+                                 f"{hi[j]:.6g}", "", ""])
+            for j, ls in enumerate(s.lead_s):
+                cw.writerow([pr, mode, "all", name, s.kind, th, f"{float(ls):g}", f"{s.rmse[j]:.6g}", f"{s.lo[j]:.6g}",
+                             f"{s.hi[j]:.6g}", "", ""])
+    atomic_write_text(R / "drift_metrics.csv", buf.getvalue())
 
-    # Table IV: ours (simulated lake) and the paper's (real lake), never in one column
-    obj_list = [(o, objects.get(o, o)) for o in preds[(models[0], protocols[0], t_hs[0])].fold.values.astype(str)]
-    mlist = [(m, MODELS[m].label) for m in models]
-    guard = (f"MAPE over the east/north components whose true |drift| >= {ev.mape_min_abs_m:g} m. "
-             "One-step models (curve fit, RNN, TCN) are scored at lead 1 (t_h ahead), sequence-to-sequence "
-             "models over all their leads, as in the paper; the lead-time tables compare at equal lead.")
+    # Table IV (native leads as the paper; persistence forcing, what is known at the origin)
+    guard = (f"MAPE over the east/north components whose true |drift| >= {ev.mape_min_abs_m:g} m. One-step models "
+             "(curve fit, RNN, TCN) are scored at lead 1 (t_h ahead), sequence-to-sequence models and the baselines "
+             "over all their leads, as in the paper; persistence forcing (what is known at the origin). The "
+             "lead-time tables compare every forecaster at equal lead, with intervals.")
     parts = ["# Table IV: drift forecasts per held-out object (RMSE and MAE in m, MAPE in %)", "",
-             "Bold: best per object and column; italics: second best.", ""]
+             "Bold: best per object and column; italics: second best (point values; see lead_time.md for "
+             "intervals).", ""]
+    mlist = [(n, labels[n]) for n in names]
     for pr in protocols:
-        table = {(o, m, th): v for (p_, o, m, th), v in whole.items() if p_ == pr}
+        table = {(o, n, th): s.per_object[o] for th in t_hs for (mode, n), s in scores[(pr, th)].items()
+                 if mode == "persistence" for o in s.per_object}
         title = ("Ours, `paper` protocol (Algorithm 2 as written; simulated lake)" if pr == "paper"
                  else "Ours, `forecast` protocol (inputs include the observed track; simulated lake)")
         parts.append(table_iv(table, obj_list, mlist, t_hs, title, guard))
     paper = paper_table_iv()
     ptab = {(o, m, th): dict(zip(("rmse_m", "mae_m", "mape_pct"), v)) for (o, m, th), v in paper.items()}
-    parts.append(table_iv(ptab, obj_list, mlist, [t for t in (1, 3, 5, 10)],
+    parts.append(table_iv(ptab, obj_list, [(m, MODELS[m].label) for m in models], [1, 3, 5, 10],
                           "The paper's Table IV (real lake data, transcribed; not our results)"))
-    atomic_write_text(REPORTS / "table_iv.md", "\n".join(parts))
+    atomic_write_text(R / "table_iv.md", "\n".join(parts))
 
     # lead-time tables
+    pct = f"{100 * ev.confidence:g} %"
     lt = ["# Error vs lead time (RMSE in m, all held-out objects pooled)", "",
-          "Every model at the same lead: one-step models rolled forward (known forcing, their own "
-          "predicted positions fed back), sequence-to-sequence models decoded autoregressively, and the "
-          "persistence baseline (constant velocity from the last two observed positions). Bold: best "
-          "per column; italics: second best.", ""]
+          f"RMSE [{pct} block-bootstrap interval] at every lead, for every learned model and every baseline. "
+          "One-step models are rolled forward on their own predicted motion, sequence-to-sequence models decoded "
+          "from the encoder alone (the same forecast in both forcing modes). Bold: best in the column, only where "
+          "its paired-bootstrap difference to every other forecaster excludes zero.", ""]
     for th in t_hs:
         for pr in protocols:
-            curves = lead_curves[th][pr]
-            lead_s = next(iter(curves.values()))[0]
-            lt += [f"## t_h = {th} s, `{pr}` protocol", "",
-                   "| Model | " + " | ".join(f"{float(ls):g} s" for ls in lead_s) + " |",
-                   "|---|" + "---|" * len(lead_s)]
-            names = list(curves)
-            marks = [rank_marks([curves[m][1][j] for m in names]) for j in range(len(lead_s))]
-            for i, m in enumerate(names):
-                lt.append(f"| {labels[m]} | " + " | ".join(fmt(curves[m][1][j], marks[j][i]) for j in range(len(lead_s))) + " |")
-            lt.append("")
-    atomic_write_text(REPORTS / "lead_time.md", "\n".join(lt))
+            for mode in modes:
+                sc = [scores[(pr, th)][(mode, n)] for n in names]
+                lt += [f"## t_h = {th} s, `{pr}` protocol, {MODE_TEXT[mode]}", ""] + lead_table(sc, ev.confidence) + [""]
+    atomic_write_text(R / "lead_time.md", "\n".join(lt))
+
+    # headline: best learned (either protocol) vs best baseline, per mode, t_h and lead
+    hl = ["# Headline: the best learned model vs the best baseline", "",
+          f"At each lead: the lowest-RMSE learned model (`paper` or `forecast` protocol) and the lowest-RMSE "
+          f"baseline, with {pct} block-bootstrap intervals, and the paired interval of their difference "
+          "(negative: the learned model is better). The curve fit counts as neither (it is the paper's physics "
+          "fit; it is in the lead-time tables).", ""]
+    summary = {}
+    learned_names = {}
+    for mode in modes:
+        for th in t_hs:
+            learned = {}
+            for pr in protocols:
+                for m in models:
+                    if m == "curve_fit":
+                        continue
+                    s = scores[(pr, th)][(mode, m)]
+                    key = f"{m}@{pr}"
+                    learned[key] = replace(s, name=key)
+                    learned_names[key] = f"{labels[m]} (`{pr}`)"
+            base = {b: scores[(protocols[-1], th)][(mode, b)] for b in all_baselines}
+            rows = headline_rows(learned, base, ev.confidence)
+            summary[(mode, th)] = (rows, verdict_summary(rows))
+            hl += [f"## {MODE_TEXT[mode]}, t_h = {th} s", "", verdict_summary(rows) + ".", "",
+                   *headline_table(rows, learned_names), ""]
+    atomic_write_text(R / "headline.md", "\n".join(hl))
+
+    # split studies of the paper's Table IV
+    abl_splits = ["paper"] + list(p.windows.ablations)
+    abl_t = [t for t in p.windows.ablation_t_h]
+    abl = {(sp, t, n): scores[(sp, t)][("persistence", n)] for sp in abl_splits for t in abl_t if (sp, t) in scores
+           for n in models + list(BASELINES)}
+    ab = ["# How Table IV's numbers can arise: the split, not the model (a study, not our result)", "",
+          "RMSE over all leads (m; persistence forcing) and its ratio to the curve fit on the same split. `paper`: the "
+          "held-out object's second half in time is the test set (chronological, our reading of the paper). "
+          "`paper_random`: its windows split by a seeded coin flip, so overlapping neighbours (sharing 9 of 10 "
+          "target steps) sit on both sides. `paper_purged`: blocks of windows split at random, and every test "
+          "window closer than l_e + l_d steps to a training window dropped.", "",
+          *ablation_table(abl, [s for s in abl_splits if any((s, t) in scores for t in abl_t)],
+                          [(n, labels[n]) for n in models + list(BASELINES)], abl_t), ""]
+    atomic_write_text(R / "ablations.md", "\n".join(ab))
 
     # DVC metrics and plots
-    mj = {pr: {f"th{th}": {m: round(float(np.mean([whole[(pr, o, m, th)]["rmse_m"] for o, _ in obj_list
-                                                   if (pr, o, m, th) in whole])), 6)
-                           for m in list(models) + (["persistence"] if th in track else [])}
-               for th in t_hs} for pr in protocols}
-    atomic_write_text(REPORTS / "metrics.json", json.dumps({"mean_rmse_m": mj}, indent=1) + "\n")
+    mj = {"rmse_all_leads_m": {f"{pr}": {mode: {f"th{th}": {n: round(scores[(pr, th)][(mode, n)].all_rmse, 6)
+                                                               for n in names_for(pr)} for th in sorted({t for t, q in combos if q == pr})}
+                                           for mode in modes} for pr in dict.fromkeys(q for _, q in combos)},
+          "headline": {mode: {f"th{th}": {"learned_better_leads": sum(r["verdict"] == "learned better" for r in summary[(mode, th)][0]),
+                                          "baseline_better_leads": sum(r["verdict"] == "baseline better" for r in summary[(mode, th)][0]),
+                                          "leads": len(summary[(mode, th)][0])} for th in t_hs} for mode in modes}}
+    atomic_write_text(R / "metrics.json", json.dumps(mj, indent=1) + "\n")
     buf = io.StringIO()
     cw = csv.writer(buf, lineterminator="\n")
-    cw.writerow(["series", "lead_s", "rmse_m"])
+    cw.writerow(["series", "model", "lead_s", "rmse_m"])
     for th in t_hs:
         for pr in protocols:
-            for m, (lead_s, r) in lead_curves[th][pr].items():
-                for ls, v in zip(lead_s, r):
-                    cw.writerow([f"{pr} t_h={th}s {m}", f"{float(ls):g}", f"{v:.6g}"])
-    atomic_write_text(REPORTS / "lead_time_rmse.csv", buf.getvalue())
+            for n in names:
+                s = scores[(pr, th)][("persistence", n)]
+                for ls, v in zip(s.lead_s, s.rmse):
+                    cw.writerow([f"{pr} t_h={th}s", n, f"{float(ls):g}", f"{v:.6g}"])
+    atomic_write_text(R / "lead_time_rmse.csv", buf.getvalue())
 
     # figures
-    with atomic_directory(FIGDIR) as figdir:
+    with atomic_directory(R / "figures" / "evaluation") as figdir:
         for th in t_hs:
-            save_figure(plot_lead_time(lead_curves[th], th, labels), figdir / f"lead_time_th{th}.png")
-            pr = "paper" if "paper" in protocols else protocols[0]
+            panels = {(pr, mode): [scores[(pr, th)][(mode, n)] for n in names] for pr in protocols for mode in modes}
+            save_figure(plot_lead_time(panels, th), figdir / f"lead_time_th{th}.png")
+            loaded = preds_traj[th]
             tracks = {}
-            for k, oid in enumerate(obj_list):
+            for k, (oid, _) in enumerate(obj_list):
                 tr = {}
-                for m in [m for m in TRAJECTORY_MODELS if m in models]:
-                    ds = preds[(m, pr, th)]
+                for m in [m for m in TRAJECTORY_MODELS if m in models] + ["opendrift_leeway", "persistence_ls"]:
+                    ds = loaded[m]
                     sel = ds.fold_index.values == k
                     order = np.argsort(ds.origin_time_s.values[sel])
                     tr.setdefault("truth", ds.truth.values[sel][order, -1])
-                    tr[m] = ds.prediction.values[sel][order, -1]
-                if tr:
-                    tracks[oid[0]] = tr
-            if tracks:
-                lead = float(preds[(models[0], pr, th)].lead.values[-1])
-                save_figure(plot_trajectories(tracks, th, labels, objects, lead), figdir / f"trajectories_th{th}.png")
-    write_reports_readme(p, REPORTS, whole, obj_list, mlist, t_hs, protocols)
-    log.info("Table IV, lead-time tables, %d metric rows, figures for t_h %s", len(rows), t_hs)
+                    tr[m] = ds.prediction.values[-1][sel][order, -1]
+                tracks[oid] = tr
+            lead = float(loaded[names[0]].lead.values[-1])
+            save_figure(plot_trajectories(tracks, th, labels, objects, lead), figdir / f"trajectories_th{th}.png")
+    write_reports_readme(p, R, scores, summary, learned_names, protocols, t_hs, modes)
+    log.info("evaluated %d forecasters on %d split x t_h sets", len(names), len(scores))
 
 
 if __name__ == "__main__":

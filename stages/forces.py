@@ -19,7 +19,7 @@ def main() -> None:
                                        "current_north_mps", "drift_east_m", "drift_north_m"],
                        dims=["time", "object"])
     coef = read_dataset(COEF, variables=["cd_air", "cl_air", "cd_water", "cl_water"], dims=["object"])
-    ds = build_features(obs, coef, load_objects(), p.forces.velocity_window_s)
+    ds = build_features(obs, coef, load_objects(), p.forces.velocity_window_s, p.forces.velocity_polyorder)
     write_dataset(ds, OUT, provenance("forces", params_hash(p.forces)))
 
 

@@ -15,6 +15,7 @@ import numpy as np
 import xarray as xr
 
 from leeway.drift import MODELS
+from leeway.evaluation.predictions import predictions_dataset
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.params import ParamsError, load_params, params_hash
 from leeway.plots import plot_curve_fit_coefficients, plot_training_curves, save_figure
@@ -26,35 +27,9 @@ PRED_DIR = Path("data/predictions")
 FIG = Path("reports/figures")
 log = logging.getLogger("leeway.train")
 
-WINDOW_VARS = ["x_enc", "x_enc_aug", "x_future", "y_out", "origin", "role", "window_object", "window_start",
-               "origin_time_s", "x_mean", "x_std", "y_mean", "y_std", "embedding", "integral_lead",
-               "integral_origin", "elapsed_lead_s", "elapsed_origin_s"]
-
-
-def predictions_dataset(model: str, ds: xr.Dataset, idx: list[np.ndarray], preds: list[np.ndarray],
-                        per_fold: dict[str, tuple]) -> xr.Dataset:
-    """Test predictions of every fold (absolute east/north, m) beside the truth."""
-    spec = MODELS[model]
-    w = np.concatenate(idx)
-    fold = np.concatenate([np.full(len(i), k) for k, i in enumerate(idx)])
-    origin = ds.origin.values[w]
-    truth = ds.y_out.values[w] + (origin[:, None] if ds.attrs["protocol"] == "forecast" else 0.0)
-    A = lambda u, n: {"units": u, "long_name": n}  # noqa: E731
-    data = {
-        "prediction": (("window", "lead", "xy"), np.concatenate(preds).astype(np.float32),
-                       A("m", f"{spec.label} forecast of the drift (absolute east/north from the start)")),
-        "truth": (("window", "lead", "xy"), truth.astype(np.float32), A("m", "observed drift (GPS, ingested)")),
-        "origin": (("window", "xy"), origin.astype(np.float32), A("m", "observed drift at the forecast origin")),
-        "window_index": ("window", w.astype(np.int32), A("1", "index into the windows file")),
-        "fold_index": ("window", fold.astype(np.int32), A("1", "fold (= held-out object) of the window")),
-        "origin_time_s": ("window", ds.origin_time_s.values[w], A("s", "time of the forecast origin")),
-    }
-    for name, (dims, values, units, long_name) in per_fold.items():
-        data[name] = (dims, values, A(units, long_name))
-    return xr.Dataset(data, coords={"lead": ds.lead, "xy": ds.xy, "fold": ds.fold},
-                      attrs={"model": model, "label": spec.label, "protocol": ds.attrs["protocol"],
-                             "t_h_s": ds.attrs["t_h_s"], "seq2seq": int(spec.seq2seq),
-                             "native_leads": ds.sizes["lead"] if spec.seq2seq else 1})
+WINDOW_VARS = ["x_enc", "x_enc_aug", "forcing_lead", "forcing_integral", "y_out", "origin", "role",
+               "window_object", "window_start", "origin_time_s", "x_mean", "x_std", "y_mean", "y_std", "embedding",
+               "integral_origin", "elapsed_origin_s", "origin_velocity", "force_factor", "object_start"]
 
 
 def main() -> None:
@@ -67,7 +42,7 @@ def main() -> None:
         raise ParamsError(f"--model {args.model}: not in train.common.models {tc.models}")
     model = args.model
     spec = MODELS[model]
-    combos = [(pr, th) for pr in p.windows.protocols for th in p.windows.t_h]
+    combos = [(pr, th) for th, pr in p.windows.combos()]
     files = {c: WINDOWS / f"{c[0]}_th{c[1]}.nc" for c in combos}
     windows = {c: read_dataset(f, variables=WINDOW_VARS, dims=["window", "fold", "lead"]) for c, f in files.items()}
     section = getattr(p.train, model)
@@ -85,18 +60,19 @@ def main() -> None:
                 fitted[(pr, th)] = coef
                 terms = list(section.terms)
                 np.savez(mdir / f"{pr}_th{th}.npz", coefficients=coef, terms=np.array(terms))
-                out = predictions_dataset(model, ds, idx, preds, {
+                out = predictions_dataset(model, spec.label, ds, idx, preds, {
                     "coefficient": (("fold", "term", "xy"), coef, "1", "curve-fit coefficients c_1..c_3 "
-                                    "(current, wind: -; time: m/s)")})
+                                    "(current, wind: -; time: m/s)")}, seq2seq=False, uses_forcing=True)
                 out = out.assign_coords(term=("term", terms, {"units": "1", "long_name": "regressor"}))
                 write_dataset(out, pdir / f"{pr}_th{th}.nc", provenance("train", phash))
                 log.info("%s %s t_h=%d: c (fold 1) = %s", model, pr, th, np.round(coef[0], 4).tolist())
             save_figure(plot_curve_fit_coefficients(fitted, list(section.terms)), FIG / f"train_{model}.png")
         else:
             from leeway.drift.data import load_fold_data
-            from leeway.drift.train import TrainConfig, predict_folds, save_stack, train_folds
+            from leeway.drift.checkpoint import save_stack
+            from leeway.drift.train import TrainConfig, train_folds
             data = {c: load_fold_data(ds, tc.val_fraction) for c, ds in windows.items()}
-            for pr in p.windows.protocols:
+            for pr in dict.fromkeys(c[0] for c in combos):
                 group = {c: d for c, d in data.items() if c[0] == pr}
                 cap = max(d.n_windows for d in group.values())
                 vcap = max(len(v) for d in group.values() for v in d.val_idx)
@@ -104,23 +80,24 @@ def main() -> None:
                     cfg = TrainConfig(section.learning_rate, section.batch_size, tc.max_epochs, tc.patience,
                                       p.seed, tc.steps_per_epoch, cap, vcap)
                     res = train_folds(model, d, cfg, progress=True, desc=f"{model} {pr} t_h={th}")
-                    preds = predict_folds(res, d, capacity=cap)
-                    save_stack(res, mdir / f"{pr}_th{th}.npz",
+                    preds = res.predict(d, capacity=cap)
+                    save_stack(res.state, mdir / f"{pr}_th{th}.npz",
                                {"x_mean": d.x_mean, "x_std": d.x_std, "y_mean": d.y_mean, "y_std": d.y_std})
                     for k, fold in enumerate(d.folds):
                         for e in range(res.epochs_run):
                             tl, vl = res.history["train_loss"][e, k], res.history["val_loss"][e, k]
                             if np.isfinite(tl):
                                 cw.writerow([pr, th, fold, e + 1, f"{tl:.6g}", f"{vl:.6g}"])
-                    out = predictions_dataset(model, d.ds, d.test_idx, preds, {
+                    out = predictions_dataset(model, spec.label, d.ds, d.test_idx, preds, {
                         "best_epoch": ("fold", res.best_epoch.astype(np.int32), "1", "epoch of the restored weights"),
                         "epochs_run": ("fold", np.array([int(np.isfinite(res.history["train_loss"][:, k]).sum())
                                                          for k in range(len(d.folds))], np.int32),
-                                       "1", "epochs trained before early stopping")})
+                                       "1", "epochs trained before early stopping")},
+                                              seq2seq=spec.seq2seq, uses_forcing=not spec.seq2seq)
                     write_dataset(out, pdir / f"{pr}_th{th}.nc", provenance("train", phash))
-                    rmse = float(np.sqrt(np.mean((out.prediction.values - out.truth.values) ** 2)))
+                    rmse = float(np.sqrt(np.mean((out.prediction.values[-1] - out.truth.values) ** 2)))
                     log.info("%s %s t_h=%d: %d epochs (best %s), %.1f s (first epoch incl. compile %.1f s), "
-                             "%.0f windows/s, test RMSE over all leads %.3f m", model, pr, th, res.epochs_run,
+                             "%.0f windows/s, test RMSE over all leads (persistence forcing) %.3f m", model, pr, th, res.epochs_run,
                              res.best_epoch.tolist(), res.seconds, res.compile_seconds,
                              res.windows_seen / max(res.seconds, 1e-9), rmse)
             (mdir / "curves.csv").write_text(curves.getvalue())

@@ -4,6 +4,7 @@ import argparse
 import logging
 from pathlib import Path
 
+from leeway.features import NUMERIC_FEATURES
 from leeway.io import provenance, read_dataset, write_dataset
 from leeway.params import ParamsError, load_params, params_hash
 from leeway.stage import run_stage
@@ -21,14 +22,16 @@ def main() -> None:
     args = ap.parse_args()
     p = load_params()
     w = p.windows
-    if args.t_h not in w.t_h or args.protocol not in w.protocols:
-        raise ParamsError(f"--t-h {args.t_h} --protocol {args.protocol}: not in windows.t_h {w.t_h} "
-                          f"and windows.protocols {w.protocols}")
-    feats = read_dataset(FEATURES, variables=["drift_east_m", "drift_north_m", "time_s", "current_east_mps",
-                                              "current_north_mps", "wind_east_mps", "wind_north_mps"], dims=["time", "object"])
+    if (args.t_h, args.protocol) not in w.combos():
+        raise ParamsError(f"--t-h {args.t_h} --protocol {args.protocol}: not in windows.t_h {w.t_h} x "
+                          f"windows.protocols {w.protocols} nor windows.ablation_t_h {w.ablation_t_h} x "
+                          f"windows.ablations {w.ablations}")
+    feats = read_dataset(FEATURES, variables=list(NUMERIC_FEATURES) + [
+        "drift_east_m", "drift_north_m", "object_vel_east_mps", "object_vel_north_mps", "force_factor"],
+        dims=["time", "object"])
     emb = read_dataset(EMBED, variables=["embedding"], dims=["object", "embedding_dim"])
     ds = build_windows(feats, emb, args.t_h, w.encoder_length, w.decoder_length, args.protocol,
-                       w.train_fraction, w.augment_noise, p.seed)
+                       w.train_fraction, w.augment_noise, p.seed, w.purge_block)
     out = Path(f"data/windows/{args.protocol}_th{args.t_h}.nc")
     write_dataset(ds, out, provenance("windows", params_hash({"seed": p.seed, "windows": w.model_dump(),
                                                              "t_h": args.t_h, "protocol": args.protocol})))

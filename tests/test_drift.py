@@ -9,8 +9,10 @@ import xarray as xr
 from leeway.drift import MODELS, build
 from leeway.drift.curve_fit import fit_folds, regressors
 from leeway.drift.data import FoldData, validation_split
-from leeway.drift.train import (TrainConfig, _flat, decode, load_stack, predict_folds, save_stack,
-                                train_folds)
+from leeway.drift.checkpoint import flat as _flat
+from leeway.drift.checkpoint import load_stack, save_stack
+from leeway.drift.inference import decode
+from leeway.drift.train import TrainConfig, train_folds
 from leeway.stage import DivergenceError
 from leeway.windows import TRAIN
 
@@ -30,19 +32,21 @@ L_E, L_D, F, E = 5, 4, 3, 8
 
 def tiny_data(n_per_fold: int = 12, folds: int = 2, protocol: str = "paper", seed: int = 0,
               nan: bool = False) -> FoldData:
-    """Windows whose targets are a smooth function of their inputs; fold k trains on its own windows."""
+    """Windows whose targets are a smooth function of their inputs; fold k trains on its own windows.
+    15 numeric inputs (as Table I, so one-step models can be rolled), + 2 track inputs in ``forecast``."""
     rng = np.random.default_rng(seed)
     W = n_per_fold * folds
-    x = rng.normal(size=(W, L_E, F)).astype(np.float32)
+    f = 15 + (2 if protocol == "forecast" else 0)
+    x = rng.normal(size=(W, L_E, f)).astype(np.float32)
     y = np.cumsum(np.tanh(x.mean(axis=1, keepdims=True)[:, :, :2]) * np.ones((1, L_D, 1)), axis=1).astype(np.float32)
     if nan:
         x[0, 0, 0] = np.nan
     obj = np.repeat(np.arange(folds), n_per_fold).astype(np.int32)
     idx = [np.flatnonzero(obj == k) for k in range(folds)]
     return FoldData(protocol, 1.0, [f"obj{k}" for k in range(folds)], np.concatenate([x, x]),
-                    rng.normal(size=(W, L_D, F - (2 if protocol == "forecast" else 0))).astype(np.float32),
+                    rng.normal(size=(W, 2, L_D, 4)).astype(np.float32),
                     y, np.zeros((W, 2), np.float32), obj, rng.normal(size=(folds, E)).astype(np.float32),
-                    np.zeros((folds, F), np.float32), np.ones((folds, F), np.float32),
+                    np.zeros((folds, f), np.float32), np.ones((folds, f), np.float32),
                     np.zeros((folds, 2), np.float32), np.ones((folds, 2), np.float32),
                     [np.concatenate([i, i + W]) for i in idx], idx, idx)
 
@@ -140,16 +144,18 @@ def test_predictions_are_absolute_and_rolled_to_every_lead(tmp_path):
     d = tiny_data(protocol="forecast")
     d.origin[:] = np.array([100.0, -50.0], np.float32)
     res = train_folds("rnn", d, TrainConfig(batch_size=4, max_epochs=1))
-    preds = predict_folds(res, d)
-    assert [p.shape for p in preds] == [(12, L_D, 2)] * 2
+    preds = res.predict(d)
+    assert [p.shape for p in preds] == [(2, 12, L_D, 2)] * 2          # (forcing mode, window, lead, xy)
     m = res.fold_model(0)
     one = np.asarray(m(jnp.asarray(d.x[d.test_idx[0]]), None))[:, 0]
-    np.testing.assert_allclose(preds[0][:, 0], one + d.origin[d.test_idx[0]], rtol=1e-5, atol=1e-4)
+    for mode in range(2):                                             # lead 1 needs no forcing after t0
+        np.testing.assert_allclose(preds[0][mode, :, 0], one + d.origin[d.test_idx[0]], rtol=1e-5, atol=1e-4)
+    assert not np.allclose(preds[0][0, :, 1:], preds[0][1, :, 1:])    # later leads follow the mode's forcing
     # a saved stack loads back to the same predictions
-    save_stack(res, tmp_path / "w.npz")
-    graphdef, state = load_stack("rnn", tmp_path / "w.npz", F, L_D, 2, E)
+    save_stack(res.state, tmp_path / "w.npz")
+    graphdef, state = load_stack("rnn", tmp_path / "w.npz", d.x.shape[-1], L_D, 2, E)
     res.graphdef, res.state = graphdef, state
-    np.testing.assert_allclose(predict_folds(res, d)[0], preds[0], rtol=1e-6)
+    np.testing.assert_allclose(res.predict(d)[0], preds[0], rtol=1e-6)
 
 
 def test_validation_slice_is_the_tail_and_never_overlaps_training():
@@ -165,18 +171,21 @@ def test_validation_slice_is_the_tail_and_never_overlaps_training():
 def _curve_windows(protocol: str, c: np.ndarray, noise: float = 0.0) -> xr.Dataset:
     rng = np.random.default_rng(7)
     W, l_d = 300, 3
-    i0 = rng.normal(size=(W, 2, 2)) * 50
-    il = i0[:, None] + np.cumsum(rng.normal(size=(W, l_d, 2, 2)), axis=1)
-    t0 = rng.uniform(0, 1000, W)
-    tl = t0[:, None] + np.arange(1, l_d + 1)
-    ds = xr.Dataset({"integral_origin": (("window", "term", "xy"), i0),
-                     "integral_lead": (("window", "lead", "term", "xy"), il),
-                     "elapsed_origin_s": ("window", t0), "elapsed_lead_s": (("window", "lead"), tl),
+    after = np.cumsum(rng.normal(size=(W, l_d, 5, 2)), axis=1)
+    ds = xr.Dataset({"integral_origin": (("window", "term", "xy"), rng.normal(size=(W, 2, 2)) * 50),
+                     "forcing_integral": (("window", "mode", "lead", "integrand", "xy"),
+                                          np.stack([after, 0.5 * after], axis=1)),
+                     "elapsed_origin_s": ("window", rng.uniform(0, 1000, W)),
                      "origin": (("window", "xy"), rng.normal(size=(W, 2)) * 10),
+                     "window_object": ("window", np.zeros(W, np.int32)),
+                     "object_start": (("object", "xy"), np.array([[3.0, -2.0]])),
                      "role": (("fold", "window"), np.where(np.arange(W) < 200, 1, 2)[None].repeat(2, 0))},
-                    attrs={"protocol": protocol})
+                    coords={"lead": [1.0, 2.0, 3.0], "mode": ["hindcast", "persistence"]},
+                    attrs={"protocol": protocol, "inputs": protocol})
     x = regressors(ds)
     y = np.einsum("wltj,tj->wlj", x, c) + noise * rng.normal(size=(W, l_d, 2))
+    if protocol == "paper":
+        y = y + ds.object_start.values[0]          # the law holds for the drift since the first fix
     return ds.assign(y_out=(("window", "lead", "xy"), y))
 
 
@@ -187,7 +196,8 @@ def test_curve_fit_recovers_known_coefficients(protocol):
     coef, idx, preds = fit_folds(ds)
     np.testing.assert_allclose(coef[0], c, rtol=1e-8, atol=1e-10)
     expect = ds.y_out.values[idx[0]] + (ds.origin.values[idx[0]][:, None] if protocol == "forecast" else 0)
-    np.testing.assert_allclose(preds[0], expect, rtol=1e-4, atol=1e-3)
+    np.testing.assert_allclose(preds[0][0], expect, rtol=1e-4, atol=1e-3)        # hindcast forcing
+    assert not np.allclose(preds[0][1], expect, atol=1e-3)                         # persistence: another forecast
     noisy, *_ = fit_folds(_curve_windows(protocol, c, noise=0.05))
     np.testing.assert_allclose(noisy[0], c, atol=0.02)
 

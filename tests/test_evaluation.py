@@ -74,7 +74,9 @@ def test_lead_k_target_is_the_truth_k_t_h_seconds_after_the_origin(t_h):
     data["time_s"] = (("time", "object"), np.repeat(time[:, None], 2, 1))
     data["drift_east_m"] = (("time", "object"), drift[..., 0])
     data["drift_north_m"] = (("time", "object"), drift[..., 1])
-    feats = xr.Dataset(data, coords={"time": time, "object": objs})
+    data["object_vel_east_mps"] = data["object_vel_north_mps"] = (("time", "object"), np.zeros((n, 2)))
+    data["force_factor"] = (("object", "force_term"), np.ones((2, 4)))
+    feats = xr.Dataset(data, coords={"time": time, "object": objs, "force_term": list("abcd")})
     emb = xr.Dataset({"embedding": (("object", "embedding_dim"), np.ones((2, 4)))}, coords={"object": objs})
     for protocol in ("paper", "forecast"):
         ds = build_windows(feats, emb, t_h, 4, 3, protocol)
@@ -84,3 +86,79 @@ def test_lead_k_target_is_the_truth_k_t_h_seconds_after_the_origin(t_h):
             t_want = ds.origin_time_s.values[w] + ds.lead.values
             np.testing.assert_allclose(ds.lead.values, t_h * np.arange(1, 4))
             np.testing.assert_allclose(absolute[w], drift[t_want.astype(int), j], atol=1e-5)
+
+
+def _windows_on_a_line(protocol="forecast", leeway=(0.03, 0.01, 0.02, -0.005), n=200):
+    """Windows of objects that drift exactly as a leeway model in a steady, turning wind."""
+    from leeway.features import NUMERIC_FEATURES
+    from leeway.windows import integrands
+
+    objs = ["a", "b"]
+    t = np.arange(n, dtype=float)
+    wind = np.stack([2 + np.sin(t / 40), 1 + 0.5 * np.cos(t / 25)], 1)
+    cur = np.stack([np.full(n, 0.1), np.full(n, -0.05)], 1)
+    q = integrands(wind, cur)                                   # (n, 5, 2)
+    vel = q[:, 0] + np.einsum("ntx,t->nx", q[:, 1:], np.array(leeway))
+    drift = np.concatenate([np.zeros((1, 2)), np.cumsum(0.5 * (vel[1:] + vel[:-1]), 0)])
+    data = {name: (("time", "object"), np.zeros((n, 2))) for name in NUMERIC_FEATURES}
+    for i, name in enumerate(("wind_east_mps", "wind_north_mps")):
+        data[name] = (("time", "object"), np.repeat(wind[:, i:i + 1], 2, 1))
+    for i, name in enumerate(("current_east_mps", "current_north_mps")):
+        data[name] = (("time", "object"), np.repeat(cur[:, i:i + 1], 2, 1))
+    data["drift_east_m"] = (("time", "object"), np.stack([drift[:, 0], drift[:, 0] + 5], 1))
+    data["drift_north_m"] = (("time", "object"), np.stack([drift[:, 1], drift[:, 1] - 5], 1))
+    data["object_vel_east_mps"] = data["object_vel_north_mps"] = (("time", "object"), np.zeros((n, 2)))
+    data["force_factor"] = (("object", "force_term"), np.ones((2, 4)))
+    feats = xr.Dataset(data, coords={"time": t, "object": objs, "force_term": list("abcd")})
+    emb = xr.Dataset({"embedding": (("object", "embedding_dim"), np.ones((2, 4)))}, coords={"object": objs})
+    return build_windows(feats, emb, 1, 5, 4, protocol)
+
+
+@pytest.mark.parametrize("protocol", ["paper", "forecast"])
+def test_leeway_baseline_recovers_its_coefficients_and_forecasts_exactly_in_hindcast(protocol):
+    from leeway.baselines import baseline_folds, displacement
+
+    ds = _windows_on_a_line(protocol)
+    idx, preds, coef = baseline_folds("leeway_fit", ds)
+    np.testing.assert_allclose(coef[0], [0.03, 0.01, 0.02, -0.005], atol=1e-6)   # float32 targets
+    truth = displacement(ds)[idx[0]] + ds.origin.values[idx[0]][:, None]
+    np.testing.assert_allclose(preds[0][0], truth, atol=1e-4)                 # hindcast: perfect forcing
+    assert np.abs(preds[0][1] - truth).max() > 1e-3                           # persistence: the wind turns
+
+
+def test_least_squares_persistence_is_exact_on_a_line_and_averages_noise():
+    from leeway.baselines import ls_velocity
+
+    t = np.arange(10.0)
+    track = np.stack([3 + 0.4 * t, -1 - 0.25 * t], 1)[None]
+    np.testing.assert_allclose(ls_velocity(track, 1.0), [[0.4, -0.25]])
+    rng = np.random.default_rng(0)
+    noisy = track + rng.normal(0, 0.3, (2000, 10, 2))
+    ls = ls_velocity(noisy, 1.0)
+    naive = noisy[:, -1] - noisy[:, -2]
+    assert ls.std(0).max() < 0.4 * naive.std(0).min()
+
+
+def test_block_bootstrap_interval_covers_and_pairs():
+    from leeway.evaluation.bootstrap import Scorer, block_ids, resample_counts, significant_best
+
+    rng = np.random.default_rng(1)
+    W = 600
+    fold = np.repeat([0, 1, 2], W // 3)
+    start = np.tile(np.arange(W // 3), 3)
+    blocks = block_ids(fold, start, 1.0, 20.0)
+    assert blocks.max() + 1 == 30 and all(len(set(fold[blocks == b])) == 1 for b in range(30))
+    counts = resample_counts(blocks, fold, 500, 7)
+    assert (counts.sum(1) == 30).all()
+    per_object = np.stack([counts[:, np.unique(blocks[fold == f])].sum(1) for f in range(3)], 1)
+    assert (per_object == 10).all()         # stratified: each object keeps its 10 blocks
+    sc = Scorer(blocks, counts, 0.95)
+    common = rng.normal(0, 1, W)
+    a = (1.0 + 0.3 * common) ** 2          # errors of two forecasters that share most of their error
+    b = (1.1 + 0.3 * common) ** 2
+    pa, ra = sc.replicates(a[:, None])
+    pb, rb = sc.replicates(b[:, None])
+    lo, hi = sc.interval(ra)
+    assert lo[0] < pa[0] < hi[0]
+    assert significant_best([pa[0], pb[0]], [ra[:, 0], rb[:, 0]], 0.95) == 0     # paired: separable
+    assert significant_best([pa[0], pa[0] + 1e-9], [ra[:, 0], ra[:, 0] + 1e-9 * rng.normal(size=500)], 0.95) is None

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from leeway.features import NUMERIC_FEATURES, build_features, drift_velocity
+from leeway.features import NUMERIC_FEATURES, build_features, causal_velocity
 from leeway.forces import RHO_AIR, RHO_WATER
 from leeway.windows import TEST, TRAIN, UNUSED, build_windows, cut
 
@@ -61,9 +61,19 @@ def test_velocity_smooths_noise():
     rng = np.random.default_rng(0)
     t = np.arange(600.0)
     d = 0.2 * t + rng.normal(0, 0.8, t.size)
-    v = drift_velocity(d, 1.0, 31.0)
-    assert np.abs(v[50:-50] - 0.2).max() < 0.06
-    assert np.abs(np.diff(d)).std() > 5 * np.abs(v[50:-50] - 0.2).std()
+    v = causal_velocity(d, 1.0, 30.0)
+    assert np.abs(v[50:] - 0.2).max() < 0.06
+    assert np.abs(np.diff(d)).std() > 5 * np.abs(v[50:] - 0.2).std()
+
+
+def test_velocity_is_causal_and_exact_on_a_line():
+    t = np.arange(100.0)
+    d = np.stack([0.3 * t, -0.1 * t], 1)
+    v = causal_velocity(d, 1.0, 10.0)
+    np.testing.assert_allclose(v[1:], [[0.3, -0.1]] * 99, atol=1e-12)
+    late = d.copy()
+    late[60:] += 50.0
+    np.testing.assert_array_equal(causal_velocity(late, 1.0, 10.0)[:60], v[:60])   # no fix after t is read
 
 
 def test_embedding_of_the_paper_example_is_unit_384_and_repeatable():
@@ -90,7 +100,10 @@ def series_features(n=40, ids=("a", "b", "c")):
         data[name] = (("time", "object"), np.stack([t * (j + 1) + k for k in range(len(ids))], 1))
     data["drift_east_m"] = (("time", "object"), np.stack([1000 * (k + 1) + t for k in range(len(ids))], 1))
     data["drift_north_m"] = (("time", "object"), np.stack([-t * (k + 1) for k in range(len(ids))], 1))
-    return xr.Dataset(data, coords={"time": t, "object": list(ids)})
+    data["object_vel_east_mps"] = (("time", "object"), np.ones((n, len(ids))))
+    data["object_vel_north_mps"] = (("time", "object"), -np.ones((n, len(ids))))
+    data["force_factor"] = (("object", "force_term"), np.ones((len(ids), 4)))
+    return xr.Dataset(data, coords={"time": t, "object": list(ids), "force_term": ["a", "b", "c", "d"]})
 
 
 def embeddings(ids=("a", "b", "c")):
@@ -101,10 +114,9 @@ def embeddings(ids=("a", "b", "c")):
 def test_window_indexing_on_a_known_series():
     x = np.arange(30, dtype=float)[:, None] * np.ones((1, 15))
     y = np.stack([np.arange(30.0), -np.arange(30.0)], 1)
-    starts, x_enc, y_dec, y_out, origin, x_future = cut(x[::3], y[::3], 3, 2, "paper")  # t_h = 3: samples 0, 3, ..., 27
+    starts, x_enc, y_dec, y_out, origin = cut(x[::3], y[::3], 3, 2, "paper")  # t_h = 3: samples 0, 3, ..., 27
     assert len(starts) == 10 - 5 + 1
     np.testing.assert_array_equal(x_enc[1, :, 0], [3, 6, 9])
-    np.testing.assert_array_equal(x_future[1, :, 0], [12, 15])   # the forcing at the lead times
     np.testing.assert_array_equal(y_out[1, :, 0], [12, 15])
     np.testing.assert_array_equal(y_dec[1, :, 0], [0, 12])  # zero start token, then the truth shifted by one
     np.testing.assert_array_equal(y_dec[:, 0], 0.0)
@@ -114,8 +126,7 @@ def test_window_indexing_on_a_known_series():
 def test_forecast_protocol_is_relative_and_causal():
     x = np.random.default_rng(0).normal(size=(30, 15))
     y = np.cumsum(np.ones((30, 2)), axis=0)
-    starts, x_enc, y_dec, y_out, origin, x_future = cut(x, y, 4, 3, "forecast")
-    assert x_future.shape[2] == 15                          # numeric forcing only: no future track
+    starts, x_enc, y_dec, y_out, origin = cut(x, y, 4, 3, "forecast")
     assert x_enc.shape[2] == 17
     np.testing.assert_array_equal(x_enc[:, -1, 15:], 0.0)  # the track is relative to the origin
     i = 5
@@ -162,3 +173,37 @@ def test_downsampling_by_t_h():
     np.testing.assert_array_equal(w.lead.values, [5.0, 10.0])
     first = w.isel(window=0)
     np.testing.assert_array_equal(first.x_enc.values[:, NUMERIC_FEATURES.index("wind_east_mps")], [0, 5, 10])
+
+
+def test_forcing_modes_after_the_origin():
+    f = series_features(n=40)
+    w = build_windows(f, embeddings(), 1, 4, 3, "paper")
+    i = 5                                                   # origin at sample 8 of object a
+    wind = NUMERIC_FEATURES.index("wind_east_mps")
+    hind, pers = w.forcing_lead.values[i]                   # (lead, 4) each
+    np.testing.assert_array_equal(hind[:, 0], f[NUMERIC_FEATURES[wind]].values[9:12, 0])   # observed after t0
+    np.testing.assert_array_equal(pers[:, 0], f[NUMERIC_FEATURES[wind]].values[8, 0])     # held at t0
+    # integrals since the origin: hindcast trapezoidal over the observed, persistence value x tau
+    cur = NUMERIC_FEATURES.index("current_east_mps")
+    c = f[NUMERIC_FEATURES[cur]].values[:, 0]
+    np.testing.assert_allclose(w.forcing_integral.values[i, 0, :, 0, 0], np.cumsum(0.5 * (c[8:11] + c[9:12])))
+    np.testing.assert_allclose(w.forcing_integral.values[i, 1, :, 0, 0], c[8] * np.array([1, 2, 3]))
+
+
+@pytest.mark.parametrize("protocol", ["paper_random", "paper_purged"])
+def test_split_studies(protocol):
+    f = series_features(n=400)
+    w = build_windows(f, embeddings(), 1, 4, 3, protocol, 0.5, 0.0, seed=2, purge_block=20)
+    st = w.window_start.values
+    for k in range(3):
+        own = w.window_object.values == k
+        tr, te = own & (w.role.values[k] == TRAIN), own & (w.role.values[k] == TEST)
+        assert 0.25 < tr.sum() / own.sum() < 0.75 and te.any()
+        # both halves reach across the whole record (not chronological)
+        assert st[tr].min() < 200 and st[te].min() < 200 and st[tr].max() > 200 and st[te].max() > 200
+        gap = np.abs(st[te][:, None] - st[tr][None, :]).min(axis=1)
+        if protocol == "paper_purged":
+            assert gap.min() >= 7                           # no test window shares a sample with training
+        else:
+            assert gap.min() == 1                           # neighbours on both sides
+    assert w.attrs["inputs"] == "paper" and w.sizes["feature"] == 15

@@ -20,11 +20,11 @@ from leeway.windows import TEST, TRAIN
 
 @dataclass
 class FoldData:
-    protocol: str
+    protocol: str                    # the inputs: "paper" or "forecast" (the ablation splits use "paper")
     t_h: float
     folds: list[str]                 # held-out object of each fold
     x: np.ndarray                    # (2W, l_e, F) raw encoder inputs: originals then augmented copies
-    x_future: np.ndarray             # (W, l_d, F_numeric) numeric inputs at the lead times
+    forcing: np.ndarray              # (W, mode, l_d, 4) wind and current at the lead times per forcing mode
     y_out: np.ndarray                # (W, l_d, 2) targets (m)
     origin: np.ndarray               # (W, 2) absolute drift at the forecast origin (m)
     obj: np.ndarray                  # (W,) object index
@@ -36,7 +36,19 @@ class FoldData:
     train_idx: list[np.ndarray]      # per fold, into the 2W pool
     val_idx: list[np.ndarray]        # per fold, into W
     test_idx: list[np.ndarray]       # per fold, into W
+    force_factor: np.ndarray | None = None   # (O, 4) 1/2 rho C A per object (rollout forces)
+    origin_velocity: np.ndarray | None = None  # (W, 2) causal velocity at the origin (m/s)
     ds: xr.Dataset | None = None
+
+    def __post_init__(self):
+        if self.force_factor is None:
+            self.force_factor = np.zeros((len(self.emb), 4), np.float32)
+        if self.origin_velocity is None:
+            self.origin_velocity = np.zeros((len(self.y_out), 2), np.float32)
+
+    @property
+    def n_modes(self) -> int:
+        return self.forcing.shape[1]
 
     @property
     def n_windows(self) -> int:
@@ -53,10 +65,11 @@ class FoldData:
     def subset(self, folds: list[int]) -> "FoldData":
         """The same data restricted to some folds (the one-fold-at-a-time trainer)."""
         pick = lambda a: a[folds]  # noqa: E731
-        return FoldData(self.protocol, self.t_h, [self.folds[k] for k in folds], self.x, self.x_future,
+        return FoldData(self.protocol, self.t_h, [self.folds[k] for k in folds], self.x, self.forcing,
                         self.y_out, self.origin, self.obj, self.emb, pick(self.x_mean), pick(self.x_std),
                         pick(self.y_mean), pick(self.y_std), [self.train_idx[k] for k in folds],
-                        [self.val_idx[k] for k in folds], [self.test_idx[k] for k in folds], self.ds)
+                        [self.val_idx[k] for k in folds], [self.test_idx[k] for k in folds],
+                        self.force_factor, self.origin_velocity, self.ds)
 
 
 def validation_split(role_k: np.ndarray, obj: np.ndarray, start: np.ndarray, val_fraction: float,
@@ -100,10 +113,11 @@ def load_fold_data(ds: xr.Dataset, val_fraction: float) -> FoldData:
         val_idx.append(va if len(va) else tr)
         test_idx.append(te)
     return FoldData(
-        protocol=str(ds.attrs["protocol"]), t_h=float(ds.attrs["t_h_s"]), folds=folds,
+        protocol=str(ds.attrs["inputs"]), t_h=float(ds.attrs["t_h_s"]), folds=folds,
         x=np.concatenate([ds.x_enc.values, ds.x_enc_aug.values]).astype(np.float32),
-        x_future=ds.x_future.values.astype(np.float32), y_out=ds.y_out.values.astype(np.float32),
+        forcing=ds.forcing_lead.values.astype(np.float32), y_out=ds.y_out.values.astype(np.float32),
         origin=ds.origin.values.astype(np.float32), obj=obj.astype(np.int32),
         emb=ds.embedding.values.astype(np.float32), x_mean=ds.x_mean.values, x_std=ds.x_std.values,
         y_mean=ds.y_mean.values, y_std=ds.y_std.values, train_idx=train_idx, val_idx=val_idx,
-        test_idx=test_idx, ds=ds)
+        test_idx=test_idx, force_factor=ds.force_factor.values.astype(np.float32),
+        origin_velocity=ds.origin_velocity.values.astype(np.float32), ds=ds)

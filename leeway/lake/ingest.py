@@ -5,12 +5,17 @@
   (``ingest.magnetic_declination_deg``, east positive: true = magnetic + declination)
   when ``ingest.wind_direction_reference`` is ``magnetic``; then east/north components
   of the velocity (pointing where the wind blows *to*).
-* current: ft/s -> m/s, bearing of travel (magnetic) -> true -> east/north, linearly
-  interpolated to the common grid (components, not speed and angle).
+* current: ft/s -> m/s, bearing of travel (magnetic) -> true -> east/north, and on the
+  common grid the *last reading logged by then held* (a reading is known only once it is
+  taken: interpolating towards the next one, up to 5 minutes ahead, would leak the future
+  into every forecast).
 * drift: GPS fixes -> local east/north metres about the site origin (geodetic -> ECEF ->
-  topocentric, :class:`leeway.geo.LocalFrame`), linearly interpolated to the grid.
+  topocentric, :class:`leeway.geo.LocalFrame`); at each grid time the last fix at or before
+  it (a void fix is replaced by the previous one, never by an interpolation to the next).
 
-The common grid runs at ``sample_interval_s`` over the span every record covers.
+The common grid runs at ``sample_interval_s`` over the span every record covers (the flow
+probe's first reading included).  Every value at grid time t is known at t: observations are
+causal by construction (the forecast contract, README).
 """
 
 from __future__ import annotations
@@ -76,6 +81,17 @@ def read_current(path: Path, params: Ingest):
     return log.time, east, north
 
 
+def hold_last(grid: np.ndarray, times: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The last value logged at or before each grid time (zero-order hold; causal).
+
+    ``times`` increasing; every grid time must be at or after ``times[0]``.
+    """
+    i = np.searchsorted(times, grid + 1e-6, side="right") - 1
+    if (i < 0).any():
+        raise ValueError(f"grid starts at {grid[0]} before the first record time {times[0]}")
+    return np.asarray(values)[i]
+
+
 def ingest(raw_dir: str | Path, objects: list[LeewayObject], site: Site, instruments: Instruments,
            params: Ingest) -> xr.Dataset:
     """Parse every log in ``raw_dir`` into the observations dataset (time x object)."""
@@ -92,33 +108,35 @@ def ingest(raw_dir: str | Path, objects: list[LeewayObject], site: Site, instrum
         e, n, _ = frame.to_enu(tr.lat_deg, tr.lon_deg)
         tracks.append((tr, e, n))
 
-    start = max([wt[0]] + [tr.time[0] for tr, _, _ in tracks])
+    start = max([wt[0], ct[0]] + [tr.time[0] for tr, _, _ in tracks])
     end = min([wt[-1]] + [tr.time[-1] for tr, _, _ in tracks])
     start = np.ceil(start)
     if end - start < 10 * params.sample_interval_s:
         raise LogError(raw_dir, None, f"the records overlap for only {max(end - start, 0):.0f} s "
                        f"({format_utc(start)} to {format_utc(end)})")
-    for t_edge, which in ((start, "start"), (end, "end")):
-        if np.min(np.abs(ct - t_edge)) > params.max_probe_gap_s and not (ct[0] <= t_edge <= ct[-1]):
-            raise LogError(raw_dir / "flow_probe.csv", None,
-                           f"no flow-probe reading within ingest.max_probe_gap_s of the record {which}"
-                           f" ({format_utc(t_edge)})")
+    if end - ct[ct <= end][-1] > params.max_probe_gap_s:
+        raise LogError(raw_dir / "flow_probe.csv", None,
+                       f"the last flow-probe reading is more than ingest.max_probe_gap_s = "
+                       f"{params.max_probe_gap_s:g} s before the record end ({format_utc(end)})")
     grid = np.arange(start, end + 1e-9, params.sample_interval_s)
     tau = grid - start
 
     def attrs(units, long_name):
         return {"units": units, "long_name": long_name}
 
-    drift_e = np.stack([np.interp(grid, tr.time, e) for tr, e, _ in tracks], axis=1)
-    drift_n = np.stack([np.interp(grid, tr.time, n) for tr, _, n in tracks], axis=1)
-    wind_e, wind_n = np.interp(grid, wt, we), np.interp(grid, wt, wn)
+    drift_e = np.stack([hold_last(grid, tr.time, e) for tr, e, _ in tracks], axis=1)
+    drift_n = np.stack([hold_last(grid, tr.time, n) for tr, _, n in tracks], axis=1)
+    wind_e, wind_n = hold_last(grid, wt, we), hold_last(grid, wt, wn)
+    cur_e, cur_n = hold_last(grid, ct, ce), hold_last(grid, ct, cn)
     ds = xr.Dataset(
         {
             "wind_east_mps": ("time", wind_e, attrs("m s-1", "10 m wind velocity, east component (Eq. 1)")),
             "wind_north_mps": ("time", wind_n, attrs("m s-1", "10 m wind velocity, north component (Eq. 1)")),
             "wind_speed_mps": ("time", np.hypot(wind_e, wind_n), attrs("m s-1", "10 m wind speed")),
-            "current_east_mps": ("time", np.interp(grid, ct, ce), attrs("m s-1", "water current, east component")),
-            "current_north_mps": ("time", np.interp(grid, ct, cn), attrs("m s-1", "water current, north component")),
+            "current_east_mps": ("time", cur_e, attrs("m s-1", "water current, east component "
+                                                        "(last flow-probe reading held)")),
+            "current_north_mps": ("time", cur_n, attrs("m s-1", "water current, north component "
+                                                         "(last flow-probe reading held)")),
             "drift_east_m": (("time", "object"), drift_e, attrs("m", "drift d^x, east of the site origin")),
             "drift_north_m": (("time", "object"), drift_n, attrs("m", "drift d^y, north of the site origin")),
         },

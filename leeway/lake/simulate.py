@@ -15,6 +15,21 @@ Stokes-drift velocity of a deep-water wave train travelling downwind).  Water dr
 makes the system stiff (time constants well below a second for the light inflatables),
 so drag is integrated semi-implicitly (linearised about the current step), which is
 unconditionally stable; lift is explicit.
+
+What the simulated objects have that the feature force law (:mod:`leeway.features`) does not
+-- so the models are not fitted to their own equation ("inverse crime"):
+
+* **heading dynamics**: each object's axis sits at an angle alpha to the relative wind that
+  relaxes (time ``yaw_time_s``) towards one of two stable equilibria +-``heading_equilibrium_deg``
+  under random yaw torques (``heading_noise_deg``), so it *jibes* from one side to the other now
+  and then.  Its lift coefficients follow the heading, C_L = |C_L0| sin 2alpha / sin 2alpha_0,
+  so the crosswind side of the drift flips at a jibe; its drag grows with the angle,
+  C_D = C_D0 (1 + 0.25 sin^2 alpha) / (1 + 0.25 sin^2 alpha_0);
+* **its own wind**: each object feels the anemometer's wind with its own gusts
+  (``object_gust_intensity``, ``object_gust_time_s``) and direction offset (``object_veer_deg``,
+  ``object_veer_time_s``): the wind 20-40 m away is not the wind at the mast;
+* **wave forcing**: orbital velocity and Stokes drift of the wind chop in the relative water flow;
+* **added mass** ``added_mass_coefficient``.
 """
 
 from __future__ import annotations
@@ -61,6 +76,9 @@ class LakeRun:
     vel_east: np.ndarray
     vel_north: np.ndarray
     coefficients: dict[str, np.ndarray]  # cd_air, cl_air, cd_water, cl_water per object
+    heading_rel_deg: np.ndarray | None = None  # (time, object) angle of the axis to the relative wind
+    object_wind_east: np.ndarray | None = None  # (time, object) the 10 m wind each object feels
+    object_wind_north: np.ndarray | None = None
 
 
 def _ou(rng: np.random.Generator, n: int, dt: float, tau: float, sigma: float) -> np.ndarray:
@@ -120,27 +138,50 @@ def integrate_drift(env: Environment, objects: list[LeewayObject], coef: dict[st
     stokes = omega * k * amp ** 2
     ke, kn = bearing_to_vector(1.0, env.wind_from_deg + 180.0)  # unit propagation direction
     phase0 = rng.uniform(0, 2 * np.pi, n_obj)
+    # each object's own wind: gusts and a direction offset about the anemometer's wind
+    n_t = env.t.size
+    gust = np.stack([_ou(rng, n_t, dt, exp.object_gust_time_s, exp.object_gust_intensity)
+                     for _ in range(n_obj)], axis=1)
+    veer = np.deg2rad(np.stack([_ou(rng, n_t, dt, exp.object_veer_time_s, exp.object_veer_deg)
+                                for _ in range(n_obj)], axis=1))
+    fac = np.clip(1.0 + gust, 0.0, None)
+    owe = fac * (np.cos(veer) * we[:, None] - np.sin(veer) * wn[:, None])
+    own = fac * (np.sin(veer) * we[:, None] + np.cos(veer) * wn[:, None])
+    # heading: a double well in alpha (stable at +-alpha0), linearised relaxation rate 2 / yaw_time
+    a0 = np.deg2rad(exp.heading_equilibrium_deg)
+    tau = exp.yaw_time_s
+    kick = 2.0 * np.deg2rad(exp.heading_noise_deg) / np.sqrt(tau) * np.sqrt(dt)
+    alpha = a0 * np.where(rng.random(n_obj) < 0.5, -1.0, 1.0)
+    xi = rng.standard_normal((n_t, n_obj))
+    alphas = np.empty((n_t, n_obj))
+    cl_a0, cl_w0 = np.abs(coef["cl_air"]), np.abs(coef["cl_water"])
+    cd_norm = 1.0 + 0.25 * np.sin(a0) ** 2
 
     x = np.stack([np.arange(n_obj) * exp.release_spacing_m, np.zeros(n_obj)])  # (2, obj)
     v = np.stack([np.full(n_obj, ce[0]), np.full(n_obj, cn[0])])
     xs = np.empty((env.t.size, 2, n_obj))
     vs = np.empty_like(xs)
-    ka = 0.5 * RHO_AIR * coef["cd_air"] * a_air
-    kw = 0.5 * RHO_WATER * coef["cd_water"] * a_wat
     for i, t in enumerate(env.t):
         xs[i], vs[i] = x, v
+        alphas[i] = alpha
         phase = omega * t - k * (ke[i] * x[0] + kn[i] * x[1]) + phase0
         u_orb = amp * omega * np.cos(phase) + stokes
         water = np.stack([ce[i] + u_orb * ke[i], cn[i] + u_orb * kn[i]])
-        air = np.stack([np.full(n_obj, we[i]), np.full(n_obj, wn[i])])
+        air = np.stack([owe[i], own[i]])
         rel_a, rel_w = air - v, water - v
-        la = np.stack(lift(RHO_AIR, coef["cl_air"], a_air, rel_a[0], rel_a[1]))
-        lw = np.stack(lift(RHO_WATER, coef["cl_water"], a_wat, rel_w[0], rel_w[1]))
+        turn = np.sin(2 * alpha) / np.sin(2 * a0)
+        cd_fac = (1.0 + 0.25 * np.sin(alpha) ** 2) / cd_norm
+        ka = 0.5 * RHO_AIR * coef["cd_air"] * cd_fac * a_air
+        kw = 0.5 * RHO_WATER * coef["cd_water"] * cd_fac * a_wat
+        la = np.stack(lift(RHO_AIR, cl_a0 * turn, a_air, rel_a[0], rel_a[1]))
+        lw = np.stack(lift(RHO_WATER, cl_w0 * turn, a_wat, rel_w[0], rel_w[1]))
+        alpha = alpha - dt / tau * (alpha ** 3 / a0 ** 2 - alpha) + kick * xi[i]
         ca = ka * np.hypot(rel_a[0], rel_a[1])  # linearised drag: D ~ c (u_fluid - v_new)
         cw = kw * np.hypot(rel_w[0], rel_w[1])
         v = (mass / dt * v + ca * air + cw * water + la + lw) / (mass / dt + ca + cw)
         x = x + dt * v
-    return LakeRun(env, we, wn, ce, cn, xs[:, 0], xs[:, 1], vs[:, 0], vs[:, 1], coef)
+    return LakeRun(env, we, wn, ce, cn, xs[:, 0], xs[:, 1], vs[:, 0], vs[:, 1], coef,
+                   np.rad2deg(alphas), owe, own)
 
 
 def simulate(exp: Experiment, instruments: Instruments, objects: list[LeewayObject],
@@ -150,6 +191,19 @@ def simulate(exp: Experiment, instruments: Instruments, objects: list[LeewayObje
     env = simulate_environment(exp, rng)
     coef = draw_coefficients(exp, len(objects), rng)
     return integrate_drift(env, objects, coef, exp, instruments, rng)
+
+
+def count_jibes(heading_rel_deg: np.ndarray) -> np.ndarray:
+    """Jibes per object: sign changes of the heading angle, with hysteresis (the angle must pass
+    half the typical equilibrium on the other side, so noise about zero does not count)."""
+    a = np.asarray(heading_rel_deg)
+    band = 0.5 * np.median(np.abs(a))
+    counts = np.zeros(a.shape[1], int)
+    for j in range(a.shape[1]):
+        side = np.where(a[:, j] > band, 1, np.where(a[:, j] < -band, -1, 0))
+        side = side[side != 0]
+        counts[j] = int(np.count_nonzero(np.diff(side)))
+    return counts
 
 
 def truth_dataset(run: LakeRun, objects: list[LeewayObject], every_s: float = 1.0) -> xr.Dataset:
@@ -174,6 +228,14 @@ def truth_dataset(run: LakeRun, objects: list[LeewayObject], every_s: float = 1.
             "north_m": v(run.north[sl], ("time", "object"), "m", "true position north of the dock"),
             "vel_east_mps": v(run.vel_east[sl], ("time", "object"), "m s-1", "true object velocity, east"),
             "vel_north_mps": v(run.vel_north[sl], ("time", "object"), "m s-1", "true object velocity, north"),
+            "heading_rel_deg": v(run.heading_rel_deg[sl], ("time", "object"), "deg",
+                                 "angle of the object's axis to the relative wind (its sign flips at a jibe)"),
+            "object_wind_east_mps": v(run.object_wind_east[sl], ("time", "object"), "m s-1",
+                                      "10 m wind the object feels, east"),
+            "object_wind_north_mps": v(run.object_wind_north[sl], ("time", "object"), "m s-1",
+                                       "10 m wind the object feels, north"),
+            "jibes": v(count_jibes(run.heading_rel_deg), ("object",), "1",
+                       "number of jibes (the heading angle crossing from one side past half the other's equilibrium)"),
             **{name: v(val, ("object",), "1", f"hidden true {name.replace('_', ' ')} coefficient")
                for name, val in run.coefficients.items()},
         },

@@ -1,0 +1,77 @@
+"""Block-bootstrap intervals of RMSE, per lead, paired across forecasters.
+
+Forecasts from neighbouring origins share most of their errors (overlapping windows, a GPS
+error correlated over ~90 s), so windows are not independent draws.  Each object's test
+windows are cut into blocks of consecutive origins ``block_s`` long; a replicate resamples, per
+object, as many blocks as it has, with replacement (stratified by object, so every held-out
+object keeps its weight).  The same resampled blocks serve every forecaster of one windows set,
+so differences between two forecasters are paired: a difference is *significant* when its
+interval excludes zero.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def block_ids(fold_index: np.ndarray, window_start: np.ndarray, t_h: float, block_s: float) -> np.ndarray:
+    """(W,) consecutive integer block id of each window (blocks never span two objects)."""
+    per = np.maximum(1, int(round(block_s / t_h)))
+    key = fold_index.astype(np.int64) * 10 ** 9 + window_start.astype(np.int64) // per
+    _, ids = np.unique(key, return_inverse=True)
+    return ids.reshape(-1)
+
+
+def resample_counts(blocks: np.ndarray, fold_index: np.ndarray, n_samples: int, seed) -> np.ndarray:
+    """(R, n_blocks) how often each block is drawn in each replicate (stratified by object)."""
+    n_blocks = int(blocks.max()) + 1
+    block_fold = np.zeros(n_blocks, np.int64)
+    block_fold[blocks] = fold_index
+    rng = np.random.default_rng(seed)
+    counts = np.zeros((n_samples, n_blocks), np.int32)
+    for f in np.unique(block_fold):
+        own = np.flatnonzero(block_fold == f)
+        draw = rng.integers(0, len(own), (n_samples, len(own)))
+        np.add.at(counts, (np.arange(n_samples)[:, None], own[draw]), 1)
+    return counts
+
+
+class Scorer:
+    """RMSE with paired bootstrap intervals for one set of test windows."""
+
+    def __init__(self, blocks: np.ndarray, counts: np.ndarray, level: float):
+        self.blocks, self.counts, self.level = blocks, counts, level
+        self.n_blocks = counts.shape[1]
+
+    def _sums(self, sq: np.ndarray, select: np.ndarray | None):
+        """Per-block sums of squared errors (nB, ...) and element counts (nB,)."""
+        w = np.ones(len(sq)) if select is None else select.astype(float)
+        sse = np.zeros((self.n_blocks,) + sq.shape[1:])
+        np.add.at(sse, self.blocks, sq * w.reshape((-1,) + (1,) * (sq.ndim - 1)))
+        n = np.bincount(self.blocks, weights=w, minlength=self.n_blocks)
+        return sse, n
+
+    def replicates(self, sq: np.ndarray, select: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(point RMSE (...), replicate RMSEs (R, ...)) of squared errors ``sq`` (W, ...)."""
+        sse, n = self._sums(sq, select)
+        point = np.sqrt(sse.sum(0) / max(n.sum(), 1))
+        num = np.tensordot(self.counts, sse, axes=(1, 0))
+        den = (self.counts @ n).reshape((-1,) + (1,) * (sq.ndim - 1))
+        return point, np.sqrt(num / np.maximum(den, 1e-12))
+
+    def interval(self, reps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        a = (1 - self.level) / 2
+        return np.quantile(reps, a, axis=0), np.quantile(reps, 1 - a, axis=0)
+
+
+def significant_best(points: list[float], reps: list[np.ndarray], level: float) -> int | None:
+    """Index of the lowest value if its paired difference to every other excludes zero, else None."""
+    finite = [i for i, v in enumerate(points) if np.isfinite(v)]
+    if not finite:
+        return None
+    best = min(finite, key=lambda i: points[i])
+    a = (1 - level) / 2
+    for i in finite:
+        if i != best and np.quantile(reps[best] - reps[i], 1 - a) >= 0:
+            return None
+    return best

@@ -1,0 +1,89 @@
+"""Scoring of every forecaster (learned models and baselines) per split, t_h, forcing mode and lead.
+
+``score(preds, ...)`` takes the predictions artifacts of one split and t_h
+(:mod:`leeway.evaluation.predictions`) and returns, for each forecaster and forcing mode, the
+RMSE per lead with block-bootstrap replicates (:mod:`leeway.evaluation.bootstrap`), the RMSE over
+all leads, and Table IV's per-object metrics over the forecaster's native leads.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from leeway.evaluation import metrics, native_leads
+from leeway.evaluation.bootstrap import Scorer, block_ids, resample_counts, significant_best
+
+
+@dataclass
+class Score:
+    name: str
+    label: str
+    kind: str                     # "learned" or "baseline"
+    lead_s: np.ndarray
+    rmse: np.ndarray              # (L,)
+    reps: np.ndarray              # (R, L)
+    lo: np.ndarray
+    hi: np.ndarray
+    all_rmse: float               # over every lead
+    all_reps: np.ndarray          # (R,)
+    per_object: dict = field(default_factory=dict)   # object -> metrics over the native leads
+    per_object_lead: dict = field(default_factory=dict)   # object -> (rmse (L,), lo, hi)
+
+
+def windows_key(ds) -> tuple:
+    return tuple(ds.window_index.values.tolist())
+
+
+def scorer_for(ds, block_s: float, n_samples: int, level: float, seed) -> Scorer:
+    blocks = block_ids(ds.fold_index.values, ds.window_start.values, float(ds.attrs["t_h_s"]), block_s)
+    return Scorer(blocks, resample_counts(blocks, ds.fold_index.values, n_samples, seed), level)
+
+
+def score(preds: dict, kinds: dict[str, str], scorer: Scorer, objects: list[str], mape_min_abs_m: float,
+          modes: list[str]) -> dict[tuple[str, str], Score]:
+    """{(mode, name): Score} for predictions ``preds[name]`` (one split and t_h, same windows)."""
+    out = {}
+    first = next(iter(preds.values()))
+    truth = first.truth.values.astype(float)
+    fold = first.fold_index.values
+    key = windows_key(first)
+    for name, ds in preds.items():
+        if windows_key(ds) != key:
+            raise ValueError(f"predictions of {name} cover other windows than {first.attrs['model']}")
+        seq = bool(ds.attrs["seq2seq"])
+        nat = native_leads(seq, ds.sizes["lead"])
+        for m, mode in enumerate(modes):
+            pred = ds.prediction.values[m].astype(float)
+            sq = np.mean((pred - truth) ** 2, axis=2)                      # (W, L)
+            point, reps = scorer.replicates(sq)
+            lo, hi = scorer.interval(reps)
+            ap, areps = scorer.replicates(sq.mean(axis=1))
+            s = Score(name, str(ds.attrs["label"]), kinds[name], ds.lead.values, point, reps, lo, hi,
+                      float(ap), areps)
+            for k, oid in enumerate(objects):
+                sel = fold == k
+                if not sel.any():
+                    continue
+                s.per_object[oid] = metrics(pred[sel][:, nat], truth[sel][:, nat], mape_min_abs_m)
+                p_o, r_o = scorer.replicates(sq, sel)
+                s.per_object_lead[oid] = (p_o,) + scorer.interval(r_o)
+            out[(mode, name)] = s
+    return out
+
+
+def best_of(scores: list[Score], j: int | None, level: float) -> tuple[Score, bool]:
+    """The lowest-RMSE forecaster at lead index ``j`` (None: over all leads), and whether it is
+    significantly better than every other (paired bootstrap)."""
+    pts = [s.all_rmse if j is None else s.rmse[j] for s in scores]
+    reps = [s.all_reps if j is None else s.reps[:, j] for s in scores]
+    i = int(np.nanargmin(pts))
+    return scores[i], significant_best(pts, reps, level) is not None
+
+
+def paired_difference(a: Score, b: Score, j: int, level: float) -> tuple[float, float, float]:
+    """RMSE(a) - RMSE(b) at lead index j with its paired bootstrap interval."""
+    d = a.reps[:, j] - b.reps[:, j]
+    q = (1 - level) / 2
+    return float(a.rmse[j] - b.rmse[j]), float(np.quantile(d, q)), float(np.quantile(d, 1 - q))

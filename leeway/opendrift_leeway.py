@@ -1,0 +1,155 @@
+"""OpenDrift's own Leeway model as a baseline, seeded at each test window's last fix.
+
+OpenDrift (GPL-2.0, the ``opendrift`` package) implements the USCG/Allen & Plourde leeway model
+used operationally in search and rescue: per element a downwind and a crosswind leeway, each
+``slope * U10 + offset`` with coefficients drawn from the object category's spread in its
+``OBJECTPROP.DAT`` table, random jibing between the two crosswind sides, plus the current.
+
+Each test window becomes ``members`` elements released at the window's forecast origin t0 and
+last fix, of the object category mapped from the catalogue object's kind (``opendrift``
+params), run with a time step of t_h; the forecast is the ensemble mean position at each lead.
+Forcing follows the forecast contract: a reader gives every window its own wind and current --
+the observed ones at the lead times (``hindcast``) or those observed at t0 held
+(``persistence``) -- by giving every window its own place: window i is released at a virtual
+site 0.01 deg (~1 km) from the next, far more than anything drifts in l_d t_h, and the reader
+looks the window up from an element's position.  The virtual sites lie near 0 N 0 E, where
+OpenDrift's float32 positions resolve ~1 cm (at the lake's 33 N, 97 W they would resolve only
+~0.1-0.4 m, as much as the errors being measured); OpenDrift's Leeway has no latitude-dependent
+physics, so nothing else changes.  Positions are converted back to the window's east/north by
+the local scale of the ellipsoid at its virtual site.  Times are relative: OpenDrift runs on
+an arbitrary epoch (2000-01-01), its physics does not depend on the date.
+"""
+
+from __future__ import annotations
+
+import logging
+from datetime import datetime, timedelta
+
+import numpy as np
+
+log = logging.getLogger("leeway.opendrift")
+SPACING_DEG = 0.01
+EPOCH = datetime(2000, 1, 1)
+ROW = 200                     # windows per row of virtual sites
+
+
+def _ellipsoid_scales(lat_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Metres per degree of longitude and latitude on WGS84 at ``lat_deg``."""
+    a, e2 = 6378137.0, 6.69437999014e-3
+    phi = np.deg2rad(lat_deg)
+    s = 1 - e2 * np.sin(phi) ** 2
+    return np.deg2rad(1) * a * np.cos(phi) / np.sqrt(s), np.deg2rad(1) * a * (1 - e2) / s ** 1.5
+
+
+def category_index(model, name: str) -> int:
+    """The number of an OpenDrift Leeway object category from its OBJKEY (e.g. LIFE-RAFT-NB-2)."""
+    for k, prop in model.leewayprop.items():
+        if prop["OBJKEY"].strip() == name:
+            return int(k)
+    raise ValueError(f"OpenDrift has no Leeway object category {name!r} (see opendrift/models/OBJECTPROP.DAT)")
+
+
+def category_names() -> dict[str, str]:
+    """OBJKEY -> description of every OpenDrift Leeway object category."""
+    from opendrift.models.leeway import Leeway
+    o = Leeway(loglevel=50)
+    return {p["OBJKEY"].strip(): p["Description"].strip() for p in o.leewayprop.values()}
+
+
+def _reader(lon0, lat0, t0: np.ndarray, t_h: float, forcing: np.ndarray, mode: int, start: datetime):
+    """A ContinuousReader that gives every virtual site (window) its own forcing time series."""
+    from opendrift.readers.basereader.continuous import ContinuousReader
+
+    class WindowForcing(ContinuousReader):
+        def __init__(self):
+            self.variables = ["x_wind", "y_wind", "x_sea_water_velocity", "y_sea_water_velocity",
+                              "land_binary_mask"]
+            self.proj4 = "+proj=latlong"
+            self.xmin, self.xmax, self.ymin, self.ymax = -180, 180, -90, 90
+            self.start_time = start
+            self.end_time = start + timedelta(seconds=float(t0.max() + (forcing.shape[2] + 2) * t_h))
+            self.time_step = timedelta(seconds=t_h)
+            self.name = "leeway_windows"
+            super().__init__()
+
+        def get_variables(self, requested, time=None, x=None, y=None, z=None):
+            col = np.rint((np.asarray(x) - lon0) / SPACING_DEG).astype(int)
+            row = np.rint((np.asarray(y) - lat0) / SPACING_DEG).astype(int)
+            w = np.clip(row * ROW + col, 0, len(t0) - 1)
+            tau = (time - start).total_seconds() - t0[w]
+            # step k of the forcing: at the origin (k = 0) the value observed at t0, then each lead
+            k = np.clip(np.floor(tau / t_h + 1e-6).astype(int), 0, forcing.shape[2])
+            f = np.where(k[:, None] == 0, forcing[w, -1, 0], forcing[w, mode, np.maximum(k - 1, 0)])
+            out = {"time": time, "x": x, "y": y, "z": z}
+            names = ["x_wind", "y_wind", "x_sea_water_velocity", "y_sea_water_velocity"]
+            for v in requested:
+                out[v] = np.zeros(np.shape(x)) if v == "land_binary_mask" else f[:, names.index(v)]
+            return out
+
+    return WindowForcing()
+
+
+def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.ndarray, object_type: list[str],
+                     lead_s: np.ndarray, t_h: float, members: int = 10, seed: int = 0, chunk_s: float = 400.0,
+                     progress: bool = False) -> np.ndarray:
+    """(mode, W, L, 2) ensemble-mean OpenDrift Leeway forecasts (absolute east/north, m).
+
+    ``origin_en`` (W, 2) last fixes; ``origin_t_s`` (W,) origin times (s, any epoch);
+    ``forcing`` (W, mode, L, 4) wind and current at the leads per mode (the windows'
+    ``forcing_lead``; its last mode must be ``persistence``, whose values are those at t0);
+    ``object_type`` (W,) OpenDrift object category names.
+    """
+    import logging as _logging
+
+    from opendrift.models.leeway import Leeway
+    from tqdm import tqdm
+
+    start_utc = EPOCH
+    site_lat = site_lon = 0.5 * SPACING_DEG
+    W, L = len(origin_t_s), len(lead_s)
+    n_modes = forcing.shape[1]
+    col, row = np.arange(W) % ROW, np.arange(W) // ROW
+    lon_w = site_lon + col * SPACING_DEG
+    lat_w = site_lat + row * SPACING_DEG
+    mx, my = _ellipsoid_scales(lat_w)
+    out = np.zeros((n_modes, W, L, 2))
+    order = np.argsort(origin_t_s, kind="stable")
+    edges = np.arange(origin_t_s.min(), origin_t_s.max() + chunk_s, chunk_s)
+    tasks = [(m, order[(origin_t_s[order] >= a) & (origin_t_s[order] < a + chunk_s)]) for m in range(n_modes)
+             for a in edges]
+    tasks = [(m, sel) for m, sel in tasks if len(sel)]
+    _logging.getLogger("opendrift").setLevel(_logging.ERROR)
+    for m, sel in tqdm(tasks, desc="OpenDrift Leeway", unit="run", disable=None if progress else True, leave=False):
+        np.random.seed((seed * 7919 + m * 104729 + int(origin_t_s[sel[0]])) % 2 ** 32)
+        o = Leeway(loglevel=50)
+        o.set_config("general:use_auto_landmask", False)
+        o.add_reader(_reader(site_lon, site_lat, origin_t_s, t_h, forcing, m, start_utc))
+        first = start_utc + timedelta(seconds=float(origin_t_s[sel].min()))
+        for cat in sorted(set(object_type[i] for i in sel)):
+            s = np.array([i for i in sel if object_type[i] == cat])
+            rep = np.repeat(s, members)
+            times = [start_utc + timedelta(seconds=float(origin_t_s[i])) for i in rep]
+            o.seed_elements(lon=lon_w[rep], lat=lat_w[rep], time=times if len(times) > 2 else times[0],
+                            object_type=category_index(o, cat), number=len(rep), radius=0)
+        end = start_utc + timedelta(seconds=float(origin_t_s[sel].max() + lead_s[-1]))
+        o.run(end_time=end, time_step=t_h, time_step_output=t_h)
+        res = o.result
+        lon, lat = np.asarray(res.lon.values, float), np.asarray(res.lat.values, float)   # (element, time)
+        t_out = np.array([(np.datetime64(t, "ns") - np.datetime64(first.replace(tzinfo=None), "ns"))
+                          / np.timedelta64(1, "s") for t in res.time.values])
+        # elements are numbered in seeding order: category by category, each window `members` times
+        seeded = np.concatenate([np.repeat(np.array([i for i in sel if object_type[i] == cat]), members)
+                                 for cat in sorted(set(object_type[i] for i in sel))])
+        base = float(origin_t_s[sel].min())
+        for i in sel:
+            e = np.flatnonzero(seeded == i)
+            k = np.searchsorted(t_out, origin_t_s[i] - base + lead_s - 1e-6)
+            if (k >= len(t_out)).any() or np.abs(t_out[np.minimum(k, len(t_out) - 1)] - (origin_t_s[i] - base + lead_s)).max() > 1e-3:
+                raise RuntimeError(f"OpenDrift output does not reach every lead of window {i}")
+            dlon = np.nanmean(lon[e][:, k], axis=0) - lon_w[i]
+            dlat = np.nanmean(lat[e][:, k], axis=0) - lat_w[i]
+            out[m, i, :, 0] = origin_en[i, 0] + dlon * mx[i]
+            out[m, i, :, 1] = origin_en[i, 1] + dlat * my[i]
+    if not np.isfinite(out).all():
+        raise RuntimeError("OpenDrift Leeway produced non-finite positions (elements deactivated?)")
+    return out
