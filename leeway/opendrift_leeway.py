@@ -145,7 +145,8 @@ def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.
             e = np.flatnonzero(seeded == i)
             k = np.searchsorted(t_out, origin_t_s[i] - base + lead_s - 1e-6)
             if (k >= len(t_out)).any() or np.abs(t_out[np.minimum(k, len(t_out) - 1)] - (origin_t_s[i] - base + lead_s)).max() > 1e-3:
-                raise RuntimeError(f"OpenDrift output does not reach every lead of window {i}")
+                raise RuntimeError(f"OpenDrift output does not reach every lead of window {i} (origin times "
+                                   "must lie on the t_h grid of the earliest origin)")
             dlon = np.nanmean(lon[e][:, k], axis=0) - lon_w[i]
             dlat = np.nanmean(lat[e][:, k], axis=0) - lat_w[i]
             out[m, i, :, 0] = origin_en[i, 0] + dlon * mx[i]
