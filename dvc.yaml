@@ -200,6 +200,7 @@ stages:
       - leeway/windows.py
       - leeway/evaluation/predictions.py
       - data/windows
+      - data/objects.yaml
     params:
       - seed
       - windows

@@ -126,7 +126,7 @@ windows:                       # Algorithm 2 windows and leave-one-object-out fo
   augment_noise: 0.05
   ablations: [paper_random, paper_purged]   # split studies of the paper's Table IV (labelled so)
   ablation_t_h: [1, 10]
-  purge_block: 40
+  purge_block: 4               # blocks per object in paper_purged, half of them train
 train:                         # §IV-B, Table V: drift models, one train stage per model (stage train)
   common:
     models: [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm, mm_sts_transformer]

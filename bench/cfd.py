@@ -46,7 +46,7 @@ def main() -> int:
 
     f64 = not args.float32
     jax.config.update("jax_enable_x64", f64)
-    from leeway.cfd.finite_volume import FlowConditions, freestream, make_residual, mesh_arrays
+    from leeway.cfd.finite_volume import FlowConditions, make_residual, mesh_arrays
     from leeway.cfd.geometry import Shape
     from leeway.cfd.mesh import MeshSpec, generate_mesh, read_mesh
     from leeway.cfd.solver import _stepper, initial_state

@@ -15,9 +15,10 @@ the forcing after t0 only through a forcing-forecast mode (``hindcast`` / ``pers
       v = v_w + (a_d U10 + b_d) e_d + (a_c U10 + b_c) e_c,
 
   e_d the downwind unit vector, e_c = e_d rotated 90 deg clockwise (crosswind, to the right).
-  (a_d, b_d, a_c, b_c) are fitted per fold by least squares on the fold's training windows
-  (displacements at every lead, hindcast forcing: the past, where the forcing was observed);
-  the forecast integrates the same law over the mode's forcing from the last fix.
+  (a_d, b_d, a_c, b_c) are fitted per fold by least squares on the fold's training windows of the
+  held-out object's category (inflatable or rigid: a planner's leeway table is per category;
+  displacements at every lead, hindcast forcing: the past, where the forcing was observed); the
+  forecast integrates the same law over the mode's forcing from the last fix.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from leeway.windows import FORCING_MODES, INTEGRANDS, TEST, TRAIN
 BASELINES = {
     "persistence_naive": "Persistence, last 2 fixes (naive)",
     "persistence_ls": "Persistence, least-squares velocity",
-    "leeway_fit": "Leeway model (current + a U10 + b), fitted",
+    "leeway_fit": "Leeway model (current + a U10 + b), fitted per category",
 }
 # baselines computed by their own stage, on the main splits only (not the split studies)
 EXTERNAL_BASELINES = {"opendrift_leeway": "OpenDrift Leeway"}
@@ -81,13 +82,23 @@ def leeway_forecast(ds: xr.Dataset, c: np.ndarray, idx: np.ndarray) -> np.ndarra
     return np.stack(out)
 
 
-def leeway_folds(ds: xr.Dataset) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
-    """Per fold: (a_d, b_d, a_c, b_c), test indices, predictions (mode, n, l_d, 2) absolute m."""
+def leeway_folds(ds: xr.Dataset, groups: np.ndarray | None = None) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
+    """Per fold: (a_d, b_d, a_c, b_c), test indices, predictions (mode, n, l_d, 2) absolute m.
+
+    ``groups`` (object,): the object category each object belongs to (the catalogue's kind); the
+    coefficients of a fold are then fitted on the training windows of the held-out object's
+    category only (its other objects and its own training windows), as a SAR planner picks the
+    leeway table of the object's category.  None: one fit over every training window.
+    """
     disp = displacement(ds)
     cur_h, reg_h = leeway_regressors(ds, "hindcast")
+    obj = ds.window_object.values
     coefs, idx, preds = [], [], []
     for k in range(ds.sizes["fold"]):
-        tr = np.flatnonzero(ds.role.values[k] == TRAIN)
+        tr = ds.role.values[k] == TRAIN
+        if groups is not None:
+            tr &= np.asarray(groups)[obj] == np.asarray(groups)[k]
+        tr = np.flatnonzero(tr)
         te = np.flatnonzero(ds.role.values[k] == TEST)
         c = fit_leeway(reg_h[tr], disp[tr] - cur_h[tr])
         coefs.append(c)
@@ -96,10 +107,11 @@ def leeway_folds(ds: xr.Dataset) -> tuple[np.ndarray, list[np.ndarray], list[np.
     return np.stack(coefs), idx, preds
 
 
-def baseline_folds(name: str, ds: xr.Dataset) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray | None]:
+def baseline_folds(name: str, ds: xr.Dataset, groups: np.ndarray | None = None
+                   ) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray | None]:
     """(test indices, predictions (mode, n, l_d, 2), fitted coefficients or None) per fold."""
     if name == "leeway_fit":
-        c, idx, preds = leeway_folds(ds)
+        c, idx, preds = leeway_folds(ds, groups)
         return idx, preds, c
     if name not in BASELINES:
         raise ValueError(f"unknown baseline {name!r}; expected one of {list(BASELINES)}")

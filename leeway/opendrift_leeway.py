@@ -23,6 +23,7 @@ an arbitrary epoch (2000-01-01), its physics does not depend on the date.
 from __future__ import annotations
 
 import logging
+import os
 from datetime import datetime, timedelta
 
 import numpy as np
@@ -30,6 +31,9 @@ import numpy as np
 log = logging.getLogger("leeway.opendrift")
 SPACING_DEG = 0.01
 EPOCH = datetime(2000, 1, 1)
+# OpenDrift's own log goes to a null stream (without a handler of ours it installs coloredlogs on
+# the root logger at its level, which would silence the pipeline's own log)
+_QUIET = logging.StreamHandler(open(os.devnull, "w"))
 ROW = 200                     # windows per row of virtual sites
 
 
@@ -52,7 +56,7 @@ def category_index(model, name: str) -> int:
 def category_names() -> dict[str, str]:
     """OBJKEY -> description of every OpenDrift Leeway object category."""
     from opendrift.models.leeway import Leeway
-    o = Leeway(loglevel=50)
+    o = Leeway(loglevel=50, logfile=[_QUIET])
     return {p["OBJKEY"].strip(): p["Description"].strip() for p in o.leewayprop.values()}
 
 
@@ -99,8 +103,6 @@ def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.
     ``forcing_lead``; its last mode must be ``persistence``, whose values are those at t0);
     ``object_type`` (W,) OpenDrift object category names.
     """
-    import logging as _logging
-
     from opendrift.models.leeway import Leeway
     from tqdm import tqdm
 
@@ -118,10 +120,9 @@ def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.
     tasks = [(m, order[(origin_t_s[order] >= a) & (origin_t_s[order] < a + chunk_s)]) for m in range(n_modes)
              for a in edges]
     tasks = [(m, sel) for m, sel in tasks if len(sel)]
-    _logging.getLogger("opendrift").setLevel(_logging.ERROR)
     for m, sel in tqdm(tasks, desc="OpenDrift Leeway", unit="run", disable=None if progress else True, leave=False):
         np.random.seed((seed * 7919 + m * 104729 + int(origin_t_s[sel[0]])) % 2 ** 32)
-        o = Leeway(loglevel=50)
+        o = Leeway(loglevel=50, logfile=[_QUIET])     # a handler of ours: no coloredlogs on the root logger
         o.set_config("general:use_auto_landmask", False)
         o.add_reader(_reader(site_lon, site_lat, origin_t_s, t_h, forcing, m, start_utc))
         first = start_utc + timedelta(seconds=float(origin_t_s[sel].min()))

@@ -286,8 +286,8 @@ class Windows(_Section):
     ablations: list[str] = knob(["paper_random", "paper_purged"],
                                 "split studies of the paper's Table IV: paper_random, paper_purged")
     ablation_t_h: list[int] = knob([1, 10], "time horizons of the split studies", "s")
-    purge_block: int = knob(40, "windows per randomly assigned block of the paper_purged split", "windows",
-                            ge=1, le=100000)
+    purge_block: int = knob(4, "blocks per object of the paper_purged split (half train, half test, at random)",
+                            "blocks", ge=2, le=1000)
 
     @model_validator(mode="after")
     def _lists(self) -> "Windows":

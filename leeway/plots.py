@@ -180,7 +180,8 @@ def plot_lead_time(panels: dict, t_h: float):
             n_base = 0
             for i, s in enumerate(panels[(pr, mode)]):
                 if s.kind == "baseline":
-                    style = dict(color=str(0.45 * n_base), ls=("--", ":", "-.")[n_base % 3], lw=1.6)
+                    style = dict(color=("k", "0.4", "tab:olive", "0.65")[n_base % 4],
+                                 ls=("--", ":", "-.", (0, (5, 1)))[n_base % 4], lw=1.6)
                     n_base += 1
                 else:
                     style = dict(color=f"C{i}", lw=1.2)

@@ -21,9 +21,10 @@ Splits (``protocol``):
 * ``paper_random`` (ablation) -- the ``paper`` inputs, but the held-out object's windows split
   by a seeded coin flip instead of in time: overlapping neighbours (9 of 10 target steps shared)
   land on both sides.  A study of how the paper's Table IV numbers can arise, never our result.
-* ``paper_purged`` (ablation) -- the same, with blocks of ``purge_block`` consecutive windows
-  assigned at random, and every test window closer than l_e + l_d steps to a training window
-  dropped: a random split without shared samples.
+* ``paper_purged`` (ablation) -- the same, with the held-out object's windows cut into
+  ``purge_block`` equal blocks of consecutive windows, half of them (at random) training, and
+  every test window closer than l_e + l_d steps to a training window dropped: a random split
+  without shared samples.
 
 Fold k holds out object k: it trains on the other objects and on part of object k (chronological
 splits: the windows that end within its first ``train_fraction``; test: those that start after),
@@ -79,8 +80,12 @@ def own_roles(starts: np.ndarray, n: int, l_e: int, l_d: int, protocol: str, tra
     if protocol == "paper_random":
         return np.where(rng.random(len(starts)) < train_fraction, TRAIN, TEST)
     if protocol == "paper_purged":
-        block = starts // purge_block
-        train_block = rng.random(block.max() + 1) < train_fraction
+        block = np.arange(len(starts)) * purge_block // len(starts)
+        n_train = int(round(train_fraction * purge_block))
+        if not 0 < n_train < purge_block:
+            raise ValueError(f"windows.purge_block = {purge_block} blocks cannot be split {train_fraction:g} "
+                             "train / test with both sides non-empty; expected >= 2")
+        train_block = np.isin(np.arange(purge_block), rng.permutation(purge_block)[:n_train])
         role = np.where(train_block[block], TRAIN, TEST)
         tr = starts[role == TRAIN]
         if len(tr):

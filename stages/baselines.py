@@ -12,6 +12,7 @@ import numpy as np
 from leeway.baselines import BASELINES, baseline_folds
 from leeway.evaluation.predictions import predictions_dataset
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
+from leeway.objects import load_objects
 from leeway.params import load_params, params_hash
 from leeway.stage import run_stage
 
@@ -27,12 +28,15 @@ def main() -> None:
     args = ap.parse_args()
     p = load_params()
     phash = params_hash({"seed": p.seed, "windows": p.windows.model_dump()})
+    kinds = {o.id: o.kind for o in load_objects()}
     with ExitStack() as stack:
         opened = {name: stack.enter_context(atomic_directory(args.out / name)) for name in BASELINES}
         for th, pr in p.windows.combos():
             ds = read_dataset(args.windows / f"{pr}_th{th}.nc", variables=VARS, dims=["window", "fold", "mode"])
+            ids = [str(o) for o in ds.object.values]
+            groups = np.array([sorted(set(kinds.values())).index(kinds[i]) for i in ids])
             for name, label in BASELINES.items():
-                idx, preds, coef = baseline_folds(name, ds)
+                idx, preds, coef = baseline_folds(name, ds, groups)
                 extra = {}
                 if coef is not None:
                     extra["coefficient"] = (("fold", "leeway_term"), coef, "various",

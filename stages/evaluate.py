@@ -160,8 +160,9 @@ def main() -> None:
           "RMSE over all leads (m; persistence forcing) and its ratio to the curve fit on the same split. `paper`: the "
           "held-out object's second half in time is the test set (chronological, our reading of the paper). "
           "`paper_random`: its windows split by a seeded coin flip, so overlapping neighbours (sharing 9 of 10 "
-          "target steps) sit on both sides. `paper_purged`: blocks of windows split at random, and every test "
-          "window closer than l_e + l_d steps to a training window dropped.", "",
+          "target steps) sit on both sides. `paper_purged`: the held-out object's windows in "
+          f"{p.windows.purge_block} blocks, half of them training at random, and every test window closer than "
+          "l_e + l_d steps to a training window dropped.", "",
           *ablation_table(abl, [s for s in abl_splits if any((s, t) in scores for t in abl_t)],
                           [(n, labels[n]) for n in models + list(BASELINES)], abl_t), ""]
     atomic_write_text(R / "ablations.md", "\n".join(ab))

@@ -12,7 +12,6 @@ import logging
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
 from leeway.drift import MODELS
 from leeway.evaluation.predictions import predictions_dataset

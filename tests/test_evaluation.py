@@ -114,12 +114,12 @@ def _windows_on_a_line(protocol="forecast", leeway=(0.03, 0.01, 0.02, -0.005), n
     return build_windows(feats, emb, 1, 5, 4, protocol)
 
 
-@pytest.mark.parametrize("protocol", ["paper", "forecast"])
-def test_leeway_baseline_recovers_its_coefficients_and_forecasts_exactly_in_hindcast(protocol):
+@pytest.mark.parametrize("protocol,groups", [("paper", None), ("forecast", None), ("forecast", [0, 1])])
+def test_leeway_baseline_recovers_its_coefficients_and_forecasts_exactly_in_hindcast(protocol, groups):
     from leeway.baselines import baseline_folds, displacement
 
     ds = _windows_on_a_line(protocol)
-    idx, preds, coef = baseline_folds("leeway_fit", ds)
+    idx, preds, coef = baseline_folds("leeway_fit", ds, None if groups is None else np.array(groups))
     np.testing.assert_allclose(coef[0], [0.03, 0.01, 0.02, -0.005], atol=1e-6)   # float32 targets
     truth = displacement(ds)[idx[0]] + ds.origin.values[idx[0]][:, None]
     np.testing.assert_allclose(preds[0][0], truth, atol=1e-4)                 # hindcast: perfect forcing

@@ -193,7 +193,7 @@ def test_forcing_modes_after_the_origin():
 @pytest.mark.parametrize("protocol", ["paper_random", "paper_purged"])
 def test_split_studies(protocol):
     f = series_features(n=400)
-    w = build_windows(f, embeddings(), 1, 4, 3, protocol, 0.5, 0.0, seed=2, purge_block=20)
+    w = build_windows(f, embeddings(), 1, 4, 3, protocol, 0.5, 0.0, seed=2, purge_block=6)
     st = w.window_start.values
     for k in range(3):
         own = w.window_object.values == k

@@ -9,7 +9,7 @@ import pytest
 from leeway.lake.formats import LogError, nmea_checksum
 from leeway.lake.ingest import ingest
 
-from conftest import REPO, copy_logs
+from conftest import REPO
 
 
 def run_ingest(raw, params, objects):

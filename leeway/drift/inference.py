@@ -24,6 +24,7 @@ from leeway.drift import MODELS
 from leeway.drift.data import FoldData
 from leeway.features import NUMERIC_FEATURES, table_i_rows
 
+MAX_SPEED = 3.0      # m/s: a predicted step faster than this is clipped before its forces are computed
 I_TIME, I_MASS, I_GAMMA = (NUMERIC_FEATURES.index(n) for n in ("time_s", "mass_kg", "submersion_rate"))
 
 
@@ -91,9 +92,10 @@ def roll(model, batcher: Batcher, a, st, idx, obj, mode):
 
     Step k's encoder window is the last l_e steps of the observed window followed by k rebuilt
     rows: wind and current of forcing mode ``mode`` at each lead time, the forces of Table I on
-    the model's own predicted velocity (its last predicted step; the causal velocity observed at
-    the origin for the first row of the ``paper`` inputs, which carry no position), time, mass and
-    submersion rate.  In the ``forecast`` inputs the track steps are the predicted positions,
+    the model's own predicted velocity (``forecast`` inputs: its last predicted step, clipped to
+    +-``MAX_SPEED``; ``paper`` inputs, whose outputs are absolute drifts and carry no motion
+    estimate from step to step: the causal velocity observed at the origin, held), time, mass
+    and submersion rate.  In the ``forecast`` inputs the track steps are the predicted positions,
     relative to the latest predicted position (the window's new origin).
     """
     x = a["x"][idx]
@@ -111,7 +113,9 @@ def roll(model, batcher: Batcher, a, st, idx, obj, mode):
     preds = []
     for k in range(batcher.l_d):
         if k > 0:
-            vel = (cur - prev) / dt if (forecast or k > 1) else a["v0"][idx]
+            # forecast inputs: the model's own last step; paper inputs predict absolute drift, whose
+            # step-to-step differences are no motion estimate: the causal velocity at t0, held
+            vel = jnp.clip((cur - prev) / dt, -MAX_SPEED, MAX_SPEED) if forecast else a["v0"][idx]
             row = table_i_rows(fl[:, k - 1, :2], fl[:, k - 1, 2:], vel, kf, t0 + k * dt, mass, gamma, xp=jnp)
             numeric = jnp.concatenate([numeric[:, 1:], row[:, None].astype(x.dtype)], axis=1)
             if n_track:
