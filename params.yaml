@@ -95,7 +95,7 @@ cfd_label:                     # the Cd/Cl sweep (stage cfd_label)
   n_workers: 0
 
 cfd_validate:                  # circular cylinder vs literature (stage cfd_validate)
-  reynolds: [100.0, 150.0]     # unsteady cases, on the finer validation mesh below
+  reynolds: []                 # unsteady cases on the finer mesh below: paper profile (20 min each here)
   h_wall: 0.04
   h_near: 0.12
   h_wake: 0.2
@@ -125,7 +125,7 @@ windows:                       # Algorithm 2 windows and leave-one-object-out fo
   train_fraction: 0.5
   augment_noise: 0.05
   ablations: [paper_random, paper_purged]   # split studies of the paper's Table IV (labelled so)
-  ablation_t_h: [1, 10]
+  ablation_t_h: [1]
   purge_block: 4               # blocks per object in paper_purged, half of them train
 train:                         # §IV-B, Table V: drift models, one train stage per model (stage train)
   common:

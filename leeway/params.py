@@ -220,7 +220,8 @@ class CfdValidate(_Section):
     """The circular-cylinder validation (its own, finer mesh and window; the sweep's mesh is
     validated too, at ``label_mesh_reynolds``)."""
 
-    reynolds: list[float] = knob([100.0, 150.0], "Reynolds numbers validated on the validation mesh", "-")
+    reynolds: list[float] = knob([], "Reynolds numbers validated on the validation mesh (unsteady: ~20 min "
+                                 "each here; the paper profile runs 20, 40, 100, 150)", "-")
     h_wall: float = knob(0.04, "cell size at the wall of the validation mesh", "D", gt=0.002, le=0.5)
     h_near: float = knob(0.12, "cell size 0.6 D from the wall of the validation mesh", "D", gt=0.005, le=1)
     h_wake: float = knob(0.2, "wake cell size of the validation mesh", "D", gt=0.01, le=2)
@@ -232,8 +233,10 @@ class CfdValidate(_Section):
     def _window(self) -> "CfdValidate":
         if self.t_avg_start >= self.t_end:
             raise ValueError(f"t_avg_start ({self.t_avg_start}) must be below t_end ({self.t_end})")
-        if not self.reynolds or min(self.reynolds) <= 0:
-            raise ValueError("reynolds must be a non-empty list of positive numbers")
+        if self.reynolds and min(self.reynolds) <= 0:
+            raise ValueError("reynolds must be a list of positive numbers")
+        if not self.reynolds and not self.label_mesh_reynolds:
+            raise ValueError("reynolds and label_mesh_reynolds are both empty: nothing to validate")
         return self
 
 
@@ -285,7 +288,7 @@ class Windows(_Section):
     augment_noise: float = knob(0.05, "uniform multiplicative noise of the augmented copy", "-", ge=0, le=0.5)
     ablations: list[str] = knob(["paper_random", "paper_purged"],
                                 "split studies of the paper's Table IV: paper_random, paper_purged")
-    ablation_t_h: list[int] = knob([1, 10], "time horizons of the split studies", "s")
+    ablation_t_h: list[int] = knob([1], "time horizons of the split studies", "s")
     purge_block: int = knob(4, "blocks per object of the paper_purged split (half train, half test, at random)",
                             "blocks", ge=2, le=1000)
 

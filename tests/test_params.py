@@ -68,3 +68,14 @@ def test_every_knob_has_help_and_units():
     assert all(help_ for _, _, _, help_ in rows)
     units = {k: u for k, _, u, _ in rows}
     assert units["experiment.duration_s"] == "s" and units["site.origin_lat_deg"] == "deg"
+
+
+def test_validation_cases_may_be_steady_only_but_not_none(tmp_path):
+    from leeway.params import ParamsError
+
+    ok = load_params(write(tmp_path, "cfd_validate:\n  reynolds: []\n"))
+    assert ok.cfd_validate.reynolds == [] and ok.cfd_validate.label_mesh_reynolds == [20.0, 40.0]
+    with pytest.raises(ParamsError, match="nothing to validate"):
+        load_params(write(tmp_path, "cfd_validate:\n  reynolds: []\n  label_mesh_reynolds: []\n"))
+    with pytest.raises(ParamsError, match="positive"):
+        load_params(write(tmp_path, "cfd_validate:\n  reynolds: [-100]\n"))
