@@ -92,7 +92,8 @@ def roll(model, batcher: Batcher, a, st, idx, obj, mode):
 
     Step k's encoder window is the last l_e steps of the observed window followed by k rebuilt
     rows: wind and current of forcing mode ``mode`` at each lead time, the forces of Table I on
-    the model's own predicted velocity (``forecast`` inputs: its last predicted step, clipped to
+    the model's own predicted motion (``forecast`` inputs: the slope of a least-squares line
+    through the last l_e positions -- observed fixes, then its own predictions -- clipped to
     +-``MAX_SPEED``; ``paper`` inputs, whose outputs are absolute drifts and carry no motion
     estimate from step to step: the causal velocity observed at the origin, held), time, mass
     and submersion rate.  In the ``forecast`` inputs the track steps are the predicted positions,
@@ -108,22 +109,27 @@ def roll(model, batcher: Batcher, a, st, idx, obj, mode):
     last = numeric[:, -1]
     t0, mass, gamma = last[:, I_TIME], last[:, I_MASS], last[:, I_GAMMA]
     dt = batcher.t_h
-    prev = jnp.zeros((x.shape[0], 2), x.dtype)
-    cur = prev
+    tc = (jnp.arange(x.shape[1]) - (x.shape[1] - 1) / 2) * dt        # centred times of the l_e positions
+    cur = jnp.zeros((x.shape[0], 2), x.dtype)
     preds = []
     for k in range(batcher.l_d):
         if k > 0:
-            # forecast inputs: the model's own last step; paper inputs predict absolute drift, whose
-            # step-to-step differences are no motion estimate: the causal velocity at t0, held
-            vel = jnp.clip((cur - prev) / dt, -MAX_SPEED, MAX_SPEED) if forecast else a["v0"][idx]
+            if n_track:
+                # the last l_e positions: observed fixes, then the model's own predictions; the
+                # velocity is a least-squares line through them (a causal estimate, like the
+                # features' own, instead of one noisy predicted step)
+                track = jnp.concatenate([track[:, 1:], cur[:, None]], axis=1)
+                slope = jnp.einsum("l,blx->bx", tc, track - track.mean(axis=1, keepdims=True)) / jnp.sum(tc ** 2)
+                vel = jnp.clip(slope, -MAX_SPEED, MAX_SPEED)
+            else:
+                # paper inputs predict absolute drift tens of metres off, whose step-to-step
+                # differences are no motion estimate: the causal velocity observed at t0, held
+                vel = a["v0"][idx]
             row = table_i_rows(fl[:, k - 1, :2], fl[:, k - 1, 2:], vel, kf, t0 + k * dt, mass, gamma, xp=jnp)
             numeric = jnp.concatenate([numeric[:, 1:], row[:, None].astype(x.dtype)], axis=1)
-            if n_track:
-                track = jnp.concatenate([track[:, 1:], cur[:, None]], axis=1)
         feats = jnp.concatenate([numeric, track - cur[:, None]], axis=-1) if n_track else numeric
         xz, e = batcher.inputs(a, st, feats, obj)
         d = model(xz, None, emb=e, train=False)[:, 0] * st["ys"] + st["ym"]
-        prev = cur
         cur = cur + d if n_track else d
         preds.append(cur)
     return jnp.stack(preds, axis=1)
