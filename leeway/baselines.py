@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from leeway.evaluation import persistence as two_fix_persistence
 from leeway.windows import FORCING_MODES, INTEGRANDS, TEST, TRAIN
 
 BASELINES = {
@@ -52,10 +53,10 @@ def ls_velocity(track: np.ndarray, dt: float) -> np.ndarray:
 def persistence(ds: xr.Dataset, least_squares: bool) -> np.ndarray:
     """(W, l_d, 2) constant-velocity forecasts in absolute metres (mode-independent)."""
     track = ds.track_enc.values.astype(float)
-    dt = float(ds.attrs["t_h_s"])
-    v = ls_velocity(track, dt) if least_squares else (track[:, -1] - track[:, -2]) / dt
-    tau = ds.lead.values[None, :, None]
-    return track[:, -1][:, None] + tau * v[:, None]
+    if not least_squares:
+        return two_fix_persistence(track[:, -2], track[:, -1], ds.sizes["lead"])
+    v = ls_velocity(track, float(ds.attrs["t_h_s"]))
+    return track[:, -1][:, None] + ds.lead.values[None, :, None] * v[:, None]
 
 
 def leeway_regressors(ds: xr.Dataset, mode: str) -> tuple[np.ndarray, np.ndarray]:

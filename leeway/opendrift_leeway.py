@@ -126,9 +126,11 @@ def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.
         o.set_config("general:use_auto_landmask", False)
         o.add_reader(_reader(site_lon, site_lat, origin_t_s, t_h, forcing, m, start_utc))
         first = start_utc + timedelta(seconds=float(origin_t_s[sel].min()))
+        seeded = []            # window of each element, in seeding order: category by category
         for cat in sorted(set(object_type[i] for i in sel)):
             s = np.array([i for i in sel if object_type[i] == cat])
             rep = np.repeat(s, members)
+            seeded.append(rep)
             times = [start_utc + timedelta(seconds=float(origin_t_s[i])) for i in rep]
             o.seed_elements(lon=lon_w[rep], lat=lat_w[rep], time=times if len(times) > 2 else times[0],
                             object_type=category_index(o, cat), number=len(rep), radius=0)
@@ -138,9 +140,7 @@ def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.
         lon, lat = np.asarray(res.lon.values, float), np.asarray(res.lat.values, float)   # (element, time)
         t_out = np.array([(np.datetime64(t, "ns") - np.datetime64(first.replace(tzinfo=None), "ns"))
                           / np.timedelta64(1, "s") for t in res.time.values])
-        # elements are numbered in seeding order: category by category, each window `members` times
-        seeded = np.concatenate([np.repeat(np.array([i for i in sel if object_type[i] == cat]), members)
-                                 for cat in sorted(set(object_type[i] for i in sel))])
+        seeded = np.concatenate(seeded)
         base = float(origin_t_s[sel].min())
         for i in sel:
             e = np.flatnonzero(seeded == i)

@@ -16,13 +16,7 @@ from leeway.drift.train import TrainConfig, train_folds
 from leeway.stage import DivergenceError
 from leeway.windows import TRAIN
 
-@pytest.fixture(autouse=True)
-def float32_jax():
-    """The drift models run in float32; the CFD tests switch JAX to float64 process-wide."""
-    before = jax.config.jax_enable_x64
-    jax.config.update("jax_enable_x64", False)
-    yield
-    jax.config.update("jax_enable_x64", before)
+pytestmark = pytest.mark.usefixtures("float32_jax")   # tests/conftest.py
 
 
 NEURAL = [m for m, s in MODELS.items() if s.neural]

@@ -4,7 +4,6 @@ forecast bit-identical (forcing after t0 only through a forcing-forecast mode); 
 last fix at t0 changes it.  Trained quantities (weights, standardisation statistics, fitted
 coefficients) are held fixed: they are the model, fitted once."""
 
-import jax
 import numpy as np
 import pytest
 import xarray as xr
@@ -22,12 +21,7 @@ N, T_H, L_E, L_D = 240, 2, 4, 3
 IDS = ("a", "b", "c")
 
 
-@pytest.fixture(autouse=True)
-def float32_jax():
-    before = jax.config.jax_enable_x64
-    jax.config.update("jax_enable_x64", False)
-    yield
-    jax.config.update("jax_enable_x64", before)
+pytestmark = pytest.mark.usefixtures("float32_jax")   # tests/conftest.py
 
 
 class Obj:
