@@ -133,8 +133,10 @@ def main() -> int:
     for name, ok in checks.items():
         print(f"cfd validation {name}: {'pass' if ok else 'FAIL (see reports/cfd_validation.md)'}")
 
-    for p in problems:
+    for p in problems[:20]:
         print("FAIL:", p)
+    if len(problems) > 20:
+        print(f"FAIL: ... and {len(problems) - 20} more")
     print("pipeline checks:", "FAILED" if problems else "ok")
     return 1 if problems else 0
 

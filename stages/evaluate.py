@@ -82,12 +82,13 @@ def main() -> None:
                 cw.writerow([pr, mode, oid, name, s.kind, th, "", f"{mt['rmse_m']:.6g}", "", "", f"{mt['mae_m']:.6g}",
                              "" if not np.isfinite(mt["mape_pct"]) else f"{mt['mape_pct']:.6g}"])
                 rm, lo, hi = s.per_object_lead[oid]
+                ma = s.per_object_mae[oid]
                 for j, ls in enumerate(s.lead_s):
                     cw.writerow([pr, mode, oid, name, s.kind, th, f"{float(ls):g}", f"{rm[j]:.6g}", f"{lo[j]:.6g}",
-                                 f"{hi[j]:.6g}", "", ""])
+                                 f"{hi[j]:.6g}", f"{ma[j]:.6g}", ""])
             for j, ls in enumerate(s.lead_s):
                 cw.writerow([pr, mode, "all", name, s.kind, th, f"{float(ls):g}", f"{s.rmse[j]:.6g}", f"{s.lo[j]:.6g}",
-                             f"{s.hi[j]:.6g}", "", ""])
+                             f"{s.hi[j]:.6g}", f"{s.mae[j]:.6g}", ""])
     atomic_write_text(R / "drift_metrics.csv", buf.getvalue())
 
     # Table IV (native leads as the paper; persistence forcing, what is known at the origin)

@@ -30,6 +30,8 @@ class Score:
     all_reps: np.ndarray          # (R,)
     per_object: dict = field(default_factory=dict)   # object -> metrics over the native leads
     per_object_lead: dict = field(default_factory=dict)   # object -> (rmse (L,), lo, hi)
+    mae: np.ndarray | None = None                        # (L,) mean |error| of the components per lead
+    per_object_mae: dict = field(default_factory=dict)    # object -> mae (L,)
 
 
 def windows_key(ds) -> tuple:
@@ -57,11 +59,12 @@ def score(preds: dict, kinds: dict[str, str], scorer: Scorer, objects: list[str]
         for m, mode in enumerate(modes):
             pred = ds.prediction.values[m].astype(float)
             sq = np.mean((pred - truth) ** 2, axis=2)                      # (W, L)
+            ab = np.mean(np.abs(pred - truth), axis=2)                     # (W, L)
             point, reps = scorer.replicates(sq)
             lo, hi = scorer.interval(reps)
             ap, areps = scorer.replicates(sq.mean(axis=1))
             s = Score(name, str(ds.attrs["label"]), kinds[name], ds.lead.values, point, reps, lo, hi,
-                      float(ap), areps)
+                      float(ap), areps, mae=ab.mean(axis=0))
             for k, oid in enumerate(objects):
                 sel = fold == k
                 if not sel.any():
@@ -69,6 +72,7 @@ def score(preds: dict, kinds: dict[str, str], scorer: Scorer, objects: list[str]
                 s.per_object[oid] = metrics(pred[sel][:, nat], truth[sel][:, nat], mape_min_abs_m)
                 p_o, r_o = scorer.replicates(sq, sel)
                 s.per_object_lead[oid] = (p_o,) + scorer.interval(r_o)
+                s.per_object_mae[oid] = ab[sel].mean(axis=0)
             out[(mode, name)] = s
     return out
 
