@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: repro test env clean-env
+.PHONY: repro test lint env clean-env
 
 env: $(STAMP)
 
@@ -23,3 +23,6 @@ test: $(STAMP)
 
 clean-env:
 	rm -rf $(VENV)
+
+lint: $(STAMP)
+	$(BIN)/ruff check .

@@ -52,8 +52,9 @@ def _cfd_run(args) -> None:
     updates = {k: v for k, v in (("mach", args.mach), ("t_end", args.t_end),
                                  ("t_avg_start", args.t_avg_start)) if v is not None}
     if updates:
-        from leeway.params import Cfd, ParamsError
         from pydantic import ValidationError
+
+        from leeway.params import Cfd, ParamsError
         try:
             cfd = Cfd.model_validate({**cfd.model_dump(), **updates})
         except ValidationError as exc:
@@ -76,10 +77,10 @@ def _coef_predict(args) -> None:
     import numpy as np
     import yaml
 
+    from leeway.cfd.geometry import rasterise
     from leeway.coefficients.cnn import build
     from leeway.coefficients.silhouettes import normalised_silhouette
     from leeway.coefficients.train import ImageError, check_images, load_weights, predict
-    from leeway.cfd.geometry import rasterise
     from leeway.params import ParamsError, load_params
 
     p = load_params(args.params)
@@ -116,9 +117,9 @@ def _coef_predict(args) -> None:
 
 def _profile(args) -> None:
     import yaml
+    from pydantic import ValidationError
 
     from leeway.params import Params, ParamsError, _format_errors
-    from pydantic import ValidationError
 
     def flatten(d, prefix=""):
         for k, v in d.items():

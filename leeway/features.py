@@ -52,7 +52,7 @@ def table_i_rows(wind, current, velocity, k, time_s, mass, gamma, xp=np):
     la = (k[..., 2] * sa)[..., None] * xp.stack([-ra[..., 1], ra[..., 0]], axis=-1)
     lw = (k[..., 3] * sw)[..., None] * xp.stack([-rw[..., 1], rw[..., 0]], axis=-1)
     shape = da.shape[:-1]
-    b = lambda a: xp.broadcast_to(a, shape)[..., None]  # noqa: E731
+    b = lambda a: xp.broadcast_to(a, shape)[..., None]
     return xp.concatenate([wind, current, da, dw, la, lw, b(time_s), b(mass), b(gamma)], axis=-1)
 
 

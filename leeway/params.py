@@ -117,7 +117,7 @@ class Experiment(_Section):
                                             "deg", ge=0, le=45)
 
     @model_validator(mode="after")
-    def _ranges_ordered(self) -> "Experiment":
+    def _ranges_ordered(self) -> Experiment:
         for lo, hi in (("wind_speed_min_mps", "wind_speed_max_mps"),
                        ("current_speed_min_mps", "current_speed_max_mps")):
             if getattr(self, lo) >= getattr(self, hi):
@@ -179,7 +179,7 @@ class Cfd(_Section):
     mesh: CfdMesh = CfdMesh()
 
     @model_validator(mode="after")
-    def _window(self) -> "Cfd":
+    def _window(self) -> Cfd:
         if self.t_avg_start >= self.t_end:
             raise ValueError(f"t_avg_start ({self.t_avg_start}) must be below t_end ({self.t_end})")
         return self
@@ -195,7 +195,7 @@ class Geometries(_Section):
     image_extent: float = knob(2.5, "side of the square window the images show", "L_ref", gt=0)
 
     @model_validator(mode="after")
-    def _ranges(self) -> "Geometries":
+    def _ranges(self) -> Geometries:
         for name in ("size_range", "aspect_range"):
             lo, hi = getattr(self, name)
             if not 0 < lo <= hi:
@@ -230,7 +230,7 @@ class CfdValidate(_Section):
     label_mesh_reynolds: list[float] = knob([20.0, 40.0], "Re validated on the sweep's own mesh", "-")
 
     @model_validator(mode="after")
-    def _window(self) -> "CfdValidate":
+    def _window(self) -> CfdValidate:
         if self.t_avg_start >= self.t_end:
             raise ValueError(f"t_avg_start ({self.t_avg_start}) must be below t_end ({self.t_end})")
         if self.reynolds and min(self.reynolds) <= 0:
@@ -257,7 +257,7 @@ class Coefficients(_Section):
                                    ge=-180, le=180)
 
     @model_validator(mode="after")
-    def _known_variants(self) -> "Coefficients":
+    def _known_variants(self) -> Coefficients:
         from leeway.coefficients import VARIANTS
         bad = [v for v in self.variants if v not in VARIANTS]
         if bad or not self.variants:
@@ -293,7 +293,7 @@ class Windows(_Section):
                             "blocks", ge=2, le=1000)
 
     @model_validator(mode="after")
-    def _lists(self) -> "Windows":
+    def _lists(self) -> Windows:
         for name in ("t_h", "ablation_t_h"):
             v = getattr(self, name)
             if (name == "t_h" and not v) or (v and min(v) < 1) or len(set(v)) != len(v):
@@ -327,7 +327,7 @@ class TrainCommon(_Section):
                                "windows", "-", gt=0, lt=1)
 
     @model_validator(mode="after")
-    def _known(self) -> "TrainCommon":
+    def _known(self) -> TrainCommon:
         bad = [m for m in self.models if m not in DRIFT_MODELS]
         if bad or not self.models or len(set(self.models)) != len(self.models):
             raise ValueError(f"models must be distinct names from {DRIFT_MODELS}, got {self.models}")
@@ -347,7 +347,7 @@ class CurveFit(_Section):
     terms: list[str] = knob(["current", "wind", "time"], "regressors: any of current, wind, time")
 
     @model_validator(mode="after")
-    def _terms(self) -> "CurveFit":
+    def _terms(self) -> CurveFit:
         bad = [t for t in self.terms if t not in ("current", "wind", "time")]
         if bad or not self.terms or len(set(self.terms)) != len(self.terms):
             raise ValueError(f"terms must be distinct names from [current, wind, time], got {self.terms}")

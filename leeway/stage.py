@@ -6,6 +6,7 @@ import logging
 import sys
 import time
 from collections.abc import Callable
+from datetime import UTC
 
 from leeway.cfd.mesh import MeshError
 from leeway.coefficients import ImageError
@@ -46,7 +47,7 @@ def record_time(key: str, seconds: float, path: str = TIMES) -> None:
     """Keep the latest wall time of every stage run (a local log, read by reports/README.md;
     not a pipeline artifact, so it never invalidates a stage)."""
     import json
-    from datetime import datetime, timezone
+    from datetime import datetime
     from pathlib import Path
 
     from leeway.io import atomic_write_text
@@ -56,5 +57,5 @@ def record_time(key: str, seconds: float, path: str = TIMES) -> None:
         times = json.loads(f.read_text()) if f.exists() else {}
     except ValueError:
         times = {}
-    times[key] = {"seconds": round(seconds, 1), "finished_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+    times[key] = {"seconds": round(seconds, 1), "finished_utc": datetime.now(UTC).isoformat(timespec="seconds")}
     atomic_write_text(f, json.dumps(times, indent=1, sort_keys=True) + "\n")

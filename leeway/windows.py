@@ -66,7 +66,7 @@ def integrands(wind: np.ndarray, current: np.ndarray) -> np.ndarray:
     (crosswind to the right of downwind) -- the terms of a leeway model."""
     speed = np.hypot(wind[..., 0], wind[..., 1])[..., None]
     unit = np.where(speed > 1e-9, wind / np.maximum(speed, 1e-9), 0.0)
-    right = lambda v: np.stack([v[..., 1], -v[..., 0]], axis=-1)  # noqa: E731
+    right = lambda v: np.stack([v[..., 1], -v[..., 0]], axis=-1)
     return np.stack([current, wind, unit, right(wind), right(unit)], axis=-2)
 
 
@@ -184,7 +184,7 @@ def build_windows(features: xr.Dataset, embeddings: xr.Dataset, t_h: int, l_e: i
                       "y_out": y_out, "origin": origin, "own": own, "forcing": forcing, "integral": integral,
                       "integral_origin": cum[o_full], "elapsed_origin": t_full[o_full] - t_full[0],
                       "track": y[enc_idx], "v0": vel[o_full]})
-    cat = lambda k, dtype=None: np.concatenate([p[k] for p in parts]).astype(dtype or np.float64)  # noqa: E731
+    cat = lambda k, dtype=None: np.concatenate([p[k] for p in parts]).astype(dtype or np.float64)
     obj, start, own = cat("obj", np.int32), cat("start", np.int64), cat("own", np.int8)
     x_enc, y_dec, y_out = cat("x_enc", np.float32), cat("y_dec", np.float32), cat("y_out", np.float32)
     origin = cat("origin", np.float32)
@@ -209,7 +209,7 @@ def build_windows(features: xr.Dataset, embeddings: xr.Dataset, t_h: int, l_e: i
     inputs = INPUTS[protocol]
     feats = list(NUMERIC_FEATURES) + (list(TRACK_FEATURES) if inputs == "forecast" else [])
     emb = embeddings.sel(object=ids).embedding.values.astype(np.float32)
-    A = lambda u, n: {"units": u, "long_name": n}  # noqa: E731
+    A = lambda u, n: {"units": u, "long_name": n}
     target = "drift" if inputs == "paper" else "displacement from the position at the forecast origin"
     first = np.stack([features.drift_east_m.values[0], features.drift_north_m.values[0]], axis=1)
     ds = xr.Dataset(

@@ -4,7 +4,6 @@ import logging
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
 from leeway.cfd.geometry import Shape
 from leeway.cfd.sweep import Task, run_sweep

@@ -61,7 +61,7 @@ def main() -> None:
     imgs = np.stack([object_image(o, c.object_size_lref, c.object_angle_deg, p.geometries.image_pixels,
                                   p.geometries.image_extent) for o in objects])
     pred = results["lightweight_cnn"].predict(check_images(imgs, p.geometries.image_pixels, "object silhouettes"))
-    attrs = lambda u, n: {"units": u, "long_name": n}  # noqa: E731
+    attrs = lambda u, n: {"units": u, "long_name": n}
     ds = xr.Dataset(
         {
             "cd": ("object", pred[:, 0], attrs("1", "drag coefficient C_D predicted by the lightweight CNN")),

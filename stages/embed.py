@@ -20,7 +20,7 @@ def main() -> None:
         e = embed(texts, model_path())
     except EmbeddingModelError as exc:
         raise ParamsError(str(exc)) from None
-    A = lambda u, n: {"units": u, "long_name": n}  # noqa: E731
+    A = lambda u, n: {"units": u, "long_name": n}
     ds = xr.Dataset(
         {"embedding": (("object", "embedding_dim"), e, A("1", "unit-norm sentence embedding e_i = ST(d_i)")),
          "description": ("object", texts, A("1", "object description d_i"))},

@@ -3,11 +3,11 @@ lead, with block-bootstrap intervals -> Table IV, lead-time tables, the headline
 studies, metrics, figures and reports/README.md."""
 
 import argparse
-from dataclasses import replace
 import csv
 import io
 import json
 import logging
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -15,10 +15,17 @@ import numpy as np
 from leeway.baselines import BASELINES, EXTERNAL_BASELINES
 from leeway.drift import MODELS
 from leeway.evaluation import paper_table_iv, table_iv
-from leeway.evaluation.drift import scorer_for, score, windows_key
+from leeway.evaluation.drift import score, scorer_for, windows_key
 from leeway.evaluation.report import write_reports_readme
-from leeway.evaluation.tables import (MODE_TEXT, ablation_table, finite_or_raise, headline_rows, headline_table,
-                                      lead_table, verdict_summary)
+from leeway.evaluation.tables import (
+    MODE_TEXT,
+    ablation_table,
+    finite_or_raise,
+    headline_rows,
+    headline_table,
+    lead_table,
+    verdict_summary,
+)
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
 from leeway.objects import load_objects
 from leeway.params import load_params
@@ -45,7 +52,7 @@ def main() -> None:
             {b: "baseline" for b in all_baselines}
     labels = {m: MODELS[m].label for m in models} | dict(BASELINES) | dict(EXTERNAL_BASELINES)
     protocols, t_hs = list(p.windows.protocols), list(p.windows.t_h)
-    names_for = lambda pr: names if pr in protocols else models + list(BASELINES)  # noqa: E731
+    names_for = lambda pr: names if pr in protocols else models + list(BASELINES)
     combos = p.windows.combos()
     objects = {o.id: o.name for o in load_objects()}
     modes = list(FORCING_MODES)

@@ -41,7 +41,7 @@ def main() -> None:
     if not rows:
         raise MeshError("every geometry failed to mesh")
     px = (np.arange(g.image_pixels) + 0.5) / g.image_pixels * g.image_extent - g.image_extent / 2
-    attrs = lambda u, n: {"units": u, "long_name": n}  # noqa: E731
+    attrs = lambda u, n: {"units": u, "long_name": n}
     ds = xr.Dataset(
         {
             "family": ("geometry", [s.family for _, s, _ in rows], attrs("1", "shape family")),

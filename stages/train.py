@@ -67,8 +67,8 @@ def main() -> None:
                 log.info("%s %s t_h=%d: c (fold 1) = %s", model, pr, th, np.round(coef[0], 4).tolist())
             save_figure(plot_curve_fit_coefficients(fitted, list(section.terms)), FIG / f"train_{model}.png")
         else:
-            from leeway.drift.data import load_fold_data
             from leeway.drift.checkpoint import save_stack
+            from leeway.drift.data import load_fold_data
             from leeway.drift.train import TrainConfig, train_folds
             data = {c: load_fold_data(ds, tc.val_fraction) for c, ds in windows.items()}
             for pr in dict.fromkeys(c[0] for c in combos):

@@ -7,8 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from leeway.cfd.finite_volume import (FlowConditions, conservative, freestream, make_residual,
-                                      mesh_arrays, primitive)
+from leeway.cfd.finite_volume import FlowConditions, conservative, freestream, make_residual, mesh_arrays, primitive
 from leeway.cfd.forces import strouhal_number, summarise, wall_force
 from leeway.cfd.geometry import FAMILIES, Shape, outline, polygon_centroid, rasterise
 from leeway.cfd.mesh import KIND, MeshSpec, generate_mesh, read_mesh
@@ -86,7 +85,7 @@ def _face_error(h, tmp_path):
                     downstream=10, lateral=10)
     m = read_mesh(generate_mesh(Shape("square", 1.0), tmp_path / f"sq{h}.msh",
                                 replace(spec, upstream=10, lateral=10)))
-    f = lambda x, y: np.sin(0.7 * x) * np.cos(0.5 * y)  # noqa: E731
+    f = lambda x, y: np.sin(0.7 * x) * np.cos(0.5 * y)
     ma = mesh_arrays(m, jnp.float64, np)
     q = f(*m.centroid.T)
     qext = np.r_[q, f(*m.ghost_pos.T)]

@@ -5,10 +5,9 @@ import json
 import numpy as np
 import xarray as xr
 import yaml
+from conftest import REPO
 
 from leeway.cli import main
-
-from conftest import REPO
 
 
 def test_cfd_run_writes_history_and_scalars(tmp_path):
@@ -33,10 +32,11 @@ def test_cfd_run_rejects_a_bad_window(tmp_path, capsys):
 
 
 def test_coefficients_predict_image_and_polygon(tmp_path, capsys):
+    from PIL import Image
+
     from leeway.cfd.geometry import Shape, outline, rasterise
     from leeway.coefficients.cnn import build
     from leeway.coefficients.train import save_weights
-    from PIL import Image
 
     model = build("lightweight_cnn", 0, 128)
     w = tmp_path / "w.npz"

@@ -7,10 +7,10 @@ import pytest
 import xarray as xr
 
 from leeway.drift import MODELS, build
-from leeway.drift.curve_fit import fit_folds, regressors
-from leeway.drift.data import FoldData, validation_split
 from leeway.drift.checkpoint import flat as _flat
 from leeway.drift.checkpoint import load_stack, save_stack
+from leeway.drift.curve_fit import fit_folds, regressors
+from leeway.drift.data import FoldData, validation_split
 from leeway.drift.inference import decode
 from leeway.drift.train import TrainConfig, train_folds
 from leeway.stage import DivergenceError
@@ -94,7 +94,7 @@ def test_fold_batched_training_equals_one_fold_at_a_time():
     both = train_folds("sts_lstm", d, cfg)
     for k in range(2):
         alone = train_folds("sts_lstm", d.subset([k]), cfg)
-        a = _flat(jax.tree.map(lambda v: v[k], both.state))
+        a = _flat(jax.tree.map(lambda v, k=k: v[k], both.state))
         b = _flat(jax.tree.map(lambda v: v[0], alone.state))
         for key in a:
             np.testing.assert_allclose(a[key], b[key], rtol=1e-4, atol=1e-6, err_msg=key)

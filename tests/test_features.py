@@ -139,8 +139,8 @@ def test_forecast_protocol_is_relative_and_causal():
 def test_folds_do_not_leak_and_stats_come_from_training():
     f = series_features()
     w = build_windows(f, embeddings(), 1, 4, 3, "paper", 0.5, 0.05, seed=1)
-    n, half = 40, 20
-    for k, oid in enumerate(w.fold.values):
+    half = 20
+    for k in range(w.sizes["fold"]):
         role = w.role.values[k]
         own = w.window_object.values == k
         st = w.window_start.values

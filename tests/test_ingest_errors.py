@@ -5,11 +5,10 @@ import subprocess
 import sys
 
 import pytest
+from conftest import REPO
 
 from leeway.lake.formats import LogError, nmea_checksum
 from leeway.lake.ingest import ingest
-
-from conftest import REPO
 
 
 def run_ingest(raw, params, objects):

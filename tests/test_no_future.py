@@ -9,8 +9,7 @@ import pytest
 import xarray as xr
 
 from leeway.baselines import leeway_forecast, persistence
-from leeway.drift import MODELS
-from leeway.drift import curve_fit
+from leeway.drift import MODELS, curve_fit
 from leeway.drift.checkpoint import init_stack
 from leeway.drift.data import load_fold_data
 from leeway.drift.inference import predict_folds

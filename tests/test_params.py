@@ -1,8 +1,7 @@
 import pytest
+from conftest import REPO
 
 from leeway.params import Params, ParamsError, describe, load_params, params_hash
-
-from conftest import REPO
 
 
 def write(tmp_path, text):

@@ -88,8 +88,8 @@ def mesh_arrays(m: FVMesh, dtype=jnp.float64, xp=jnp) -> MeshArrays:
     def side_major(slot):  # cell*3 + side  ->  side*N + cell
         return (slot % 3) * n + slot // 3
 
-    f = lambda a: xp.asarray(np.ascontiguousarray(a), dtype=dtype)  # noqa: E731
-    i = lambda a: xp.asarray(np.ascontiguousarray(a), dtype=np.int32)  # noqa: E731
+    f = lambda a: xp.asarray(np.ascontiguousarray(a), dtype=dtype)
+    i = lambda a: xp.asarray(np.ascontiguousarray(a), dtype=np.int32)
     return MeshArrays(
         f(m.area), i(m.face_left), i(m.face_right), f(m.face_normal[:, 0]), f(m.face_normal[:, 1]),
         f(m.face_length), f(d_lr[:, 0] / dist), f(d_lr[:, 1] / dist), f(dist),

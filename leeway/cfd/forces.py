@@ -73,7 +73,7 @@ def summarise(t, cd, cl, t_start: float, t_end: float | None = None) -> ForceSum
                          f"(run ends at t/t* = {t[-1]:.2f})")
     tt, d, l_ = t[sel], np.asarray(cd)[sel], np.asarray(cl)[sel]
     w = np.gradient(tt)  # time weights: the step may vary
-    mean = lambda x: float(np.sum(w * x) / np.sum(w))  # noqa: E731
+    mean = lambda x: float(np.sum(w * x) / np.sum(w))
     cdm, clm = mean(d), mean(l_)
     return ForceSummary(cdm, float(np.sqrt(mean((d - cdm) ** 2))), clm,
                         float(np.sqrt(mean((l_ - clm) ** 2))), float(0.5 * (l_.max() - l_.min())),

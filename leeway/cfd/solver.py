@@ -16,12 +16,17 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from leeway.cfd.finite_volume import (FlowConditions, conservative, freestream, make_residual,
-                                      mesh_arrays, primitive, spectral_dt)
+from leeway.cfd.finite_volume import (
+    FlowConditions,
+    conservative,
+    freestream,
+    make_residual,
+    mesh_arrays,
+    primitive,
+    spectral_dt,
+)
 from leeway.cfd.mesh import FVMesh
-
-
-from leeway.stage import DivergenceError  # noqa: E402,F401  (re-exported)
+from leeway.stage import DivergenceError
 
 
 @dataclass(frozen=True)

@@ -170,6 +170,10 @@ def load_weights(model: nnx.Module, path) -> dict[str, np.ndarray]:
     if missing:
         raise ValueError(f"{path}: weights lack {missing[:3]} (a different model variant?)")
     for k, v in flat:
-        v.set_value(jnp.asarray(data["/".join(map(str, k))])) if hasattr(v, "set_value") else setattr(v, "value", jnp.asarray(data["/".join(map(str, k))]))
+        value = jnp.asarray(data["/".join(map(str, k))])
+        if hasattr(v, "set_value"):
+            v.set_value(value)
+        else:
+            v.value = value
     nnx.update(model, nnx.from_flat_state(flat))
     return {k[2:]: v for k, v in data.items() if k.startswith("__")}

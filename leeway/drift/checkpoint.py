@@ -15,7 +15,7 @@ def init_stack(name: str, n_inputs: int, l_d: int, seeds: list[int], n_text: int
     models = [build(name, n_inputs, l_d, s, n_text) for s in seeds]
     graphdef, params, rest = nnx.split(models[0], nnx.Param, ...)
     ps = [nnx.split(m, nnx.Param, ...)[1:] for m in models]
-    stack = lambda trees: jax.tree.map(lambda *a: jnp.stack(a), *trees)  # noqa: E731
+    stack = lambda trees: jax.tree.map(lambda *a: jnp.stack(a), *trees)
     return graphdef, stack([p for p, _ in ps]), stack([r for _, r in ps])
 
 

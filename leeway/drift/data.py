@@ -62,9 +62,9 @@ class FoldData:
         """Model-space metres -> absolute east/north drift (m) for windows ``idx``."""
         return pred + self.origin[idx][:, None, :] if self.protocol == "forecast" else pred
 
-    def subset(self, folds: list[int]) -> "FoldData":
+    def subset(self, folds: list[int]) -> FoldData:
         """The same data restricted to some folds (the one-fold-at-a-time trainer)."""
-        pick = lambda a: a[folds]  # noqa: E731
+        pick = lambda a: a[folds]
         return FoldData(self.protocol, self.t_h, [self.folds[k] for k in folds], self.x, self.forcing,
                         self.y_out, self.origin, self.obj, self.emb, pick(self.x_mean), pick(self.x_std),
                         pick(self.y_mean), pick(self.y_std), [self.train_idx[k] for k in folds],
@@ -90,7 +90,7 @@ def validation_split(role_k: np.ndarray, obj: np.ndarray, start: np.ndarray, val
         first = start[v[0]]
         train.append(w[start[w] <= first - span])
         val.append(v)
-    cat = lambda a: np.sort(np.concatenate(a)) if a else np.zeros(0, np.int64)  # noqa: E731
+    cat = lambda a: np.sort(np.concatenate(a)) if a else np.zeros(0, np.int64)
     return cat(train), cat(val)
 
 

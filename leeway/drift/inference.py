@@ -54,7 +54,7 @@ class Batcher:
         self.n = data.n_windows
         self.W = max(capacity or 0, self.n)      # arrays padded to W windows: shapes independent of t_h
         self.l_d = data.l_d
-        pad = lambda a: np.concatenate([a, np.zeros((self.W - len(a),) + a.shape[1:], a.dtype)])  # noqa: E731
+        pad = lambda a: np.concatenate([a, np.zeros((self.W - len(a),) + a.shape[1:], a.dtype)])
         n = self.n
         self.arrays = {
             "x": jnp.asarray(np.concatenate([pad(data.x[:n]), pad(data.x[n:])])),

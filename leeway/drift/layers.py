@@ -24,7 +24,7 @@ class StackedRNN(nnx.Module):
         self.sizes = tuple(sizes)
 
     def zero_carry(self, batch: int, dtype=jnp.float32):
-        z = lambda n: jnp.zeros((batch, n), dtype)  # noqa: E731
+        z = lambda n: jnp.zeros((batch, n), dtype)
         return [(z(n), z(n)) if self.kind == "lstm" else z(n) for n in self.sizes]
 
     def __call__(self, x, carries=None, extra=None):

@@ -33,10 +33,10 @@ def sinusoidal_encoding(length: int, d_m: int) -> np.ndarray:
 class MMSTSTransformer(nnx.Module):
     def __init__(self, n_inputs: int, n_text: int = 384, d_m: int = 64, heads: int = 4, d_k: int = 64, f: int = 128,
                  max_len: int = 64, *, rngs: nnx.Rngs):
-        mha = lambda: nnx.MultiHeadAttention(heads, d_m, qkv_features=heads * d_k, out_features=d_m,  # noqa: E731
+        mha = lambda: nnx.MultiHeadAttention(heads, d_m, qkv_features=heads * d_k, out_features=d_m,
                                              decode=False, deterministic=True, keep_rngs=False,
                                              rngs=rngs)
-        ln = lambda: nnx.LayerNorm(d_m, rngs=rngs)  # noqa: E731
+        ln = lambda: nnx.LayerNorm(d_m, rngs=rngs)
         self.embed_in = nnx.Linear(n_inputs, d_m, rngs=rngs)
         self.embed_text = nnx.Linear(n_text, d_m, use_bias=False, rngs=rngs)   # W^E's text columns: W^E [x_t; e] = W_x x_t + W_e e
         self.embed_out = nnx.Linear(2, d_m, rngs=rngs)

@@ -191,7 +191,7 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
         improved = active & (val < best)
         if improved.any():
             sel = jnp.asarray(improved)
-            pick = lambda new, old: jnp.where(sel.reshape((-1,) + (1,) * (new.ndim - 1)), new, old)  # noqa: E731
+            pick = lambda new, old, sel=sel: jnp.where(sel.reshape((-1,) + (1,) * (new.ndim - 1)), new, old)
             best_state = jax.tree.map(pick, (params, rest), best_state)
         best = np.where(improved, val, best)
         best_epoch = np.where(improved, ep + 1, best_epoch)

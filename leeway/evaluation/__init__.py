@@ -89,7 +89,7 @@ def table_iv(rows: dict[tuple[str, str, int], dict[str, float]], objects: list[t
     for oid, oname in objects:
         cols = {k: [rows.get((oid, mid, k[0]), {}).get(k[1], float("nan")) for mid, _ in models] for k in keys}
         marks = {k: rank_marks(v) for k, v in cols.items()}
-        for i, (mid, mname) in enumerate(models):
+        for i, (_, mname) in enumerate(models):
             cells = [fmt(cols[k][i], marks[k][i]) for k in keys]
             lines.append(f"| {oname if i == 0 else ''} | {mname} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -19,7 +19,7 @@ def predictions_dataset(model: str, label: str, ds: xr.Dataset, idx: list[np.nda
     fold = np.concatenate([np.full(len(i), k) for k, i in enumerate(idx)])
     origin = ds.origin.values[w]
     truth = ds.y_out.values[w] + (origin[:, None] if ds.attrs["inputs"] == "forecast" else 0.0)
-    A = lambda u, n: {"units": u, "long_name": n}  # noqa: E731
+    A = lambda u, n: {"units": u, "long_name": n}
     data = {
         "prediction": (("mode", "window", "lead", "xy"), np.concatenate(preds, axis=1).astype(np.float32),
                        A("m", f"{label} forecast of the drift (absolute east/north of the site origin)")),

@@ -25,7 +25,8 @@ TABLES = {
     "headline.md": "the best learned model vs the best baseline at every lead, per forcing mode and t_h, with intervals",
     "lead_time.md": "error vs lead time with bootstrap intervals per t_h, protocol and forcing mode, every model and baseline",
     "ablations.md": "split study: chronological vs random vs purged-random split of the held-out object (not our result)",
-    "drift_metrics.csv": "every drift metric in long form (protocol, mode, object, model, kind, t_h_s, lead_s, rmse_m, interval, mae_m, mape_pct)",
+    "drift_metrics.csv": ("every drift metric in long form (protocol, mode, object, model, kind, t_h_s, lead_s, rmse_m, "
+                          "interval, mae_m, mape_pct)"),
     "metrics.json": "DVC metrics: mean RMSE over objects per protocol, t_h and model (`dvc metrics diff`)",
     "lead_time_rmse.csv": "DVC plot data: RMSE vs lead per protocol, t_h and model (`dvc plots diff`)",
     "table_iii.md": "Table III: validation MSE/MAE of the coefficient CNNs, ours beside the paper's",

@@ -59,7 +59,7 @@ def verdict_summary(rows: list[dict]) -> str:
     n = len(rows)
     won = [r for r in rows if r["verdict"] == "learned better"]
     lost = [r for r in rows if r["verdict"] == "baseline better"]
-    lead = lambda rs: ", ".join(f"{r['lead_s']:g}" for r in rs)  # noqa: E731
+    lead = lambda rs: ", ".join(f"{r['lead_s']:g}" for r in rs)
     parts = [f"a learned model beats the best baseline at {len(won)} of {n} leads" + (f" ({lead(won)} s)" if won else "")]
     parts.append(f"the best baseline is better at {len(lost)}" + (f" ({lead(lost)} s)" if lost else ""))
     parts.append(f"no significant difference at {n - len(won) - len(lost)}")

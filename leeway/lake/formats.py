@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -50,12 +50,12 @@ def parse_utc(text: str) -> float:
     text = text.strip()
     if not text.endswith("Z"):
         raise ValueError(f"timestamp {text!r} must be UTC and end in 'Z'")
-    dt = datetime.fromisoformat(text[:-1]).replace(tzinfo=timezone.utc)
+    dt = datetime.fromisoformat(text[:-1]).replace(tzinfo=UTC)
     return dt.timestamp()
 
 
 def format_utc(posix: float, decimals: int = 3) -> str:
-    dt = datetime.fromtimestamp(round(posix, decimals), tz=timezone.utc)
+    dt = datetime.fromtimestamp(round(posix, decimals), tz=UTC)
     text = dt.strftime("%Y-%m-%dT%H:%M:%S")
     if decimals:
         text += f".{dt.microsecond // 10 ** (6 - decimals):0{decimals}d}"
@@ -161,7 +161,7 @@ def _dm(value_deg: float, deg_digits: int) -> str:
 
 def rmc_sentence(posix: float, lat_deg: float, lon_deg: float, sog_knots: float = 0.0,
                  cog_deg: float = 0.0, valid: bool = True) -> str:
-    dt = datetime.fromtimestamp(round(posix, 2), tz=timezone.utc)
+    dt = datetime.fromtimestamp(round(posix, 2), tz=UTC)
     hms = dt.strftime("%H%M%S") + f".{dt.microsecond // 10000:02d}"
     body = ",".join([
         "GPRMC", hms, "A" if valid else "V",
@@ -223,7 +223,7 @@ def read_nmea_track(path: str | Path) -> Track:
             raise LogError(path, lineno, f"RMC status {f[2]!r}, expected 'A' or 'V'")
         try:
             hms, date = f[1], f[9]
-            dt = datetime.strptime(date + hms.split(".")[0], "%d%m%y%H%M%S").replace(tzinfo=timezone.utc)
+            dt = datetime.strptime(date + hms.split(".")[0], "%d%m%y%H%M%S").replace(tzinfo=UTC)
             frac = float("0." + hms.split(".")[1]) if "." in hms else 0.0
             t = dt.timestamp() + frac
             lat = _parse_dm(f[3], f[4], 2, "N", "S")

@@ -26,8 +26,7 @@ import numpy as np
 import xarray as xr
 
 from leeway.geo import LocalFrame, bearing_to_vector
-from leeway.lake.formats import (FT_TO_M, PROBE_HEADER, WIND_HEADER, LogError, format_utc,
-                                 read_csv_log, read_nmea_track)
+from leeway.lake.formats import FT_TO_M, PROBE_HEADER, WIND_HEADER, LogError, format_utc, read_csv_log, read_nmea_track
 from leeway.objects import LeewayObject
 from leeway.params import Ingest, Instruments, Site
 from leeway.wind import power_law

@@ -15,9 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from leeway.geo import LocalFrame, vector_to_bearing
-from leeway.lake.formats import (FT_TO_M, rmc_sentence, write_nmea, write_probe_csv,
-                                 write_wind_csv)
-from leeway.lake.formats import parse_utc
+from leeway.lake.formats import FT_TO_M, parse_utc, rmc_sentence, write_nmea, write_probe_csv, write_wind_csv
 from leeway.lake.simulate import LakeRun, _ou
 from leeway.objects import LeewayObject
 from leeway.params import Experiment, Instruments, Site
