@@ -1,5 +1,6 @@
-"""CI checks after `dvc repro`: every stage's outputs exist, a second repro does nothing,
-and a change to one stage's params invalidates that stage and its dependents only."""
+"""CI checks after `dvc repro`: every stage's outputs exist, a second repro does nothing, a
+README-only commit cuts off after a forced re-run of ingest, the committed dvc.lock describes the
+committed code, and a change to one stage's params invalidates that stage and its dependents only."""
 
 from __future__ import annotations
 
@@ -24,8 +25,13 @@ def outputs(stage: dict) -> list[str]:
     return outs
 
 
+def git(*args: str) -> str:
+    return subprocess.run(["git", *args], check=True, capture_output=True, text=True).stdout
+
+
 def main() -> int:
     problems = []
+    committed_lock = yaml.safe_load(git("show", "HEAD:dvc.lock"))["stages"]
     lock = yaml.safe_load(Path("dvc.lock").read_text())["stages"]
     for name, stage in lock.items():
         for out in stage.get("outs", []):
@@ -38,6 +44,27 @@ def main() -> int:
     second = dvc("repro")
     if "Data and pipelines are up to date" not in second:
         problems.append("a second `dvc repro` did work:\n" + second)
+
+    # the committed dvc.lock records the hashes of the committed code and params
+    sys.path.insert(0, str(Path(__file__).parent))
+    from check_lock import compare, tracked_paths
+    problems += compare(committed_lock, lock, tracked_paths())
+
+    # DVC early cut-off: after a commit that touches only the README, a forced re-run of ingest
+    # writes the same bytes (artifacts embed no git revision), so nothing downstream is stale
+    readme, lockfile = Path("README.md"), Path("dvc.lock")
+    text, produced = readme.read_text(), lockfile.read_text()
+    readme.write_text(text + "\n")
+    git("-c", "user.name=ci", "-c", "user.email=ci@localhost", "commit", "-q", "-m", "ci: README only", "README.md")
+    try:
+        dvc("repro", "-f", "-s", "ingest")
+        status = json.loads(dvc("status", "--json") or "{}")
+        if status:
+            problems.append(f"early cut-off: after a README-only commit and a forced `dvc repro -f -s ingest`, "
+                            f"stages {sorted(status)} are stale (an artifact's bytes depend on the commit?)")
+    finally:
+        git("reset", "-q", "--hard", "HEAD~1")
+        lockfile.write_text(produced)   # the reset restored the committed lock; keep this run's
 
     # changing an ingest param must invalidate ingest, never simulate_experiment
     params = Path("params.yaml")

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from leeway.stage import USER_ERRORS
+from leeway.errors import USER_ERRORS
 
 
 def _params_show(args) -> None:
@@ -40,6 +40,7 @@ def _ingest(args) -> None:
 
 
 def _cfd_run(args) -> None:
+    import jax
     from tqdm import tqdm
 
     from leeway.cfd.case import solve_case
@@ -60,12 +61,13 @@ def _cfd_run(args) -> None:
         except ValidationError as exc:
             raise ParamsError(f"command-line options: {exc.errors()[0]['msg']}") from None
     shape = Shape(args.shape, args.size, args.angle, args.aspect)
-    with tqdm(total=100, desc=f"{args.shape} Re {args.re:g}", unit="%", disable=None) as bar:
+    with jax.enable_x64(cfd.float64), tqdm(total=100, desc=f"{args.shape} Re {args.re:g}", unit="%",
+                                           disable=None) as bar:
         def progress(done, target):
             bar.n = round(100 * done / target, 1)
             bar.refresh()
         ds = solve_case(shape, args.re, cfd, progress=progress)
-    write_dataset(ds, args.out, provenance("leeway cfd run", params_hash(cfd)))
+    write_dataset(ds, args.out, provenance("leeway cfd run", params_hash(cfd), revision=True))
     print(f"{args.out}: cd_mean {float(ds.cd_mean):.4f}  cl_mean {float(ds.cl_mean):+.4f}  "
           f"cl_amplitude {float(ds.cl_amplitude):.4f}  strouhal {float(ds.strouhal):.4f}  "
           f"({int(ds.n_cells)} cells, {float(ds.run_time_s):.0f} s)")

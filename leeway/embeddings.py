@@ -12,12 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
+from leeway.errors import EmbeddingModelError
+
 MODEL_NAME = "sentence-transformers/all-MiniLM-L6-v2"
 DIMENSION = 384
-
-
-class EmbeddingModelError(RuntimeError):
-    """The sentence-transformer model files are missing or unusable."""
 
 
 def model_path() -> Path:

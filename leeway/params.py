@@ -16,11 +16,9 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from leeway.errors import ParamsError
+
 DEFAULT_PATH = Path("params.yaml")
-
-
-class ParamsError(ValueError):
-    """A params file that cannot be used; the message names key, value and expectation."""
 
 
 def knob(default: Any, help: str, units: str = "-", **constraints: Any) -> Any:

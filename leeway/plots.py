@@ -1,15 +1,16 @@
-"""Figures of pipeline results (matplotlib, Agg backend, written atomically as PNG)."""
+"""Figures of pipeline results, written atomically as PNG.
+
+Figures are built with matplotlib's object API (``matplotlib.figure.Figure``), which needs no
+backend and no pyplot state: importing this module leaves matplotlib's global backend alone.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
+from matplotlib.figure import Figure
 
 from leeway.io import atomic_path
 
@@ -17,12 +18,17 @@ from leeway.io import atomic_path
 def save_figure(fig, path: str | Path, dpi: int = 120) -> None:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight", metadata={"Software": None})
-    plt.close(fig)
+
+
+def subplots(nrows: int = 1, ncols: int = 1, figsize=None, **kw):
+    """``pyplot.subplots`` without pyplot: a backend-free Figure and its axes."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, **kw)
 
 
 def plot_observations(obs: xr.Dataset):
     """Drift tracks in the local frame, and the 10 m wind and current they drifted in."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [1.1, 1]})
+    fig, axes = subplots(1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [1.1, 1]})
     ax = axes[0]
     for obj in obs.object.values:
         e, n = obs.drift_east_m.sel(object=obj), obs.drift_north_m.sel(object=obj)
@@ -46,7 +52,7 @@ def plot_observations(obs: xr.Dataset):
 
 def plot_cylinder_validation(runs: dict):
     """C_D and C_L histories of the validation cases."""
-    fig, axes = plt.subplots(len(runs), 1, figsize=(8, 2.2 * len(runs)), squeeze=False)
+    fig, axes = subplots(len(runs), 1, figsize=(8, 2.2 * len(runs)), squeeze=False)
     for ax, (re, ds) in zip(axes[:, 0], runs.items()):
         ax.plot(ds.time, ds.cd, lw=0.8, label="C_D")
         ax.plot(ds.time, ds.cl, lw=0.8, label="C_L")
@@ -63,7 +69,7 @@ def plot_cylinder_validation(runs: dict):
 
 def plot_labels(labels: xr.Dataset):
     """Time-averaged C_D and C_L of the CFD dataset by family and orientation."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = subplots(1, 2, figsize=(11, 4))
     fams = sorted(set(map(str, labels.family.values)))
     for fam in fams:
         sel = labels.family.values == fam
@@ -80,7 +86,7 @@ def plot_labels(labels: xr.Dataset):
 
 def plot_cnn_curves(results: dict):
     """Training and validation MSE/MAE per epoch of every CNN variant (paper Fig. CNN_Loss)."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = subplots(1, 2, figsize=(11, 4))
     for i, (name, res) in enumerate(results.items()):
         col = f"C{i}"
         for ax, metric in zip(axes, ("mse", "mae")):
@@ -96,7 +102,7 @@ def plot_cnn_curves(results: dict):
 
 def plot_cnn_scatter(results: dict):
     """True vs predicted validation C_D and C_L (paper Figs. Val-CNN, Val-AttCNN)."""
-    fig, axes = plt.subplots(len(results), 2, figsize=(8, 3.6 * len(results)), squeeze=False)
+    fig, axes = subplots(len(results), 2, figsize=(8, 3.6 * len(results)), squeeze=False)
     for row, (name, res) in zip(axes, results.items()):
         for ax, j, lab in zip(row, (0, 1), ("C_D", "C_L")):
             t, pr = res.val_true[:, j], res.val_pred[:, j]
@@ -112,7 +118,7 @@ def plot_cnn_scatter(results: dict):
 def plot_object_coefficients(ds: xr.Dataset, names: list[str]):
     """The objects' silhouettes as the CNN saw them, with their predicted C_D and C_L."""
     n = ds.sizes["object"]
-    fig, axes = plt.subplots(1, n, figsize=(2.6 * n, 3.0))
+    fig, axes = subplots(1, n, figsize=(2.6 * n, 3.0))
     for ax, i in zip(np.atleast_1d(axes), range(n)):
         ax.imshow(ds.image.values[i], cmap="gray")
         ax.set_title(f"{names[i]}\nC_D {float(ds.cd[i]):.3f}  C_L {float(ds.cl[i]):+.3f}", fontsize=8)
@@ -130,7 +136,7 @@ def plot_training_curves(curves_csv: str, label: str):
 
     df = pd.read_csv(io.StringIO(curves_csv))
     protocols = list(dict.fromkeys(df.protocol))
-    fig, axes = plt.subplots(1, len(protocols), figsize=(5.5 * len(protocols), 4), squeeze=False)
+    fig, axes = subplots(1, len(protocols), figsize=(5.5 * len(protocols), 4), squeeze=False)
     for ax, pr in zip(axes[0], protocols):
         for i, (th, g) in enumerate(df[df.protocol == pr].groupby("t_h_s")):
             m = g.groupby("epoch")[["train_loss", "val_loss"]].mean()
@@ -146,7 +152,7 @@ def plot_training_curves(curves_csv: str, label: str):
 def plot_curve_fit_coefficients(coefs: dict, terms: list[str]):
     """Fitted curve-fit coefficients per fold, t_h and protocol (east filled, north open markers)."""
     protocols = list(dict.fromkeys(pr for pr, _ in coefs))
-    fig, axes = plt.subplots(len(protocols), len(terms), figsize=(3.6 * len(terms), 3 * len(protocols)),
+    fig, axes = subplots(len(protocols), len(terms), figsize=(3.6 * len(terms), 3 * len(protocols)),
                              squeeze=False)
     for r, pr in enumerate(protocols):
         ths = sorted(th for p_, th in coefs if p_ == pr)
@@ -172,7 +178,7 @@ def plot_lead_time(panels: dict, t_h: float):
     keys = list(panels)
     protocols = list(dict.fromkeys(k[0] for k in keys))
     modes = list(dict.fromkeys(k[1] for k in keys))
-    fig, axes = plt.subplots(len(protocols), len(modes), figsize=(5.2 * len(modes), 3.8 * len(protocols)),
+    fig, axes = subplots(len(protocols), len(modes), figsize=(5.2 * len(modes), 3.8 * len(protocols)),
                              squeeze=False, sharey=True)
     for r, pr in enumerate(protocols):
         for c, mode in enumerate(modes):
@@ -202,7 +208,7 @@ def plot_trajectories(tracks: dict, t_h: float, labels: dict[str, str], names: d
 
     ``tracks[object] = {"truth": (N, 2), model: (N, 2), ...}`` (east, north in m)."""
     n = len(tracks)
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.2), squeeze=False)
+    fig, axes = subplots(1, n, figsize=(4.2 * n, 4.2), squeeze=False)
     for ax, (oid, tr) in zip(axes[0], tracks.items()):
         ax.plot(tr["truth"][:, 0], tr["truth"][:, 1], "k-", lw=2, label="observed (GPS)")
         for i, (model, xy) in enumerate((m, v) for m, v in tr.items() if m != "truth"):

@@ -8,18 +8,8 @@ import time
 from collections.abc import Callable
 from datetime import UTC
 
-from leeway.cfd.mesh import MeshError
-from leeway.coefficients import ImageError
-from leeway.io import ArtifactError
-from leeway.lake.formats import LogError
-from leeway.params import ParamsError
+from leeway.errors import USER_ERRORS
 
-
-class DivergenceError(RuntimeError):
-    """A numerical solve that produced NaN/Inf (raised by the CFD solver and the trainers)."""
-
-
-USER_ERRORS = (ParamsError, LogError, ArtifactError, MeshError, DivergenceError, ImageError)
 log = logging.getLogger("leeway")
 
 

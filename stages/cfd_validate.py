@@ -33,7 +33,7 @@ def main() -> None:
                         desc="cylinder validation")
     failed = [r for r in results if not r["ok"]]
     if failed:
-        from leeway.cfd.solver import DivergenceError
+        from leeway.errors import DivergenceError
         raise DivergenceError("; ".join(f"{r['name']}: {r['reason']}" for r in failed))
     n_fine = len(v.reynolds)
     runs = {re: r["dataset"] for re, r in zip(v.reynolds, results[:n_fine])}

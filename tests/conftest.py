@@ -49,14 +49,3 @@ def raw_copy(lake, tmp_path) -> Path:
     """A private, mutable copy of the simulated raw logs."""
     return copy_logs(lake[0], tmp_path / "raw")
 
-
-
-@pytest.fixture
-def float32_jax():
-    """The drift models run in float32; the CFD tests switch JAX to float64 process-wide."""
-    import jax
-
-    before = jax.config.jax_enable_x64
-    jax.config.update("jax_enable_x64", False)
-    yield
-    jax.config.update("jax_enable_x64", before)

@@ -13,7 +13,14 @@ from leeway.cfd.geometry import FAMILIES, Shape, outline, polygon_centroid, rast
 from leeway.cfd.mesh import KIND, MeshSpec, generate_mesh, read_mesh
 from leeway.cfd.solver import DivergenceError, SolverSettings, run
 
-jax.config.update("jax_enable_x64", True)
+
+@pytest.fixture(scope="module", autouse=True)
+def x64():
+    """The solver runs in float64 here; scoped to this module (the library never switches it)."""
+    with jax.enable_x64(True):
+        yield
+
+
 SMALL = MeshSpec(h_wall=0.08, h_near=0.2, h_wake=0.35, h_far=1.5, wake_length=6, upstream=10,
                  downstream=12, lateral=10)
 

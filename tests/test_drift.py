@@ -16,9 +16,6 @@ from leeway.drift.train import TrainConfig, train_folds
 from leeway.stage import DivergenceError
 from leeway.windows import TRAIN
 
-pytestmark = pytest.mark.usefixtures("float32_jax")   # tests/conftest.py
-
-
 NEURAL = [m for m, s in MODELS.items() if s.neural]
 SEQ2SEQ = [m for m, s in MODELS.items() if s.seq2seq]
 L_E, L_D, F, E = 5, 4, 3, 8

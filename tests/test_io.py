@@ -1,8 +1,19 @@
+import os
+import time
+
 import numpy as np
 import pytest
 import xarray as xr
 
-from leeway.io import ArtifactError, atomic_directory, atomic_path, provenance, read_dataset, write_dataset
+from leeway.io import (
+    ArtifactError,
+    atomic_directory,
+    atomic_path,
+    atomic_write_text,
+    provenance,
+    read_dataset,
+    write_dataset,
+)
 
 
 def sample():
@@ -17,15 +28,31 @@ def test_roundtrip_with_provenance(tmp_path):
     ds = read_dataset(path, variables=["speed"], dims=["time"])
     np.testing.assert_array_equal(ds.speed.values, np.linspace(0, 1, 5))
     assert ds.attrs["stage"] == "test" and ds.attrs["params_hash"] == "abc123"
-    assert {"leeway_version", "git_revision"} <= set(ds.attrs)
+    assert "leeway_version" in ds.attrs and "git_revision" not in ds.attrs   # no revision: early cut-off
+    assert "git_revision" in provenance("leeway cfd run", "abc", revision=True)
     assert ds.speed.attrs["units"] == "m s-1"
 
 
 def test_same_data_same_bytes(tmp_path):
     a, b = tmp_path / "a.nc", tmp_path / "b.nc"
     for p in (a, b):
-        write_dataset(sample(), p, {"stage": "t", "params_hash": "x"})
+        write_dataset(sample(), p, provenance("t", "x"))
+        time.sleep(1.1)   # HDF5 object timestamps would differ by now
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_written_files_get_the_users_umask_not_mkstemps_0600(tmp_path):
+    old = os.umask(0o022)
+    try:
+        atomic_write_text(tmp_path / "r.md", "x")
+        write_dataset(sample(), tmp_path / "a.nc", provenance("t", "x"))
+        with atomic_directory(tmp_path / "d") as d:
+            (d / "f").write_text("y")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "r.md").stat().st_mode & 0o777 == 0o644
+    assert (tmp_path / "a.nc").stat().st_mode & 0o777 == 0o644
+    assert (tmp_path / "d").stat().st_mode & 0o777 == 0o755
 
 
 def test_undescribed_or_nan_variable_is_refused(tmp_path):

@@ -20,7 +20,6 @@ N, T_H, L_E, L_D = 240, 2, 4, 3
 IDS = ("a", "b", "c")
 
 
-pytestmark = pytest.mark.usefixtures("float32_jax")   # tests/conftest.py
 
 
 class Obj:

@@ -15,13 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from leeway.cfd.geometry import Shape, outline
+from leeway.errors import MeshError
 
 BOUNDARIES = ("inlet", "lateral", "outlet", "wall")
 KIND = {name: i for i, name in enumerate(BOUNDARIES)}
-
-
-class MeshError(RuntimeError):
-    """gmsh could not mesh a geometry, or the mesh file is unusable."""
 
 
 @dataclass(frozen=True)

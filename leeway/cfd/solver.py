@@ -26,7 +26,7 @@ from leeway.cfd.finite_volume import (
     spectral_dt,
 )
 from leeway.cfd.mesh import FVMesh
-from leeway.stage import DivergenceError
+from leeway.errors import DivergenceError, Float64Error
 
 
 @dataclass(frozen=True)
@@ -87,8 +87,9 @@ def initial_state(fv: FVMesh, cond: FlowConditions, perturbation: float, dtype):
 
 def run(fv: FVMesh, reynolds: float, s: SolverSettings, progress=None, label: str = "case") -> History:
     """Integrate from the free stream; returns the force history (Cd, Cl per step)."""
-    if s.float64:
-        jax.config.update("jax_enable_x64", True)
+    if s.float64 and not jax.config.jax_enable_x64:
+        raise Float64Error(f"{label}: the solver settings ask for float64 (cfd.float64) but JAX runs in float32; "
+                           "the entry point enables it: `with jax.enable_x64(True):` around the solve")
     dtype = jnp.float64 if s.float64 else jnp.float32
     cond = FlowConditions(reynolds, s.mach)
     mesh = mesh_arrays(fv, dtype)

@@ -34,10 +34,14 @@ class Task:
 
 def run_task(task: Task, cfg: Cfd) -> dict:
     """Solve one case; never raises: failures come back with their reason."""
+    import jax
+
     from leeway.cfd.case import solve_case
 
+    c = task.cfg or cfg
     try:
-        ds = solve_case(task.shape, task.reynolds, task.cfg or cfg, task.mesh_path)
+        with jax.enable_x64(c.float64):   # scoped to this task: the worker's JAX state is left as it was
+            ds = solve_case(task.shape, task.reynolds, c, task.mesh_path)
     except Exception as exc:  # a failed geometry is reported, not fatal to the sweep
         reason = f"{type(exc).__name__}: {exc}"
         return {"name": task.name, "ok": False, "reason": reason, "traceback": traceback.format_exc()}
@@ -50,14 +54,14 @@ def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_worker
     from dask.distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 
-    os.environ.update(SINGLE_THREAD_ENV)
     logging.getLogger("distributed").setLevel(logging.WARNING)  # importing it reset the level
     if scheduler_address:
         client, cluster = Client(scheduler_address), None
     else:
         workers = n_workers or os.cpu_count() or 1
         cluster = LocalCluster(n_workers=min(workers, len(tasks)) or 1, threads_per_worker=1,
-                               processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+                               processes=True, dashboard_address=None, silence_logs=logging.ERROR,
+                               env=SINGLE_THREAD_ENV)   # the worker processes' environment, not ours
         client = Client(cluster)
     try:
         futures = {client.submit(run_task, t, cfg, key=f"cfd-{t.name}", pure=False): i

@@ -20,7 +20,7 @@ from flax import nnx
 
 from leeway.coefficients import ImageError
 from leeway.coefficients.cnn import build
-from leeway.stage import DivergenceError
+from leeway.errors import DivergenceError
 
 log = logging.getLogger("leeway.coefficients")
 

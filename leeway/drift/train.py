@@ -33,7 +33,7 @@ from leeway.drift import MODELS
 from leeway.drift.checkpoint import init_stack
 from leeway.drift.data import FoldData
 from leeway.drift.inference import Batcher, pad_indices, stats
-from leeway.stage import DivergenceError
+from leeway.errors import DivergenceError
 
 log = logging.getLogger("leeway.train")
 

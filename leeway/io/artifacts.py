@@ -2,9 +2,9 @@
 
 Conventions (DESIGN.md): every data variable and coordinate of an artifact carries
 ``units`` and ``long_name``; every dataset carries provenance (``params_hash``,
-``leeway_version``, ``git_revision``, ``stage``).  Writes go to a temporary file in the
-target directory and are renamed into place, so a failed stage never leaves a
-half-written artifact behind.
+``leeway_version``, ``stage``; ``git_revision`` only outside the pipeline, see
+:func:`provenance`).  Writes go to a temporary file in the target directory and are renamed
+into place with the user's umask, so a failed stage never leaves a half-written artifact behind.
 """
 
 from __future__ import annotations
@@ -22,10 +22,7 @@ import numpy as np
 import xarray as xr
 
 from leeway import __version__
-
-
-class ArtifactError(ValueError):
-    """An artifact that is missing, malformed, or lacks what a stage expects."""
+from leeway.errors import ArtifactError
 
 
 @lru_cache(maxsize=1)
@@ -41,10 +38,31 @@ def git_revision() -> str:
     return rev + ("-dirty" if dirty else "")
 
 
-def provenance(stage: str, params_hash: str) -> dict[str, str]:
-    """Provenance attributes for an artifact written by ``stage``."""
-    return {"stage": stage, "params_hash": params_hash, "leeway_version": __version__,
-            "git_revision": git_revision()}
+def provenance(stage: str, params_hash: str, revision: bool = False) -> dict[str, str]:
+    """Provenance attributes for an artifact written by ``stage``.
+
+    Pipeline artifacts carry no git revision (``revision=False``): it would change the bytes of
+    identical data after every commit, and DVC would then re-run everything downstream (no early
+    cut-off). Their code version is in ``dvc.lock``, which records the hash of every code file a
+    stage depends on. Files written outside the pipeline (``leeway cfd run``) embed the revision.
+    """
+    attrs = {"stage": stage, "params_hash": params_hash, "leeway_version": __version__}
+    if revision:
+        attrs["git_revision"] = git_revision()
+    return attrs
+
+
+def _umask() -> int:
+    """The process umask, read without changing it (Linux's /proc; else set and restore it)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 @contextlib.contextmanager
@@ -57,6 +75,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        tmp_path.chmod(0o666 & ~_umask())   # mkstemp made it 0600; give it the user's usual mode
         os.replace(tmp_path, path)
     finally:
         tmp_path.unlink(missing_ok=True)
@@ -68,9 +87,9 @@ def atomic_directory(path: str | Path) -> Iterator[Path]:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
-    tmp.chmod(0o755)
     try:
         yield tmp
+        tmp.chmod(0o777 & ~_umask())
         old = None
         if path.exists():
             old = path.with_name(f".{path.name}.old")

@@ -33,16 +33,9 @@ from pathlib import Path
 
 import numpy as np
 
+from leeway.errors import LogError
+
 FT_TO_M = 0.3048
-
-
-class LogError(ValueError):
-    """A raw log that cannot be ingested; the message names file, line and problem."""
-
-    def __init__(self, path: str | Path, line: int | None, problem: str):
-        where = f"{path}" if line is None else f"{path}:{line}"
-        super().__init__(f"{where}: {problem}")
-        self.path, self.line, self.problem = str(path), line, problem
 
 
 def parse_utc(text: str) -> float:

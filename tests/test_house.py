@@ -1,0 +1,86 @@
+"""House order: importing the library changes no process-wide state; leaf modules stay leaves."""
+
+import ast
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import jax
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+PROBE = r"""
+import json, os, sys
+import jax, matplotlib
+def state():
+    return {"x64": bool(jax.config.jax_enable_x64), "backend": repr(matplotlib.rcParams._get("backend")),
+            "pyplot": "matplotlib.pyplot" in sys.modules,
+            "env": {k: os.environ.get(k) for k in ("XLA_FLAGS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}}
+before = state()
+import leeway.cfd.solver, leeway.cfd.sweep, leeway.cfd.case, leeway.plots, leeway.drift.train, leeway.coefficients.train
+import leeway.cli, leeway.stage
+print(json.dumps({"before": before, "after": state()}))
+"""
+
+
+def test_importing_the_library_changes_no_global_jax_matplotlib_or_env_state():
+    out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True, cwd=ROOT)
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    assert res["before"] == res["after"]
+
+
+def _imports(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module)
+            names.update(f"{node.module}.{a.name}" for a in node.names)
+        elif isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+    return names
+
+
+def test_no_library_module_imports_the_stage_harness_or_the_cli():
+    offenders = []
+    for f in sorted((ROOT / "leeway").rglob("*.py")):
+        rel = f.relative_to(ROOT).as_posix()
+        if rel in ("leeway/stage.py", "leeway/cli.py"):
+            continue
+        bad = {n for n in _imports(f) if n in ("leeway.stage", "leeway.cli") or n.startswith(("leeway.stage.", "leeway.cli."))}
+        if bad:
+            offenders.append(f"{rel}: {sorted(bad)}")
+    assert not offenders
+
+
+def test_the_error_module_is_a_leaf():
+    assert not {n for n in _imports(ROOT / "leeway" / "errors.py") if n.startswith("leeway")}
+
+
+def test_every_user_error_is_one_family():
+    from leeway.errors import USER_ERRORS, LeewayError
+    from leeway.io import ArtifactError
+    from leeway.lake.formats import LogError
+    from leeway.params import ParamsError
+
+    assert USER_ERRORS == (LeewayError,)
+    for cls in (ArtifactError, LogError, ParamsError):
+        assert issubclass(cls, LeewayError) and issubclass(cls, ValueError)
+
+
+def test_the_solver_refuses_float64_when_jax_runs_in_float32(tmp_path):
+    from leeway.cfd.geometry import Shape
+    from leeway.cfd.mesh import MeshSpec, generate_mesh, read_mesh
+    from leeway.cfd.solver import SolverSettings, run
+    from leeway.errors import Float64Error
+
+    spec = MeshSpec(h_wall=0.2, h_near=0.4, h_wake=0.6, h_far=2.0, wake_length=3, upstream=5, downstream=6, lateral=5)
+    fv = read_mesh(generate_mesh(Shape("circle"), tmp_path / "c.msh", spec))
+    with jax.enable_x64(False), pytest.raises(Float64Error, match="float64"):
+        run(fv, 20.0, SolverSettings(float64=True, t_end=0.01))
+    assert not jax.config.jax_enable_x64
+    with jax.enable_x64(False):
+        h = run(fv, 20.0, SolverSettings(float64=False, t_end=0.05, chunk=5))
+    assert np.all(np.isfinite(np.asarray(h.cd)))
