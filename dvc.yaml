@@ -252,9 +252,11 @@ stages:
 
   evaluate:
     # §IV-B: Table IV, error vs lead time with every baseline and intervals, the headline, split studies
-    cmd: python stages/evaluate.py --predictions data/predictions --reports reports
+    cmd: python stages/evaluate.py --predictions data/predictions --reports reports --profile profiles/paper.yaml
     deps:
       - stages/evaluate.py
+      - leeway/profiles.py
+      - profiles/paper.yaml
       - leeway/evaluation
       - leeway/baselines.py
       - leeway/plots.py

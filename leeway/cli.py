@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from leeway.errors import USER_ERRORS
+from leeway.stage import stage_times_table
 
 
 def _params_show(args) -> None:
@@ -74,7 +75,6 @@ def _cfd_run(args) -> None:
 
 
 def _coef_predict(args) -> None:
-    import json
 
     import numpy as np
     import yaml
@@ -119,32 +119,16 @@ def _coef_predict(args) -> None:
 
 def _profile(args) -> None:
     import yaml
-    from pydantic import ValidationError
 
-    from leeway.params import Params, ParamsError, _format_errors
-
-    def flatten(d, prefix=""):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                yield from flatten(v, f"{prefix}{k}.")
-            else:
-                yield f"{prefix}{k}", v
-
-    def merge(base, over):
-        for k, v in over.items():
-            base[k] = merge(base.get(k, {}), v) if isinstance(v, dict) else v
-        return base
-
-    profile = yaml.safe_load(Path(args.profile).read_text()) or {}
-    if args.action == "set-args":
-        print(" ".join(f"-S '{k}={json.dumps(v) if isinstance(v, list) else v}'" for k, v in flatten(profile)))
-        return
-    merged = merge(yaml.safe_load(Path(args.params).read_text()) or {}, profile)
-    try:
-        Params.model_validate(merged)
-    except ValidationError as exc:
-        raise ParamsError(_format_errors(Path(args.profile), exc)) from None
     from leeway.io import atomic_write_text
+    from leeway.params import read_params_yaml
+    from leeway.profiles import apply_profile, flatten, set_args
+
+    profile = read_params_yaml(args.profile)
+    if args.action == "set-args":
+        print(set_args(profile))
+        return
+    merged = apply_profile(read_params_yaml(args.params), profile, args.profile)
     atomic_write_text(args.params, yaml.safe_dump(merged, sort_keys=False))
     print(f"{args.params}: applied {args.profile} ({len(list(flatten(profile)))} values)")
 
@@ -203,6 +187,10 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("profile", type=Path)
         q.add_argument("--params", type=Path, default=Path("params.yaml"))
         q.set_defaults(fn=_profile)
+
+    pt = sub.add_parser("times", help="the latest wall time of every pipeline stage on this machine")
+    pt.add_argument("--log", default="logs/stage_times.json")
+    pt.set_defaults(fn=lambda a: print(stage_times_table(a.log)))
     return ap
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -26,8 +26,12 @@ def knob(default: Any, help: str, units: str = "-", **constraints: Any) -> Any:
     return Field(default, description=help, json_schema_extra={"units": units}, **constraints)
 
 
+# a (low, high) pair: YAML writes it as a list, so this one type is not strict about list vs tuple
+Pair = Annotated[tuple[Annotated[float, Field(strict=True)], Annotated[float, Field(strict=True)]], Field(strict=False)]
+
+
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class Instruments(_Section):
@@ -82,7 +86,7 @@ class Experiment(_Section):
     current_period_s: float = knob(2400.0, "period of the slow current variation", "s", gt=0)
     wave_height_m: float = knob(0.06, "significant height of the wind chop", "m", ge=0, le=2)
     wave_period_s: float = knob(1.7, "peak period of the wind chop", "s", gt=0.3, le=20)
-    cd_range: tuple[float, float] = knob(
+    cd_range: Pair = knob(
         (0.6, 1.4), "range of the hidden true drag coefficients (air and water)", "-")
     cl_abs_max: float = knob(0.3, "largest magnitude of the hidden true lift coefficients", "-",
                              ge=0, le=2)
@@ -187,8 +191,8 @@ class Geometries(_Section):
     """Random primitives for the CFD dataset (paper §II-B.1: 179 of six families)."""
 
     n: int = knob(24, "number of geometries (paper: 179)", "-", ge=1, le=100000)
-    size_range: tuple[float, float] = knob((0.6, 1.4), "range of characteristic lengths", "L_ref")
-    aspect_range: tuple[float, float] = knob((0.3, 0.8), "range of minor/major extent ratios", "-")
+    size_range: Pair = knob((0.6, 1.4), "range of characteristic lengths", "L_ref")
+    aspect_range: Pair = knob((0.3, 0.8), "range of minor/major extent ratios", "-")
     image_pixels: int = knob(128, "side of the grayscale geometry images", "px", ge=16, le=1024)
     image_extent: float = knob(2.5, "side of the square window the images show", "L_ref", gt=0)
 
@@ -405,7 +409,7 @@ class Params(_Section):
     opendrift: OpenDrift = OpenDrift()
 
 
-def _format_errors(path: Path, err: ValidationError) -> str:
+def format_errors(path: Path, err: ValidationError) -> str:
     lines = [f"{path}: invalid parameters"]
     for e in err.errors():
         key = ".".join(str(p) for p in e["loc"]) or "<top level>"
@@ -432,23 +436,49 @@ def _units_of(dotted: str) -> str:
     return f" [{units}]" if units != "-" else ""
 
 
-def load_params(path: str | Path = DEFAULT_PATH) -> Params:
-    """Read and validate a params file; raise :class:`ParamsError` on any problem."""
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """YAML's safe loader, refusing a key given twice in one mapping (YAML says so; DVC refuses it)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r} (first at line {seen[key] + 1})", key_node.start_mark)
+            seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
+
+def read_params_yaml(path: str | Path) -> dict:
+    """A params or profile file as a mapping; ParamsError naming the file (and line) otherwise."""
     path = Path(path)
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = yaml.load(path.read_text(), Loader=_UniqueKeyLoader)  # noqa: S506  (a SafeLoader)
     except FileNotFoundError:
         raise ParamsError(f"{path}: no such params file") from None
     except yaml.YAMLError as exc:
-        raise ParamsError(f"{path}: not valid YAML: {exc}") from None
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}" if mark is not None else f"{path}"
+        what = getattr(exc, "problem", None) or str(exc)
+        raise ParamsError(f"{where}: not valid YAML: {what}"[:300]) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParamsError(f"{path}: cannot read it: {exc}") from None
     if raw is None:
         raw = {}
     if not isinstance(raw, dict):
         raise ParamsError(f"{path}: expected a mapping of sections at the top level, got {type(raw).__name__}")
+    return raw
+
+
+def load_params(path: str | Path = DEFAULT_PATH) -> Params:
+    """Read and validate a params file; raise :class:`ParamsError` on any problem."""
+    path = Path(path)
+    raw = read_params_yaml(path)
     try:
         return Params.model_validate(raw)
     except ValidationError as exc:
-        raise ParamsError(_format_errors(path, exc)) from None
+        raise ParamsError(format_errors(path, exc)) from None
 
 
 def params_hash(section: BaseModel | dict) -> str:

@@ -33,6 +33,23 @@ def run_stage(name: str, main: Callable[[], None]) -> None:
 TIMES = "logs/stage_times.json"
 
 
+def stage_times_table(path: str = TIMES) -> str:
+    """Markdown table of the latest wall time of every stage run recorded on this machine."""
+    import json
+    from pathlib import Path
+
+    try:
+        times = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return f"No stage times recorded on this machine ({path})."
+    out = ["| Stage | Wall time (s) | Finished (UTC) |", "|---|---|---|"]
+    for k in sorted(times, key=lambda k: times[k]["finished_utc"]):
+        out.append(f"| {k} | {times[k]['seconds']:.1f} | {times[k]['finished_utc']} |")
+    total = sum(t["seconds"] for t in times.values())
+    out += ["", f"Sum: {total / 60:.1f} min (the latest run of each stage, not necessarily one `dvc repro`)."]
+    return "\n".join(out)
+
+
 def record_time(key: str, seconds: float, path: str = TIMES) -> None:
     """Keep the latest wall time of every stage run (a local log, read by reports/README.md;
     not a pipeline artifact, so it never invalidates a stage)."""

@@ -28,8 +28,9 @@ from leeway.evaluation.tables import (
 )
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
 from leeway.objects import load_objects
-from leeway.params import load_params
+from leeway.params import DEFAULT_PATH, load_params, read_params_yaml
 from leeway.plots import plot_lead_time, plot_trajectories, save_figure
+from leeway.profiles import profile_name
 from leeway.stage import run_stage
 from leeway.windows import FORCING_MODES
 
@@ -42,8 +43,11 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--predictions", type=Path, default=Path("data/predictions"))
     ap.add_argument("--reports", type=Path, default=Path("reports"))
+    ap.add_argument("--profile", type=Path, default=Path("profiles/paper.yaml"),
+                    help="the profile the reports say whether the params are in")
     args = ap.parse_args()
     p = load_params()
+    profile = profile_name(read_params_yaml(DEFAULT_PATH), read_params_yaml(args.profile))
     ev = p.evaluate
     models = list(p.train.common.models)
     names = models + list(BASELINES) + list(EXTERNAL_BASELINES)
@@ -212,7 +216,7 @@ def main() -> None:
                 tracks[oid] = tr
             lead = float(loaded[names[0]].lead.values[-1])
             save_figure(plot_trajectories(tracks, th, labels, objects, lead), figdir / f"trajectories_th{th}.png")
-    write_reports_readme(p, R, scores, summary, learned_names, protocols, t_hs, modes)
+    write_reports_readme(p, R, scores, summary, learned_names, protocols, t_hs, modes, profile)
     log.info("evaluated %d forecasters on %d split x t_h sets", len(names), len(scores))
 
 
