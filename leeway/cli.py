@@ -42,12 +42,12 @@ def _ingest(args) -> None:
 
 def _cfd_run(args) -> None:
     import jax
-    from tqdm import tqdm
 
     from leeway.cfd.case import solve_case
     from leeway.cfd.geometry import Shape
     from leeway.io import provenance, write_dataset
     from leeway.params import load_params, params_hash
+    from leeway.progress import Progress
 
     p = load_params(args.params)
     cfd = p.cfd
@@ -62,11 +62,9 @@ def _cfd_run(args) -> None:
         except ValidationError as exc:
             raise ParamsError(f"command-line options: {exc.errors()[0]['msg']}") from None
     shape = Shape(args.shape, args.size, args.angle, args.aspect)
-    with jax.enable_x64(cfd.float64), tqdm(total=100, desc=f"{args.shape} Re {args.re:g}", unit="%",
-                                           disable=None) as bar:
+    with jax.enable_x64(cfd.float64), Progress(100, f"{args.shape} Re {args.re:g}", "%") as bar:
         def progress(done, target):
-            bar.n = round(100 * done / target, 1)
-            bar.refresh()
+            bar.set_n(round(100 * done / target, 1))
         ds = solve_case(shape, args.re, cfd, progress=progress)
     write_dataset(ds, args.out, provenance("leeway cfd run", params_hash(cfd), revision=True))
     print(f"{args.out}: cd_mean {float(ds.cd_mean):.4f}  cl_mean {float(ds.cl_mean):+.4f}  "

@@ -28,6 +28,8 @@ from datetime import datetime, timedelta
 
 import numpy as np
 
+from leeway.progress import track
+
 log = logging.getLogger("leeway.opendrift")
 SPACING_DEG = 0.01
 EPOCH = datetime(2000, 1, 1)
@@ -104,7 +106,6 @@ def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.
     ``object_type`` (W,) OpenDrift object category names.
     """
     from opendrift.models.leeway import Leeway
-    from tqdm import tqdm
 
     start_utc = EPOCH
     site_lat = site_lon = 0.5 * SPACING_DEG
@@ -120,7 +121,7 @@ def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.
     tasks = [(m, order[(origin_t_s[order] >= a) & (origin_t_s[order] < a + chunk_s)]) for m in range(n_modes)
              for a in edges]
     tasks = [(m, sel) for m, sel in tasks if len(sel)]
-    for m, sel in tqdm(tasks, desc="OpenDrift Leeway", unit="run", disable=None if progress else True, leave=False):
+    for m, sel in track(tasks, "OpenDrift Leeway", "run", enabled=progress, leave=False):
         np.random.seed((seed * 7919 + m * 104729 + int(origin_t_s[sel[0]])) % 2 ** 32)
         o = Leeway(loglevel=50, logfile=[_QUIET])     # a handler of ours: no coloredlogs on the root logger
         o.set_config("general:use_auto_landmask", False)

@@ -5,13 +5,13 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from tqdm import tqdm
 
 from leeway.cfd.case import mesh_spec
 from leeway.cfd.geometry import CHARACTERISTIC_LENGTH, outline, random_shapes, rasterise
 from leeway.cfd.mesh import MeshError, generate_mesh, read_mesh
 from leeway.io import atomic_directory, provenance, write_dataset
 from leeway.params import load_params, params_hash
+from leeway.progress import track
 from leeway.stage import run_stage
 
 MESH_DIR = Path("data/cfd/meshes")
@@ -27,7 +27,7 @@ def main() -> None:
     spec = mesh_spec(p.cfd)
     rows, images, failed = [], [], []
     with atomic_directory(MESH_DIR) as tmp:
-        for i, shape in enumerate(tqdm(shapes, desc="geometries", unit="mesh", disable=None)):
+        for i, shape in enumerate(track(shapes, "geometries", "mesh")):
             name = f"g{i:04d}"
             try:
                 path = generate_mesh(shape, tmp / f"{name}.msh", spec)

@@ -13,7 +13,7 @@ from leeway.drift.curve_fit import fit_folds, regressors
 from leeway.drift.data import FoldData, validation_split
 from leeway.drift.inference import decode
 from leeway.drift.train import TrainConfig, train_folds
-from leeway.stage import DivergenceError
+from leeway.errors import DivergenceError
 from leeway.windows import TRAIN
 
 NEURAL = [m for m, s in MODELS.items() if s.neural]

@@ -84,3 +84,21 @@ def test_the_solver_refuses_float64_when_jax_runs_in_float32(tmp_path):
     with jax.enable_x64(False):
         h = run(fv, 20.0, SolverSettings(float64=False, t_end=0.05, chunk=5))
     assert np.all(np.isfinite(np.asarray(h.cd)))
+
+
+def test_progress_logs_a_heartbeat_when_there_is_no_terminal(caplog):
+    from leeway.progress import Progress
+
+    caplog.set_level("INFO", logger="leeway.progress")
+    with Progress(4, "cases", "case", every_s=0.0, tty=False) as p:
+        p.update()
+        p.set_total(3)
+        p.update(2)
+    lines = [r.getMessage() for r in caplog.records]
+    assert lines[0].startswith("cases: 0/4 case") and "started" in lines[0]
+    assert any(m.startswith("cases: 1/4 case (25 %)") and "ETA" in m for m in lines)
+    assert lines[-1].startswith("cases: 3/3 case (100 %)") and "done" in lines[-1]
+    caplog.clear()
+    with Progress(4, "quiet", enabled=False, tty=False) as p:
+        p.update()
+    assert not caplog.records

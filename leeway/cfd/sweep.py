@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from leeway.cfd.geometry import Shape
 from leeway.params import Cfd
+from leeway.progress import Progress
 
 log = logging.getLogger("leeway.cfd")
 
@@ -52,7 +53,6 @@ def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_worker
               desc: str = "cfd") -> list[dict]:
     """Run every task on Dask with a progress bar; results in task order."""
     from dask.distributed import Client, LocalCluster, as_completed
-    from tqdm import tqdm
 
     logging.getLogger("distributed").setLevel(logging.WARNING)  # importing it reset the level
     if scheduler_address:
@@ -67,7 +67,7 @@ def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_worker
         futures = {client.submit(run_task, t, cfg, key=f"cfd-{t.name}", pure=False): i
                    for i, t in enumerate(tasks)}
         results: list[dict | None] = [None] * len(tasks)
-        with tqdm(total=len(tasks), desc=desc, unit="case", disable=None) as bar:
+        with Progress(len(tasks), desc, "case") as bar:
             for fut in as_completed(futures):
                 res = fut.result()
                 results[futures[fut]] = res

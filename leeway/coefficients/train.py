@@ -21,6 +21,7 @@ from flax import nnx
 from leeway.coefficients import ImageError
 from leeway.coefficients.cnn import build
 from leeway.errors import DivergenceError
+from leeway.progress import Progress
 
 log = logging.getLogger("leeway.coefficients")
 
@@ -118,8 +119,8 @@ def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
     hist = {k: [] for k in ("train_mse", "train_mae", "val_mse", "val_mae")}
     best, best_epoch, best_state, wait = np.inf, -1, None, 0
     has_val = val_idx is not None and len(val_idx) > 0
-    from tqdm import trange
-    for epoch in trange(cfg.max_epochs, desc=variant, unit="epoch", disable=None if progress else True, leave=False):
+    bar = Progress(cfg.max_epochs, variant, "epoch", enabled=progress, leave=False)
+    for epoch in range(cfg.max_epochs):
         order = rng.permutation(train_idx)
         for i in range(0, len(order), cfg.batch_size):
             b = order[i:i + cfg.batch_size]
@@ -136,8 +137,12 @@ def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
             best_state = jax.tree.map(jnp.copy, nnx.state(model))
         else:
             wait += 1
-            if wait >= cfg.patience:
-                break
+        bar.set_total(min(cfg.max_epochs, epoch + 1 + cfg.patience - wait))   # early stopping's horizon
+        bar.set_postfix(val_mse=f"{monitor:.3g}")
+        bar.update()
+        if wait >= cfg.patience:
+            break
+    bar.close()
     nnx.update(model, best_state)
     vidx = val_idx if has_val else train_idx
     val_pred = predict(model, x[vidx], mean, std)

@@ -34,6 +34,7 @@ from leeway.drift.checkpoint import init_stack
 from leeway.drift.data import FoldData
 from leeway.drift.inference import Batcher, pad_indices, stats
 from leeway.errors import DivergenceError
+from leeway.progress import Progress
 
 log = logging.getLogger("leeway.train")
 
@@ -145,7 +146,6 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
     """Train model ``name`` on every fold of ``data`` at once; best weights per fold."""
     import time
 
-    from tqdm import trange
 
     spec = MODELS[name]
     K = len(data.folds)
@@ -169,8 +169,8 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
     hist_t, hist_v = [], []
     t0 = time.perf_counter()
     compile_s = 0.0
-    bar = trange(cfg.max_epochs, desc=desc or name, unit="epoch", disable=None if progress else True, leave=False)
-    for ep in bar:
+    bar = Progress(cfg.max_epochs, desc or name, "epoch", enabled=progress, leave=False)
+    for ep in range(cfg.max_epochs):
         idx = np.stack([s.take(S * B).reshape(S, B) for s in streams], axis=1)      # (S, K, B)
         t_ep = time.perf_counter()
         params, rest, opt_state, losses = epoch_fn(params, rest, opt_state, a, jnp.asarray(idx))
@@ -197,8 +197,14 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
         best_epoch = np.where(improved, ep + 1, best_epoch)
         wait = np.where(improved, 0, wait + active)
         bar.set_postfix(train=f"{np.nanmean(losses):.3g}", val=f"{np.nanmean(val):.3g}")
-        if (wait >= cfg.patience).all():
+        # the epoch by which early stopping ends the run at the latest, as things stand
+        going = wait < cfg.patience
+        horizon = ep + 1 + (int((cfg.patience - wait[going]).max()) if going.any() else 0)
+        bar.set_total(min(cfg.max_epochs, horizon))
+        bar.update()
+        if not going.any():
             break
+    bar.close()
     seconds = time.perf_counter() - t0
     return TrainResult(name, graphdef, best_state, {"train_loss": np.array(hist_t), "val_loss": np.array(hist_v)},
                        best_epoch, len(hist_t), list(data.folds), S, S * B * K * len(hist_t), seconds, compile_s,
