@@ -271,6 +271,8 @@ stages:
       - windows.ablation_t_h
       - train.common.models
     outs:
+      - reports/lead_time:
+          cache: false
       - reports/headline.md:
           cache: false
       - reports/ablations.md:
@@ -288,9 +290,13 @@ stages:
     metrics:
       - reports/metrics.json:
           cache: false
-    plots:
-      - reports/lead_time_rmse.csv:
-          cache: false
-          x: lead_s
-          y: rmse_m
-          template: linear
+
+# `dvc plots show`: RMSE vs lead per protocol and t_h (one file each), one line per forecaster
+plots:
+  - reports/lead_time:
+      x: lead_s
+      y: [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm, mm_sts_transformer,
+          persistence_naive, persistence_ls, leeway_fit, opendrift_leeway]
+      x_label: lead time (s)
+      y_label: RMSE (m)
+      template: linear

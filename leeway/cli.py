@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from leeway.errors import USER_ERRORS
+from leeway.errors import USER_ERRORS, UsageError
 from leeway.stage import stage_times_table
 
 
@@ -40,6 +40,26 @@ def _ingest(args) -> None:
     print(f"{args.out}: {obs.sizes['time']} samples x {obs.sizes['object']} objects")
 
 
+def _check_cfd_args(args) -> None:
+    """Refuse impossible options before meshing and solving (minutes of work)."""
+    import math
+
+    checks = [("--re", args.re, lambda v: v > 0, "a positive Reynolds number"),
+              ("--size", args.size, lambda v: v > 0, "a positive characteristic length"),
+              ("--aspect", args.aspect, lambda v: 0 < v <= 1, "a minor/major ratio in (0, 1]"),
+              ("--angle", args.angle, lambda v: True, "an angle in degrees")]
+    for opt, v, ok, what in checks:
+        if not (math.isfinite(v) and ok(v)):
+            raise UsageError(f"{opt} = {v:g}: expected {what}")
+    out = Path(args.out)
+    if out.is_dir():
+        raise UsageError(f"--out {out}: is a directory; expected a .nc file path")
+    if out.exists() and not args.force:
+        raise UsageError(f"--out {out}: exists; pass --force to overwrite it")
+    if not out.parent.is_dir():
+        raise UsageError(f"--out {out}: folder {out.parent} does not exist")
+
+
 def _cfd_run(args) -> None:
     import jax
 
@@ -51,16 +71,21 @@ def _cfd_run(args) -> None:
 
     p = load_params(args.params)
     cfd = p.cfd
-    updates = {k: v for k, v in (("mach", args.mach), ("t_end", args.t_end),
-                                 ("t_avg_start", args.t_avg_start)) if v is not None}
+    _check_cfd_args(args)
+    options = {"mach": "--mach", "t_end": "--t-end", "t_avg_start": "--t-avg-start"}
+    updates = {k: getattr(args, k) for k in options if getattr(args, k) is not None}
     if updates:
         from pydantic import ValidationError
 
-        from leeway.params import Cfd, ParamsError
+        from leeway.params import Cfd
         try:
             cfd = Cfd.model_validate({**cfd.model_dump(), **updates})
         except ValidationError as exc:
-            raise ParamsError(f"command-line options: {exc.errors()[0]['msg']}") from None
+            e = exc.errors()[0]
+            key = str(e["loc"][0]) if e["loc"] else ""
+            opt = options.get(key, "/".join(options[k] for k in updates))
+            raise UsageError(f"{opt} = {updates.get(key, '')}: expected "
+                             f"{e['msg'].removeprefix('Value error, ')}") from None
     shape = Shape(args.shape, args.size, args.angle, args.aspect)
     with jax.enable_x64(cfd.float64), Progress(100, f"{args.shape} Re {args.re:g}", "%") as bar:
         def progress(done, target):
@@ -89,7 +114,12 @@ def _coef_predict(args) -> None:
     if not src.is_file():
         raise ParamsError(f"{src}: no such file")
     if src.suffix.lower() in (".yaml", ".yml", ".json"):
-        data = yaml.safe_load(src.read_text())
+        try:
+            data = yaml.safe_load(src.read_text())
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f"{src}:{mark.line + 1}" if mark is not None else f"{src}"
+            raise ImageError(f"{where}: not valid YAML/JSON: {getattr(exc, 'problem', None) or exc}") from None
         poly = data.get("silhouette_m", data) if isinstance(data, dict) else data
         try:
             pts = normalised_silhouette(poly, args.size, args.angle)
@@ -100,8 +130,9 @@ def _coef_predict(args) -> None:
         from PIL import Image, UnidentifiedImageError
         try:
             im = Image.open(src)
-        except (UnidentifiedImageError, OSError) as exc:
-            raise ImageError(f"{src}: not an image: {exc}") from None
+            im.load()
+        except (UnidentifiedImageError, OSError, SyntaxError) as exc:
+            raise ImageError(f"{src}: not a readable image: {exc}") from None
         if im.mode not in ("L", "1", "I;16", "I", "F"):
             raise ImageError(f"{src}: mode {im.mode}; expected a single-channel grayscale image")
         img = np.asarray(im.convert("L"))
@@ -163,6 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
     fr.add_argument("--t-avg-start", type=float, help="averaging window start in t*")
     fr.add_argument("--params", type=Path, default=Path("params.yaml"))
     fr.add_argument("--out", type=Path, default=Path("cfd_case.nc"))
+    fr.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     fr.set_defaults(fn=_cfd_run)
 
     pc2 = sub.add_parser("coefficients", help="the coefficient CNN")

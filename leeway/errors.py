@@ -21,8 +21,12 @@ class ParamsError(LeewayError, ValueError):
 class LogError(LeewayError, ValueError):
     """A raw log that cannot be ingested; the message names file, line and problem."""
 
+    MAX_PROBLEM = 300   # characters: a 4 KiB line of NULs must not become a 16 KB message
+
     def __init__(self, path: str | Path, line: int | None, problem: str):
         where = f"{path}" if line is None else f"{path}:{line}"
+        if len(problem) > self.MAX_PROBLEM:
+            problem = problem[:self.MAX_PROBLEM] + f"... ({len(problem) - self.MAX_PROBLEM} more characters)"
         super().__init__(f"{where}: {problem}")
         self.path, self.line, self.problem = str(path), line, problem
 
@@ -49,6 +53,10 @@ class EmbeddingModelError(LeewayError, RuntimeError):
 
 class Float64Error(LeewayError, RuntimeError):
     """float64 was asked for but JAX runs in float32 (entry points enable x64, the library never does)."""
+
+
+class UsageError(LeewayError, ValueError):
+    """A command-line option that cannot be used; the message names the option."""
 
 
 USER_ERRORS = (LeewayError,)

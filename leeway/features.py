@@ -21,6 +21,7 @@ import xarray as xr
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy.signal import savgol_coeffs, savgol_filter
 
+from leeway.errors import ArtifactError
 from leeway.forces import RHO_AIR, RHO_WATER
 from leeway.objects import LeewayObject
 
@@ -91,9 +92,14 @@ def build_features(obs: xr.Dataset, coef: xr.Dataset, objects: list[LeewayObject
     (with the default ``velocity`` estimator)."""
     ids = [str(o) for o in obs.object.values]
     by_id = {o.id: o for o in objects}
-    missing = [i for i in ids if i not in by_id or i not in list(map(str, coef.object.values))]
-    if missing:
-        raise ValueError(f"no catalogue entry or coefficients for objects {missing}")
+    no_entry = [i for i in ids if i not in by_id]
+    if no_entry:
+        raise ArtifactError(f"data/objects.yaml: no catalogue entry for the observed objects {no_entry}")
+    no_coef = [i for i in ids if i not in list(map(str, coef.object.values))]
+    if no_coef:
+        src = coef.encoding.get("source", "the coefficients")
+        raise ArtifactError(f"{src}: no coefficients for the observed objects {no_coef} "
+                            f"(it has {[str(o) for o in coef.object.values]}; re-run the coefficients stage)")
     coef = coef.sel(object=ids)
     t = obs.time.values
     dt = float(np.median(np.diff(t)))

@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import hashlib
 import json
+from datetime import datetime
 from pathlib import Path
 from typing import Annotated, Any
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from leeway.coefficients import VARIANTS
+from leeway.drift import MODELS
 from leeway.errors import ParamsError
 
 DEFAULT_PATH = Path("params.yaml")
@@ -128,6 +131,10 @@ class Experiment(_Section):
             raise ValueError(f"cd_range must be [low, high] with 0 < low <= high, got {list(self.cd_range)}")
         if self.probe_interval_s > self.duration_s:
             raise ValueError("probe_interval_s must not exceed duration_s")
+        try:
+            datetime.fromisoformat(self.start_utc[:-1])
+        except ValueError as exc:
+            raise ValueError(f"start_utc {self.start_utc!r} is not a real date and time: {exc}") from None
         return self
 
 
@@ -147,6 +154,25 @@ class Ingest(_Section):
     sample_interval_s: float = knob(1.0, "interval of the common time grid", "s", gt=0, le=60)
     max_gap_s: float = knob(5.0, "longest gap allowed in the 1 Hz wind and GPS records", "s", gt=0)
     max_probe_gap_s: float = knob(600.0, "longest gap allowed between flow-probe readings", "s", gt=0)
+    max_object_speed_mps: float = knob(
+        5.0, "fastest speed between consecutive GPS fixes (a drifting object moves < 1 m/s; GPS noise adds "
+        "~0.5 m/s at 1 s); a fix implying more is refused", "m s-1", gt=0)
+    max_distance_from_site_m: float = knob(10000.0, "farthest a GPS fix may lie from site.origin", "m", gt=0)
+    max_wind_mps: float = knob(40.0, "largest plausible 10 m wind speed (a drift test never runs in a storm)",
+                               "m s-1", gt=0)
+    max_current_mps: float = knob(3.0, "largest plausible water current speed", "m s-1", gt=0)
+    max_record_mismatch_s: float = knob(
+        60.0, "records (wind, each GPS track) may start or end this much apart; beyond it see on_short_record",
+        "s", ge=0)
+    on_short_record: str = knob(
+        "error", "a record that starts late or stops early by more than max_record_mismatch_s: error "
+        "(refuse) or warn (log which record and how much of the others is cut)", pattern="^(error|warn)$")
+
+
+def _check_window(t_avg_start: float, t_end: float) -> None:
+    """The averaging window of an unsteady run lies inside the run (cfd and cfd_validate)."""
+    if t_avg_start >= t_end:
+        raise ValueError(f"t_avg_start ({t_avg_start}) must be below t_end ({t_end})")
 
 
 class CfdMesh(_Section):
@@ -182,8 +208,7 @@ class Cfd(_Section):
 
     @model_validator(mode="after")
     def _window(self) -> Cfd:
-        if self.t_avg_start >= self.t_end:
-            raise ValueError(f"t_avg_start ({self.t_avg_start}) must be below t_end ({self.t_end})")
+        _check_window(self.t_avg_start, self.t_end)
         return self
 
 
@@ -233,8 +258,7 @@ class CfdValidate(_Section):
 
     @model_validator(mode="after")
     def _window(self) -> CfdValidate:
-        if self.t_avg_start >= self.t_end:
-            raise ValueError(f"t_avg_start ({self.t_avg_start}) must be below t_end ({self.t_end})")
+        _check_window(self.t_avg_start, self.t_end)
         if self.reynolds and min(self.reynolds) <= 0:
             raise ValueError("reynolds must be a list of positive numbers")
         if not self.reynolds and not self.label_mesh_reynolds:
@@ -245,8 +269,7 @@ class CfdValidate(_Section):
 class Coefficients(_Section):
     """The coefficient CNNs (paper §IV-A) and their use on the five objects."""
 
-    variants: list[str] = knob(["lightweight_cnn", "cnn_attention_1", "cnn_attention_2",
-                                "cnn_attention_4", "cnn_attention_8"], "CNN variants to train (Table III)")
+    variants: list[str] = knob(list(VARIANTS), "CNN variants to train (Table III)")
     learning_rate: float = knob(1e-3, "Adam learning rate (paper: 0.001)", "-", gt=0, le=1)
     batch_size: int = knob(32, "batch size (paper: 32)", "-", ge=1)
     max_epochs: int = knob(200, "maximum epochs (paper: 200)", "-", ge=1)
@@ -260,7 +283,6 @@ class Coefficients(_Section):
 
     @model_validator(mode="after")
     def _known_variants(self) -> Coefficients:
-        from leeway.coefficients import VARIANTS
         bad = [v for v in self.variants if v not in VARIANTS]
         if bad or not self.variants:
             raise ValueError(f"variants must be a non-empty subset of {list(VARIANTS)}, got {bad or '[]'}")
@@ -314,7 +336,7 @@ class Windows(_Section):
             [(t, a) for a in self.ablations for t in self.ablation_t_h]
 
 
-DRIFT_MODELS = ["curve_fit", "rnn", "tcn", "sts_lstm", "mm_attention_sts_lstm", "mm_sts_transformer"]
+DRIFT_MODELS = list(MODELS)   # the registry in leeway.drift (names, labels, kinds); params derive from it
 
 
 class TrainCommon(_Section):
@@ -408,11 +430,34 @@ class Params(_Section):
     evaluate: Evaluate = Evaluate()
     opendrift: OpenDrift = OpenDrift()
 
+    @model_validator(mode="after")
+    def _windows_fit_the_experiment(self) -> Params:
+        """Each object's record (experiment.duration_s), split into its training and test parts (and
+        the purged split's blocks), must hold at least one window of l_e + l_d steps at every t_h."""
+        w, dur = self.windows, self.experiment.duration_s
+        need = w.encoder_length + w.decoder_length
+        part = min(w.train_fraction, 1 - w.train_fraction)
+        for name, t_hs in (("t_h", w.t_h), ("ablation_t_h", w.ablation_t_h if w.ablations else [])):
+            for t in t_hs:
+                pieces = [("each object's smaller split part", part * dur / t)]
+                if name == "ablation_t_h" and "paper_purged" in w.ablations:
+                    pieces.append((f"one of windows.purge_block = {w.purge_block} blocks", dur / w.purge_block / t))
+                for what, steps in pieces:
+                    if steps < need:
+                        raise ValueError(
+                            f"windows.{name} = {t} s: {what} holds {steps:.0f} steps of the "
+                            f"{dur:g} s experiment, fewer than windows.encoder_length + decoder_length = {need}; "
+                            "lower t_h or the window lengths, or lengthen experiment.duration_s")
+        return self
+
 
 def format_errors(path: Path, err: ValidationError) -> str:
     lines = [f"{path}: invalid parameters"]
     for e in err.errors():
-        key = ".".join(str(p) for p in e["loc"]) or "<top level>"
+        key = ".".join(str(p) for p in e["loc"])
+        if not key:   # a check across sections: its message names the keys
+            lines.append(f"  {e['msg'].removeprefix('Value error, ')}")
+            continue
         if e["type"] == "extra_forbidden":
             lines.append(f"  {key}: unknown key (value {e['input']!r}); see `leeway params show`")
             continue
@@ -472,9 +517,18 @@ def read_params_yaml(path: str | Path) -> dict:
 
 
 def load_params(path: str | Path = DEFAULT_PATH) -> Params:
-    """Read and validate a params file; raise :class:`ParamsError` on any problem."""
+    """Read and validate a params file; raise :class:`ParamsError` on any problem.
+
+    Every section must be present: each is a DVC params dependency of its stages, and a section
+    left out would silently run on defaults (a profile, a partial file, goes through
+    :func:`leeway.profiles.apply_profile`).
+    """
     path = Path(path)
     raw = read_params_yaml(path)
+    missing = [k for k in Params.model_fields if k not in raw]
+    if missing:
+        raise ParamsError(f"{path}: missing sections {missing} (every section of params.yaml is required; "
+                          "`leeway params show` lists them with their defaults)")
     try:
         return Params.model_validate(raw)
     except ValidationError as exc:

@@ -24,6 +24,8 @@ def run_stage(name: str, main: Callable[[], None]) -> None:
         main()
     except USER_ERRORS as exc:
         print(f"leeway {name}: error: {exc}", file=sys.stderr)
+        print(f"leeway {name}: DVC removed this stage's previous outputs before running it; "
+              f"`dvc checkout {name}` restores them from the cache", file=sys.stderr)
         sys.exit(1)
     seconds = time.perf_counter() - t0
     log.info("%s finished in %.1f s", name, seconds)

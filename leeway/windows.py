@@ -48,6 +48,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from leeway.errors import ArtifactError, ParamsError
 from leeway.features import NUMERIC_FEATURES
 
 PROTOCOLS = ("paper", "forecast")
@@ -83,7 +84,7 @@ def own_roles(starts: np.ndarray, n: int, l_e: int, l_d: int, protocol: str, tra
         block = np.arange(len(starts)) * purge_block // len(starts)
         n_train = int(round(train_fraction * purge_block))
         if not 0 < n_train < purge_block:
-            raise ValueError(f"windows.purge_block = {purge_block} blocks cannot be split {train_fraction:g} "
+            raise ParamsError(f"windows.purge_block = {purge_block} blocks cannot be split {train_fraction:g} "
                              "train / test with both sides non-empty; expected >= 2")
         train_block = np.isin(np.arange(purge_block), rng.permutation(purge_block)[:n_train])
         role = np.where(train_block[block], TRAIN, TEST)
@@ -146,17 +147,17 @@ def build_windows(features: xr.Dataset, embeddings: xr.Dataset, t_h: int, l_e: i
                   seed: int = 0, purge_block: int = 40) -> xr.Dataset:
     """All windows of every object, their fold roles and per-fold standardisation statistics."""
     if t_h < 1 or l_e < 1 or l_d < 1:
-        raise ValueError(f"t_h, l_e and l_d must be >= 1, got {t_h}, {l_e}, {l_d}")
+        raise ParamsError(f"windows: t_h, l_e and l_d must be >= 1, got {t_h}, {l_e}, {l_d}")
     if protocol not in INPUTS:
         raise ValueError(f"unknown protocol {protocol!r}; expected one of {PROTOCOLS + ABLATIONS}")
     ids = [str(o) for o in features.object.values]
     emb_ids = [str(o) for o in embeddings.object.values]
     if set(ids) - set(emb_ids):
-        raise ValueError(f"no text embedding for objects {sorted(set(ids) - set(emb_ids))}")
+        raise ArtifactError(f"no text embedding for objects {sorted(set(ids) - set(emb_ids))}")
     dt = float(np.median(np.diff(features.time.values)))
     stride = int(round(t_h / dt))
     if stride < 1 or abs(stride * dt - t_h) > 1e-6:
-        raise ValueError(f"t_h = {t_h} s is not a whole number of {dt:g} s samples")
+        raise ParamsError(f"windows.t_h = {t_h} s is not a whole number of the features' {dt:g} s samples")
     time = features.time.values[::stride]
     parts = []
     for j, oid in enumerate(ids):
@@ -170,7 +171,8 @@ def build_windows(features: xr.Dataset, embeddings: xr.Dataset, t_h: int, l_e: i
         vel = np.stack([f.object_vel_east_mps.values, f.object_vel_north_mps.values], 1)
         starts, x_enc, y_dec, y_out, origin = cut(x, y, l_e, l_d, protocol)
         if len(starts) == 0:
-            raise ValueError(f"object {oid}: {len(x)} samples at t_h = {t_h} s are fewer than l_e + l_d = {l_e + l_d}")
+            raise ParamsError(f"object {oid}: {len(x)} samples at windows.t_h = {t_h} s are fewer than "
+                              f"windows.encoder_length + decoder_length = {l_e + l_d}")
         o_full = (starts + l_e - 1) * stride                                  # origin, full-rate index
         lead_full = o_full[:, None] + np.arange(1, l_d + 1) * stride
         forcing, integral = forcing_after_origin(wind, cur, t_full, o_full, lead_full)

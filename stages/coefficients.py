@@ -34,7 +34,7 @@ def main() -> None:
     geo = geo.sel(geometry=labels.geometry)  # failed geometries are not in the labels
     x = check_images(geo.image.values, p.geometries.image_pixels, str(GEOMETRIES))
     y = np.stack([labels.cd_mean.values, labels.cl_mean.values], axis=1)
-    cfg = TrainConfig(c.learning_rate, c.batch_size, c.max_epochs, c.patience, c.val_fraction, p.seed)
+    cfg = TrainConfig.from_params(p)
     train_idx, val_idx = split(len(x), c.val_fraction, np.random.default_rng([p.seed, 7]))
     results = {}
     for variant in c.variants:

@@ -187,16 +187,17 @@ def main() -> None:
                                           "baseline_better_leads": sum(r["verdict"] == "baseline better" for r in summary[(mode, th)][0]),
                                           "leads": len(summary[(mode, th)][0])} for th in t_hs} for mode in modes}}
     atomic_write_text(R / "metrics.json", json.dumps(mj, indent=1) + "\n")
-    buf = io.StringIO()
-    cw = csv.writer(buf, lineterminator="\n")
-    cw.writerow(["series", "model", "lead_s", "rmse_m"])
-    for th in t_hs:
-        for pr in protocols:
-            for n in names:
-                s = scores[(pr, th)][("persistence", n)]
-                for ls, v in zip(s.lead_s, s.rmse):
-                    cw.writerow([f"{pr} t_h={th}s", n, f"{float(ls):g}", f"{v:.6g}"])
-    atomic_write_text(R / "lead_time_rmse.csv", buf.getvalue())
+    # DVC plot data: one file per protocol and t_h (persistence forcing), one column (line) per forecaster
+    with atomic_directory(R / "lead_time") as pdir:
+        for th in t_hs:
+            for pr in protocols:
+                buf = io.StringIO()
+                cw = csv.writer(buf, lineterminator="\n")
+                cw.writerow(["lead_s", *names])
+                sc = [scores[(pr, th)][("persistence", n)] for n in names]
+                for j, ls in enumerate(sc[0].lead_s):
+                    cw.writerow([f"{float(ls):g}", *(f"{s.rmse[j]:.6g}" for s in sc)])
+                (pdir / f"{pr}_th{th}.csv").write_text(buf.getvalue())
 
     # figures
     with atomic_directory(R / "figures" / "evaluation") as figdir:

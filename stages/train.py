@@ -76,8 +76,7 @@ def main() -> None:
                 cap = max(d.n_windows for d in group.values())
                 vcap = max(len(v) for d in group.values() for v in d.val_idx)
                 for (_, th), d in group.items():
-                    cfg = TrainConfig(section.learning_rate, section.batch_size, tc.max_epochs, tc.patience,
-                                      p.seed, tc.steps_per_epoch, cap, vcap)
+                    cfg = TrainConfig.from_params(p, model, cap, vcap)
                     res = train_folds(model, d, cfg, progress=True, desc=f"{model} {pr} t_h={th}")
                     preds = res.predict(d, capacity=cap)
                     save_stack(res.state, mdir / f"{pr}_th{th}.npz",

@@ -16,6 +16,9 @@ import numpy as np
 
 from leeway.cfd.geometry import Shape, outline
 from leeway.errors import MeshError
+from leeway.params import CfdMesh
+
+_MESH = CfdMesh()
 
 BOUNDARIES = ("inlet", "lateral", "outlet", "wall")
 KIND = {name: i for i, name in enumerate(BOUNDARIES)}
@@ -25,15 +28,16 @@ KIND = {name: i for i, name in enumerate(BOUNDARIES)}
 class MeshSpec:
     """Mesh settings, lengths in characteristic lengths of the body."""
 
-    h_wall: float = 0.03
-    h_near: float = 0.12
-    h_wake: float = 0.22
-    h_far: float = 1.5
-    wake_length: float = 10.0
-    wake_width: float = 3.0
-    upstream: float = 10.0
-    downstream: float = 20.0
-    lateral: float = 12.0
+    # defaults are params.yaml's cfd.mesh section (leeway.cfd.case.mesh_spec builds it from params)
+    h_wall: float = _MESH.h_wall
+    h_near: float = _MESH.h_near
+    h_wake: float = _MESH.h_wake
+    h_far: float = _MESH.h_far
+    wake_length: float = _MESH.wake_length
+    wake_width: float = _MESH.wake_width
+    upstream: float = _MESH.upstream
+    downstream: float = _MESH.downstream
+    lateral: float = _MESH.lateral
 
 
 def generate_mesh(shape: Shape, path: str | Path, spec: MeshSpec = MeshSpec()) -> Path:

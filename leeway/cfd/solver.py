@@ -27,22 +27,26 @@ from leeway.cfd.finite_volume import (
 )
 from leeway.cfd.mesh import FVMesh
 from leeway.errors import DivergenceError, Float64Error
+from leeway.params import Cfd
+
+_CFD = Cfd()
 
 
 @dataclass(frozen=True)
 class SolverSettings:
-    mach: float = 0.2
-    cfl: float = 0.8
-    t_end: float = 100.0            # unsteady: end time in t*
-    t_avg_start: float = 60.0       # unsteady: start of the averaging window in t*
+    # defaults are params.yaml's cfd section (leeway.cfd.case.solver_settings builds it from params)
+    mach: float = _CFD.mach
+    cfl: float = _CFD.cfl
+    t_end: float = _CFD.t_end                 # unsteady: end time in t*
+    t_avg_start: float = _CFD.t_avg_start     # unsteady: start of the averaging window in t*
     steady: bool = False
-    max_iters: int = 20000          # steady: iteration cap
-    tol: float = 1e-6               # steady: residual drop
-    force_tol: float = 1e-3         # steady: largest change of the block-averaged C_D, C_L
+    max_iters: int = _CFD.steady_max_iters    # steady: iteration cap
+    tol: float = _CFD.steady_tol              # steady: residual drop
+    force_tol: float = _CFD.steady_force_tol  # steady: largest change of the block-averaged C_D, C_L
     block: int = 2000               # steady: iterations per averaging block
     chunk: int = 200
-    float64: bool = True
-    limiter_k: float = 5.0
+    float64: bool = _CFD.float64
+    limiter_k: float = _CFD.limiter_k
     low_mach: bool = True
     perturbation: float = 0.3       # unsteady: initial transverse velocity bump in the wake
 

@@ -14,12 +14,27 @@ def characteristic_length(polygon: np.ndarray) -> float:
     return float(np.sqrt((d ** 2).sum(-1)).max())
 
 
+def check_polygon(pts: np.ndarray) -> None:
+    """A simple polygon (finite, no self-intersection, non-zero area), or ValueError saying why."""
+    from shapely.geometry import Polygon
+    from shapely.validation import explain_validity
+
+    if not np.all(np.isfinite(pts)):
+        raise ValueError("the polygon has non-finite coordinates")
+    poly = Polygon(pts)
+    if not poly.is_valid:
+        raise ValueError(f"not a simple polygon: {explain_validity(poly)}")
+    if poly.area <= 0:
+        raise ValueError("the polygon has zero area")
+
+
 def normalised_silhouette(polygon, size_lref: float = 1.0, angle_deg: float = 0.0) -> np.ndarray:
     """Centre a polygon on its area centroid, scale its longest chord to ``size_lref`` and
     rotate it by ``angle_deg`` to the flow (the CFD images' conventions)."""
     pts = np.asarray(polygon, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3:
         raise ValueError(f"a silhouette is a list of at least 3 (x, y) points, got shape {pts.shape}")
+    check_polygon(pts)
     pts = pts - polygon_centroid(pts)
     pts = pts * (size_lref / characteristic_length(pts))
     th = np.deg2rad(angle_deg)

@@ -21,6 +21,7 @@ from flax import nnx
 from leeway.coefficients import ImageError
 from leeway.coefficients.cnn import build
 from leeway.errors import DivergenceError
+from leeway.params import Coefficients, Params
 from leeway.progress import Progress
 
 log = logging.getLogger("leeway.coefficients")
@@ -44,20 +45,38 @@ def check_images(images, size: int = 128, what: str = "image") -> np.ndarray:
         a = a / 255.0  # paper: I = I_original / 255
     if a.min() < 0 or a.max() > 1.0 + 1e-6:
         raise ImageError(f"{what}: values outside [0, 255]")
-    empty = np.flatnonzero(a.reshape(a.shape[0], -1).max(axis=1) < 0.5)
+    flat = a.reshape(a.shape[0], -1) >= 0.5
+    empty = np.flatnonzero(~flat.any(axis=1))
     if empty.size:
         raise ImageError(f"{what}: image {int(empty[0])} is empty (no body pixels)")
+    full = np.flatnonzero(flat.all(axis=1))
+    if full.size:
+        raise ImageError(f"{what}: image {int(full[0])} is all body (white everywhere); expected a white body "
+                         "on a black background")
+    # the body is an island in the flow: a frame of body pixels means the colours are inverted
+    edge = np.concatenate([flat[:, :size], flat[:, -size:], flat.reshape(-1, size, size)[:, :, 0],
+                           flat.reshape(-1, size, size)[:, :, -1]], axis=1).mean(axis=1)
+    inverted = np.flatnonzero(edge > 0.5)
+    if inverted.size:
+        raise ImageError(f"{what}: image {int(inverted[0])} has a white border ({100 * edge[inverted[0]]:.0f} % "
+                         "of the edge pixels): a black body on white? expected a white body on a black background")
     return a[..., None]
 
 
 @dataclass(frozen=True)
 class TrainConfig:
-    learning_rate: float = 1e-3
-    batch_size: int = 32
-    max_epochs: int = 200
-    patience: int = 30
-    val_fraction: float = 0.1
-    seed: int = 0
+    # defaults are params.yaml's coefficients section; build it from params with from_params
+    learning_rate: float = Coefficients().learning_rate
+    batch_size: int = Coefficients().batch_size
+    max_epochs: int = Coefficients().max_epochs
+    patience: int = Coefficients().patience
+    val_fraction: float = Coefficients().val_fraction
+    seed: int = Params().seed
+
+    @classmethod
+    def from_params(cls, p: Params) -> TrainConfig:
+        c = p.coefficients
+        return cls(c.learning_rate, c.batch_size, c.max_epochs, c.patience, c.val_fraction, p.seed)
 
 
 @dataclass

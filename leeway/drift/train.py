@@ -34,6 +34,7 @@ from leeway.drift.checkpoint import init_stack
 from leeway.drift.data import FoldData
 from leeway.drift.inference import Batcher, pad_indices, stats
 from leeway.errors import DivergenceError
+from leeway.params import ModelTraining, Params, TrainCommon
 from leeway.progress import Progress
 
 log = logging.getLogger("leeway.train")
@@ -41,14 +42,22 @@ log = logging.getLogger("leeway.train")
 
 @dataclass(frozen=True)
 class TrainConfig:
-    learning_rate: float = 1e-3
-    batch_size: int = 32
-    max_epochs: int = 1000
-    patience: int = 30
-    seed: int = 0
-    steps_per_epoch: int | None = None      # None: one pass over the largest fold's training pool
+    # defaults are params.yaml's (leeway.params); build it from params with from_params
+    learning_rate: float = ModelTraining().learning_rate
+    batch_size: int = ModelTraining().batch_size
+    max_epochs: int = TrainCommon().max_epochs
+    patience: int = TrainCommon().patience
+    seed: int = Params().seed
+    steps_per_epoch: int | None = TrainCommon().steps_per_epoch   # None: one pass over the largest training pool
     capacity: int | None = None             # pad the window arrays to this many (one compile for all t_h)
     val_capacity: int | None = None         # pad each fold's validation slice to this many
+
+    @classmethod
+    def from_params(cls, p: Params, model: str, capacity: int | None = None,
+                    val_capacity: int | None = None) -> TrainConfig:
+        section, tc = getattr(p.train, model), p.train.common
+        return cls(section.learning_rate, section.batch_size, tc.max_epochs, tc.patience, p.seed,
+                   tc.steps_per_epoch, capacity, val_capacity)
 
 
 @dataclass

@@ -21,7 +21,9 @@ from importlib.resources import files
 
 import numpy as np
 
-MAPE_MIN_ABS_M = 1.0
+from leeway.params import Evaluate
+
+MAPE_MIN_ABS_M = Evaluate.model_fields["mape_min_abs_m"].default   # one home: params.yaml's evaluate section
 
 
 def metrics(pred: np.ndarray, truth: np.ndarray, mape_min_abs_m: float = MAPE_MIN_ABS_M) -> dict[str, float]:

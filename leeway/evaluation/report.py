@@ -25,7 +25,7 @@ TABLES = {
     "drift_metrics.csv": ("every drift metric in long form (protocol, mode, object, model, kind, t_h_s, lead_s, rmse_m, "
                           "interval, mae_m, mape_pct)"),
     "metrics.json": "DVC metrics: mean RMSE over objects per protocol, t_h and model (`dvc metrics diff`)",
-    "lead_time_rmse.csv": "DVC plot data: RMSE vs lead per protocol, t_h and model (`dvc plots diff`)",
+    "lead_time": "DVC plot data: RMSE vs lead, one CSV per protocol and t_h, one column per forecaster (`dvc plots show`)",
     "table_iii.md": "Table III: validation MSE/MAE of the coefficient CNNs, ours beside the paper's",
     "cfd_validation.md": "CFD validation of the finite-volume solver on the circular cylinder",
     "coefficients.json": "DVC metrics of the coefficient CNNs",

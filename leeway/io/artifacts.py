@@ -16,6 +16,7 @@ import subprocess
 import tempfile
 from collections.abc import Iterable, Iterator
 from functools import lru_cache
+from glob import escape as glob_escape
 from pathlib import Path
 
 import numpy as np
@@ -52,6 +53,16 @@ def provenance(stage: str, params_hash: str, revision: bool = False) -> dict[str
     return attrs
 
 
+def _remove_stale(path: Path) -> None:
+    """Temporaries an earlier, killed write of ``path`` left beside it (``.<name>.*.tmp``, and
+    ``.<name>.*`` folders of atomic_directory): only a stage writes its own outputs, so none is live."""
+    for old in path.parent.glob(f".{glob_escape(path.name)}.*"):
+        if old.is_dir():
+            shutil.rmtree(old, ignore_errors=True)
+        elif old.name.endswith(".tmp"):
+            old.unlink(missing_ok=True)
+
+
 def _umask() -> int:
     """The process umask, read without changing it (Linux's /proc; else set and restore it)."""
     try:
@@ -70,6 +81,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` only on success."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    _remove_stale(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     tmp_path = Path(tmp)
@@ -86,6 +98,7 @@ def atomic_directory(path: str | Path) -> Iterator[Path]:
     """Yield an empty temporary directory; it replaces ``path`` only on success."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    _remove_stale(path)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
     try:
         yield tmp

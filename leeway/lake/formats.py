@@ -43,8 +43,11 @@ def parse_utc(text: str) -> float:
     text = text.strip()
     if not text.endswith("Z"):
         raise ValueError(f"timestamp {text!r} must be UTC and end in 'Z'")
-    dt = datetime.fromisoformat(text[:-1]).replace(tzinfo=UTC)
-    return dt.timestamp()
+    dt = datetime.fromisoformat(text[:-1])
+    if dt.tzinfo is not None:
+        raise ValueError(f"timestamp {text!r} carries a UTC offset before the 'Z'; expected UTC only, "
+                         "e.g. 2024-06-15T16:00:00.000Z")
+    return dt.replace(tzinfo=UTC).timestamp()
 
 
 def format_utc(posix: float, decimals: int = 3) -> str:
@@ -93,7 +96,8 @@ def read_csv_log(path: str | Path, header: tuple[str, ...]) -> CsvLog:
     for lineno, ln in rows[1:]:
         fields = [f.strip() for f in ln.split(",")]
         if len(fields) != len(header):
-            raise LogError(path, lineno, f"malformed line: {len(fields)} fields, expected {len(header)}: {ln!r}")
+            raise LogError(path, lineno, f"malformed line: {len(fields)} fields, expected {len(header)}: {ln[:100]!r}"
+                           + (f" ({len(ln) - 100} more characters)" if len(ln) > 100 else ""))
         try:
             t = parse_utc(fields[0])
         except ValueError as exc:

@@ -20,6 +20,7 @@ causal by construction (the forecast contract, README).
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,8 @@ from leeway.lake.formats import FT_TO_M, PROBE_HEADER, WIND_HEADER, LogError, fo
 from leeway.objects import LeewayObject
 from leeway.params import Ingest, Instruments, Site
 from leeway.wind import power_law
+
+log = logging.getLogger("leeway.ingest")
 
 
 def _check_gaps(path, times: np.ndarray, lines: np.ndarray, max_gap: float, what: str) -> None:
@@ -51,6 +54,34 @@ def _check_range(log, column: str, lo: float, hi: float, units: str) -> None:
                        f"{column} = {vals[i]} outside the instrument range [{lo}, {hi}] {units}")
 
 
+def _check_speed(path, lines: np.ndarray, speed: np.ndarray, limit: float, what: str, param: str) -> None:
+    bad = np.flatnonzero(~(speed <= limit))
+    if bad.size:
+        i = bad[0]
+        raise LogError(path, int(lines[i]), f"{what} {speed[i]:.3g} m/s is implausible (above ingest.{param} = "
+                       f"{limit:g} m/s)")
+
+
+def check_track(tr, e: np.ndarray, n: np.ndarray, params: Ingest) -> None:
+    """GPS fixes a drifting object could have logged: near the site, no jumps (a flipped hemisphere
+    letter or a mistyped degree passes the checksum, and would put the object kilometres away)."""
+    dist = np.hypot(e, n)
+    far = np.flatnonzero(~(dist <= params.max_distance_from_site_m))
+    if far.size:
+        i = far[0]
+        raise LogError(tr.path, int(tr.lines[i]), f"fix {dist[i]:.4g} m from the site origin (farther than "
+                       f"ingest.max_distance_from_site_m = {params.max_distance_from_site_m:g} m)")
+    if len(e) > 1:
+        speed = np.hypot(np.diff(e), np.diff(n)) / np.diff(tr.time)
+        fast = np.flatnonzero(speed > params.max_object_speed_mps)
+        if fast.size:
+            i = fast[0]
+            raise LogError(tr.path, int(tr.lines[i + 1]),
+                           f"fix {np.hypot(e[i + 1] - e[i], n[i + 1] - n[i]):.4g} m from the previous one "
+                           f"(line {int(tr.lines[i])}) in {tr.time[i + 1] - tr.time[i]:g} s: {speed[i]:.3g} m/s, "
+                           f"faster than ingest.max_object_speed_mps = {params.max_object_speed_mps:g} m/s")
+
+
 def read_wind(path: Path, instruments: Instruments, params: Ingest):
     """Wind monitor log -> (POSIX time, 10 m wind east, north [m/s], from-bearing true [deg])."""
     log = read_csv_log(path, WIND_HEADER)
@@ -64,6 +95,7 @@ def read_wind(path: Path, instruments: Instruments, params: Ingest):
         bearing_from = bearing_from + params.magnetic_declination_deg
     speed10 = power_law(speed_ref, instruments.anemometer_height_m, params.wind_height_m,
                         params.power_law_beta)
+    _check_speed(path, log.lines, speed10, params.max_wind_mps, "10 m wind speed", "max_wind_mps")
     east, north = bearing_to_vector(speed10, bearing_from + 180.0)
     return log.time, east, north, np.mod(bearing_from, 360.0)
 
@@ -75,6 +107,7 @@ def read_current(path: Path, params: Ingest):
     _check_range(log, "direction_deg_magnetic", 0.0, 360.0, "deg")
     _check_gaps(path, log.time, log.lines, params.max_probe_gap_s, "flow-probe readings")
     speed = log.columns["speed_ftps"] * FT_TO_M
+    _check_speed(path, log.lines, speed, params.max_current_mps, "current speed", "max_current_mps")
     east, north = bearing_to_vector(speed, log.columns["direction_deg_magnetic"]
                                     + params.magnetic_declination_deg)
     return log.time, east, north
@@ -91,6 +124,28 @@ def hold_last(grid: np.ndarray, times: np.ndarray, values: np.ndarray) -> np.nda
     return np.asarray(values)[i]
 
 
+def _check_overlap(wind_path: Path, wt: np.ndarray, tracks: list, params: Ingest) -> None:
+    """Every record covers (nearly) the same span: one that starts late or stops early would
+    silently cut every other record to its span."""
+    spans = [(wind_path, wt[0], wt[-1])] + [(tr.path, tr.time[0], tr.time[-1]) for tr, _, _ in tracks]
+    earliest, latest = min(s for _, s, _ in spans), max(e for _, _, e in spans)
+    first, last = max(s for _, s, _ in spans), min(e for _, _, e in spans)
+    tol = params.max_record_mismatch_s
+    for path, s, e in spans:
+        cut = []
+        if s - earliest > tol:
+            cut.append(f"starts {s - earliest:.0f} s after the earliest record")
+        if latest - e > tol:
+            cut.append(f"ends {latest - e:.0f} s before the latest record")
+        if not cut:
+            continue
+        what = (f"this record {' and '.join(cut)} (more than ingest.max_record_mismatch_s = {tol:g} s): every "
+                f"record would be cut to {format_utc(first)} .. {format_utc(last)} ({max(last - first, 0):.0f} s)")
+        if params.on_short_record == "error":
+            raise LogError(path, None, what + "; set ingest.on_short_record: warn to accept the cut")
+        log.warning("%s: %s", path, what)
+
+
 def ingest(raw_dir: str | Path, objects: list[LeewayObject], site: Site, instruments: Instruments,
            params: Ingest) -> xr.Dataset:
     """Parse every log in ``raw_dir`` into the observations dataset (time x object)."""
@@ -105,7 +160,9 @@ def ingest(raw_dir: str | Path, objects: list[LeewayObject], site: Site, instrum
         tr = read_nmea_track(raw_dir / f"gps_{obj.id}.nmea")
         _check_gaps(tr.path, tr.time, tr.lines, params.max_gap_s, "GPS fixes")
         e, n, _ = frame.to_enu(tr.lat_deg, tr.lon_deg)
+        check_track(tr, e, n, params)
         tracks.append((tr, e, n))
+    _check_overlap(raw_dir / "wind.csv", wt, tracks, params)
 
     start = max([wt[0], ct[0]] + [tr.time[0] for tr, _, _ in tracks])
     end = min([wt[-1]] + [tr.time[-1] for tr, _, _ in tracks])
