@@ -59,6 +59,12 @@ ingest:                        # raw logs -> observations.nc (stage ingest)
   sample_interval_s: 1.0
   max_gap_s: 5.0
   max_probe_gap_s: 600.0
+  max_object_speed_mps: 5.0    # plausibility: a fix implying more from its predecessor is refused
+  max_distance_from_site_m: 10000.0
+  max_wind_mps: 40.0
+  max_current_mps: 3.0
+  max_record_mismatch_s: 60.0  # records start/end this far apart at most ...
+  on_short_record: error       # ... else refuse (error) or cut every record to the common span (warn)
 
 cfd:                           # finite-volume Navier-Stokes solver (cfd run, cfd_validate, cfd_label)
   mach: 0.2                    # paper: 0.1 (profiles/paper.yaml)

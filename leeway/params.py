@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from leeway.coefficients import VARIANTS
 from leeway.drift import MODELS
@@ -131,11 +131,16 @@ class Experiment(_Section):
             raise ValueError(f"cd_range must be [low, high] with 0 < low <= high, got {list(self.cd_range)}")
         if self.probe_interval_s > self.duration_s:
             raise ValueError("probe_interval_s must not exceed duration_s")
-        try:
-            datetime.fromisoformat(self.start_utc[:-1])
-        except ValueError as exc:
-            raise ValueError(f"start_utc {self.start_utc!r} is not a real date and time: {exc}") from None
         return self
+
+    @field_validator("start_utc")
+    @classmethod
+    def _real_date(cls, v: str) -> str:
+        try:
+            datetime.fromisoformat(v[:-1])
+        except ValueError as exc:
+            raise ValueError(f"a real date and time ({exc})") from None
+        return v
 
 
 class Ingest(_Section):
@@ -526,6 +531,8 @@ def load_params(path: str | Path = DEFAULT_PATH) -> Params:
     path = Path(path)
     raw = read_params_yaml(path)
     missing = [k for k in Params.model_fields if k not in raw]
+    if not raw:
+        raise ParamsError(f"{path}: empty; expected every section of params.yaml (`leeway params show`)")
     if missing:
         raise ParamsError(f"{path}: missing sections {missing} (every section of params.yaml is required; "
                           "`leeway params show` lists them with their defaults)")

@@ -1,11 +1,21 @@
 import pytest
+import yaml
 from conftest import REPO
 
 from leeway.params import Params, ParamsError, describe, load_params, params_hash
+from leeway.profiles import merge
 
 
 def write(tmp_path, text):
+    """A params file: the committed params.yaml with ``text`` laid over it (``text`` as is when it
+    is not a YAML mapping, for the syntax cases)."""
     path = tmp_path / "params.yaml"
+    try:
+        over = yaml.safe_load(text)
+    except yaml.YAMLError:
+        over = None
+    if isinstance(over, dict):
+        text = yaml.safe_dump(merge(yaml.safe_load((REPO / "params.yaml").read_text()), over), sort_keys=False)
     path.write_text(text)
     return path
 
