@@ -530,16 +530,17 @@ def load_params(path: str | Path = DEFAULT_PATH) -> Params:
     """
     path = Path(path)
     raw = read_params_yaml(path)
-    missing = [k for k in Params.model_fields if k not in raw]
     if not raw:
         raise ParamsError(f"{path}: empty; expected every section of params.yaml (`leeway params show`)")
+    try:
+        params = Params.model_validate(raw)
+    except ValidationError as exc:
+        raise ParamsError(format_errors(path, exc)) from None
+    missing = [k for k in Params.model_fields if k not in raw]
     if missing:
         raise ParamsError(f"{path}: missing sections {missing} (every section of params.yaml is required; "
                           "`leeway params show` lists them with their defaults)")
-    try:
-        return Params.model_validate(raw)
-    except ValidationError as exc:
-        raise ParamsError(format_errors(path, exc)) from None
+    return params
 
 
 def params_hash(section: BaseModel | dict) -> str:
