@@ -130,6 +130,7 @@ stages:
       - stages/forces.py
       - leeway/features.py
       - leeway/forces.py
+      - leeway/plots.py
       - data/interim/observations.nc
       - data/coefficients/object_coefficients.nc
       - data/objects.yaml
@@ -137,6 +138,9 @@ stages:
       - forces
     outs:
       - data/features/features.nc
+    plots:
+      - reports/figures/model_inputs.png:
+          cache: false
 
   embed:
     # §III-A, Eq. (st): object descriptions -> all-MiniLM-L6-v2 embeddings (offline)

@@ -34,7 +34,7 @@ def plot_observations(obs: xr.Dataset):
         e, n = obs.drift_east_m.sel(object=obj), obs.drift_north_m.sel(object=obj)
         ax.plot(e, n, lw=1.2, label=str(obj))
         ax.plot(e[0], n[0], "k.", ms=5)
-    ax.set(xlabel="east [m]", ylabel="north [m]", title="observed drift (dots: release)", aspect="equal")
+    ax.set(xlabel="east (m)", ylabel="north (m)", title="observed drift (dots: release)", aspect="equal")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     ax2 = axes[1]
@@ -43,7 +43,7 @@ def plot_observations(obs: xr.Dataset):
     ax2.plot(t, obs.wind_north_mps, lw=0.6, label="wind 10 m north")
     ax2.plot(t, 10 * obs.current_east_mps, lw=1.2, label="current east x10")
     ax2.plot(t, 10 * obs.current_north_mps, lw=1.2, label="current north x10")
-    ax2.set(xlabel="time [s]", ylabel="velocity [m/s]", title="forcing")
+    ax2.set(xlabel="time (s)", ylabel="velocity (m/s)", title="forcing")
     ax2.legend(fontsize=7)
     ax2.grid(alpha=0.3)
     fig.tight_layout()
@@ -56,9 +56,11 @@ def plot_cylinder_validation(runs: dict):
     for ax, (re, ds) in zip(axes[:, 0], runs.items()):
         ax.plot(ds.time, ds.cd, lw=0.8, label="C_D")
         ax.plot(ds.time, ds.cl, lw=0.8, label="C_L")
-        ax.set_title(f"cylinder Re = {re}: mean C_D {float(ds.cd_mean):.3f}, St {float(ds.strouhal):.3f}",
-                     fontsize=9)
-        ax.set_xlabel(ds.time.attrs.get("long_name", "time"), fontsize=8)
+        st = float(ds.strouhal)
+        shed = f"St {st:.3f}" if st > 0 else "steady (no shedding)"
+        ax.set_title(f"cylinder Re = {re}: mean C_D {float(ds.cd_mean):.3f}, {shed}", fontsize=9)
+        ax.set_xlabel("time t* = t U / D (-)" if st > 0 else "iteration (local time steps) (-)", fontsize=8)
+        ax.set_ylabel("coefficient (-)", fontsize=8)
         lo = float(min(ds.cd.min(), ds.cl.min()))
         ax.set_ylim(max(lo, -2.0), min(float(ds.cd.max()), 4.0) + 0.2)
         ax.grid(alpha=0.3)
@@ -75,8 +77,8 @@ def plot_labels(labels: xr.Dataset):
         sel = labels.family.values == fam
         axes[0].scatter(labels.angle_deg.values[sel], labels.cd_mean.values[sel], label=fam, s=18)
         axes[1].scatter(labels.angle_deg.values[sel], labels.cl_mean.values[sel], label=fam, s=18)
-    axes[0].set(xlabel="angle to the flow [deg]", ylabel="mean C_D", title="CFD labels: drag")
-    axes[1].set(xlabel="angle to the flow [deg]", ylabel="mean C_L", title="CFD labels: lift")
+    axes[0].set(xlabel="angle to the flow (deg)", ylabel="mean C_D (-)", title="CFD labels: drag")
+    axes[1].set(xlabel="angle to the flow (deg)", ylabel="mean C_L (-)", title="CFD labels: lift")
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
@@ -93,7 +95,8 @@ def plot_cnn_curves(results: dict):
             ax.plot(res.history[f"train_{metric}"], color=col, lw=0.9, label=f"{name} train")
             ax.plot(res.history[f"val_{metric}"], color=col, lw=0.9, ls="--", label=f"{name} val")
     for ax, metric in zip(axes, ("MSE", "MAE")):
-        ax.set(xlabel="epoch", ylabel=metric, yscale="log", title=f"CNN training and validation {metric}")
+        ax.set(xlabel="epoch (-)", ylabel=f"{metric} of C_D, C_L (-)", yscale="log",
+               title=f"CNN training and validation {metric}")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=6, ncol=2)
     fig.tight_layout()
@@ -109,7 +112,7 @@ def plot_cnn_scatter(results: dict):
             ax.scatter(t, pr, s=18)
             lo, hi = float(min(t.min(), pr.min())), float(max(t.max(), pr.max()))
             ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
-            ax.set(xlabel=f"true {lab}", ylabel=f"predicted {lab}", title=f"{name}: validation {lab}")
+            ax.set(xlabel=f"true {lab} (-)", ylabel=f"predicted {lab} (-)", title=f"{name}: validation {lab}")
             ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
@@ -142,7 +145,7 @@ def plot_training_curves(curves_csv: str, label: str):
             m = g.groupby("epoch")[["train_loss", "val_loss"]].mean()
             ax.plot(m.index, m.train_loss, color=f"C{i}", lw=1, label=f"t_h = {th} s train")
             ax.plot(m.index, m.val_loss, color=f"C{i}", lw=1, ls="--", label=f"t_h = {th} s validation")
-        ax.set(xlabel="epoch", ylabel="MSE (standardised)", yscale="log", title=f"{label}: {pr} protocol")
+        ax.set(xlabel="epoch (-)", ylabel="MSE, standardised (-)", yscale="log", title=f"{label}: {pr} protocol")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
@@ -163,7 +166,8 @@ def plot_curve_fit_coefficients(coefs: dict, terms: list[str]):
                 x = np.arange(co.shape[0]) + 0.15 * (i - len(ths) / 2)
                 ax.plot(x, co[:, c, 0], "o", color=f"C{i}", ms=4, label=f"t_h = {th} s")
                 ax.plot(x, co[:, c, 1], "o", mfc="none", color=f"C{i}", ms=4)
-            ax.set(title=f"{pr}: c ({term})", xlabel="fold (held-out object)")
+            ax.set(title=f"{pr}: c ({term})", xlabel="fold: held-out object (-)",
+                   ylabel="coefficient (east filled, north open)")
             ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=6)
     fig.tight_layout()
@@ -208,15 +212,54 @@ def plot_trajectories(tracks: dict, t_h: float, labels: dict[str, str], names: d
 
     ``tracks[object] = {"truth": (N, 2), model: (N, 2), ...}`` (east, north in m)."""
     n = len(tracks)
-    fig, axes = subplots(1, n, figsize=(4.2 * n, 4.2), squeeze=False)
-    for ax, (oid, tr) in zip(axes[0], tracks.items()):
+    cols = min(n, 3)                                        # laid out for a page: at most three across
+    rows = -(-n // cols)
+    fig, axes = subplots(rows, cols, figsize=(4.2 * cols, 4.0 * rows + 0.6), squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    for ax, (oid, tr) in zip(axes.flat, tracks.items()):
         ax.plot(tr["truth"][:, 0], tr["truth"][:, 1], "k-", lw=2, label="observed (GPS)")
         for i, (model, xy) in enumerate((m, v) for m, v in tr.items() if m != "truth"):
             ax.plot(xy[:, 0], xy[:, 1], "-", color=f"C{i}", lw=1, label=labels.get(model, model))
         ax.set(xlabel="east (m)", ylabel="north (m)", title=names.get(oid, oid))
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=7)
+    handles, lbls = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, lbls, loc="lower center", ncol=min(len(lbls), 5), fontsize=8, frameon=False)
     fig.suptitle(f"Held-out test halves, t_h = {t_h:g} s: forecasts {lead_s:g} s ahead of each origin")
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    return fig
+
+
+def plot_model_inputs(features: xr.Dataset, names: dict[str, str] | None = None):
+    """The models' numeric inputs against time (the paper's figure of the inputs): 10 m wind,
+    current, and the magnitudes of Table I's air and water drag and lift per object."""
+    names = names or {}
+    t = features.time.values
+    fig, axes = subplots(4, 1, figsize=(10, 9.5), sharex=True)
+    w = features.isel(object=0)
+    axes[0].plot(t, w.wind_east_mps, lw=0.7, label="east")
+    axes[0].plot(t, w.wind_north_mps, lw=0.7, label="north")
+    axes[0].set(ylabel="10 m wind (m/s)", title="forcing, and the Table I forces it exerts on each object")
+    axes[1].plot(t, w.current_east_mps, lw=1.0, label="east")
+    axes[1].plot(t, w.current_north_mps, lw=1.0, label="north")
+    axes[1].set(ylabel="current (m/s)")
+    for i, oid in enumerate(map(str, features.object.values)):
+        f = features.sel(object=oid)
+        air = np.hypot(f.drag_air_east_n + f.lift_air_east_n, f.drag_air_north_n + f.lift_air_north_n)
+        water = np.hypot(f.drag_water_east_n + f.lift_water_east_n, f.drag_water_north_n + f.lift_water_north_n)
+        axes[2].plot(t, air, lw=0.7, color=f"C{i}", label=names.get(oid, oid))
+        axes[3].plot(t, water, lw=0.7, color=f"C{i}", label=names.get(oid, oid))
+    for ax in axes[2:]:   # the causal velocity of the first seconds rests on 1-2 fixes: clip its spikes
+        top = max(float(np.percentile(np.concatenate([ln.get_ydata() for ln in ax.get_lines()]), 99.5)), 1e-6)
+        ax.set_ylim(0, 1.15 * top)
+    axes[2].set(ylabel="|air drag + lift| (N)")
+    axes[3].set(ylabel="|water drag + lift| (N)", xlabel="time since the first sample (s); force axes clipped at "
+                "the 99.5th percentile (the first seconds' velocity rests on 1-2 GPS fixes)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[1].legend(fontsize=7, loc="upper right")
+    axes[2].legend(fontsize=7, loc="upper right", ncol=3)
     fig.tight_layout()
     return fig

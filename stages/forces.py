@@ -6,11 +6,13 @@ from leeway.features import build_features
 from leeway.io import provenance, read_dataset, write_dataset
 from leeway.objects import load_objects
 from leeway.params import load_params, params_hash
+from leeway.plots import plot_model_inputs, save_figure
 from leeway.stage import run_stage
 
 OBS = Path("data/interim/observations.nc")
 COEF = Path("data/coefficients/object_coefficients.nc")
 OUT = Path("data/features/features.nc")
+FIG = Path("reports/figures/model_inputs.png")
 
 
 def main() -> None:
@@ -19,8 +21,10 @@ def main() -> None:
                                        "current_north_mps", "drift_east_m", "drift_north_m"],
                        dims=["time", "object"])
     coef = read_dataset(COEF, variables=["cd_air", "cl_air", "cd_water", "cl_water"], dims=["object"])
-    ds = build_features(obs, coef, load_objects(), p.forces.velocity_window_s, p.forces.velocity_polyorder)
+    objects = load_objects()
+    ds = build_features(obs, coef, objects, p.forces.velocity_window_s, p.forces.velocity_polyorder)
     write_dataset(ds, OUT, provenance("forces", params_hash(p.forces)))
+    save_figure(plot_model_inputs(ds, {o.id: o.name for o in objects}), FIG)
 
 
 if __name__ == "__main__":

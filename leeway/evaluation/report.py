@@ -14,7 +14,7 @@ FIGURES = {
     "cnn_loss_curves.png": "coefficient CNNs: training and validation MSE/MAE per epoch (Table III runs)",
     "cnn_true_vs_predicted.png": "coefficient CNNs: true vs predicted C_D and C_L on the validation images",
     "object_coefficients.png": "the five objects' C_D and C_L estimated by the lightweight CNN",
-    "features.png": "multi-modal features (forces, submersion rate) per object",
+    "model_inputs.png": "the models' inputs against time: 10 m wind, current, Table I air and water forces per object",
 }
 TABLES = {
     "table_iv.md": "Table IV: RMSE/MAE/MAPE per held-out object, model and t_h (paper and forecast protocols), "
