@@ -1,42 +1,13 @@
-"""Stage evaluate: every learned model beside every baseline, per split, t_h, forcing mode and
-lead, with block-bootstrap intervals -> Table IV, lead-time tables, the headline, the split
-studies, metrics, figures and reports/README.md."""
+"""Stage evaluate: every learned model beside every baseline -> Table IV, lead-time tables, the
+headline, the split studies, metrics, figures and reports/README.md (leeway.evaluation.run)."""
 
 import argparse
-import csv
-import io
-import json
-import logging
-from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
-from leeway.baselines import BASELINES, EXTERNAL_BASELINES
-from leeway.drift import MODELS
-from leeway.evaluation import paper_table_iv, table_iv
-from leeway.evaluation.drift import score, scorer_for, windows_key
-from leeway.evaluation.report import write_reports_readme
-from leeway.evaluation.tables import (
-    MODE_TEXT,
-    ablation_table,
-    finite_or_raise,
-    headline_rows,
-    headline_table,
-    lead_table,
-    verdict_summary,
-)
-from leeway.io import atomic_directory, atomic_write_text, read_dataset
-from leeway.objects import load_objects
+from leeway.evaluation.run import evaluate
 from leeway.params import DEFAULT_PATH, load_params, read_params_yaml
-from leeway.plots import plot_lead_time, plot_trajectories, save_figure
 from leeway.profiles import profile_name
 from leeway.stage import run_stage
-from leeway.windows import FORCING_MODES
-
-log = logging.getLogger("leeway.evaluate")
-TRAJECTORY_MODELS = ("mm_attention_sts_lstm", "mm_sts_transformer")
-PRED_VARS = ["prediction", "truth", "window_index", "window_start", "fold_index", "origin_time_s"]
 
 
 def main() -> None:
@@ -47,178 +18,8 @@ def main() -> None:
                     help="the profile the reports say whether the params are in")
     args = ap.parse_args()
     p = load_params()
-    profile = profile_name(read_params_yaml(DEFAULT_PATH), read_params_yaml(args.profile))
-    ev = p.evaluate
-    models = list(p.train.common.models)
-    names = models + list(BASELINES) + list(EXTERNAL_BASELINES)
-    all_baselines = list(BASELINES) + list(EXTERNAL_BASELINES)
-    kinds = {m: "learned" if m != "curve_fit" else "physics fit (paper)" for m in models} | \
-            {b: "baseline" for b in all_baselines}
-    labels = {m: MODELS[m].label for m in models} | dict(BASELINES) | dict(EXTERNAL_BASELINES)
-    protocols, t_hs = list(p.windows.protocols), list(p.windows.t_h)
-    names_for = lambda pr: names if pr in protocols else models + list(BASELINES)
-    combos = p.windows.combos()
-    objects = {o.id: o.name for o in load_objects()}
-    modes = list(FORCING_MODES)
-
-    scores = {}           # (split, th) -> {(mode, name): Score}
-    preds_traj = {}
-    for th in sorted(set(t for t, _ in combos)):
-        splits = [pr for t, pr in combos if t == th]
-        loaded = {pr: {n: read_dataset(args.predictions / n / f"{pr}_th{th}.nc", variables=PRED_VARS,
-                                       dims=["mode", "window", "lead"]) for n in names_for(pr)} for pr in splits}
-        # one bootstrap draw for the splits that share their test windows (paper, forecast): paired
-        scorers = {}
-        for pr in splits:
-            first = next(iter(loaded[pr].values()))
-            k = windows_key(first)
-            if k not in scorers:
-                scorers[k] = scorer_for(first, ev.bootstrap_block_s, ev.bootstrap_samples, ev.confidence,
-                                        [p.seed, 17, th, len(scorers)])
-            obj_ids = [str(o) for o in first.fold.values]
-            scores[(pr, th)] = score(loaded[pr], kinds, scorers[k], obj_ids, ev.mape_min_abs_m, modes)
-            finite_or_raise(scores[(pr, th)])
-        preds_traj[th] = loaded.get("paper", loaded[splits[0]])
-    obj_list = [(o, objects.get(o, o)) for o in obj_ids]
-    R = args.reports
-
-    # drift_metrics.csv (long form)
-    buf = io.StringIO()
-    cw = csv.writer(buf, lineterminator="\n")
-    cw.writerow(["protocol", "mode", "object", "model", "kind", "t_h_s", "lead_s", "rmse_m", "rmse_lo_m", "rmse_hi_m",
-                 "mae_m", "mape_pct"])
-    for (pr, th), sc in scores.items():
-        for (mode, name), s in sc.items():
-            for oid, mt in s.per_object.items():
-                cw.writerow([pr, mode, oid, name, s.kind, th, "", f"{mt['rmse_m']:.6g}", "", "", f"{mt['mae_m']:.6g}",
-                             "" if not np.isfinite(mt["mape_pct"]) else f"{mt['mape_pct']:.6g}"])
-                rm, lo, hi = s.per_object_lead[oid]
-                ma = s.per_object_mae[oid]
-                for j, ls in enumerate(s.lead_s):
-                    cw.writerow([pr, mode, oid, name, s.kind, th, f"{float(ls):g}", f"{rm[j]:.6g}", f"{lo[j]:.6g}",
-                                 f"{hi[j]:.6g}", f"{ma[j]:.6g}", ""])
-            for j, ls in enumerate(s.lead_s):
-                cw.writerow([pr, mode, "all", name, s.kind, th, f"{float(ls):g}", f"{s.rmse[j]:.6g}", f"{s.lo[j]:.6g}",
-                             f"{s.hi[j]:.6g}", f"{s.mae[j]:.6g}", ""])
-    atomic_write_text(R / "drift_metrics.csv", buf.getvalue())
-
-    # Table IV (native leads as the paper; persistence forcing, what is known at the origin)
-    guard = (f"MAPE over the east/north components whose true |drift| >= {ev.mape_min_abs_m:g} m. One-step models "
-             "(curve fit, RNN, TCN) are scored at lead 1 (t_h ahead), sequence-to-sequence models and the baselines "
-             "over all their leads, as in the paper; persistence forcing (what is known at the origin). The "
-             "lead-time tables compare every forecaster at equal lead, with intervals.")
-    parts = ["# Table IV: drift forecasts per held-out object (RMSE and MAE in m, MAPE in %)", "",
-             "Bold: best per object and column; italics: second best (point values; see lead_time.md for "
-             "intervals).", ""]
-    mlist = [(n, labels[n]) for n in names]
-    for pr in protocols:
-        table = {(o, n, th): s.per_object[o] for th in t_hs for (mode, n), s in scores[(pr, th)].items()
-                 if mode == "persistence" for o in s.per_object}
-        title = ("Ours, `paper` protocol (Algorithm 2 as written; simulated lake)" if pr == "paper"
-                 else "Ours, `forecast` protocol (inputs include the observed track; simulated lake)")
-        parts.append(table_iv(table, obj_list, mlist, t_hs, title, guard))
-    paper = paper_table_iv()
-    ptab = {(o, m, th): dict(zip(("rmse_m", "mae_m", "mape_pct"), v)) for (o, m, th), v in paper.items()}
-    parts.append(table_iv(ptab, obj_list, [(m, MODELS[m].label) for m in models], [1, 3, 5, 10],
-                          "The paper's Table IV (real lake data, transcribed; not our results)"))
-    atomic_write_text(R / "table_iv.md", "\n".join(parts))
-
-    # lead-time tables
-    pct = f"{100 * ev.confidence:g} %"
-    lt = ["# Error vs lead time (RMSE in m, all held-out objects pooled)", "",
-          f"RMSE [{pct} block-bootstrap interval] at every lead, for every learned model and every baseline. "
-          "One-step models are rolled forward on their own predicted motion, sequence-to-sequence models decoded "
-          "from the encoder alone (the same forecast in both forcing modes). Bold: best in the column, only where "
-          "its paired-bootstrap difference to every other forecaster excludes zero.", ""]
-    for th in t_hs:
-        for pr in protocols:
-            for mode in modes:
-                sc = [scores[(pr, th)][(mode, n)] for n in names]
-                lt += [f"## t_h = {th} s, `{pr}` protocol, {MODE_TEXT[mode]}", ""] + lead_table(sc, ev.confidence) + [""]
-    atomic_write_text(R / "lead_time.md", "\n".join(lt))
-
-    # headline: best learned (either protocol) vs best baseline, per mode, t_h and lead
-    hl = ["# Headline: the best learned model vs the best baseline", "",
-          f"At each lead: the lowest-RMSE learned model (`paper` or `forecast` protocol) and the lowest-RMSE "
-          f"baseline, with {pct} block-bootstrap intervals, and the paired interval of their difference "
-          "(negative: the learned model is better). The curve fit counts as neither (it is the paper's physics "
-          "fit; it is in the lead-time tables).", ""]
-    summary = {}
-    learned_names = {}
-    for mode in modes:
-        for th in t_hs:
-            learned = {}
-            for pr in protocols:
-                for m in models:
-                    if m == "curve_fit":
-                        continue
-                    s = scores[(pr, th)][(mode, m)]
-                    key = f"{m}@{pr}"
-                    learned[key] = replace(s, name=key)
-                    learned_names[key] = f"{labels[m]} (`{pr}`)"
-            base = {b: scores[(protocols[-1], th)][(mode, b)] for b in all_baselines}
-            rows = headline_rows(learned, base, ev.confidence)
-            summary[(mode, th)] = (rows, verdict_summary(rows))
-            hl += [f"## {MODE_TEXT[mode]}, t_h = {th} s", "", verdict_summary(rows) + ".", "",
-                   *headline_table(rows, learned_names), ""]
-    atomic_write_text(R / "headline.md", "\n".join(hl))
-
-    # split studies of the paper's Table IV
-    abl_splits = ["paper"] + list(p.windows.ablations)
-    abl_t = [t for t in p.windows.ablation_t_h]
-    abl = {(sp, t, n): scores[(sp, t)][("persistence", n)] for sp in abl_splits for t in abl_t if (sp, t) in scores
-           for n in models + list(BASELINES)}
-    ab = ["# How Table IV's numbers can arise: the split, not the model (a study, not our result)", "",
-          "RMSE over all leads (m; persistence forcing) and its ratio to the curve fit on the same split. `paper`: the "
-          "held-out object's second half in time is the test set (chronological, our reading of the paper). "
-          "`paper_random`: its windows split by a seeded coin flip, so overlapping neighbours (sharing 9 of 10 "
-          "target steps) sit on both sides. `paper_purged`: the held-out object's windows in "
-          f"{p.windows.purge_block} blocks, half of them training at random, and every test window closer than "
-          "l_e + l_d steps to a training window dropped.", "",
-          *ablation_table(abl, [s for s in abl_splits if any((s, t) in scores for t in abl_t)],
-                          [(n, labels[n]) for n in models + list(BASELINES)], abl_t), ""]
-    atomic_write_text(R / "ablations.md", "\n".join(ab))
-
-    # DVC metrics and plots
-    mj = {"rmse_all_leads_m": {f"{pr}": {mode: {f"th{th}": {n: round(scores[(pr, th)][(mode, n)].all_rmse, 6)
-                                                               for n in names_for(pr)} for th in sorted({t for t, q in combos if q == pr})}
-                                           for mode in modes} for pr in dict.fromkeys(q for _, q in combos)},
-          "headline": {mode: {f"th{th}": {"learned_better_leads": sum(r["verdict"] == "learned better" for r in summary[(mode, th)][0]),
-                                          "baseline_better_leads": sum(r["verdict"] == "baseline better" for r in summary[(mode, th)][0]),
-                                          "leads": len(summary[(mode, th)][0])} for th in t_hs} for mode in modes}}
-    atomic_write_text(R / "metrics.json", json.dumps(mj, indent=1) + "\n")
-    # DVC plot data: one file per protocol and t_h (persistence forcing), one column (line) per forecaster
-    with atomic_directory(R / "lead_time") as pdir:
-        for th in t_hs:
-            for pr in protocols:
-                buf = io.StringIO()
-                cw = csv.writer(buf, lineterminator="\n")
-                cw.writerow(["lead_s", *names])
-                sc = [scores[(pr, th)][("persistence", n)] for n in names]
-                for j, ls in enumerate(sc[0].lead_s):
-                    cw.writerow([f"{float(ls):g}", *(f"{s.rmse[j]:.6g}" for s in sc)])
-                (pdir / f"{pr}_th{th}.csv").write_text(buf.getvalue())
-
-    # figures
-    with atomic_directory(R / "figures" / "evaluation") as figdir:
-        for th in t_hs:
-            panels = {(pr, mode): [scores[(pr, th)][(mode, n)] for n in names] for pr in protocols for mode in modes}
-            save_figure(plot_lead_time(panels, th), figdir / f"lead_time_th{th}.png")
-            loaded = preds_traj[th]
-            tracks = {}
-            for k, (oid, _) in enumerate(obj_list):
-                tr = {}
-                for m in [m for m in TRAJECTORY_MODELS if m in models] + ["opendrift_leeway", "persistence_ls"]:
-                    ds = loaded[m]
-                    sel = ds.fold_index.values == k
-                    order = np.argsort(ds.origin_time_s.values[sel])
-                    tr.setdefault("truth", ds.truth.values[sel][order, -1])
-                    tr[m] = ds.prediction.values[-1][sel][order, -1]
-                tracks[oid] = tr
-            lead = float(loaded[names[0]].lead.values[-1])
-            save_figure(plot_trajectories(tracks, th, labels, objects, lead), figdir / f"trajectories_th{th}.png")
-    write_reports_readme(p, R, scores, summary, learned_names, protocols, t_hs, modes, profile)
-    log.info("evaluated %d forecasters on %d split x t_h sets", len(names), len(scores))
+    evaluate(p, args.predictions, args.reports,
+             profile_name(read_params_yaml(DEFAULT_PATH), read_params_yaml(args.profile)))
 
 
 if __name__ == "__main__":
