@@ -146,6 +146,38 @@ def _coef_predict(args) -> None:
     print(json.dumps({"source": str(src), "model": args.model, "cd": float(cd), "cl": float(cl)}))
 
 
+def _forecast(args) -> None:
+    from leeway.forecast import FORCING_MODE, forecast, object_category, read_fixes
+    from leeway.forecast.ensemble import EnsembleSettings
+    from leeway.forecast.forcing import read_forcing
+    from leeway.forecast.output import write_all
+    from leeway.forecast.table import load_categories
+
+    if args.list_categories:
+        for key, c in load_categories().items():
+            print(f"{key:24s} {c.description}")
+        return
+    if not (args.object or args.category) or not args.fix or not args.forcing:
+        raise UsageError("give --object (a catalogue id) or --category, --fix and --forcing")
+    out = Path(args.out_dir)
+    stem = args.name
+    targets = [out / f"{stem}{ext}" for ext in (".nc", ".geojson", ".png")]
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out-dir {out}: is a file")
+    if any(t.exists() for t in targets) and not args.force:
+        raise UsageError(f"--out-dir {out}: {stem}.nc/.geojson/.png exist; pass --force to overwrite them")
+    oid, cat = object_category(args.object, args.category, args.params, args.objects)
+    fixes = read_fixes(args.fix)
+    forcing = read_forcing(args.forcing, args.current)
+    s = EnsembleSettings(args.members, args.step_minutes * 60.0, args.wind_error, args.current_error,
+                         args.error_hours * 3600.0, args.jibe_per_hour, args.seed)
+    res = forecast(cat, fixes, forcing, args.hours * 3600.0, args.output_minutes * 60.0, s, oid)
+    paths = write_all(res, out, stem)
+    a90 = res.areas[-1][0.9][1]
+    print(f"{oid} ({cat.key}), {s.members} members, {FORCING_MODE}: +{args.hours:g} h 90 % area "
+          f"{a90:.3g} km2; wrote {', '.join(str(p) for p in paths.values())}")
+
+
 def _profile(args) -> None:
     import yaml
 
@@ -217,6 +249,30 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("profile", type=Path)
         q.add_argument("--params", type=Path, default=Path("params.yaml"))
         q.set_defaults(fn=_profile)
+
+    pfc = sub.add_parser("forecast", help="drift forecast: trajectory ensemble and search areas from a last fix "
+                                          "and a wind/current forecast (CF netCDF, GeoJSON, PNG map)")
+    pfc.add_argument("--object", help="catalogue object id (data/objects.yaml); its kind picks the category")
+    pfc.add_argument("--category", help="a leeway category instead (e.g. LIFE-RAFT-NB-2; --list-categories)")
+    pfc.add_argument("--fix", help="last known position(s): CSV time,lat,lon or a CF trajectory netCDF")
+    pfc.add_argument("--forcing", help="wind (and current) forecast: CSV time series or CF netCDF")
+    pfc.add_argument("--current", help="current forecast, if not in --forcing")
+    pfc.add_argument("--hours", type=float, default=6.0, help="forecast length after the last fix (h)")
+    pfc.add_argument("--step-minutes", type=float, default=10.0, help="integration step (min)")
+    pfc.add_argument("--output-minutes", type=float, default=60.0, help="output interval (min)")
+    pfc.add_argument("--members", type=int, default=500)
+    pfc.add_argument("--seed", type=int, default=0)
+    pfc.add_argument("--wind-error", type=float, default=1.0, help="wind forecast error, std per component (m/s)")
+    pfc.add_argument("--current-error", type=float, default=0.05, help="current forecast error, std (m/s)")
+    pfc.add_argument("--error-hours", type=float, default=3.0, help="decorrelation time of the forcing errors (h)")
+    pfc.add_argument("--jibe-per-hour", type=float, default=0.04, help="probability per hour of changing side")
+    pfc.add_argument("--out-dir", default="forecast", help="folder of the outputs")
+    pfc.add_argument("--name", default="forecast", help="file stem of the outputs")
+    pfc.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    pfc.add_argument("--list-categories", action="store_true", help="print the leeway categories and exit")
+    pfc.add_argument("--params", type=Path, default=Path("params.yaml"))
+    pfc.add_argument("--objects", type=Path, default=Path("data/objects.yaml"))
+    pfc.set_defaults(fn=_forecast)
 
     pt = sub.add_parser("times", help="the latest wall time of every pipeline stage on this machine")
     pt.add_argument("--log", default="logs/stage_times.json")

@@ -22,13 +22,16 @@ def test_the_cheap_quick_start_commands_run_as_written(tmp_path):
     lines = quick_start()
     cheap = [ln for ln in lines if ln.startswith("leeway ") and "after dvc repro" not in ln
              and not ln.startswith("leeway coefficients")]
-    assert {c.split()[1] for c in cheap} >= {"params", "cfd", "times"}
+    assert {c.split()[1] for c in cheap} >= {"params", "cfd", "forecast", "times"}
     assert any(ln.startswith("make env") for ln in lines) and any(ln.startswith("dvc repro") for ln in lines)
     shutil.copy(REPO / "params.yaml", tmp_path / "params.yaml")
     shutil.copytree(REPO / "profiles", tmp_path / "profiles")
+    shutil.copytree(REPO / "data" / "examples", tmp_path / "data" / "examples")
+    shutil.copy(REPO / "data" / "objects.yaml", tmp_path / "data" / "objects.yaml")
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     for cmd in cheap:
         argv = [sys.executable, "-m", "leeway.cli", *shlex.split(cmd)[1:]]
         proc = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=300)
         assert proc.returncode == 0, f"README command failed: {cmd}\n{proc.stderr[-2000:]}"
     assert (tmp_path / "ellipse.nc").is_file()
+    assert (tmp_path / "forecast" / "forecast.geojson").is_file() and (tmp_path / "forecast_piw" / "forecast.png").is_file()

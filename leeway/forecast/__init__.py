@@ -1,0 +1,128 @@
+"""`leeway forecast`: a last known position, an object and a wind/current forecast -> a trajectory
+ensemble and search areas, as CF trajectory netCDF, GeoJSON and a PNG map.
+
+The model is the operational leeway model (downwind and crosswind leeway linear in the 10 m wind,
+plus the current) with the published coefficients of the object's category
+(:mod:`leeway.forecast.table`), run as a seeded JAX ensemble (:mod:`leeway.forecast.ensemble`).
+The forcing files *are* the forecast (forcing mode ``forcing-forecast``): nothing after the last
+fix enters but them. A catalogue object (``data/objects.yaml``) maps to a category by its kind
+(params ``opendrift``: inflatable -> a life raft, rigid -> a skiff).
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from leeway.errors import UsageError
+from leeway.forecast.areas import containment
+from leeway.forecast.ensemble import EnsembleSettings, leeway_ensemble
+from leeway.forecast.forcing import Forcing, read_forcing
+from leeway.forecast.table import LeewayCategory, category
+
+__all__ = ["FORCING_MODE", "ForecastResult", "forecast", "object_category", "read_fixes", "read_forcing"]
+LEVELS = (0.5, 0.9)
+FORCING_MODE = "forcing-forecast"
+
+
+@dataclass
+class ForecastResult:
+    category: LeewayCategory
+    object_id: str
+    time: np.ndarray            # (K,) POSIX s, the last fix first
+    lat: np.ndarray             # (K, M)
+    lon: np.ndarray
+    settings: EnsembleSettings
+    forcing: Forcing
+    areas: list = field(default_factory=list)   # per output time: {level: (Polygon lon/lat, km2)}
+
+    @property
+    def median(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.median(self.lat, axis=1), np.median(self.lon, axis=1)
+
+
+def read_fixes(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(time, lat, lon) of a CSV ``time,lat,lon`` (ISO UTC ...Z) or a CF trajectory netCDF; the
+    last row is the last known position."""
+    from leeway.lake.formats import parse_utc
+
+    path = Path(path)
+    if not path.is_file():
+        raise UsageError(f"{path}: no such file of fixes")
+    if path.suffix.lower() == ".csv":
+        with path.open(newline="") as f:
+            rows = [r for r in csv.reader(f) if any(x.strip() for x in r)]
+        if not rows or [h.strip() for h in rows[0]][:3] != ["time", "lat", "lon"]:
+            raise UsageError(f"{path}:1: expected the header time,lat,lon")
+        t, la, lo = [], [], []
+        for n, r in enumerate(rows[1:], 2):
+            try:
+                t.append(parse_utc(r[0]))
+                la.append(float(r[1]))
+                lo.append(float(r[2]))
+            except (ValueError, IndexError) as exc:
+                raise UsageError(f"{path}:{n}: {str(exc)[:120]}") from None
+            if not (-90 <= la[-1] <= 90 and -180 <= lo[-1] <= 360):
+                raise UsageError(f"{path}:{n}: position {la[-1]}, {lo[-1]} is not a latitude, longitude")
+            if len(t) > 1 and t[-1] <= t[-2]:
+                raise UsageError(f"{path}:{n}: fix times must increase")
+        if not t:
+            raise UsageError(f"{path}: no fixes")
+        return np.asarray(t), np.asarray(la), np.asarray(lo)
+    import xarray as xr
+    try:
+        with xr.open_dataset(path) as ds:
+            lat = next(v for v in ds.variables.values() if v.attrs.get("standard_name") == "latitude")
+            lon = next(v for v in ds.variables.values() if v.attrs.get("standard_name") == "longitude")
+            t = ds["time"].values.astype("datetime64[ns]").astype(np.int64) / 1e9
+            la, lo = np.asarray(lat.values, float).reshape(-1), np.asarray(lon.values, float).reshape(-1)
+    except (StopIteration, KeyError, OSError, ValueError) as exc:
+        raise UsageError(f"{path}: expected a trajectory netCDF with time and latitude/longitude "
+                         f"(standard_name) variables ({str(exc)[:80]})") from None
+    t = np.broadcast_to(t, la.shape) if t.size != la.size else t.reshape(-1)
+    ok = np.isfinite(la) & np.isfinite(lo)
+    return t[ok], la[ok], lo[ok]
+
+
+def object_category(object_id: str | None, category_key: str | None, params_path="params.yaml",
+                    objects_path="data/objects.yaml") -> tuple[str, LeewayCategory]:
+    """The leeway category of a catalogue object (by its kind) or a category given by key."""
+    if category_key:
+        return category_key, category(category_key)
+    from leeway.objects import load_objects
+    from leeway.params import load_params
+
+    objs = {o.id: o for o in load_objects(objects_path)}
+    if object_id not in objs:
+        raise UsageError(f"unknown object {object_id!r}; catalogue objects ({objects_path}): {sorted(objs)}; "
+                         "or give --category (a leeway category)")
+    od = load_params(params_path).opendrift
+    return object_id, category(getattr(od, objs[object_id].kind))
+
+
+def forecast(category_: LeewayCategory, fixes: tuple, forcing: Forcing, duration_s: float, output_s: float,
+             settings: EnsembleSettings, object_id: str = "") -> ForecastResult:
+    """Drift ``duration_s`` from the last fix; positions every ``output_s`` (a multiple of dt)."""
+    t, lat, lon = fixes
+    t0, lat0, lon0 = float(t[-1]), float(lat[-1]), float(lon[-1])
+    if duration_s <= 0 or output_s <= 0 or settings.dt_s <= 0:
+        raise UsageError("--hours, --output-minutes and --step-minutes must be positive")
+    every = int(round(output_s / settings.dt_s))
+    if every < 1 or abs(every * settings.dt_s - output_s) > 1e-6:
+        raise UsageError(f"--output-minutes ({output_s / 60:g}) must be a multiple of --step-minutes "
+                         f"({settings.dt_s / 60:g})")
+    if settings.members < 2:
+        raise UsageError("--members must be at least 2 (an ensemble)")
+    n_steps = int(np.ceil(duration_s / settings.dt_s / every)) * every
+    for f in (forcing.wind, forcing.current):
+        f.check_covers(t0, t0 + n_steps * settings.dt_s, lat0, lon0)
+    la, lo = leeway_ensemble(forcing, category_, lat0, lon0, t0, n_steps, settings)
+    la, lo = la[::every], lo[::every]
+    times = t0 + np.arange(la.shape[0]) * output_s
+    res = ForecastResult(category_, object_id, times, la, lo, settings, forcing)
+    for k in range(len(times)):
+        res.areas.append({q: containment(la[k], lo[k], q) for q in LEVELS} if k else {})
+    return res

@@ -1,0 +1,150 @@
+"""A seeded leeway ensemble in JAX: every member a leeway object drifting with the current and its
+own downwind and crosswind leeway, under forcing errors, all members advanced together.
+
+Per member, as OpenDrift's Leeway (and the USCG SAROPS model it follows) draws them: the crosswind
+side (right or left of downwind, even odds), a downwind perturbation ``r_dw ~ N(0, 1)`` (redrawn
+while the downwind slope would turn negative) and a crosswind one ``r_cw ~ N(0, 1)``; with the
+category's coefficients (slope %, offset cm/s, residual std cm/s)::
+
+    DWL = (dw_slope + r_dw dw_std / 20) U10 + dw_offset + r_dw dw_std / 2        [cm/s]
+    CWL = (cw_slope + r_cw cw_std / 20) U10 + cw_offset + r_cw cw_std / 2        (side's coefficients)
+
+A member jibes (changes side) with probability ``jibe_per_hour`` per hour. The wind and current
+each carry a forecast error per member: an Ornstein-Uhlenbeck process per component, zero at the
+origin, of standard deviation ``wind_error_mps`` / ``current_error_mps`` and time scale
+``error_time_s`` (the forecast's error grows with lead and decorrelates). Positions advance by
+explicit Euler steps of ``dt_s`` on the sphere (R = 6371 km); no coastline (nothing strands).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from leeway.forecast.forcing import Field, Forcing
+from leeway.forecast.table import LeewayCategory
+
+EARTH_RADIUS_M = 6371000.0
+
+
+@dataclass(frozen=True)
+class EnsembleSettings:
+    members: int = 500
+    dt_s: float = 600.0
+    wind_error_mps: float = 1.0
+    current_error_mps: float = 0.05
+    error_time_s: float = 3 * 3600.0
+    jibe_per_hour: float = 0.04          # OpenDrift's default
+    seed: int = 0
+
+
+def _axis_weights(grid, x):
+    import jax.numpy as jnp
+
+    n = grid.shape[0]
+    if n == 1:
+        return jnp.zeros_like(x, dtype=jnp.int32), jnp.zeros_like(x, dtype=jnp.int32), jnp.zeros_like(x)
+    i = jnp.clip(jnp.searchsorted(grid, x, side="right") - 1, 0, n - 2)
+    w = jnp.clip((x - grid[i]) / (grid[i + 1] - grid[i]), 0.0, 1.0)
+    return i, i + 1, w
+
+
+def sample(field: dict, t, lat, lon):
+    """Trilinear (time, lat, lon) interpolation of a field at ``t`` (scalar) and positions (M,)."""
+    import jax.numpy as jnp
+
+    ti0, ti1, tw = _axis_weights(field["time"], jnp.asarray(t)[None])
+    yi0, yi1, yw = _axis_weights(field["lat"], lat)
+    xi0, xi1, xw = _axis_weights(field["lon"], lon)
+    out = []
+    for a in (field["u"], field["v"]):
+        def at(ti, yi, xi, a=a):
+            return a[ti, yi, xi]
+        v = 0.0
+        for ti, wt in ((ti0, 1 - tw), (ti1, tw)):
+            for yi, wy in ((yi0, 1 - yw), (yi1, yw)):
+                for xi, wx in ((xi0, 1 - xw), (xi1, xw)):
+                    v = v + wt * wy * wx * at(ti, yi, xi)
+        out.append(v)
+    return out[0], out[1]
+
+
+def _device(field: Field, t0: float) -> dict:
+    import jax.numpy as jnp
+
+    return {"time": jnp.asarray(field.time - t0), "lat": jnp.asarray(field.lat), "lon": jnp.asarray(field.lon),
+            "u": jnp.asarray(field.u), "v": jnp.asarray(field.v)}
+
+
+def leeway_ensemble(forcing: Forcing, cat: LeewayCategory, lat0: float, lon0: float, t0: float, n_steps: int,
+                    s: EnsembleSettings):
+    """Positions (n_steps + 1, M) in degrees, members in columns, at t0 + k dt_s."""
+    import jax.numpy as jnp
+
+    dt = float(s.dt_s)
+    phi = float(np.exp(-dt / s.error_time_s)) if s.error_time_s > 0 else 0.0
+    p_jibe = float(1 - np.exp(np.log(1 - s.jibe_per_hour) * dt / 3600.0)) if s.jibe_per_hour < 1 else 1.0
+    coef = jnp.asarray([cat.dw_slope, cat.dw_offset, cat.dw_std, cat.cwr_slope, cat.cwr_offset, cat.cwr_std,
+                        cat.cwl_slope, cat.cwl_offset, cat.cwl_std])
+    const = jnp.asarray([dt, phi, np.sqrt(1 - phi ** 2), s.wind_error_mps, s.current_error_mps, p_jibe, lat0, lon0])
+    dla, dlo = _run(_device(forcing.wind, t0), _device(forcing.current, t0), coef, const, s.seed,
+                    n_steps=int(n_steps), m=int(s.members))
+    return lat0 + np.asarray(dla, float), lon0 + np.asarray(dlo, float)
+
+
+def _run_impl(wind, cur, coef, const, seed, n_steps: int, m: int):
+    """The jitted ensemble (compiled once per forcing grid shape, member count and step count)."""
+    import jax
+    import jax.numpy as jnp
+
+    dw_slope, dw_offset, dw_std = coef[0], coef[1], coef[2]
+    dt, phi, kick, wind_sigma, cur_sigma, p_jibe, lat0, lon0 = (const[i] for i in range(8))
+    key = jax.random.PRNGKey(seed)
+    k_side, k_dw, k_cw, k_run = jax.random.split(key, 4)
+    right = jax.random.bernoulli(k_side, 0.5, (m,))
+    lower = jnp.where(dw_std > 0, -dw_slope * 20.0 / jnp.maximum(dw_std, 1e-12), -jnp.inf)
+    r_dw = jax.random.truncated_normal(k_dw, lower, jnp.inf, (m,))
+    r_cw = jax.random.normal(k_cw, (m,))
+
+    def step(carry, k):
+        # offsets from the fix in degrees: small numbers, so float32 keeps millimetres
+        dlat, dlon, right, ew, ec, key = carry
+        lat, lon = lat0 + dlat, lon0 + dlon
+        key, kw, kc, kj = jax.random.split(key, 4)
+        t = k * dt
+        ue, vn = sample(wind, t, lat, lon)
+        ue, vn = ue + ew[0], vn + ew[1]
+        speed = jnp.hypot(ue, vn)
+        dwl = ((dw_slope + r_dw * dw_std / 20.0) * speed + dw_offset + r_dw * dw_std / 2.0) * 0.01
+        slope = jnp.where(right, coef[3], coef[6])
+        offset = jnp.where(right, coef[4], coef[7])
+        std = jnp.where(right, coef[5], coef[8])
+        cwl = ((slope + r_cw * std / 20.0) * speed + offset + r_cw * std / 2.0) * 0.01
+        sin_d = jnp.where(speed > 0, ue / jnp.maximum(speed, 1e-12), 0.0)     # downwind unit vector
+        cos_d = jnp.where(speed > 0, vn / jnp.maximum(speed, 1e-12), 0.0)
+        ce, cn = sample(cur, t, lat, lon)
+        de = (dwl * sin_d - cwl * cos_d + ce + ec[0]) * dt
+        dn = (dwl * cos_d + cwl * sin_d + cn + ec[1]) * dt
+        dlat = dlat + jnp.rad2deg(dn / EARTH_RADIUS_M)
+        dlon = dlon + jnp.rad2deg(de / (EARTH_RADIUS_M * jnp.cos(jnp.deg2rad(lat))))
+        ew = phi * ew + kick * wind_sigma * jax.random.normal(kw, ew.shape)
+        ec = phi * ec + kick * cur_sigma * jax.random.normal(kc, ec.shape)
+        right = jnp.where(jax.random.uniform(kj, (m,)) < p_jibe, ~right, right)
+        return (dlat, dlon, right, ew, ec, key), (dlat, dlon)
+
+    zeros = jnp.zeros((2, m))
+    start = jnp.zeros(m)
+    _, (la, lo) = jax.lax.scan(step, (start, start, right, zeros, zeros, k_run), jnp.arange(n_steps))
+    return jnp.concatenate([start[None], la]), jnp.concatenate([start[None], lo])
+
+
+_JIT = {}
+
+
+def _run(*args, n_steps: int, m: int):
+    import jax
+
+    if "run" not in _JIT:
+        _JIT["run"] = jax.jit(_run_impl, static_argnames=("n_steps", "m"))
+    return _JIT["run"](*args, n_steps=n_steps, m=m)

@@ -1,0 +1,171 @@
+"""`leeway forecast`: the leeway ensemble's physics, its forcing readers, its CF/GeoJSON outputs,
+and clear errors for bad input."""
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import xarray as xr
+from conftest import REPO
+
+from leeway.cli import main
+from leeway.errors import UsageError
+from leeway.forecast import forecast, read_fixes
+from leeway.forecast.ensemble import EARTH_RADIUS_M, EnsembleSettings
+from leeway.forecast.forcing import Field, Forcing, read_forcing
+from leeway.forecast.table import LeewayCategory, category, load_categories
+
+EX = REPO / "data" / "examples"
+T0 = 1.7e9
+
+
+def uniform(u, v, what, hours=4.0):
+    t = T0 + np.array([0.0, hours * 3600])
+    return Field(what, "test", t, np.zeros(1), np.zeros(1), np.full((2, 1, 1), u), np.full((2, 1, 1), v))
+
+
+FIX = (np.array([T0]), np.array([60.0]), np.array([5.0]))
+QUIET = EnsembleSettings(members=16, dt_s=600.0, wind_error_mps=0.0, current_error_mps=0.0, seed=3)
+
+
+def test_the_table_is_opendrifts():
+    cats = load_categories()
+    assert len(cats) > 80 and "LIFE-RAFT-NB-2" in cats and "PIW-1" in cats
+    assert cats["PIW-1"].dw_slope == pytest.approx(0.96)
+
+
+def test_no_wind_moves_every_member_with_the_current_exactly():
+    cat = category("SKIFF-2")
+    f = Forcing(uniform(0.0, 0.0, "wind"), uniform(0.1, 0.2, "current"))
+    calm = replace(cat, dw_offset=0.0, dw_std=0.0, cwr_offset=0.0, cwr_std=0.0, cwl_offset=0.0, cwl_std=0.0)
+    res = forecast(calm, FIX, f, 3 * 3600, 3600, QUIET)
+    t = 3 * 3600
+    np.testing.assert_allclose(res.lat[-1], 60.0 + np.rad2deg(0.2 * t / EARTH_RADIUS_M), atol=2e-7)
+    assert np.ptp(res.lon[-1]) < 1e-6 and res.lon[-1, 0] > 5.0
+
+
+def test_downwind_leeway_is_slope_times_wind():
+    cat = LeewayCategory("T", "test", 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    f = Forcing(uniform(0.0, 10.0, "wind"), uniform(0.0, 0.0, "current"))    # wind towards north
+    res = forecast(cat, FIX, f, 3600, 3600, QUIET)
+    north = np.deg2rad(res.lat[-1] - 60.0) * EARTH_RADIUS_M
+    np.testing.assert_allclose(north, 0.03 * 10.0 * 3600, rtol=1e-5)
+
+
+def test_gridded_uniform_forcing_gives_the_point_forecast(tmp_path):
+    point = read_forcing(EX / "forcing_point.csv")
+    ds = xr.Dataset(coords={"time": ("time", point.wind.time, {"standard_name": "time",
+                                                               "units": "seconds since 1970-01-01 00:00:00"}),
+                            "lat": ("lat", [59.0, 60.0, 61.0], {"standard_name": "latitude"}),
+                            "lon": ("lon", [3.0, 4.0, 5.0], {"standard_name": "longitude"})})
+    for name, sn, arr in (("u10", "eastward_wind", point.wind.u), ("v10", "northward_wind", point.wind.v),
+                          ("uc", "eastward_sea_water_velocity", point.current.u),
+                          ("vc", "northward_sea_water_velocity", point.current.v)):
+        ds[name] = (("time", "lat", "lon"), np.broadcast_to(arr, (len(point.wind.time), 3, 3)).copy(),
+                    {"standard_name": sn, "units": "m s-1"})
+    ds.to_netcdf(tmp_path / "grid.nc")
+    grid = read_forcing(tmp_path / "grid.nc")
+    fixes = read_fixes(EX / "fix.csv")
+    s = replace(QUIET, wind_error_mps=1.0, current_error_mps=0.05)
+    a = forecast(category("LIFE-RAFT-NB-2"), fixes, point, 4 * 3600, 3600, s)
+    b = forecast(category("LIFE-RAFT-NB-2"), fixes, grid, 4 * 3600, 3600, s)
+    np.testing.assert_allclose(a.lat, b.lat, atol=1e-6)
+    np.testing.assert_allclose(a.lon, b.lon, atol=1e-6)
+
+
+def test_cli_writes_cf_trajectories_geojson_and_a_map(tmp_path, capsys):
+    out = tmp_path / "fc"
+    assert main(["forecast", "--object", "orange_inflatable", "--fix", str(EX / "fix.csv"),
+                 "--forcing", str(EX / "forcing_point.csv"), "--hours", "3", "--members", "64",
+                 "--params", str(REPO / "params.yaml"), "--objects", str(REPO / "data" / "objects.yaml"),
+                 "--out-dir", str(out)]) == 0
+    assert "LIFE-RAFT-NB-2" in capsys.readouterr().out
+    raw = xr.open_dataset(out / "forecast.nc", decode_times=False)
+    # CF-1.11 discrete sampling geometry, trajectory
+    assert raw.attrs["featureType"] == "trajectory" and "CF-1.11" in raw.attrs["Conventions"]
+    for key in ("title", "summary", "date_created", "time_coverage_start", "geospatial_lat_min"):
+        assert key in raw.attrs                                               # ACDD
+    assert raw.trajectory.attrs["cf_role"] == "trajectory_id" and raw.sizes["trajectory"] == 64
+    assert raw.lat.dims == ("trajectory", "time") and raw.lat.attrs["standard_name"] == "latitude"
+    assert raw.lat.attrs["units"] == "degrees_north" and raw.lon.attrs["units"] == "degrees_east"
+    assert raw.time.attrs["units"].startswith("seconds since 1970-01-01") and raw.sizes["time"] == 4
+    ds = xr.open_dataset(out / "forecast.nc")
+    assert str(ds.time.values[0]).startswith("2024-06-15T12:00")
+    import trajan  # noqa: F401  (registers the .traj accessor)
+    tr = ds.traj                                                              # TrajAn reads it
+    assert tr.is_orthogonal and tr.obs_dim == "time" and tr.trajectory_dim == "trajectory"
+    assert tr.speed().shape == (64, 4) and np.all(np.isfinite(tr.tlat))
+    gj = json.loads((out / "forecast.geojson").read_text())
+    validate_geojson(gj)
+    kinds = [f["properties"]["kind"] for f in gj["features"]]
+    assert kinds.count("search_area") == 2 * 3 and "median_track" in kinds and "last_fix" in kinds
+    assert (out / "forecast.png").stat().st_size > 10000
+    areas = [f["properties"]["area_km2"] for f in gj["features"] if f["properties"]["kind"] == "search_area"]
+    assert all(a > 0 for a in areas)
+
+
+def validate_geojson(gj):
+    """RFC 7946: a FeatureCollection of Features; positions [lon, lat] in range; polygon rings
+    closed, counter-clockwise, valid."""
+    from shapely.geometry import shape
+
+    assert gj["type"] == "FeatureCollection" and gj["features"]
+    for f in gj["features"]:
+        assert f["type"] == "Feature" and isinstance(f["properties"], dict)
+        g = f["geometry"]
+        coords = np.asarray(g["coordinates"][0] if g["type"] == "Polygon" else g["coordinates"], float).reshape(-1, 2)
+        assert np.all(np.abs(coords[:, 0]) <= 180) and np.all(np.abs(coords[:, 1]) <= 90)
+        geom = shape(g)
+        assert geom.is_valid
+        if g["type"] == "Polygon":
+            ring = g["coordinates"][0]
+            assert ring[0] == ring[-1] and len(ring) >= 4 and geom.exterior.is_ccw
+
+
+@pytest.mark.parametrize("case", ["no-wind-variables", "window-not-covered", "bad-units", "fix-outside-grid",
+                                  "unknown-category", "unknown-object", "output-exists"])
+def test_bad_forecast_inputs_are_refused_clearly(case, tmp_path, capsys):
+    ds = xr.open_dataset(EX / "forcing_grid.nc").load()
+    forcing, fix = tmp_path / "f.nc", EX / "fix.csv"
+    extra = ["--object", "banana_boat"]
+    expect = ""
+    if case == "no-wind-variables":
+        ds = ds.drop_vars(["x_wind", "y_wind"])
+        expect = "looked for standard_name eastward_wind/x_wind and northward_wind/y_wind"
+    elif case == "window-not-covered":
+        extra += ["--hours", "30"]
+        expect = "not the forecast window"
+    elif case == "bad-units":
+        ds["uo"].attrs["units"] = "furlongs per fortnight"
+        expect = "uo has units 'furlongs per fortnight'"
+    elif case == "fix-outside-grid":
+        fix = tmp_path / "fix.csv"
+        fix.write_text("time,lat,lon\n2024-06-15T12:00:00Z,62.0,4.3\n")
+        expect = "outside the wind grid"
+    elif case == "unknown-category":
+        extra = ["--category", "LIFE-RAFT-XX-99"]
+        expect = "unknown leeway category 'LIFE-RAFT-XX-99'"
+    elif case == "unknown-object":
+        extra = ["--object", "pedalo"]
+        expect = "unknown object 'pedalo'"
+    ds.to_netcdf(forcing)
+    out = tmp_path / "out"
+    if case == "output-exists":
+        out.mkdir()
+        (out / "forecast.nc").write_text("keep")
+        expect = "pass --force"
+    before = sorted(p.name for p in out.iterdir()) if out.exists() else []
+    rc = main(["forecast", "--fix", str(fix), "--forcing", str(forcing), "--members", "8", "--hours", "2",
+               "--params", str(REPO / "params.yaml"), "--objects", str(REPO / "data" / "objects.yaml"),
+               "--out-dir", str(out), *extra])
+    err = capsys.readouterr().err
+    assert rc == 1 and expect in err and "Traceback" not in err, err
+    assert (sorted(p.name for p in out.iterdir()) if out.exists() else []) == before
+
+
+def test_fixes_must_be_time_lat_lon(tmp_path):
+    f = tmp_path / "fix.csv"
+    f.write_text("t,y,x\n")
+    with pytest.raises(UsageError, match="fix.csv:1: expected the header time,lat,lon"):
+        read_fixes(f)
