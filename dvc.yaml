@@ -2,7 +2,7 @@
 stages:
   simulate_experiment:
     # §II-A stand-in: the lake experiment simulated physically, written as raw instrument logs
-    cmd: python stages/simulate_experiment.py
+    cmd: python stages/simulate_experiment.py --raw-dir data/raw/lake --truth data/truth/lake_truth.nc
     deps:
       - stages/simulate_experiment.py
       - leeway/lake/simulate.py
@@ -23,9 +23,10 @@ stages:
 
   ingest:
     # §II-A: wind monitor volts, flow-probe readings, GPS fixes -> 10 m wind, current, drift (ENU)
-    cmd: python stages/ingest.py
+    cmd: python stages/ingest.py --out data/interim/observations.nc --figure reports/figures/observations.png
     deps:
       - stages/ingest.py
+      - leeway/plots.py
       - leeway/lake/ingest.py
       - leeway/lake/formats.py
       - leeway/geo.py
@@ -44,7 +45,7 @@ stages:
 
   geometries:
     # §II-B.1: seeded random primitives of six families -> gmsh meshes + 128x128 images
-    cmd: python stages/geometries.py
+    cmd: python stages/geometries.py --mesh-dir data/cfd/meshes --out data/cfd/geometries.nc
     deps:
       - stages/geometries.py
       - leeway/cfd/geometry.py
@@ -59,9 +60,12 @@ stages:
 
   cfd_validate:
     # §II-B.1: the solver on the circular cylinder at Re 20-150 against published values
-    cmd: python stages/cfd_validate.py
+    cmd: >-
+      python stages/cfd_validate.py --out data/cfd/validation.nc --table reports/cfd_validation.md
+      --metrics reports/cfd_validation.json --figure reports/figures/cfd_validation.png
     deps:
       - stages/cfd_validate.py
+      - leeway/plots.py
       - leeway/cfd
     params:
       - cfd
@@ -79,9 +83,12 @@ stages:
 
   cfd_label:
     # §II-B.1: every geometry solved at the configured Re (Dask tasks) -> time-averaged Cd, Cl
-    cmd: python stages/cfd_label.py
+    cmd: >-
+      python stages/cfd_label.py --geometries data/cfd/geometries.nc --mesh-dir data/cfd/meshes
+      --out data/cfd/labels.nc --figure reports/figures/cfd_labels.png
     deps:
       - stages/cfd_label.py
+      - leeway/plots.py
       - leeway/cfd
       - data/cfd/meshes
       - data/cfd/geometries.nc
@@ -96,9 +103,13 @@ stages:
 
   coefficients:
     # §II-B.2, §IV-A: CNNs learn image -> (Cd, Cl); Table III; the five objects' coefficients
-    cmd: python stages/coefficients.py
+    cmd: >-
+      python stages/coefficients.py --geometries data/cfd/geometries.nc --labels data/cfd/labels.nc
+      --weights data/coefficients --out data/coefficients/object_coefficients.nc
+      --table reports/table_iii.md --metrics reports/coefficients.json --figures reports/figures
     deps:
       - stages/coefficients.py
+      - leeway/plots.py
       - leeway/coefficients
       - data/cfd/geometries.nc
       - data/cfd/labels.nc
@@ -125,7 +136,10 @@ stages:
 
   forces:
     # §II-C, Table I: relative velocities, air/water drag and lift, submersion rate
-    cmd: python stages/forces.py
+    cmd: >-
+      python stages/forces.py --observations data/interim/observations.nc
+      --coefficients data/coefficients/object_coefficients.nc --out data/features/features.nc
+      --figure reports/figures/model_inputs.png
     deps:
       - stages/forces.py
       - leeway/features.py
@@ -144,7 +158,7 @@ stages:
 
   embed:
     # §III-A, Eq. (st): object descriptions -> all-MiniLM-L6-v2 embeddings (offline)
-    cmd: python stages/embed.py
+    cmd: python stages/embed.py --out data/features/text_embeddings.nc
     deps:
       - stages/embed.py
       - leeway/embeddings.py
@@ -157,7 +171,9 @@ stages:
     matrix:
       t_h: ${windows.t_h}
       protocol: ${windows.protocols}
-    cmd: python stages/windows.py --t-h ${item.t_h} --protocol ${item.protocol}
+    cmd: >-
+      python stages/windows.py --t-h ${item.t_h} --protocol ${item.protocol}
+      --features data/features/features.nc --embeddings data/features/text_embeddings.nc --out-dir data/windows
     deps:
       - stages/windows.py
       - leeway/windows.py
@@ -178,7 +194,9 @@ stages:
     matrix:
       t_h: ${windows.ablation_t_h}
       protocol: ${windows.ablations}
-    cmd: python stages/windows.py --t-h ${item.t_h} --protocol ${item.protocol}
+    cmd: >-
+      python stages/windows.py --t-h ${item.t_h} --protocol ${item.protocol}
+      --features data/features/features.nc --embeddings data/features/text_embeddings.nc --out-dir data/windows
     deps:
       - stages/windows.py
       - leeway/windows.py
@@ -234,13 +252,16 @@ stages:
     # §IV-B, Table V: one stage per drift model, each training every t_h x protocol x fold
     matrix:
       model: ${train.common.models}
-    cmd: python stages/train.py --model ${item.model}
+    cmd: >-
+      python stages/train.py --model ${item.model} --windows data/windows --models data/models
+      --predictions data/predictions --figures reports/figures
     deps:
       - stages/train.py
       - leeway/drift
       - leeway/features.py
       - leeway/windows.py
       - leeway/evaluation/predictions.py
+      - leeway/plots.py
       - data/windows
     params:
       - seed

@@ -35,6 +35,18 @@ def run_stage(name: str, main: Callable[[], None]) -> None:
 TIMES = "logs/stage_times.json"
 
 
+def stage_paths(argv: list[str] | None = None, **defaults):
+    """The paths of a stage from its command line (``--name PATH``; dvc.yaml passes them), each
+    defaulting to the pipeline's usual place."""
+    import argparse
+    from pathlib import Path
+
+    ap = argparse.ArgumentParser()
+    for name, default in defaults.items():
+        ap.add_argument(f"--{name.replace('_', '-')}", dest=name, type=Path, default=Path(default))
+    return ap.parse_args(argv)
+
+
 def stage_times_table(path: str = TIMES) -> str:
     """Markdown table of the latest wall time of every stage run recorded on this machine."""
     import json

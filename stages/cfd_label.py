@@ -10,7 +10,7 @@ from leeway.cfd.sweep import Task, run_sweep
 from leeway.io import provenance, read_dataset, write_dataset
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_labels, save_figure
-from leeway.stage import run_stage
+from leeway.stage import run_stage, stage_paths
 
 GEOMETRIES = Path("data/cfd/geometries.nc")
 MESH_DIR = Path("data/cfd/meshes")
@@ -23,15 +23,16 @@ SCALARS = ("cd_mean", "cd_std", "cl_mean", "cl_std", "cl_amplitude", "strouhal",
 
 
 def main() -> None:
+    a = stage_paths(geometries=GEOMETRIES, mesh_dir=MESH_DIR, out=OUT, figure=FIGURE)
     p = load_params()
-    geo = read_dataset(GEOMETRIES, variables=["family", "size", "angle_deg", "aspect", "mesh_file"],
+    geo = read_dataset(a.geometries, variables=["family", "size", "angle_deg", "aspect", "mesh_file"],
                        dims=["geometry"])
     tasks = []
     for i, name in enumerate(geo.geometry.values):
         shape = Shape(str(geo.family.values[i]), float(geo["size"].values[i]),
                       float(geo.angle_deg.values[i]), float(geo.aspect.values[i]))
         tasks.append(Task(str(name), shape, p.cfd_label.reynolds * shape.size,
-                          str(MESH_DIR / str(geo.mesh_file.values[i]))))
+                          str(a.mesh_dir / str(geo.mesh_file.values[i]))))
     results = run_sweep(tasks, p.cfd, p.cfd_label.scheduler_address, p.cfd_label.n_workers,
                         desc="cfd_label")
     ok = [i for i, r in enumerate(results) if r["ok"]]
@@ -51,8 +52,8 @@ def main() -> None:
     used = {"cfd": p.cfd.model_dump(), "cfd_label": p.cfd_label.model_dump(), "geometries": dict(geo.attrs)}
     used["cfd_label"].pop("scheduler_address")
     used["cfd_label"].pop("n_workers")
-    write_dataset(ds, OUT, provenance("cfd_label", params_hash(used)))
-    save_figure(plot_labels(ds), FIGURE)
+    write_dataset(ds, a.out, provenance("cfd_label", params_hash(used)))
+    save_figure(plot_labels(ds), a.figure)
     log.info("%d geometries labelled, %d failed (excluded)", len(ok), len(failed))
 
 

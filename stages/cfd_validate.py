@@ -1,93 +1,22 @@
-"""Stage cfd_validate: the circular cylinder at several Re against published values."""
+"""Stage cfd_validate: the circular cylinder at several Re against published values
+(leeway.cfd.validation.run_validation)."""
 
-import json
-import logging
+import argparse
 from pathlib import Path
 
-import xarray as xr
-
-from leeway.cfd.geometry import Shape
-from leeway.cfd.sweep import Task, run_sweep
-from leeway.cfd.validation import LITERATURE, REQUIRED, relative_error
-from leeway.io import atomic_write_text, provenance, write_dataset
-from leeway.params import load_params, params_hash
-from leeway.plots import plot_cylinder_validation, save_figure
+from leeway.cfd.validation import run_validation
+from leeway.params import load_params
 from leeway.stage import run_stage
-
-OUT = Path("data/cfd/validation.nc")
-TABLE = Path("reports/cfd_validation.md")
-METRICS = Path("reports/cfd_validation.json")
-FIGURE = Path("reports/figures/cfd_validation.png")
-log = logging.getLogger("leeway.cfd_validate")
 
 
 def main() -> None:
-    p = load_params()
-    v = p.cfd_validate
-    fine = p.cfd.model_copy(update={
-        "mesh": p.cfd.mesh.model_copy(update={"h_wall": v.h_wall, "h_near": v.h_near, "h_wake": v.h_wake}),
-        "t_end": v.t_end, "t_avg_start": v.t_avg_start})
-    tasks = [Task(f"cylinder_re{re:g}", Shape("circle"), re, None, fine) for re in v.reynolds]
-    tasks += [Task(f"cylinder_re{re:g}_label_mesh", Shape("circle"), re, None) for re in v.label_mesh_reynolds]
-    results = run_sweep(tasks, p.cfd, p.cfd_label.scheduler_address, p.cfd_label.n_workers,
-                        desc="cylinder validation")
-    failed = [r for r in results if not r["ok"]]
-    if failed:
-        from leeway.errors import DivergenceError
-        raise DivergenceError("; ".join(f"{r['name']}: {r['reason']}" for r in failed))
-    n_fine = len(v.reynolds)
-    runs = {re: r["dataset"] for re, r in zip(v.reynolds, results[:n_fine])}
-    label_runs = {re: r["dataset"] for re, r in zip(v.label_mesh_reynolds, results[n_fine:])}
-
-    def describe(m, t_end, t_avg):
-        return (f"h_wall = {m.h_wall} D, h_near = {m.h_near} D, wake box {m.wake_length} D x "
-                f"{m.wake_width} D at {m.h_wake} D, far field {m.h_far} D; domain {m.upstream} D "
-                f"upstream, {m.downstream} D downstream, {m.lateral} D to each side; unsteady cases "
-                f"averaged over t/t* = {t_avg:g}-{t_end:g}")
-
-    lines = [
-        "# CFD validation: flow past a circular cylinder",
-        "",
-        f"Mach {p.cfd.mach}; Re < {p.cfd.steady_below_re:g} solved as steady (local time stepping).",
-        f"Validation mesh: {describe(fine.mesh, fine.t_end, fine.t_avg_start)}.",
-        f"Sweep (label) mesh, rows marked *: {describe(p.cfd.mesh, p.cfd.t_end, p.cfd.t_avg_start)}.",
-        "Steady cases report the mean over the last 2000 iterations; `converged` below says whether "
-        "the block means had settled.",
-        "",
-        "| Re | quantity | ours | literature | source | error vs band | cells | run time | converged |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    metrics, checks = {}, {}
-    for tag, group in (("", runs), ("*", label_runs)):
-        for re, ds in group.items():
-            for q, (lo, hi, src) in LITERATURE.get(re, {}).items():
-                ours = float(ds[q])
-                err = relative_error(ours, lo, hi)
-                lines.append(f"| {re:g}{tag} | {q} | {ours:.4f} | {lo:g}-{hi:g} | {src} | {100 * err:+.1f} % "
-                             f"| {int(ds.n_cells)} | {float(ds.run_time_s):.0f} s | {'yes' if int(ds.converged) else 'no'} |")
-                key = f"re{re:g}{'_label_mesh' if tag else ''}_{q}"
-                metrics[key] = ours
-                metrics[f"{key}_error_pct"] = round(100 * err, 2)
-                if (re, q) in REQUIRED:
-                    checks[f"re{re:g}{'_label_mesh' if tag else ''}_{q}_within_{100 * REQUIRED[(re, q)]:g}pct"] = \
-                        abs(err) <= REQUIRED[(re, q)]
-    lines += ["", "Required bands (default profile): " + ", ".join(
-        f"{k}: {'pass' if v else 'FAIL'}" for k, v in checks.items())]
-    metrics["checks"] = checks
-    atomic_write_text(TABLE, "\n".join(lines) + "\n")
-    atomic_write_text(METRICS, json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    every = [(re, "validation", ds) for re, ds in runs.items()] + [(re, "sweep", ds) for re, ds in label_runs.items()]
-    save_figure(plot_cylinder_validation({f"{re:g} ({mesh} mesh)": ds for re, mesh, ds in every}), FIGURE)
-    combined = xr.concat([ds[["cd_mean", "cl_mean", "cl_amplitude", "strouhal", "n_cells", "run_time_s", "converged"]]
-                          for _, _, ds in every], dim="case")
-    combined = combined.assign_coords(
-        reynolds=("case", [re for re, _, _ in every], {"units": "1", "long_name": "Reynolds number"}),
-        mesh=("case", [m for _, m, _ in every], {"units": "1", "long_name": "mesh the case ran on"}))
-    combined.attrs = {}
-    used = {"cfd": p.cfd.model_dump(), "cfd_validate": v.model_dump()}
-    write_dataset(combined, OUT, provenance("cfd_validate", params_hash(used)))
-    for k, v in checks.items():
-        (log.info if v else log.warning)("%s: %s", k, "pass" if v else "FAIL")
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", type=Path, default=Path("data/cfd/validation.nc"))
+    ap.add_argument("--table", type=Path, default=Path("reports/cfd_validation.md"))
+    ap.add_argument("--metrics", type=Path, default=Path("reports/cfd_validation.json"))
+    ap.add_argument("--figure", type=Path, default=Path("reports/figures/cfd_validation.png"))
+    args = ap.parse_args()
+    run_validation(load_params(), args.out, args.table, args.metrics, args.figure)
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ from leeway.io import atomic_write_text, provenance, read_dataset, write_dataset
 from leeway.objects import load_objects
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_cnn_curves, plot_cnn_scatter, plot_object_coefficients, save_figure
-from leeway.stage import run_stage
+from leeway.stage import run_stage, stage_paths
 
 GEOMETRIES = Path("data/cfd/geometries.nc")
 LABELS_NC = Path("data/cfd/labels.nc")
@@ -27,12 +27,13 @@ log = logging.getLogger("leeway.coefficients")
 
 
 def main() -> None:
+    a = stage_paths(geometries=GEOMETRIES, labels=LABELS_NC, weights=WEIGHTS, out=OUT, table=TABLE, metrics=METRICS, figures=FIG)
     p = load_params()
     c = p.coefficients
-    geo = read_dataset(GEOMETRIES, variables=["image"], dims=["geometry", "y", "x"])
-    labels = read_dataset(LABELS_NC, variables=["cd_mean", "cl_mean", "converged"], dims=["geometry"])
+    geo = read_dataset(a.geometries, variables=["image"], dims=["geometry", "y", "x"])
+    labels = read_dataset(a.labels, variables=["cd_mean", "cl_mean", "converged"], dims=["geometry"])
     geo = geo.sel(geometry=labels.geometry)  # failed geometries are not in the labels
-    x = check_images(geo.image.values, p.geometries.image_pixels, str(GEOMETRIES))
+    x = check_images(geo.image.values, p.geometries.image_pixels, str(a.geometries))
     y = np.stack([labels.cd_mean.values, labels.cl_mean.values], axis=1)
     cfg = TrainConfig.from_params(p)
     train_idx, val_idx = split(len(x), c.val_fraction, np.random.default_rng([p.seed, 7]))
@@ -40,7 +41,7 @@ def main() -> None:
     for variant in c.variants:
         res = train(variant, x, y, cfg, train_idx, val_idx, progress=True)
         results[variant] = res
-        save_weights(res.model, WEIGHTS / f"{variant}.npz", {"mean": res.mean, "std": res.std})
+        save_weights(res.model, a.weights / f"{variant}.npz", {"mean": res.mean, "std": res.std})
         log.info("%s: val MSE %.4f, MAE %.4f (best epoch %d of %d)", variant, res.metrics["val_mse"],
                  res.metrics["val_mae"], res.metrics["best_epoch"], res.metrics["epochs_run"])
 
@@ -55,7 +56,7 @@ def main() -> None:
         pm, pa = PAPER_TABLE_III[v]
         lines.append(f"| {LABELS[v]} | {res.metrics['val_mse']:.4f} | {res.metrics['val_mae']:.4f} "
                      f"| {pm:.4f} | {pa:.4f} |")
-    atomic_write_text(TABLE, "\n".join(lines) + "\n")
+    atomic_write_text(a.table, "\n".join(lines) + "\n")
 
     objects = load_objects()
     imgs = np.stack([object_image(o, c.object_size_lref, c.object_angle_deg, p.geometries.image_pixels,
@@ -79,14 +80,14 @@ def main() -> None:
                "note": "the paper uses the same coefficients for air and water; so do we by default"},
     )
     used = {"seed": p.seed, "coefficients": c.model_dump(), "labels": labels.attrs.get("params_hash", "")}
-    write_dataset(ds, OUT, provenance("coefficients", params_hash(used)))
+    write_dataset(ds, a.out, provenance("coefficients", params_hash(used)))
     metrics = {v: r.metrics for v, r in results.items()}
     metrics["objects"] = {o.id: {"cd": float(a), "cl": float(b)} for o, (a, b) in zip(objects, pred)}
-    atomic_write_text(METRICS, json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    save_figure(plot_cnn_curves(results), FIG / "cnn_loss_curves.png")
+    atomic_write_text(a.metrics, json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    save_figure(plot_cnn_curves(results), a.figures / "cnn_loss_curves.png")
     save_figure(plot_cnn_scatter({k: results[k] for k in ("lightweight_cnn", "cnn_attention_2") if k in results}),
-                FIG / "cnn_true_vs_predicted.png")
-    save_figure(plot_object_coefficients(ds, [o.name for o in objects]), FIG / "object_coefficients.png")
+                a.figures / "cnn_true_vs_predicted.png")
+    save_figure(plot_object_coefficients(ds, [o.name for o in objects]), a.figures / "object_coefficients.png")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ from leeway.io import provenance, read_dataset, write_dataset
 from leeway.objects import load_objects
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_model_inputs, save_figure
-from leeway.stage import run_stage
+from leeway.stage import run_stage, stage_paths
 
 OBS = Path("data/interim/observations.nc")
 COEF = Path("data/coefficients/object_coefficients.nc")
@@ -16,15 +16,16 @@ FIG = Path("reports/figures/model_inputs.png")
 
 
 def main() -> None:
+    a = stage_paths(observations=OBS, coefficients=COEF, out=OUT, figure=FIG)
     p = load_params()
-    obs = read_dataset(OBS, variables=["wind_east_mps", "wind_north_mps", "current_east_mps",
+    obs = read_dataset(a.observations, variables=["wind_east_mps", "wind_north_mps", "current_east_mps",
                                        "current_north_mps", "drift_east_m", "drift_north_m"],
                        dims=["time", "object"])
-    coef = read_dataset(COEF, variables=["cd_air", "cl_air", "cd_water", "cl_water"], dims=["object"])
+    coef = read_dataset(a.coefficients, variables=["cd_air", "cl_air", "cd_water", "cl_water"], dims=["object"])
     objects = load_objects()
     ds = build_features(obs, coef, objects, p.forces.velocity_window_s, p.forces.velocity_polyorder)
-    write_dataset(ds, OUT, provenance("forces", params_hash(p.forces)))
-    save_figure(plot_model_inputs(ds, {o.id: o.name for o in objects}), FIG)
+    write_dataset(ds, a.out, provenance("forces", params_hash(p.forces)))
+    save_figure(plot_model_inputs(ds, {o.id: o.name for o in objects}), a.figure)
 
 
 if __name__ == "__main__":

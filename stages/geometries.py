@@ -12,7 +12,7 @@ from leeway.cfd.mesh import MeshError, generate_mesh, read_mesh
 from leeway.io import atomic_directory, provenance, write_dataset
 from leeway.params import load_params, params_hash
 from leeway.progress import track
-from leeway.stage import run_stage
+from leeway.stage import run_stage, stage_paths
 
 MESH_DIR = Path("data/cfd/meshes")
 OUT = Path("data/cfd/geometries.nc")
@@ -20,13 +20,14 @@ log = logging.getLogger("leeway.geometries")
 
 
 def main() -> None:
+    a = stage_paths(mesh_dir=MESH_DIR, out=OUT)
     p = load_params()
     g = p.geometries
     rng = np.random.default_rng([p.seed, 3])  # stream 3: geometries
     shapes = random_shapes(g.n, rng, g.size_range, g.aspect_range)
     spec = mesh_spec(p.cfd)
     rows, images, failed = [], [], []
-    with atomic_directory(MESH_DIR) as tmp:
+    with atomic_directory(a.mesh_dir) as tmp:
         for i, shape in enumerate(track(shapes, "geometries", "mesh")):
             name = f"g{i:04d}"
             try:
@@ -63,7 +64,7 @@ def main() -> None:
                "failed": "; ".join(failed) or "none"},
     )
     used = {"seed": p.seed, "geometries": g.model_dump(), "mesh": p.cfd.mesh.model_dump()}
-    write_dataset(ds, OUT, provenance("geometries", params_hash(used)))
+    write_dataset(ds, a.out, provenance("geometries", params_hash(used)))
     log.info("%d geometries meshed (%d failed), %d-%d cells", len(rows), len(failed),
              ds.n_cells.min(), ds.n_cells.max())
 

@@ -7,20 +7,21 @@ from leeway.lake.ingest import ingest
 from leeway.objects import load_objects
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_observations, save_figure
-from leeway.stage import run_stage
+from leeway.stage import run_stage, stage_paths
 
 OUT = Path("data/interim/observations.nc")
 FIGURE = Path("reports/figures/observations.png")
 
 
 def main() -> None:
+    a = stage_paths(out=OUT, figure=FIGURE)
     p = load_params()
     objects = load_objects()
     obs = ingest(p.ingest.raw_dir, objects, p.site, p.instruments, p.ingest)
     used = {"ingest": p.ingest.model_dump(), "site": p.site.model_dump(),
             "instruments": p.instruments.model_dump()}
-    write_dataset(obs, OUT, provenance("ingest", params_hash(used)))
-    save_figure(plot_observations(obs), FIGURE)
+    write_dataset(obs, a.out, provenance("ingest", params_hash(used)))
+    save_figure(plot_observations(obs), a.figure)
 
 
 if __name__ == "__main__":

@@ -19,6 +19,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--t-h", type=int, required=True)
     ap.add_argument("--protocol", required=True)
+    ap.add_argument("--features", type=Path, default=FEATURES)
+    ap.add_argument("--embeddings", type=Path, default=EMBED)
+    ap.add_argument("--out-dir", type=Path, default=Path("data/windows"))
     args = ap.parse_args()
     p = load_params()
     w = p.windows
@@ -26,13 +29,13 @@ def main() -> None:
         raise ParamsError(f"--t-h {args.t_h} --protocol {args.protocol}: not in windows.t_h {w.t_h} x "
                           f"windows.protocols {w.protocols} nor windows.ablation_t_h {w.ablation_t_h} x "
                           f"windows.ablations {w.ablations}")
-    feats = read_dataset(FEATURES, variables=list(NUMERIC_FEATURES) + [
+    feats = read_dataset(args.features, variables=list(NUMERIC_FEATURES) + [
         "drift_east_m", "drift_north_m", "object_vel_east_mps", "object_vel_north_mps", "force_factor"],
         dims=["time", "object"])
-    emb = read_dataset(EMBED, variables=["embedding"], dims=["object", "embedding_dim"])
+    emb = read_dataset(args.embeddings, variables=["embedding"], dims=["object", "embedding_dim"])
     ds = build_windows(feats, emb, args.t_h, w.encoder_length, w.decoder_length, args.protocol,
                        w.train_fraction, w.augment_noise, p.seed, w.purge_block)
-    out = Path(f"data/windows/{args.protocol}_th{args.t_h}.nc")
+    out = args.out_dir / f"{args.protocol}_th{args.t_h}.nc"
     write_dataset(ds, out, provenance("windows", params_hash({"seed": p.seed, "windows": w.model_dump(),
                                                              "t_h": args.t_h, "protocol": args.protocol})))
     mem = sum(v.nbytes for v in ds.data_vars.values()) / 2 ** 20
