@@ -26,6 +26,9 @@ def tracked_paths() -> set[str]:
 
 def compare(committed: dict, produced: dict, tracked: set[str]) -> list[str]:
     problems = []
+    # a stage's output is DVC's to judge, even where git tracks a file inside its folder (.gitignore)
+    outputs = {o["path"] for st in produced.values() for o in st.get("outs", [])}
+    tracked = {p for p in tracked if p not in outputs}
     for name, stage in produced.items():
         old = committed.get(name)
         if old is None:

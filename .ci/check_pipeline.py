@@ -33,7 +33,11 @@ def main() -> int:
     problems = []
     committed_lock = yaml.safe_load(git("show", "HEAD:dvc.lock"))["stages"]
     lock = yaml.safe_load(Path("dvc.lock").read_text())["stages"]
+    pipeline = set(dvc("stage", "list", "--name-only").split())
+    problems += [f"dvc.lock: stage {s} is not in dvc.yaml (a stale entry)" for s in lock if s not in pipeline]
     for name, stage in lock.items():
+        if name not in pipeline:
+            continue
         for out in stage.get("outs", []):
             if not Path(out["path"]).exists():
                 problems.append(f"stage {name}: output {out['path']} missing")
@@ -52,8 +56,8 @@ def main() -> int:
 
     # DVC early cut-off: after a commit that touches only the README, a forced re-run of ingest
     # writes the same bytes (artifacts embed no git revision), so nothing downstream is stale
-    readme, lockfile = Path("README.md"), Path("dvc.lock")
-    text, produced = readme.read_text(), lockfile.read_text()
+    readme = Path("README.md")
+    text = readme.read_text()
     readme.write_text(text + "\n")
     git("-c", "user.name=ci", "-c", "user.email=ci@localhost", "commit", "-q", "-m", "ci: README only", "README.md")
     try:
@@ -63,8 +67,9 @@ def main() -> int:
             problems.append(f"early cut-off: after a README-only commit and a forced `dvc repro -f -s ingest`, "
                             f"stages {sorted(status)} are stale (an artifact's bytes depend on the commit?)")
     finally:
-        git("reset", "-q", "--hard", "HEAD~1")
-        lockfile.write_text(produced)   # the reset restored the committed lock; keep this run's
+        # HEAD and the index back; the working tree (this run's dvc.lock and reports) untouched
+        git("reset", "-q", "HEAD~1")
+        readme.write_text(text)
 
     # changing an ingest param must invalidate ingest, never simulate_experiment
     params = Path("params.yaml")
