@@ -57,17 +57,9 @@ def sample(field: dict, t, lat, lon):
     ti0, ti1, tw = _axis_weights(field["time"], jnp.asarray(t)[None])
     yi0, yi1, yw = _axis_weights(field["lat"], lat)
     xi0, xi1, xw = _axis_weights(field["lon"], lon)
-    out = []
-    for a in (field["u"], field["v"]):
-        def at(ti, yi, xi, a=a):
-            return a[ti, yi, xi]
-        v = 0.0
-        for ti, wt in ((ti0, 1 - tw), (ti1, tw)):
-            for yi, wy in ((yi0, 1 - yw), (yi1, yw)):
-                for xi, wx in ((xi0, 1 - xw), (xi1, xw)):
-                    v = v + wt * wy * wx * at(ti, yi, xi)
-        out.append(v)
-    return out[0], out[1]
+    corners = [(ti, yi, xi, wt * wy * wx) for ti, wt in ((ti0, 1 - tw), (ti1, tw))
+               for yi, wy in ((yi0, 1 - yw), (yi1, yw)) for xi, wx in ((xi0, 1 - xw), (xi1, xw))]
+    return tuple(sum(w * a[ti, yi, xi] for ti, yi, xi, w in corners) for a in (field["u"], field["v"]))
 
 
 def _device(field: Field, t0: float) -> dict:

@@ -133,12 +133,13 @@ def _find(ds, names: tuple[str, ...]):
     return None
 
 
-def _axis(ds, var, kind: str):
-    names = {"lat": ("latitude",), "lon": ("longitude",)}[kind]
-    for c in var.coords.values():
-        if c.attrs.get("standard_name") in names or c.name in ({"lat": ("lat", "latitude"), "lon": ("lon", "longitude")}[kind]):
-            return c
-    return None
+_AXES = {"lat": ("latitude", ("lat", "latitude")), "lon": ("longitude", ("lon", "longitude"))}
+
+
+def _axis(var, kind: str):
+    """The latitude or longitude coordinate of ``var``, by standard_name or by its usual names."""
+    standard, names = _AXES[kind]
+    return next((c for c in var.coords.values() if c.attrs.get("standard_name") == standard or c.name in names), None)
 
 
 def _read_netcdf(path: Path, what: str) -> Field:
@@ -162,7 +163,7 @@ def _read_netcdf(path: Path, what: str) -> Field:
             t = t.astype("datetime64[ns]").astype(np.int64) / 1e9
         else:
             raise UsageError(f"{path}: time of {u.name} has no CF epoch (units 'seconds since ...')")
-        lat, lon = _axis(ds, u, "lat"), _axis(ds, u, "lon")
+        lat, lon = _axis(u, "lat"), _axis(u, "lon")
         factors = []
         for var in (u, v):
             units = str(var.attrs.get("units", "")).strip()
