@@ -248,6 +248,36 @@ stages:
     outs:
       - data/predictions/opendrift_leeway
 
+  calibrate:
+    # beyond the paper: do the leeway ensembles' 50/90 % search areas hold the held-out truth?
+    cmd: >-
+      python stages/calibrate.py --windows data/windows --out data/calibration/leeway_fit.nc
+      --table reports/calibration.md --csv reports/calibration.csv --figure reports/figures/calibration.png
+    deps:
+      - stages/calibrate.py
+      - leeway/calibration.py
+      - leeway/areas.py
+      - leeway/objectprop.py
+      - leeway/baselines.py
+      - leeway/windows.py
+      - leeway/plots.py
+      - data/windows
+      - data/objects.yaml
+    params:
+      - seed
+      - windows
+      - opendrift
+      - calibration
+    outs:
+      - data/calibration/leeway_fit.nc
+      - reports/calibration.md:
+          cache: false
+      - reports/calibration.csv:
+          cache: false
+    plots:
+      - reports/figures/calibration.png:
+          cache: false
+
   train:
     # §IV-B, Table V: one stage per drift model, each training every t_h x protocol x fold
     matrix:

@@ -156,3 +156,5 @@ opendrift:                     # OpenDrift's Leeway as a baseline (stage opendri
   inflatable: LIFE-RAFT-NB-2   # life-raft, no ballast, no canopy, no drogue
   rigid: SKIFF-2               # skiff, V-hull
   members: 10
+calibration:                   # 50/90 % search areas of leeway ensembles on the hold-out (stage calibrate)
+  members: 100

@@ -106,6 +106,14 @@ def main() -> int:
         problems.append(f"changing train.rnn.learning_rate changed stages {sorted(status)}; expected "
                         "train@rnn only")
 
+    try:
+        params.write_text(original.replace("\n  members: 100\n", "\n  members: 120\n"))
+        status = json.loads(dvc("status", "--json") or "{}")
+    finally:
+        params.write_text(original)
+    if sorted(status) != ["calibrate"]:
+        problems.append(f"changing calibration.members changed stages {sorted(status)}; expected calibrate only")
+
     # predictions for every model and baseline x t_h x protocol (split studies included) x fold x mode
     import xarray as xr
 
@@ -161,6 +169,16 @@ def main() -> int:
             for k in ("rmse_m", "mae_m"):
                 if not math.isfinite(float(row[k] or "nan")):
                     problems.append(f"reports/drift_metrics.csv:{n}: {k} = {row[k]!r}")
+    # the search-area calibration: every t_h, ensemble, mode, level and lead scored, coverage in [0, 1]
+    from leeway.calibration import ENSEMBLES, LEVELS
+    with open("reports/calibration.csv") as f:
+        rows = list(csv.DictReader(f))
+    want = len(pv.windows.t_h) * len(ENSEMBLES) * len(FORCING_MODES) * len(LEVELS) * pv.windows.decoder_length
+    if len(rows) != want:
+        problems.append(f"reports/calibration.csv: {len(rows)} rows, expected {want}")
+    for n, row in enumerate(rows, 2):
+        if not (0 <= float(row["coverage"]) <= 1 and int(row["count"]) > 0 and math.isfinite(float(row["area_m2"]))):
+            problems.append(f"reports/calibration.csv:{n}: {row}")
     checks = json.loads(Path("reports/cfd_validation.json").read_text()).get("checks", {})
     for name, ok in checks.items():
         print(f"cfd validation {name}: {'pass' if ok else 'FAIL (see reports/cfd_validation.md)'}")

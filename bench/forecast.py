@@ -24,7 +24,7 @@ import numpy as np
 from leeway.forecast import read_fixes
 from leeway.forecast.ensemble import EARTH_RADIUS_M, EnsembleSettings, leeway_ensemble
 from leeway.forecast.forcing import read_forcing
-from leeway.forecast.table import category
+from leeway.objectprop import category
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "data" / "examples"
 CAT = "LIFE-RAFT-NB-2"

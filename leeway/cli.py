@@ -98,52 +98,11 @@ def _cfd_run(args) -> None:
 
 
 def _coef_predict(args) -> None:
+    from leeway.coefficients.predict import predict_silhouette
+    from leeway.params import load_params
 
-    import numpy as np
-    import yaml
-
-    from leeway.cfd.geometry import rasterise
-    from leeway.coefficients.cnn import build
-    from leeway.coefficients.silhouettes import normalised_silhouette
-    from leeway.coefficients.train import ImageError, check_images, load_weights, predict
-    from leeway.params import ParamsError, load_params
-
-    p = load_params(args.params)
-    g = p.geometries
-    src = Path(args.shape)
-    if not src.is_file():
-        raise ParamsError(f"{src}: no such file")
-    if src.suffix.lower() in (".yaml", ".yml", ".json"):
-        try:
-            data = yaml.safe_load(src.read_text())
-        except (yaml.YAMLError, UnicodeDecodeError) as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f"{src}:{mark.line + 1}" if mark is not None else f"{src}"
-            raise ImageError(f"{where}: not valid YAML/JSON: {getattr(exc, 'problem', None) or exc}") from None
-        poly = data.get("silhouette_m", data) if isinstance(data, dict) else data
-        try:
-            pts = normalised_silhouette(poly, args.size, args.angle)
-        except (ValueError, TypeError) as exc:
-            raise ImageError(f"{src}: {exc}") from None
-        img = rasterise(pts, g.image_pixels, g.image_extent)
-    else:
-        from PIL import Image, UnidentifiedImageError
-        try:
-            im = Image.open(src)
-            im.load()
-        except (UnidentifiedImageError, OSError, SyntaxError) as exc:
-            raise ImageError(f"{src}: not a readable image: {exc}") from None
-        if im.mode not in ("L", "1", "I;16", "I", "F"):
-            raise ImageError(f"{src}: mode {im.mode}; expected a single-channel grayscale image")
-        img = np.asarray(im.convert("L"))
-    x = check_images(img, g.image_pixels, str(src))
-    model = build(args.model, 0, g.image_pixels)
-    weights = Path(args.weights or f"data/coefficients/{args.model}.npz")
-    if not weights.is_file():
-        raise ParamsError(f"{weights}: no trained weights (run `dvc repro coefficients`)")
-    extra = load_weights(model, weights)
-    cd, cl = predict(model, x, extra["mean"], extra["std"])[0]
-    print(json.dumps({"source": str(src), "model": args.model, "cd": float(cd), "cl": float(cl)}))
+    cd, cl = predict_silhouette(args.shape, load_params(args.params), args.model, args.weights, args.size, args.angle)
+    print(json.dumps({"source": str(args.shape), "model": args.model, "cd": cd, "cl": cl}))
 
 
 def _forecast(args) -> None:
@@ -151,14 +110,20 @@ def _forecast(args) -> None:
     from leeway.forecast.ensemble import EnsembleSettings
     from leeway.forecast.forcing import read_forcing
     from leeway.forecast.output import write_all
-    from leeway.forecast.table import load_categories
+    from leeway.objectprop import load_categories
 
     if args.list_categories:
         for key, c in load_categories().items():
             print(f"{key:24s} {c.description}")
         return
-    if not (args.object or args.category) or not args.fix or not args.forcing:
-        raise UsageError("give --object (a catalogue id) or --category, --fix and --forcing")
+    new = any(x is not None for x in (args.silhouette, args.description, args.air_area, args.water_area))
+    if not (args.object or args.category or new) or not args.fix or not args.forcing:
+        raise UsageError("give --object (a catalogue id), --category or a new object (--silhouette, --description, "
+                         "--air-area, --water-area), and --fix and --forcing")
+    if new and (args.object or args.category):
+        raise UsageError("a new object (--silhouette ...) or --object/--category, not both")
+    if new and None in (args.silhouette, args.description, args.air_area, args.water_area):
+        raise UsageError("a new object needs all of --silhouette, --description, --air-area and --water-area")
     out = Path(args.out_dir)
     stem = args.name
     targets = [out / f"{stem}{ext}" for ext in (".nc", ".geojson", ".png")]
@@ -166,15 +131,36 @@ def _forecast(args) -> None:
         raise UsageError(f"--out-dir {out}: is a file")
     if any(t.exists() for t in targets) and not args.force:
         raise UsageError(f"--out-dir {out}: {stem}.nc/.geojson/.png exist; pass --force to overwrite them")
-    oid, cat = object_category(args.object, args.category, args.params, args.objects)
+    info = {}
+    if new:
+        from leeway.forecast.models import new_object_law
+        from leeway.params import load_params
+
+        if args.model != "table":
+            raise UsageError(f"--model {args.model}: a new object has no fitted law and no OpenDrift category; "
+                             "use --model table (its law from the CNN and the nearest category)")
+        cat, info = new_object_law(args.silhouette, args.description, args.air_area, args.water_area,
+                                   load_params(args.params), args.cnn_weights)
+        oid = args.object_name
+    elif args.model == "leeway-fit":
+        from leeway.forecast.models import fitted_law
+
+        if not args.object:
+            raise UsageError("--model leeway-fit needs a catalogue --object (the law is fitted per object)")
+        cat, info = fitted_law(args.object, args.calibration)
+        oid = args.object
+    else:
+        oid, cat = object_category(args.object, args.category, args.params, args.objects)
     fixes = read_fixes(args.fix)
     forcing = read_forcing(args.forcing, args.current)
     s = EnsembleSettings(args.members, args.step_minutes * 60.0, args.wind_error, args.current_error,
                          args.error_hours * 3600.0, args.jibe_per_hour, args.seed)
-    res = forecast(cat, fixes, forcing, args.hours * 3600.0, args.output_minutes * 60.0, s, oid)
+    res = forecast(cat, fixes, forcing, args.hours * 3600.0, args.output_minutes * 60.0, s, oid, args.model, info)
     paths = write_all(res, out, stem)
     a90 = res.areas[-1][0.9][1]
-    print(f"{oid} ({cat.key}), {s.members} members, {FORCING_MODE}: +{args.hours:g} h 90 % area "
+    if info:
+        print("law: " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in info.items()))
+    print(f"{oid} ({cat.key}), {args.model}, {s.members} members, {FORCING_MODE}: +{args.hours:g} h 90 % area "
           f"{a90:.3g} km2; wrote {', '.join(str(p) for p in paths.values())}")
 
 
@@ -254,6 +240,17 @@ def build_parser() -> argparse.ArgumentParser:
                                           "and a wind/current forecast (CF netCDF, GeoJSON, PNG map)")
     pfc.add_argument("--object", help="catalogue object id (data/objects.yaml); its kind picks the category")
     pfc.add_argument("--category", help="a leeway category instead (e.g. LIFE-RAFT-NB-2; --list-categories)")
+    pfc.add_argument("--model", default="table", choices=["table", "leeway-fit", "opendrift"],
+                     help="table: the category's published coefficients; leeway-fit: the law fitted on the lake "
+                          "hold-out without this object (stage calibrate); opendrift: OpenDrift's Leeway itself")
+    pfc.add_argument("--silhouette", help="new object: plan-view silhouette, 128x128 grayscale PNG or polygon YAML/JSON")
+    pfc.add_argument("--description", help="new object: its description (picks the nearest leeway category)")
+    pfc.add_argument("--air-area", type=float, help="new object: area exposed to the wind (m2)")
+    pfc.add_argument("--water-area", type=float, help="new object: submerged area (m2)")
+    pfc.add_argument("--object-name", default="new_object", help="new object: its name in the outputs")
+    pfc.add_argument("--cnn-weights", help="new object: CNN weights (default data/coefficients/lightweight_cnn.npz)")
+    pfc.add_argument("--calibration", default="data/calibration/leeway_fit.nc",
+                     help="--model leeway-fit: the fitted laws (stage calibrate)")
     pfc.add_argument("--fix", help="last known position(s): CSV time,lat,lon or a CF trajectory netCDF")
     pfc.add_argument("--forcing", help="wind (and current) forecast: CSV time series or CF netCDF")
     pfc.add_argument("--current", help="current forecast, if not in --forcing")

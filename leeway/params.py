@@ -415,6 +415,13 @@ class OpenDrift(_Section):
                         ge=2, le=1000)
 
 
+class Calibration(_Section):
+    """Reliability of the leeway ensembles' search areas on the lake hold-out (stage calibrate)."""
+
+    members: int = knob(100, "ensemble members per forecast origin (the 50 % and 90 % areas are hulls of "
+                        "the members nearest the median)", "-", ge=10, le=2000)
+
+
 class Params(_Section):
     """The whole ``params.yaml``."""
 
@@ -434,6 +441,7 @@ class Params(_Section):
     train: Train = Train()
     evaluate: Evaluate = Evaluate()
     opendrift: OpenDrift = OpenDrift()
+    calibration: Calibration = Calibration()
 
     @model_validator(mode="after")
     def _windows_fit_the_experiment(self) -> Params:

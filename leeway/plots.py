@@ -263,3 +263,24 @@ def plot_model_inputs(features: xr.Dataset, names: dict[str, str] | None = None)
     axes[2].legend(fontsize=7, loc="upper right", ncol=3)
     fig.tight_layout()
     return fig
+
+
+def plot_calibration(ds: xr.Dataset):
+    """Coverage of the 50/90 % areas against lead, per forcing mode: one line per t_h and ensemble."""
+    modes = list(ds.mode.values)
+    fig, axes = subplots(1, len(modes), figsize=(5.5 * len(modes), 4.2), squeeze=False, sharey=True)
+    colours = dict(zip(ds.t_h.values, ["C0", "C1", "C2", "C3", "C4", "C5"]))
+    for ax, mode in zip(axes[0], modes):
+        for q in ds.level.values:
+            ax.axhline(q, color="0.6", lw=0.8, ls=":")
+        for th in ds.t_h.values:
+            lead = ds.lead_s.sel(t_h=th).values
+            for ens, ls in zip(ds.ensemble.values, ("-", "--")):
+                for q, mk in zip(ds.level.values, ("o", "s")):
+                    ax.plot(lead, ds.coverage.sel(t_h=th, mode=mode, ensemble=ens, level=q), ls=ls, marker=mk, ms=3,
+                            color=colours[th], label=f"{ens}, t_h {th} s" if q == ds.level.values[-1] else None)
+        ax.set(xscale="log", xlabel="lead time (s)", title=f"forcing: {mode}", ylim=(0, 1))
+    axes[0, 0].set_ylabel("fraction of true positions inside (-)")
+    axes[0, -1].legend(fontsize=7, ncol=2, title="solid: fit, dashed: table; o 50 %, s 90 %", title_fontsize=7)
+    fig.suptitle("Search-area calibration on the lake hold-out (dotted: nominal 50 % and 90 %)")
+    return fig

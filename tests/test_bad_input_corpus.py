@@ -227,7 +227,10 @@ def params_case(edit):
 
 def drop_section(text: str) -> str:
     head, rest = text.split("\nopendrift:", 1)
-    return head + "\n"
+    tail = rest.split("\n", 1)[1]
+    while tail and tail[0] in " #":          # the section's own lines
+        tail = tail.split("\n", 1)[1] if "\n" in tail else ""
+    return head + "\n" + tail
 
 
 def bad_profile(tmp):

@@ -14,7 +14,7 @@ from leeway.errors import UsageError
 from leeway.forecast import forecast, read_fixes
 from leeway.forecast.ensemble import EARTH_RADIUS_M, EnsembleSettings
 from leeway.forecast.forcing import Field, Forcing, read_forcing
-from leeway.forecast.table import LeewayCategory, category, load_categories
+from leeway.objectprop import LeewayCategory, category, load_categories
 
 EX = REPO / "data" / "examples"
 T0 = 1.7e9

@@ -3,7 +3,7 @@ ensemble and search areas, as CF trajectory netCDF, GeoJSON and a PNG map.
 
 The model is the operational leeway model (downwind and crosswind leeway linear in the 10 m wind,
 plus the current) with the published coefficients of the object's category
-(:mod:`leeway.forecast.table`), run as a seeded JAX ensemble (:mod:`leeway.forecast.ensemble`).
+(:mod:`leeway.objectprop`), run as a seeded JAX ensemble (:mod:`leeway.forecast.ensemble`).
 The forcing files *are* the forecast (forcing mode ``forcing-forecast``): nothing after the last
 fix enters but them. A catalogue object (``data/objects.yaml``) maps to a category by its kind
 (params ``opendrift``: inflatable -> a life raft, rigid -> a skiff).
@@ -21,7 +21,7 @@ from leeway.errors import UsageError
 from leeway.forecast.areas import containment
 from leeway.forecast.ensemble import EnsembleSettings, leeway_ensemble
 from leeway.forecast.forcing import Forcing, read_forcing
-from leeway.forecast.table import LeewayCategory, category
+from leeway.objectprop import LeewayCategory, category
 
 __all__ = ["FORCING_MODE", "ForecastResult", "forecast", "object_category", "read_fixes", "read_forcing"]
 LEVELS = (0.5, 0.9)
@@ -38,6 +38,8 @@ class ForecastResult:
     settings: EnsembleSettings
     forcing: Forcing
     areas: list = field(default_factory=list)   # per output time: {level: (Polygon lon/lat, km2)}
+    model: str = "table"                        # leeway.forecast.models.MODELS
+    info: dict = field(default_factory=dict)    # where the law came from (fitted fold, new object's CNN, ...)
 
     @property
     def median(self) -> tuple[np.ndarray, np.ndarray]:
@@ -104,8 +106,15 @@ def object_category(object_id: str | None, category_key: str | None, params_path
 
 
 def forecast(category_: LeewayCategory, fixes: tuple, forcing: Forcing, duration_s: float, output_s: float,
-             settings: EnsembleSettings, object_id: str = "") -> ForecastResult:
-    """Drift ``duration_s`` from the last fix; positions every ``output_s`` (a multiple of dt)."""
+             settings: EnsembleSettings, object_id: str = "", model: str = "table", info: dict | None = None
+             ) -> ForecastResult:
+    """Drift ``duration_s`` from the last fix; positions every ``output_s`` (a multiple of dt).
+    ``model``: ``table`` / ``leeway-fit`` (``category_`` is then the fitted law) run our JAX ensemble,
+    ``opendrift`` OpenDrift's Leeway (:mod:`leeway.forecast.models`)."""
+    from leeway.forecast.models import MODELS, opendrift_ensemble
+
+    if model not in MODELS:
+        raise UsageError(f"--model {model!r}: expected one of {list(MODELS)}")
     t, lat, lon = fixes
     t0, lat0, lon0 = float(t[-1]), float(lat[-1]), float(lon[-1])
     if duration_s <= 0 or output_s <= 0 or settings.dt_s <= 0:
@@ -119,10 +128,11 @@ def forecast(category_: LeewayCategory, fixes: tuple, forcing: Forcing, duration
     n_steps = int(np.ceil(duration_s / settings.dt_s / every)) * every
     for f in (forcing.wind, forcing.current):
         f.check_covers(t0, t0 + n_steps * settings.dt_s, lat0, lon0)
-    la, lo = leeway_ensemble(forcing, category_, lat0, lon0, t0, n_steps, settings)
+    run = opendrift_ensemble if model == "opendrift" else leeway_ensemble
+    la, lo = run(forcing, category_, lat0, lon0, t0, n_steps, settings)
     la, lo = la[::every], lo[::every]
     times = t0 + np.arange(la.shape[0]) * output_s
-    res = ForecastResult(category_, object_id, times, la, lo, settings, forcing)
+    res = ForecastResult(category_, object_id, times, la, lo, settings, forcing, model=model, info=dict(info or {}))
     for k in range(len(times)):
         res.areas.append({q: containment(la[k], lo[k], q) for q in LEVELS} if k else {})
     return res

@@ -1,10 +1,11 @@
-"""Search areas from an ensemble: per output time, the smallest convex polygons that hold a given
-fraction of the members nearest the ensemble's centre (Mahalanobis distance about the median)."""
+"""Search areas from an ensemble: per output time, the polygon (lon/lat) of the ensemble's
+containment ellipse for a given fraction (:mod:`leeway.areas`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from leeway.areas import area_m2, ellipses, outline
 from leeway.forecast.ensemble import EARTH_RADIUS_M
 
 
@@ -23,19 +24,15 @@ def _geodetic(e, n, lat0, lon0):
 
 def containment(lat: np.ndarray, lon: np.ndarray, fraction: float):
     """(polygon in lon/lat as a shapely Polygon, its area in km2) holding ``fraction`` of the members
-    (M,) nearest the median; a point spread too small for a polygon gives a tiny square."""
-    from shapely.geometry import MultiPoint, Polygon
+    (M,): the ensemble's Mahalanobis ellipse of :func:`leeway.areas.ellipses` (at least 1 m across)."""
+    from shapely.geometry import Polygon
     from shapely.geometry.polygon import orient
 
     lat0, lon0 = float(np.median(lat)), float(np.median(lon))
     e, n = _local(lat, lon, lat0, lon0)
-    x = np.stack([e, n], 1)
-    cov = np.cov(x.T) + np.eye(2) * 1e-6
-    d2 = np.einsum("ij,jk,ik->i", x, np.linalg.inv(cov), x)
-    keep = x[d2 <= np.quantile(d2, fraction)]
-    hull = MultiPoint([tuple(p) for p in keep]).convex_hull
-    if not isinstance(hull, Polygon) or hull.area < 1.0:
-        hull = MultiPoint([tuple(p) for p in keep]).buffer(1.0, quad_segs=1).convex_hull
-    ee, nn = np.asarray(hull.exterior.coords).T
+    region = ellipses(np.stack([e, n], 1)[None], fraction)
+    if area_m2(region)[0] < np.pi * 0.25:           # members (nearly) on one point: a disc 1 m across
+        region = (region[0], np.eye(2)[None] * 0.25, np.ones(1))
+    ee, nn = outline(region)[0].T
     la, lo = _geodetic(ee, nn, lat0, lon0)
-    return orient(Polygon(np.stack([lo, la], 1)), 1.0), hull.area / 1e6
+    return orient(Polygon(np.stack([lo, la], 1)), 1.0), float(area_m2(region)[0]) / 1e6

@@ -4,11 +4,13 @@ own downwind and crosswind leeway, under forcing errors, all members advanced to
 Per member, as OpenDrift's Leeway (and the USCG SAROPS model it follows) draws them: the crosswind
 side (right or left of downwind, even odds), a downwind perturbation ``r_dw ~ N(0, 1)`` (redrawn
 while the downwind slope would turn negative) and a crosswind one ``r_cw ~ N(0, 1)``; with the
-category's coefficients (slope %, offset cm/s, residual std cm/s)::
+category's coefficients (:meth:`leeway.objectprop.LeewayCategory.coefficients`: slope, offset and
+their spreads)::
 
-    DWL = (dw_slope + r_dw dw_std / 20) U10 + dw_offset + r_dw dw_std / 2        [cm/s]
-    CWL = (cw_slope + r_cw cw_std / 20) U10 + cw_offset + r_cw cw_std / 2        (side's coefficients)
+    DWL = (dw_slope + r_dw dw_slope_std) U10 + dw_offset + r_dw dw_offset_std        [m/s]
+    CWL = (cw_slope + r_cw cw_slope_std) U10 + cw_offset + r_cw cw_offset_std        (side's coefficients)
 
+(a table category: slope_std = std / 20 %, offset_std = std / 2 cm/s, as OpenDrift).
 A member jibes (changes side) with probability ``jibe_per_hour`` per hour. The wind and current
 each carry a forecast error per member: an Ornstein-Uhlenbeck process per component, zero at the
 origin, of standard deviation ``wind_error_mps`` / ``current_error_mps`` and time scale
@@ -23,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from leeway.forecast.forcing import Field, Forcing
-from leeway.forecast.table import LeewayCategory
+from leeway.objectprop import LeewayCategory
 
 EARTH_RADIUS_M = 6371000.0
 
@@ -77,8 +79,7 @@ def leeway_ensemble(forcing: Forcing, cat: LeewayCategory, lat0: float, lon0: fl
     dt = float(s.dt_s)
     phi = float(np.exp(-dt / s.error_time_s)) if s.error_time_s > 0 else 0.0
     p_jibe = float(1 - np.exp(np.log(1 - s.jibe_per_hour) * dt / 3600.0)) if s.jibe_per_hour < 1 else 1.0
-    coef = jnp.asarray([cat.dw_slope, cat.dw_offset, cat.dw_std, cat.cwr_slope, cat.cwr_offset, cat.cwr_std,
-                        cat.cwl_slope, cat.cwl_offset, cat.cwl_std])
+    coef = jnp.asarray(cat.coefficients())
     const = jnp.asarray([dt, phi, np.sqrt(1 - phi ** 2), s.wind_error_mps, s.current_error_mps, p_jibe, lat0, lon0])
     dla, dlo = _run(_device(forcing.wind, t0), _device(forcing.current, t0), coef, const, s.seed,
                     n_steps=int(n_steps), m=int(s.members))
@@ -90,12 +91,12 @@ def _run_impl(wind, cur, coef, const, seed, n_steps: int, m: int):
     import jax
     import jax.numpy as jnp
 
-    dw_slope, dw_offset, dw_std = coef[0], coef[1], coef[2]
+    dw = coef[0]
     dt, phi, kick, wind_sigma, cur_sigma, p_jibe, lat0, lon0 = (const[i] for i in range(8))
     key = jax.random.PRNGKey(seed)
     k_side, k_dw, k_cw, k_run = jax.random.split(key, 4)
     right = jax.random.bernoulli(k_side, 0.5, (m,))
-    lower = jnp.where(dw_std > 0, -dw_slope * 20.0 / jnp.maximum(dw_std, 1e-12), -jnp.inf)
+    lower = jnp.where(dw[2] > 0, -dw[0] / jnp.maximum(dw[2], 1e-12), -jnp.inf)
     r_dw = jax.random.truncated_normal(k_dw, lower, jnp.inf, (m,))
     r_cw = jax.random.normal(k_cw, (m,))
 
@@ -108,11 +109,9 @@ def _run_impl(wind, cur, coef, const, seed, n_steps: int, m: int):
         ue, vn = sample(wind, t, lat, lon)
         ue, vn = ue + ew[0], vn + ew[1]
         speed = jnp.hypot(ue, vn)
-        dwl = ((dw_slope + r_dw * dw_std / 20.0) * speed + dw_offset + r_dw * dw_std / 2.0) * 0.01
-        slope = jnp.where(right, coef[3], coef[6])
-        offset = jnp.where(right, coef[4], coef[7])
-        std = jnp.where(right, coef[5], coef[8])
-        cwl = ((slope + r_cw * std / 20.0) * speed + offset + r_cw * std / 2.0) * 0.01
+        dwl = (dw[0] + r_dw * dw[2]) * speed + dw[1] + r_dw * dw[3]
+        side = jnp.where(right[:, None], coef[1][None], coef[2][None])          # (m, 4)
+        cwl = (side[:, 0] + r_cw * side[:, 2]) * speed + side[:, 1] + r_cw * side[:, 3]
         sin_d = jnp.where(speed > 0, ue / jnp.maximum(speed, 1e-12), 0.0)     # downwind unit vector
         cos_d = jnp.where(speed > 0, vn / jnp.maximum(speed, 1e-12), 0.0)
         ce, cn = sample(cur, t, lat, lon)

@@ -47,7 +47,7 @@ def trajectory_dataset(res) -> xr.Dataset:
         "Conventions": "CF-1.11, ACDD-1.3",
         "featureType": "trajectory",
         "title": f"Leeway drift forecast: {res.object_id or res.category.key}",
-        "summary": (f"{s.members}-member leeway ensemble of {res.category.key} ({res.category.description}) "
+        "summary": (f"{s.members}-member {res.model} leeway ensemble of {res.category.key} ({res.category.description}) "
                     f"from the last fix at {format_utc(res.time[0], 0)}, driven by the forcing forecast "
                     f"{res.forcing.wind.source} (wind) and {res.forcing.current.source} (current)"),
         "source": f"leeway {__version__} (leeway.forecast)",
@@ -62,6 +62,8 @@ def trajectory_dataset(res) -> xr.Dataset:
         "forcing_mode": "forcing-forecast", "members": s.members, "seed": s.seed, "time_step_s": s.dt_s,
         "wind_error_mps": s.wind_error_mps, "current_error_mps": s.current_error_mps,
         "error_time_s": s.error_time_s, "jibe_probability_per_hour": s.jibe_per_hour,
+        "drift_model": res.model,
+        **{f"law_{k}": (v if isinstance(v, (int, float, str)) else str(v)) for k, v in res.info.items()},
     })
     return ds
 

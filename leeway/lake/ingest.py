@@ -184,24 +184,37 @@ def ingest(raw_dir: str | Path, objects: list[LeewayObject], site: Site, instrum
     drift_n = np.stack([hold_last(grid, tr.time, n) for tr, _, n in tracks], axis=1)
     wind_e, wind_n = hold_last(grid, wt, we), hold_last(grid, wt, wn)
     cur_e, cur_n = hold_last(grid, ct, ce), hold_last(grid, ct, cn)
+    lat = np.stack([hold_last(grid, tr.time, tr.lat_deg) for tr, _, _ in tracks], axis=1)
+    lon = np.stack([hold_last(grid, tr.time, tr.lon_deg) for tr, _, _ in tracks], axis=1)
+    epoch = format_utc(start, 0)
+
+    def cf(units, long_name, standard_name):
+        return {"units": units, "long_name": long_name, "standard_name": standard_name}
+
     ds = xr.Dataset(
         {
-            "wind_east_mps": ("time", wind_e, attrs("m s-1", "10 m wind velocity, east component (Eq. 1)")),
-            "wind_north_mps": ("time", wind_n, attrs("m s-1", "10 m wind velocity, north component (Eq. 1)")),
+            "wind_east_mps": ("time", wind_e, cf("m s-1", "10 m wind velocity, east component (Eq. 1)", "eastward_wind")),
+            "wind_north_mps": ("time", wind_n, cf("m s-1", "10 m wind velocity, north component (Eq. 1)",
+                                                  "northward_wind")),
             "wind_speed_mps": ("time", np.hypot(wind_e, wind_n), attrs("m s-1", "10 m wind speed")),
-            "current_east_mps": ("time", cur_e, attrs("m s-1", "water current, east component "
-                                                        "(last flow-probe reading held)")),
-            "current_north_mps": ("time", cur_n, attrs("m s-1", "water current, north component "
-                                                         "(last flow-probe reading held)")),
+            "current_east_mps": ("time", cur_e, cf("m s-1", "water current, east component "
+                                                     "(last flow-probe reading held)", "eastward_sea_water_velocity")),
+            "current_north_mps": ("time", cur_n, cf("m s-1", "water current, north component "
+                                                      "(last flow-probe reading held)", "northward_sea_water_velocity")),
             "drift_east_m": (("time", "object"), drift_e, attrs("m", "drift d^x, east of the site origin")),
             "drift_north_m": (("time", "object"), drift_n, attrs("m", "drift d^y, north of the site origin")),
+            "lat": (("time", "object"), lat, cf("degrees_north", "latitude of the last GPS fix (WGS84)", "latitude")),
+            "lon": (("time", "object"), lon, cf("degrees_east", "longitude of the last GPS fix (WGS84)", "longitude")),
+            "time_utc": ("time", tau, cf(f"seconds since {epoch.replace('T', ' ').rstrip('Z')}",
+                                         "UTC time of the sample (CF epoch)", "time")),
         },
         coords={
             "time": ("time", tau, attrs("s", "time since the start of the common record")),
             "object": ("object", [o.id for o in objects], attrs("1", "object identifier")),
         },
         attrs={
-            "start_utc": format_utc(start, 0),
+            "start_utc": epoch,
+            "Conventions": "CF-1.11",
             "origin_lat_deg": site.origin_lat_deg,
             "origin_lon_deg": site.origin_lon_deg,
             "origin_height_m": site.lake_height_m,

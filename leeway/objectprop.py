@@ -4,6 +4,15 @@
 object category, the downwind leeway (DWL) and the crosswind leeway to the right and the left
 of downwind (CWR, CWL) as linear functions of the 10 m wind speed: slope (%), offset (cm/s) and
 the standard deviation (cm/s) of the regression residual.
+
+A member of a leeway ensemble draws ``r ~ N(0, 1)`` per leeway component and drifts with
+``(slope + r slope_std) U10 + offset + r offset_std``; the table's single std is split as OpenDrift
+splits it (``slope_std = std / 20`` %, ``offset_std = std / 2`` cm/s). A law fitted to observed
+drift (``std_mode = "offset"``) carries its residual spread in the offset alone.
+
+Sign of the crosswind leeway, as OpenDrift moves its elements: a positive crosswind leeway points
+90 degrees counter-clockwise of downwind (east = DWL sin(d) - CWL cos(d), north = DWL cos(d) +
+CWL sin(d), d the bearing the wind blows towards).
 """
 
 from __future__ import annotations
@@ -29,6 +38,30 @@ class LeewayCategory:
     cwl_slope: float
     cwl_offset: float
     cwl_std: float
+    std_mode: str = "table"  # "table": std split over slope and offset as OpenDrift; "offset": all in the offset
+
+    def coefficients(self):
+        """(3 components: downwind, crosswind right, crosswind left) x (slope (fraction of U10),
+        offset (m/s), slope std (fraction), offset std (m/s))."""
+        import numpy as np
+
+        rows = []
+        for slope, offset, std in ((self.dw_slope, self.dw_offset, self.dw_std),
+                                   (self.cwr_slope, self.cwr_offset, self.cwr_std),
+                                   (self.cwl_slope, self.cwl_offset, self.cwl_std)):
+            split = (std / 20.0, std / 2.0) if self.std_mode == "table" else (0.0, std)
+            rows.append([slope / 100.0, offset / 100.0, split[0] / 100.0, split[1] / 100.0])
+        return np.asarray(rows)
+
+
+def fitted_category(key: str, description: str, coef, sigma) -> LeewayCategory:
+    """A law fitted to observed drift (:func:`leeway.baselines.fit_leeway`: ``coef`` = a_d, b_d (m/s),
+    a_c, b_c (m/s) with the crosswind to the *right* of downwind; residual spread ``sigma`` =
+    (downwind, crosswind) m/s) as a category: one crosswind side (the fit's), so jibing is moot."""
+    a_d, b_d, a_c, b_c = (float(x) for x in coef)
+    s_d, s_c = (float(x) for x in sigma)
+    cw = (-100.0 * a_c, -100.0 * b_c, 100.0 * s_c)        # right of downwind = minus OpenDrift's positive side
+    return LeewayCategory(key, description, 100.0 * a_d, 100.0 * b_d, 100.0 * s_d, *cw, *cw, std_mode="offset")
 
 
 def table_path() -> Path:

@@ -1,0 +1,65 @@
+"""C_D, C_L of a new silhouette from a trained coefficient CNN: a 128x128 grayscale image or a
+polygon (YAML/JSON list of [x, y] metres, or a mapping with ``silhouette_m``) drawn as the
+pipeline draws the catalogue objects."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from leeway.errors import ParamsError
+
+
+def silhouette_image(src: str | Path, params, size: float = 1.0, angle: float = 0.0) -> np.ndarray:
+    """The (1, H, W) checked image of a silhouette file (see the module docstring)."""
+    import yaml
+
+    from leeway.cfd.geometry import rasterise
+    from leeway.coefficients.silhouettes import normalised_silhouette
+    from leeway.coefficients.train import ImageError, check_images
+
+    g = params.geometries
+    src = Path(src)
+    if not src.is_file():
+        raise ParamsError(f"{src}: no such file")
+    if src.suffix.lower() in (".yaml", ".yml", ".json"):
+        try:
+            data = yaml.safe_load(src.read_text())
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f"{src}:{mark.line + 1}" if mark is not None else f"{src}"
+            raise ImageError(f"{where}: not valid YAML/JSON: {getattr(exc, 'problem', None) or exc}") from None
+        poly = data.get("silhouette_m", data) if isinstance(data, dict) else data
+        try:
+            pts = normalised_silhouette(poly, size, angle)
+        except (ValueError, TypeError) as exc:
+            raise ImageError(f"{src}: {exc}") from None
+        img = rasterise(pts, g.image_pixels, g.image_extent)
+    else:
+        from PIL import Image, UnidentifiedImageError
+        try:
+            im = Image.open(src)
+            im.load()
+        except (UnidentifiedImageError, OSError, SyntaxError) as exc:
+            raise ImageError(f"{src}: not a readable image: {exc}") from None
+        if im.mode not in ("L", "1", "I;16", "I", "F"):
+            raise ImageError(f"{src}: mode {im.mode}; expected a single-channel grayscale image")
+        img = np.asarray(im.convert("L"))
+    return check_images(img, g.image_pixels, str(src))
+
+
+def predict_silhouette(src: str | Path, params, model_name: str = "lightweight_cnn", weights: str | Path | None = None,
+                       size: float = 1.0, angle: float = 0.0) -> tuple[float, float]:
+    """(C_D, C_L) of a silhouette file by the trained CNN ``model_name``."""
+    from leeway.coefficients.cnn import build
+    from leeway.coefficients.train import load_weights, predict
+
+    x = silhouette_image(src, params, size, angle)
+    weights = Path(weights or f"data/coefficients/{model_name}.npz")
+    if not weights.is_file():
+        raise ParamsError(f"{weights}: no trained weights (run `dvc repro coefficients`)")
+    model = build(model_name, 0, params.geometries.image_pixels)
+    extra = load_weights(model, weights)
+    cd, cl = predict(model, x, extra["mean"], extra["std"])[0]
+    return float(cd), float(cl)

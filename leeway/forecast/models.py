@@ -1,0 +1,150 @@
+"""The drift models `leeway forecast` runs, and the leeway law of a new object.
+
+* ``table`` -- the published leeway coefficients of the object's category (OpenDrift's
+  ``OBJECTPROP.DAT``) in our JAX ensemble;
+* ``leeway-fit`` -- the leeway law fitted on the lake hold-out by stage ``calibrate``
+  (``data/calibration/leeway_fit.nc``): for a catalogue object, the coefficients fitted *without*
+  it (its leave-one-object-out fold) and the spread fitted on the other objects, at the longest
+  t_h; in our JAX ensemble;
+* ``opendrift`` -- OpenDrift's Leeway itself on the same forcing (written to a CF netCDF for its
+  generic reader), with its own element perturbations and jibing; no forcing errors (OpenDrift adds
+  none).
+
+A **new object** (``--silhouette``, ``--description``, ``--air-area``, ``--water-area``) gets its
+law from physics and language: the trained CNN gives C_D, C_L of its silhouette; the steady balance
+of air and water drag ``rho_a C_D,a A_a |W - u| (W - u) = rho_w C_D,w A_w |u - c| (u - c)`` gives a
+downwind leeway ``sqrt(rho_a C_D,a A_a / (rho_w C_D,w A_w)) U10`` (for leeway << wind). With the
+paper's one pair of coefficients for both media (``coefficients`` stage), C_D cancels, and the lift
+does too: a plan-view silhouette cannot say which way the object sails crosswind. So the crosswind
+leeway and the spread come from the table category whose description is nearest to the object's
+(sentence-transformer cosine similarity, the paper's embedding model), and the downwind slope from
+the balance.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from leeway.errors import UsageError
+from leeway.objectprop import LeewayCategory, fitted_category, load_categories
+
+MODELS = {"table": "published leeway table (our JAX ensemble)",
+          "leeway-fit": "leeway law fitted on the lake hold-out (stage calibrate)",
+          "opendrift": "OpenDrift's Leeway model"}
+CALIBRATION = Path("data/calibration/leeway_fit.nc")
+
+
+def fitted_law(object_id: str, path: str | Path = CALIBRATION) -> tuple[LeewayCategory, dict]:
+    """The fitted leeway law of a catalogue object from its own leave-one-out fold (causal: its own
+    drift never entered the fit), at the longest t_h, spread of the hindcast fit."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.is_file():
+        raise UsageError(f"{path}: no fitted leeway laws; `dvc repro calibrate` makes them")
+    with xr.open_dataset(path) as ds:
+        folds = [str(f) for f in ds.fold.values]
+        if object_id not in folds:
+            raise UsageError(f"--model leeway-fit: no law fitted for {object_id!r} in {path} (objects {folds}); "
+                             "a new object has none: use --model table or opendrift")
+        th = int(ds.t_h.values.max())
+        c = ds.coefficient.sel(t_h=th, fold=object_id).values
+        s = ds.sigma.sel(t_h=th, mode="hindcast", fold=object_id).values
+    law = fitted_category(f"FIT-{object_id}", f"leeway law fitted without {object_id} (lake, t_h {th} s)", c, s[1:])
+    return law, {"t_h_s": th, "fix_error_m": float(s[0])}
+
+
+def nearest_category(description: str) -> tuple[LeewayCategory, float]:
+    """The table category whose description is nearest (cosine similarity) to ``description``."""
+    from leeway.embeddings import embed
+
+    cats = list(load_categories().values())
+    vec = embed([description] + [f"{c.key}: {c.description}" for c in cats])
+    vec = vec / np.linalg.norm(vec, axis=1, keepdims=True)
+    sim = vec[1:] @ vec[0]
+    i = int(np.argmax(sim))
+    return cats[i], float(sim[i])
+
+
+def new_object_law(silhouette: str | Path, description: str, air_area: float, water_area: float, params,
+                   weights: str | Path | None = None, model_name: str = "lightweight_cnn") -> tuple[LeewayCategory, dict]:
+    """The leeway law of a new object (see the module docstring) and what it came from."""
+    from leeway.coefficients.predict import predict_silhouette
+    from leeway.forces import RHO_AIR, RHO_WATER
+
+    if not description or not description.strip():
+        raise UsageError("--description: the object's description text is empty")
+    for name, a in (("--air-area", air_area), ("--water-area", water_area)):
+        if a is None or not np.isfinite(a) or a <= 0:
+            raise UsageError(f"{name} {a}: expected an area in m2 > 0")
+    cd, cl = predict_silhouette(silhouette, params, model_name, weights)
+    near, sim = nearest_category(description)
+    cd_air = cd_water = cd                       # the paper's one pair of coefficients for both media
+    slope = 100.0 * np.sqrt(RHO_AIR * cd_air * air_area / (RHO_WATER * cd_water * water_area))
+    law = replace(near, key=f"NEW~{near.key}", dw_slope=float(slope), dw_offset=0.0,
+                  description=f"new object: downwind from drag balance, crosswind and spread of {near.key}")
+    return law, {"cd": cd, "cl": cl, "nearest_category": near.key, "similarity": sim,
+                 "downwind_slope_percent": float(slope), "air_area_m2": air_area, "water_area_m2": water_area}
+
+
+def _cf_forcing_file(forcing, path: Path) -> None:
+    """Both fields of ``forcing`` as one CF netCDF OpenDrift's generic reader reads (a point series
+    becomes a uniform 3 x 3 grid wide enough for any drift)."""
+    import xarray as xr
+
+    def grid(f):
+        if f.gridded:
+            return f.lat, f.lon, f.u, f.v
+        lat, lon = f.lat[0] + np.array([-10.0, 0.0, 10.0]), f.lon[0] + np.array([-20.0, 0.0, 20.0])
+        rep = lambda a: np.broadcast_to(a, (a.shape[0], 3, 3))
+        return np.clip(lat, -89.9, 89.9), lon, rep(f.u), rep(f.v)
+
+    for f, (ue, vn) in ((forcing.wind, ("x_wind", "y_wind")), (forcing.current, ("x_sea_water_velocity", "y_sea_water_velocity"))):
+        lat, lon, u, v = grid(f)
+        ds = xr.Dataset(
+            {ue: (("time", "lat", "lon"), np.asarray(u, np.float32), {"standard_name": ue, "units": "m s-1"}),
+             vn: (("time", "lat", "lon"), np.asarray(v, np.float32), {"standard_name": vn, "units": "m s-1"})},
+            coords={"time": ("time", f.time.astype(float), {"standard_name": "time", "units": "seconds since 1970-01-01 00:00:00"}),
+                    "lat": ("lat", lat, {"standard_name": "latitude", "units": "degrees_north"}),
+                    "lon": ("lon", lon, {"standard_name": "longitude", "units": "degrees_east"})},
+            attrs={"Conventions": "CF-1.11"})
+        ds.to_netcdf(path / f"{f.what}.nc")
+
+
+def opendrift_ensemble(forcing, cat: LeewayCategory, lat0: float, lon0: float, t0: float, n_steps: int, settings
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """OpenDrift's Leeway: positions (n_steps + 1, M) in degrees at t0 + k dt_s."""
+    import logging
+    from datetime import UTC, datetime, timedelta
+
+    from opendrift.models.leeway import Leeway
+    from opendrift.readers import reader_netCDF_CF_generic
+
+    if cat.std_mode != "table":
+        raise UsageError("--model opendrift runs OpenDrift's own table categories; give a catalogue --object or "
+                         "--category")
+    logging.getLogger("opendrift").setLevel(logging.ERROR)
+    with tempfile.TemporaryDirectory(prefix="leeway-opendrift-") as tmp:
+        _cf_forcing_file(forcing, Path(tmp))
+        o = Leeway(loglevel=50)
+        o.add_reader([reader_netCDF_CF_generic.Reader(str(Path(tmp) / f"{w}.nc")) for w in ("wind", "current")])
+        o.set_config("general:coastline_action", "previous")
+        o.set_config("environment:fallback:land_binary_mask", 0)
+        start = datetime.fromtimestamp(float(t0), UTC).replace(tzinfo=None)
+        objtype = next((k for k, v in o.leewayprop.items() if v["OBJKEY"] == cat.key), None)
+        if objtype is None:
+            raise UsageError(f"OpenDrift has no Leeway category {cat.key!r}")
+        np.random.seed(settings.seed)                     # OpenDrift draws from numpy's global generator
+        o.seed_elements(lon=lon0, lat=lat0, number=settings.members, time=start, object_type=objtype)
+        o.run(duration=timedelta(seconds=n_steps * settings.dt_s), time_step=settings.dt_s,
+              time_step_output=settings.dt_s)
+        la = np.asarray(o.result.lat.values, float).T       # (time, members)
+        lo = np.asarray(o.result.lon.values, float).T
+    if la.shape[0] != n_steps + 1 or not np.isfinite(la).all():
+        raise UsageError(f"OpenDrift's run stopped early ({la.shape[0] - 1} of {n_steps} steps, "
+                         f"{int((~np.isfinite(la[-1])).sum())} elements deactivated)")
+    return la, lo
