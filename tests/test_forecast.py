@@ -169,3 +169,115 @@ def test_fixes_must_be_time_lat_lon(tmp_path):
     f.write_text("t,y,x\n")
     with pytest.raises(UsageError, match="fix.csv:1: expected the header time,lat,lon"):
         read_fixes(f)
+
+
+def _calibration_file(path, folds=("orange_inflatable", "banana_boat")):
+    from leeway.calibration import ENSEMBLES, LEVELS, calibration_dataset
+
+    n_f, shape = len(folds), (len(ENSEMBLES), 2, len(LEVELS), 3)
+    coef = np.array([[0.03, 0.01, 0.004, -0.002], [0.05, 0.0, -0.01, 0.01]])[:n_f]
+    res = {10: {"hits": np.ones(shape), "count": np.full(shape, 2.0), "area_m2": np.ones(shape), "coefficient": coef,
+                "sigma": np.tile(np.array([0.5, 0.02, 0.01]), (2, n_f, 1))}}
+    calibration_dataset(res, {10: np.array([10.0, 20.0, 30.0])}, list(folds)).to_netcdf(path)
+
+
+def test_leeway_fit_model_is_the_objects_own_fold_and_drifts_by_it(tmp_path):
+    from leeway.forecast.models import fitted_law
+
+    path = tmp_path / "leeway_fit.nc"
+    _calibration_file(path)
+    law, info = fitted_law("banana_boat", path)
+    assert law.dw_slope == pytest.approx(5.0) and law.dw_offset == pytest.approx(0.0)
+    assert law.cwr_slope == pytest.approx(1.0) and law.cwr_offset == pytest.approx(-1.0)   # right of downwind
+    assert law.dw_std == pytest.approx(2.0) and info == {"t_h_s": 10, "fix_error_m": 0.5}
+    f = Forcing(uniform(0.0, 10.0, "wind"), uniform(0.0, 0.0, "current"))   # wind towards north
+    calm = replace(law, dw_std=0.0, cwr_std=0.0, cwl_std=0.0)
+    res = forecast(calm, FIX, f, 3600, 3600, QUIET, "banana_boat", "leeway-fit")
+    north = np.deg2rad(res.lat[-1] - 60.0) * EARTH_RADIUS_M
+    east = np.deg2rad(res.lon[-1] - 5.0) * EARTH_RADIUS_M * np.cos(np.deg2rad(60.0))
+    np.testing.assert_allclose(north, 0.05 * 10 * 3600, rtol=1e-4)
+    # crosswind a_c U + b_c = -0.1 + 0.01 m/s to the right of downwind (north): towards west
+    np.testing.assert_allclose(east, (-0.01 * 10 + 0.01) * 3600, rtol=1e-3)
+    with pytest.raises(UsageError, match="no law fitted for 'deformed_inflatable'"):
+        fitted_law("deformed_inflatable", path)
+
+
+def test_opendrift_model_drifts_as_our_table_ensemble():
+    cat = category("LIFE-RAFT-NB-2")
+    f = Forcing(uniform(0.0, 10.0, "wind"), uniform(0.05, 0.0, "current"))
+    s = replace(QUIET, members=40)
+    sea = (FIX[0], np.array([55.0]), np.array([-25.0]))     # open Atlantic: OpenDrift strands on its coastline
+    od = forecast(cat, sea, f, 2 * 3600, 3600, s, "x", "opendrift")
+    ours = forecast(cat, sea, f, 2 * 3600, 3600, s, "x", "table")
+    assert od.lat.shape == ours.lat.shape == (3, 40) and od.model == "opendrift"
+    k = np.cos(np.deg2rad(55.0))
+    d = lambda r: EARTH_RADIUS_M * np.deg2rad(np.hypot(np.mean(r.lat[-1]) - 55.0, k * (np.mean(r.lon[-1]) + 25.0)))
+    gap = EARTH_RADIUS_M * np.deg2rad(np.hypot(np.mean(od.lat[-1] - ours.lat[-1]), k * np.mean(od.lon[-1] - ours.lon[-1])))
+    assert gap < 0.05 * d(od), (gap, d(od))              # same law: means within 5 % of the drift (40 members)
+
+
+def _untrained_weights(path):
+    from leeway.coefficients.cnn import build
+    from leeway.coefficients.train import save_weights
+
+    save_weights(build("lightweight_cnn", 0, 128), path, {"mean": np.array([1.0, 0.0], np.float32),
+                                                          "std": np.array([0.5, 0.2], np.float32)})
+
+
+def test_a_new_object_gets_downwind_leeway_from_the_drag_balance_and_the_rest_from_its_nearest_category(tmp_path):
+    from leeway.forces import RHO_AIR, RHO_WATER
+    from leeway.forecast.models import new_object_law
+    from leeway.params import load_params
+
+    w = tmp_path / "w.npz"
+    _untrained_weights(w)
+    law, info = new_object_law(EX / "dinghy.yaml", "a person in the water wearing a life jacket, floating upright",
+                               0.3, 0.6, load_params(REPO / "params.yaml"), w)
+    assert info["nearest_category"].startswith("PIW") and 0 < info["similarity"] <= 1
+    assert law.dw_slope == pytest.approx(100 * np.sqrt(RHO_AIR * 0.3 / (RHO_WATER * 0.6)))   # C_D cancels
+    near = category(info["nearest_category"])
+    assert (law.cwr_slope, law.cwl_std, law.dw_std) == (near.cwr_slope, near.cwl_std, near.dw_std)
+    assert np.isfinite([info["cd"], info["cl"]]).all()
+    with pytest.raises(UsageError, match="--air-area -1"):
+        new_object_law(EX / "dinghy.yaml", "raft", -1, 0.6, load_params(REPO / "params.yaml"), w)
+
+
+def test_readme_forecasts_a_new_object(tmp_path):
+    """The README's new-object command, with an untrained CNN's weights (the tests run before the
+    pipeline trains it)."""
+    import re
+    import shlex
+
+    text = (REPO / "README.md").read_text()
+    block = re.search(r"## Quick start\n\n```bash\n(.*?)```", text, re.S).group(1)
+    line = next(ln.split("  #")[0].strip() for ln in block.splitlines() if "--silhouette" in ln)
+    w = tmp_path / "w.npz"
+    _untrained_weights(w)
+    argv = shlex.split(line)[1:] + ["--members", "16", "--out-dir", str(tmp_path / "new"), "--cnn-weights", str(w),
+                                    "--params", str(REPO / "params.yaml")]
+    argv = [str(REPO / a) if a.startswith("data/examples/") else a for a in argv]
+    assert main(argv) == 0
+    ds = xr.open_dataset(tmp_path / "new" / "forecast.nc")
+    assert ds.attrs["drift_model"] == "table" and ds.attrs["law_nearest_category"]
+    validate_geojson(json.loads((tmp_path / "new" / "forecast.geojson").read_text()))
+
+
+@pytest.mark.parametrize("case", ["fit-never-made", "fit-new-object", "new-object-incomplete", "new-object-no-weights",
+                                  "fit-without-object"])
+def test_bad_model_choices_are_refused_clearly(case, tmp_path, capsys):
+    base = ["forecast", "--fix", str(EX / "fix.csv"), "--forcing", str(EX / "forcing_point.csv"), "--members", "8",
+            "--hours", "2", "--params", str(REPO / "params.yaml"), "--objects", str(REPO / "data" / "objects.yaml"),
+            "--out-dir", str(tmp_path / "out")]
+    new = ["--silhouette", str(EX / "dinghy.yaml"), "--description", "dinghy", "--air-area", "1", "--water-area", "0.5"]
+    extra, expect = {
+        "fit-never-made": (["--object", "banana_boat", "--model", "leeway-fit", "--calibration", str(tmp_path / "no.nc")],
+                           "`dvc repro calibrate` makes them"),
+        "fit-new-object": (new + ["--model", "leeway-fit"], "a new object has no fitted law"),
+        "new-object-incomplete": (new[:4], "needs all of --silhouette, --description, --air-area and --water-area"),
+        "new-object-no-weights": (new + ["--cnn-weights", str(tmp_path / "none.npz")], "run `dvc repro coefficients`"),
+        "fit-without-object": (["--category", "PIW-1", "--model", "leeway-fit"], "needs a catalogue --object"),
+    }[case]
+    assert main(base + extra) == 1
+    err = capsys.readouterr().err
+    assert expect in err and "Traceback" not in err, err
+    assert not (tmp_path / "out").exists()

@@ -11,17 +11,19 @@ import sys
 from conftest import REPO
 
 
-def quick_start() -> list[str]:
+def quick_start(after_repro: bool = True) -> list[str]:
+    """The block's commands (comments cut); ``after_repro=False`` leaves out those whose comment says
+    they need the pipeline's outputs ("after dvc repro")."""
     text = (REPO / "README.md").read_text()
     block = re.search(r"## Quick start\n\n```bash\n(.*?)```", text, re.S)
     assert block, "README.md has no Quick start code block"
-    return [ln.split("  #")[0].strip() for ln in block.group(1).splitlines() if ln.strip()]
+    return [ln.split("  #")[0].strip() for ln in block.group(1).splitlines()
+            if ln.strip() and (after_repro or "after dvc repro" not in ln)]
 
 
 def test_the_cheap_quick_start_commands_run_as_written(tmp_path):
     lines = quick_start()
-    cheap = [ln for ln in lines if ln.startswith("leeway ") and "after dvc repro" not in ln
-             and not ln.startswith("leeway coefficients")]
+    cheap = [ln for ln in quick_start(after_repro=False) if ln.startswith("leeway ")]
     assert {c.split()[1] for c in cheap} >= {"params", "cfd", "forecast", "times"}
     assert any(ln.startswith("make env") for ln in lines) and any(ln.startswith("dvc repro") for ln in lines)
     shutil.copy(REPO / "params.yaml", tmp_path / "params.yaml")

@@ -64,7 +64,11 @@ def write_examples(folder: str | Path) -> list[Path]:
                "source": "leeway.forecast.examples"})
     ds["x_wind"].attrs["coordinates"] = "height"
     ds.to_netcdf(out / "forcing_grid.nc")
-    return [out / n for n in ("fix.csv", "forcing_point.csv", "forcing_grid.nc")]
+    # a new object: a small square-sterned dinghy's plan view (metres, bow at +x, counter-clockwise)
+    (out / "dinghy.yaml").write_text(
+        "# plan-view silhouette of a new object for `leeway forecast --silhouette` (metres, bow at +x)\n"
+        "silhouette_m: [[-1.1, -0.55], [0.5, -0.55], [0.95, -0.3], [1.2, 0.0], [0.95, 0.3], [0.5, 0.55], [-1.1, 0.55]]\n")
+    return [out / n for n in ("fix.csv", "forcing_point.csv", "forcing_grid.nc", "dinghy.yaml")]
 
 
 if __name__ == "__main__":

@@ -8,7 +8,8 @@
   t_h; in our JAX ensemble;
 * ``opendrift`` -- OpenDrift's Leeway itself on the same forcing (written to a CF netCDF for its
   generic reader), with its own element perturbations and jibing; no forcing errors (OpenDrift adds
-  none).
+  none). OpenDrift strands elements on its global coastline (GSHHG via roaring-landmask); a stranded
+  element stays where it stranded (our ensemble has no coastline).
 
 A **new object** (``--silhouette``, ``--description``, ``--air-area``, ``--water-area``) gets its
 law from physics and language: the trained CNN gives C_D, C_L of its silhouette; the steady balance
@@ -58,12 +59,25 @@ def fitted_law(object_id: str, path: str | Path = CALIBRATION) -> tuple[LeewayCa
     return law, {"t_h_s": th, "fix_error_m": float(s[0])}
 
 
+# the table's abbreviations, spelled out so that a plain description finds its category
+ABBREVIATIONS = {"PIW": "person in the water", "PFD": "personal flotation device (life jacket)"}
+
+
+def category_text(description: str) -> str:
+    import re
+
+    for short, long in ABBREVIATIONS.items():
+        description = re.sub(rf"\b{short}\b", long, description)
+    return description
+
+
 def nearest_category(description: str) -> tuple[LeewayCategory, float]:
-    """The table category whose description is nearest (cosine similarity) to ``description``."""
+    """The table category whose description (abbreviations spelled out) is nearest (cosine
+    similarity of sentence embeddings) to ``description``."""
     from leeway.embeddings import embed
 
     cats = list(load_categories().values())
-    vec = embed([description] + [f"{c.key}: {c.description}" for c in cats])
+    vec = embed([description] + [category_text(c.description) for c in cats])
     vec = vec / np.linalg.norm(vec, axis=1, keepdims=True)
     sim = vec[1:] @ vec[0]
     i = int(np.argmax(sim))
@@ -91,19 +105,22 @@ def new_object_law(silhouette: str | Path, description: str, air_area: float, wa
                  "downwind_slope_percent": float(slope), "air_area_m2": air_area, "water_area_m2": water_area}
 
 
-def _cf_forcing_file(forcing, path: Path) -> None:
-    """Both fields of ``forcing`` as one CF netCDF OpenDrift's generic reader reads (a point series
-    becomes a uniform 3 x 3 grid wide enough for any drift)."""
+def _cf_forcing_file(forcing, path: Path, lat0: float, lon0: float) -> None:
+    """Each field of ``forcing`` as a CF netCDF OpenDrift's generic reader reads (a point series
+    becomes a uniform 3 x 3 grid about the fix, wide enough for any drift)."""
     import xarray as xr
 
     def grid(f):
         if f.gridded:
             return f.lat, f.lon, f.u, f.v
-        lat, lon = f.lat[0] + np.array([-10.0, 0.0, 10.0]), f.lon[0] + np.array([-20.0, 0.0, 20.0])
+        lat, lon = lat0 + np.array([-0.2, 0.0, 0.2]), lon0 + np.array([-0.4, 0.0, 0.4])
         rep = lambda a: np.broadcast_to(a, (a.shape[0], 3, 3))
         return np.clip(lat, -89.9, 89.9), lon, rep(f.u), rep(f.v)
 
-    for f, (ue, vn) in ((forcing.wind, ("x_wind", "y_wind")), (forcing.current, ("x_sea_water_velocity", "y_sea_water_velocity"))):
+    names = {"wind": ("eastward_wind", "northward_wind"),
+             "current": ("eastward_sea_water_velocity", "northward_sea_water_velocity")}
+    for f in (forcing.wind, forcing.current):
+        ue, vn = names[f.what]
         lat, lon, u, v = grid(f)
         ds = xr.Dataset(
             {ue: (("time", "lat", "lon"), np.asarray(u, np.float32), {"standard_name": ue, "units": "m s-1"}),
@@ -129,11 +146,10 @@ def opendrift_ensemble(forcing, cat: LeewayCategory, lat0: float, lon0: float, t
                          "--category")
     logging.getLogger("opendrift").setLevel(logging.ERROR)
     with tempfile.TemporaryDirectory(prefix="leeway-opendrift-") as tmp:
-        _cf_forcing_file(forcing, Path(tmp))
+        _cf_forcing_file(forcing, Path(tmp), lat0, lon0)
         o = Leeway(loglevel=50)
         o.add_reader([reader_netCDF_CF_generic.Reader(str(Path(tmp) / f"{w}.nc")) for w in ("wind", "current")])
-        o.set_config("general:coastline_action", "previous")
-        o.set_config("environment:fallback:land_binary_mask", 0)
+        o.set_config("general:coastline_action", "stranding")
         start = datetime.fromtimestamp(float(t0), UTC).replace(tzinfo=None)
         objtype = next((k for k, v in o.leewayprop.items() if v["OBJKEY"] == cat.key), None)
         if objtype is None:
@@ -144,7 +160,9 @@ def opendrift_ensemble(forcing, cat: LeewayCategory, lat0: float, lon0: float, t
               time_step_output=settings.dt_s)
         la = np.asarray(o.result.lat.values, float).T       # (time, members)
         lo = np.asarray(o.result.lon.values, float).T
-    if la.shape[0] != n_steps + 1 or not np.isfinite(la).all():
-        raise UsageError(f"OpenDrift's run stopped early ({la.shape[0] - 1} of {n_steps} steps, "
-                         f"{int((~np.isfinite(la[-1])).sum())} elements deactivated)")
+    if la.shape[0] != n_steps + 1 or not np.isfinite(la[0]).all():
+        raise UsageError(f"OpenDrift's run stopped early ({la.shape[0] - 1} of {n_steps} steps)")
+    for a in (la, lo):                                      # stranded: held at the last position
+        for k in range(1, a.shape[0]):
+            a[k] = np.where(np.isfinite(a[k]), a[k], a[k - 1])
     return la, lo
