@@ -164,6 +164,14 @@ def _forecast(args) -> None:
           f"{a90:.3g} km2; wrote {', '.join(str(p) for p in paths.values())}")
 
 
+def _predictions_lonlat(args) -> None:
+    from leeway.io.lonlat import write_predictions_lonlat
+
+    if args.out.exists() and not args.force:
+        raise UsageError(f"{args.out} exists; pass --force to overwrite it")
+    print(f"wrote {write_predictions_lonlat(args.predictions, args.observations, args.out)}")
+
+
 def _profile(args) -> None:
     import yaml
 
@@ -270,6 +278,16 @@ def build_parser() -> argparse.ArgumentParser:
     pfc.add_argument("--params", type=Path, default=Path("params.yaml"))
     pfc.add_argument("--objects", type=Path, default=Path("data/objects.yaml"))
     pfc.set_defaults(fn=_forecast)
+
+    pl = sub.add_parser("predictions", help="pipeline predictions for use elsewhere")
+    plsub = pl.add_subparsers(dest="action", required=True)
+    pll = plsub.add_parser("lonlat", help="a predictions file's positions as latitude/longitude with CF times")
+    pll.add_argument("predictions", type=Path, help="data/predictions/<model>/<protocol>_th<t_h>.nc")
+    pll.add_argument("--observations", type=Path, default=Path("data/interim/observations.nc"),
+                     help="the observations (their site origin and start time)")
+    pll.add_argument("--out", type=Path, required=True)
+    pll.add_argument("--force", action="store_true")
+    pll.set_defaults(fn=_predictions_lonlat)
 
     pt = sub.add_parser("times", help="the latest wall time of every pipeline stage on this machine")
     pt.add_argument("--log", default="logs/stage_times.json")

@@ -101,3 +101,33 @@ def test_atomic_writes_leave_nothing_on_failure(tmp_path):
         (tmp / "new").write_text("2")
     assert [p.name for p in d.iterdir()] == ["new"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["logs", "out.txt"]
+
+
+def test_predictions_in_lonlat_round_trip_to_the_local_frame(tmp_path):
+    import numpy as np
+    import xarray as xr
+
+    from leeway.cli import main
+    from leeway.geo import LocalFrame
+
+    rng = np.random.default_rng(0)
+    xy = rng.normal(0, 300, (2, 4, 3, 2))
+    pred = xr.Dataset({"prediction": (("mode", "window", "lead", "xy"), xy),
+                       "truth": (("window", "lead", "xy"), xy[0] + 1.0), "origin": (("window", "xy"), xy[0, :, 0]),
+                       "origin_time_s": ("window", np.array([10.0, 20.0, 30.0, 40.0]))},
+                      coords={"mode": ["hindcast", "persistence"], "lead": [1.0, 2.0, 3.0], "xy": ["east", "north"]},
+                      attrs={"model": "x"})
+    obs = xr.Dataset(attrs={"origin_lat_deg": 33.1, "origin_lon_deg": -97.0, "origin_height_m": 159.0,
+                            "start_utc": "2024-06-15T16:00:03Z"})
+    pred.to_netcdf(tmp_path / "p.nc")
+    obs.to_netcdf(tmp_path / "o.nc")
+    assert main(["predictions", "lonlat", str(tmp_path / "p.nc"), "--observations", str(tmp_path / "o.nc"),
+                 "--out", str(tmp_path / "g.nc")]) == 0
+    g = xr.open_dataset(tmp_path / "g.nc")
+    e, n, _ = LocalFrame(33.1, -97.0, 159.0).to_enu(g.truth_lat.values, g.truth_lon.values)
+    np.testing.assert_allclose(np.stack([e, n], -1), xy[0] + 1.0, atol=1e-3)
+    assert g.truth_lat.attrs["standard_name"] == "latitude" and g.prediction_lon.dims == ("mode", "window", "lead")
+    assert str(g.time.values[1, 2]) == "2024-06-15T16:00:26.000000000"
+    assert main(["predictions", "lonlat", str(tmp_path / "p.nc"), "--observations", str(tmp_path / "p.nc"),
+                 "--out", str(tmp_path / "h.nc")]) == 1
+    assert not (tmp_path / "h.nc").exists()
