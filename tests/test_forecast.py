@@ -281,3 +281,16 @@ def test_bad_model_choices_are_refused_clearly(case, tmp_path, capsys):
     err = capsys.readouterr().err
     assert expect in err and "Traceback" not in err, err
     assert not (tmp_path / "out").exists()
+
+
+def test_the_ensemble_does_not_depend_on_how_its_steps_are_chunked():
+    from leeway.forecast.ensemble import leeway_ensemble
+
+    f = read_forcing(EX / "forcing_grid.nc")
+    t, lat, lon = read_fixes(EX / "fix.csv")
+    s = EnsembleSettings(members=32, dt_s=600.0, seed=5)          # forcing errors and jibes drawn
+    a = leeway_ensemble(f, category("LIFE-RAFT-NB-2"), lat[-1], lon[-1], t[-1], 30, s, chunks=1)
+    b = leeway_ensemble(f, category("LIFE-RAFT-NB-2"), lat[-1], lon[-1], t[-1], 30, s, chunks=7)
+    assert a[0].shape == (31, 32)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])

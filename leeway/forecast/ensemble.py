@@ -72,33 +72,61 @@ def _device(field: Field, t0: float) -> dict:
 
 
 def leeway_ensemble(forcing: Forcing, cat: LeewayCategory, lat0: float, lon0: float, t0: float, n_steps: int,
-                    s: EnsembleSettings):
-    """Positions (n_steps + 1, M) in degrees, members in columns, at t0 + k dt_s."""
+                    s: EnsembleSettings, chunks: int = 20, progress: bool = True):
+    """Positions (n_steps + 1, M) in degrees, members in columns, at t0 + k dt_s.
+
+    The steps run as ``chunks`` equal jitted scans (a progress bar between them; the random stream
+    is carried through, so the result does not depend on ``chunks``)."""
     import jax.numpy as jnp
+
+    from leeway.progress import Progress
 
     dt = float(s.dt_s)
     phi = float(np.exp(-dt / s.error_time_s)) if s.error_time_s > 0 else 0.0
     p_jibe = float(1 - np.exp(np.log(1 - s.jibe_per_hour) * dt / 3600.0)) if s.jibe_per_hour < 1 else 1.0
     coef = jnp.asarray(cat.coefficients())
     const = jnp.asarray([dt, phi, np.sqrt(1 - phi ** 2), s.wind_error_mps, s.current_error_mps, p_jibe, lat0, lon0])
-    dla, dlo = _run(_device(forcing.wind, t0), _device(forcing.current, t0), coef, const, s.seed,
-                    n_steps=int(n_steps), m=int(s.members))
-    return lat0 + np.asarray(dla, float), lon0 + np.asarray(dlo, float)
+    noisy = bool(s.wind_error_mps > 0 or s.current_error_mps > 0)
+    wind, cur = _device(forcing.wind, t0), _device(forcing.current, t0)
+    n_steps, m = int(n_steps), int(s.members)
+    chunks = max(1, min(int(chunks), n_steps))
+    size = -(-n_steps // chunks)
+    carry, draws = _jit("init")(coef, s.seed, m=m)
+    la, lo = [np.zeros((1, m))], [np.zeros((1, m))]
+    with Progress(chunks * size * m, "leeway ensemble", unit="particle-step", enabled=progress and n_steps * m >= 10 ** 6) as bar:
+        for c in range(chunks):
+            carry, (a, b) = _jit("steps")(wind, cur, coef, const, carry, draws, jnp.asarray(c * size), n=size, m=m,
+                                          noisy=noisy)
+            la.append(np.asarray(a, float))
+            lo.append(np.asarray(b, float))
+            bar.update(size * m)
+    return lat0 + np.concatenate(la)[: n_steps + 1], lon0 + np.concatenate(lo)[: n_steps + 1]
 
 
-def _run_impl(wind, cur, coef, const, seed, n_steps: int, m: int):
-    """The jitted ensemble (compiled once per forcing grid shape, member count and step count)."""
+def _init_impl(coef, seed, m: int):
+    """Each member's crosswind side and leeway perturbations, and the state before the first step."""
     import jax
     import jax.numpy as jnp
 
     dw = coef[0]
-    dt, phi, kick, wind_sigma, cur_sigma, p_jibe, lat0, lon0 = (const[i] for i in range(8))
     key = jax.random.PRNGKey(seed)
     k_side, k_dw, k_cw, k_run = jax.random.split(key, 4)
     right = jax.random.bernoulli(k_side, 0.5, (m,))
     lower = jnp.where(dw[2] > 0, -dw[0] / jnp.maximum(dw[2], 1e-12), -jnp.inf)
     r_dw = jax.random.truncated_normal(k_dw, lower, jnp.inf, (m,))
     r_cw = jax.random.normal(k_cw, (m,))
+    zeros, start = jnp.zeros((2, m)), jnp.zeros(m)
+    return (start, start, right, zeros, zeros, k_run), (r_dw, r_cw)
+
+
+def _steps_impl(wind, cur, coef, const, carry, draws, k0, n: int, m: int, noisy: bool = True):
+    """``n`` steps from ``carry`` (step indices k0 ...); ``noisy=False``: no forcing errors, none drawn."""
+    import jax
+    import jax.numpy as jnp
+
+    dw = coef[0]
+    r_dw, r_cw = draws
+    dt, phi, kick, wind_sigma, cur_sigma, p_jibe, lat0, lon0 = (const[i] for i in range(8))
 
     def step(carry, k):
         # offsets from the fix in degrees: small numbers, so float32 keeps millimetres
@@ -119,23 +147,23 @@ def _run_impl(wind, cur, coef, const, seed, n_steps: int, m: int):
         dn = (dwl * cos_d + cwl * sin_d + cn + ec[1]) * dt
         dlat = dlat + jnp.rad2deg(dn / EARTH_RADIUS_M)
         dlon = dlon + jnp.rad2deg(de / (EARTH_RADIUS_M * jnp.cos(jnp.deg2rad(lat))))
-        ew = phi * ew + kick * wind_sigma * jax.random.normal(kw, ew.shape)
-        ec = phi * ec + kick * cur_sigma * jax.random.normal(kc, ec.shape)
+        if noisy:
+            ew = phi * ew + kick * wind_sigma * jax.random.normal(kw, ew.shape)
+            ec = phi * ec + kick * cur_sigma * jax.random.normal(kc, ec.shape)
         right = jnp.where(jax.random.uniform(kj, (m,)) < p_jibe, ~right, right)
         return (dlat, dlon, right, ew, ec, key), (dlat, dlon)
 
-    zeros = jnp.zeros((2, m))
-    start = jnp.zeros(m)
-    _, (la, lo) = jax.lax.scan(step, (start, start, right, zeros, zeros, k_run), jnp.arange(n_steps))
-    return jnp.concatenate([start[None], la]), jnp.concatenate([start[None], lo])
+    return jax.lax.scan(step, carry, k0 + jnp.arange(n))
 
 
 _JIT = {}
 
 
-def _run(*args, n_steps: int, m: int):
+def _jit(name: str):
+    """The jitted ensemble functions (compiled once per forcing grid shape, member and step count)."""
     import jax
 
-    if "run" not in _JIT:
-        _JIT["run"] = jax.jit(_run_impl, static_argnames=("n_steps", "m"))
-    return _JIT["run"](*args, n_steps=n_steps, m=m)
+    if name not in _JIT:
+        _JIT["init"] = jax.jit(_init_impl, static_argnames=("m",))
+        _JIT["steps"] = jax.jit(_steps_impl, static_argnames=("n", "m", "noisy"))
+    return _JIT[name]
