@@ -179,6 +179,13 @@ def main() -> int:
     for n, row in enumerate(rows, 2):
         if not (0 <= float(row["coverage"]) <= 1 and int(row["count"]) > 0 and math.isfinite(float(row["area_m2"]))):
             problems.append(f"reports/calibration.csv:{n}: {row}")
+    # the forecast tool's learned models reproduce the pipeline's own test forecasts (one process each)
+    for m in [m for m in ("rnn", "sts_lstm") if m in pv.train.common.models]:
+        run = subprocess.run([sys.executable, str(Path(__file__).parent / "check_learned.py"), m],
+                             capture_output=True, text=True)
+        print(run.stdout.strip() or run.stderr[-500:])
+        if run.returncode:
+            problems.append(f"leeway forecast --model {m} does not reproduce the pipeline's test forecast")
     checks = json.loads(Path("reports/cfd_validation.json").read_text()).get("checks", {})
     for name, ok in checks.items():
         print(f"cfd validation {name}: {'pass' if ok else 'FAIL (see reports/cfd_validation.md)'}")

@@ -142,6 +142,22 @@ def _forecast(args) -> None:
         cat, info = new_object_law(args.silhouette, args.description, args.air_area, args.water_area,
                                    load_params(args.params), args.cnn_weights)
         oid = args.object_name
+    elif args.model not in ("table", "leeway-fit", "opendrift"):
+        from leeway.forecast import learned_ensemble
+        from leeway.objects import load_objects
+        from leeway.params import load_params
+
+        if not args.object:
+            raise UsageError(f"--model {args.model} (a learned model) needs a catalogue --object")
+        fixes = read_fixes(args.fix)
+        forcing = read_forcing(args.forcing, args.current)
+        s = EnsembleSettings(args.members, 1.0, seed=args.seed)
+        res = learned_ensemble(args.model, args.object, fixes, forcing, args.hours * 3600.0, s, load_params(args.params),
+                      load_objects(args.objects), args.learned_th)
+        paths = write_all(res, out, stem)
+        print(f"{args.object} ({args.model}), {s.members} members, {FORCING_MODE}: +{res.time[-1] - res.time[0]:g} s "
+              f"90 % area {res.areas[-1][0.9][1] * 1e6:.3g} m2; wrote {', '.join(str(p) for p in paths.values())}")
+        return
     elif args.model == "leeway-fit":
         from leeway.forecast.models import fitted_law
 
@@ -248,9 +264,12 @@ def build_parser() -> argparse.ArgumentParser:
                                           "and a wind/current forecast (CF netCDF, GeoJSON, PNG map)")
     pfc.add_argument("--object", help="catalogue object id (data/objects.yaml); its kind picks the category")
     pfc.add_argument("--category", help="a leeway category instead (e.g. LIFE-RAFT-NB-2; --list-categories)")
-    pfc.add_argument("--model", default="table", choices=["table", "leeway-fit", "opendrift"],
+    pfc.add_argument("--model", default="table",
                      help="table: the category's published coefficients; leeway-fit: the law fitted on the lake "
-                          "hold-out without this object (stage calibrate); opendrift: OpenDrift's Leeway itself")
+                          "hold-out without this object (stage calibrate); opendrift: OpenDrift's Leeway itself; "
+                          "or a learned model of the pipeline (rnn, tcn, sts_lstm, mm_attention_sts_lstm, "
+                          "mm_sts_transformer: leads of t_h up to its decoder's end, a recent track in --fix)")
+    pfc.add_argument("--learned-th", type=int, help="a learned model's time horizon t_h (s; default the longest)")
     pfc.add_argument("--silhouette", help="new object: plan-view silhouette, 128x128 grayscale PNG or polygon YAML/JSON")
     pfc.add_argument("--description", help="new object: its description (picks the nearest leeway category)")
     pfc.add_argument("--air-area", type=float, help="new object: area exposed to the wind (m2)")

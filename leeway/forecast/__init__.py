@@ -113,7 +113,7 @@ def forecast(category_: LeewayCategory, fixes: tuple, forcing: Forcing, duration
     ``opendrift`` OpenDrift's Leeway (:mod:`leeway.forecast.models`)."""
     from leeway.forecast.models import MODELS, opendrift_ensemble
 
-    if model not in MODELS:
+    if model not in MODELS:   # the learned models run through :func:`learned`
         raise UsageError(f"--model {model!r}: expected one of {list(MODELS)}")
     t, lat, lon = fixes
     t0, lat0, lon0 = float(t[-1]), float(lat[-1]), float(lon[-1])
@@ -132,7 +132,28 @@ def forecast(category_: LeewayCategory, fixes: tuple, forcing: Forcing, duration
     la, lo = run(forcing, category_, lat0, lon0, t0, n_steps, settings)
     la, lo = la[::every], lo[::every]
     times = t0 + np.arange(la.shape[0]) * output_s
-    res = ForecastResult(category_, object_id, times, la, lo, settings, forcing, model=model, info=dict(info or {}))
-    for k in range(len(times)):
-        res.areas.append({q: containment(la[k], lo[k], q) for q in LEVELS} if k else {})
+    return with_areas(ForecastResult(category_, object_id, times, la, lo, settings, forcing, model=model,
+                                     info=dict(info or {})))
+
+
+def with_areas(res: ForecastResult) -> ForecastResult:
+    """The 50 % and 90 % search areas of every output time after the fix."""
+    res.areas = [{q: containment(res.lat[k], res.lon[k], q) for q in LEVELS} if k else {} for k in range(len(res.time))]
     return res
+
+
+def learned_ensemble(model: str, object_id: str, fixes: tuple, forcing: Forcing, duration_s: float, settings: EnsembleSettings,
+            params, objects, t_h: int | None = None) -> ForecastResult:
+    """A learned drift model of the pipeline as the forecaster (:mod:`leeway.forecast.learned`)."""
+    from dataclasses import replace
+
+    from leeway.forecast.learned import learned_forecast
+
+    if settings.members < 2:
+        raise UsageError("--members must be at least 2 (an ensemble)")
+    times, la, lo, _, info = learned_forecast(model, object_id, fixes, forcing, duration_s, settings.members,
+                                              settings.seed, params, objects, t_h)
+    law = LeewayCategory(f"LEARNED-{model}", f"the pipeline's {model} (fold without {object_id}) plus its residuals on "
+                         "the other held-out objects", *([0.0] * 9))
+    s = replace(settings, dt_s=float(info["t_h_s"]), wind_error_mps=0.0, current_error_mps=0.0, jibe_per_hour=0.0)
+    return with_areas(ForecastResult(law, object_id, times, la, lo, s, forcing, model=model, info=info))

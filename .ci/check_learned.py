@@ -1,0 +1,47 @@
+"""CI check (after `dvc repro`): `leeway forecast --model <learned>` reproduces the pipeline's own
+test forecast of a held-out window from the raw track and forcing alone (same features, window,
+standardisation and fold weights), to 1 cm. One model per process:
+
+    python .ci/check_learned.py MODEL
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import xarray as xr
+
+from leeway.forecast.forcing import Field, Forcing
+from leeway.forecast.learned import learned_forecast
+from leeway.lake.formats import parse_utc
+from leeway.objects import load_objects
+from leeway.params import load_params
+
+
+def main(model: str) -> int:
+    p, objs = load_params(), load_objects()
+    th = max(p.windows.t_h)
+    obs = xr.open_dataset("data/interim/observations.nc", decode_times=False)
+    pr = xr.open_dataset(f"data/predictions/{model}/forecast_th{th}.nc")
+    t0 = parse_utc(obs.attrs["start_utc"])
+    tt = t0 + obs.time.values
+    field = lambda u, v, what: Field(what, "observations", tt, np.zeros(1), np.zeros(1), u[:, None, None], v[:, None, None])
+    forcing = Forcing(field(obs.wind_east_mps.values, obs.wind_north_mps.values, "wind"),
+                      field(obs.current_east_mps.values, obs.current_north_mps.values, "current"))
+    k = 2
+    oid = str(pr.fold.values[k])
+    w = np.flatnonzero(pr.fold_index.values == k)[10]
+    origin_t = float(pr.origin_time_s.values[w])
+    past = obs.time.values <= origin_t
+    fixes = (tt[past], obs.lat.sel(object=oid).values[past], obs.lon.sel(object=oid).values[past])
+    *_, point, info = learned_forecast(model, oid, fixes, forcing, p.windows.decoder_length * th, 20, 0, p, objs)
+    pipeline = pr.prediction.values[0, w] - pr.origin.values[w]
+    gap = float(np.abs(point - pipeline).max())
+    print(f"learned forecaster {model} ({oid}, origin {origin_t:g} s, t_h {th} s): max |tool - pipeline| = {gap:.4f} m "
+          f"of {float(np.abs(pipeline).max()):.1f} m")
+    return 0 if gap < 0.01 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1]))

@@ -1,0 +1,171 @@
+"""A learned drift model of the pipeline as a forecaster of a new track, strictly causally.
+
+The models are trained on the lake (stage ``train@<model>``, forecast protocol): 1 Hz records,
+steps of t_h seconds, leads up to ``l_d t_h`` (100 s at the default t_h = 10 s). A forecast here
+is one of their windows built around the new track exactly as the pipeline builds its windows:
+
+1. the fixes (at least ``(l_e - 1) t_h`` plus the velocity window of seconds before the last fix)
+   are held on a 1 Hz grid (the last fix before each sample, never an interpolation towards a later
+   one), in metres about the last fix; the forcing file gives the wind and current on that grid
+   (the past: the analysis) and after the last fix (the forecast, forcing mode ``forcing-forecast``;
+   the one-step models roll forward on it, the sequence-to-sequence models see only the encoder);
+2. the Table I features (:func:`leeway.features.build_features`, the object's CNN coefficients from
+   the pipeline) and the encoder window ending at the last fix (:func:`leeway.windows.cut`), with the
+   standardisation of the fold that held this object out;
+3. that fold's weights predict the displacement at each lead (:func:`leeway.drift.inference.predict_folds`):
+   the object's own drift never entered them.
+
+The ensemble: the prediction plus whole residual trajectories (truth - prediction at every lead)
+of the same model's test forecasts on the *other* held-out objects (``data/predictions/<model>``),
+drawn with replacement -- the learned model's error on objects it never saw.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from leeway.errors import UsageError
+
+WINDOWS, MODELS_DIR, PREDICTIONS = Path("data/windows"), Path("data/models"), Path("data/predictions")
+COEFFICIENTS = Path("data/coefficients/object_coefficients.nc")
+
+
+def _need(path: Path, target: str) -> Path:
+    if not path.is_file():
+        raise UsageError(f"{path}: not there; `dvc repro {target}` makes it")
+    return path
+
+
+def _field_at(field, t: np.ndarray, lat: float, lon: float) -> tuple[np.ndarray, np.ndarray]:
+    """The field's east/north components at times ``t`` (POSIX s) and one position (bilinear, linear in time)."""
+    def axis(grid, x):
+        if len(grid) == 1:
+            return 0, 0, 0.0
+        i = int(np.clip(np.searchsorted(grid, x, side="right") - 1, 0, len(grid) - 2))
+        return i, i + 1, float(np.clip((x - grid[i]) / (grid[i + 1] - grid[i]), 0, 1))
+
+    y0, y1, wy = axis(field.lat, lat)
+    x0, x1, wx = axis(field.lon, lon)
+    out = []
+    for a in (field.u, field.v):
+        s = ((1 - wy) * (1 - wx) * a[:, y0, x0] + (1 - wy) * wx * a[:, y0, x1] + wy * (1 - wx) * a[:, y1, x0]
+             + wy * wx * a[:, y1, x1])
+        out.append(np.interp(t, field.time, s))
+    return out[0], out[1]
+
+
+def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration_s: float, members: int, seed: int,
+                     params, objects, t_h: int | None = None, windows_dir=WINDOWS, models_dir=MODELS_DIR,
+                     predictions_dir=PREDICTIONS, coefficients=COEFFICIENTS):
+    """(times (K,), lat (K, M), lon (K, M), the point forecast (l_d, 2) in metres east/north of the
+    last fix, info): the fix and every lead up to ``duration_s``."""
+    from leeway.drift import MODELS
+    from leeway.drift.checkpoint import load_stack
+    from leeway.drift.data import FoldData
+    from leeway.drift.inference import predict_folds
+    from leeway.features import NUMERIC_FEATURES, build_features
+    from leeway.geo import LocalFrame
+    from leeway.lake.ingest import hold_last
+    from leeway.windows import cut, forcing_after_origin
+
+    if model not in MODELS or not MODELS[model].neural:
+        raise UsageError(f"--model {model!r}: not a neural drift model of the pipeline ({[m for m in MODELS if MODELS[m].neural]})")
+    if model not in params.train.common.models:
+        raise UsageError(f"--model {model}: not trained by this pipeline (train.common.models {params.train.common.models})")
+    t_h = int(t_h or max(params.windows.t_h))
+    if t_h not in params.windows.t_h or "forecast" not in params.windows.protocols:
+        raise UsageError(f"--learned-th {t_h}: the pipeline trains forecast-protocol models at t_h {params.windows.t_h} s")
+    by_id = {o.id: o for o in objects}
+    if object_id not in by_id:
+        raise UsageError(f"--model {model}: {object_id!r} is not a catalogue object ({sorted(by_id)}; a learned model "
+                         "forecasts the objects it was trained around; a new object: --model table)")
+    l_e, l_d = params.windows.encoder_length, params.windows.decoder_length
+    max_s = l_d * t_h
+    n_lead = int(round(duration_s / t_h))
+    if n_lead < 1 or n_lead > l_d or abs(n_lead * t_h - duration_s) > 1.0:
+        raise UsageError(f"--model {model}: forecasts leads of {t_h} s up to {max_s} s (its training); "
+                         f"--hours {duration_s / 3600:g} must be a multiple of {t_h} s up to {max_s / 3600:.4g} h")
+    t, lat, lon = (np.asarray(a, float) for a in fixes)
+    need = (l_e - 1) * t_h + params.forces.velocity_window_s
+    if len(t) < 2 or t[-1] - t[0] < need:
+        raise UsageError(f"--model {model}: needs a track of at least {need:g} s before the last fix "
+                         f"(encoder {l_e} x {t_h} s and the {params.forces.velocity_window_s:g} s velocity window); "
+                         f"--fix spans {t[-1] - t[0]:g} s")
+    weights = _need(Path(models_dir) / model / f"forecast_th{t_h}.npz", f"train@{model}")
+    win = _need(Path(windows_dir) / f"forecast_th{t_h}.nc", f"windows@{t_h}-forecast")
+    preds = _need(Path(predictions_dir) / model / f"forecast_th{t_h}.nc", f"train@{model}")
+    coef_path = _need(Path(coefficients), "coefficients")
+    with xr.open_dataset(win) as w:
+        folds = [str(f) for f in w.fold.values]
+        ids = [str(o) for o in w.object.values]
+        emb, kf = w.embedding.values.astype(np.float32), w.force_factor.values.astype(np.float32)
+        if (int(w.attrs["encoder_length"]), int(w.attrs["decoder_length"])) != (l_e, l_d):
+            raise UsageError(f"{win}: windows of another encoder/decoder length than params.yaml; `dvc repro`")
+    if object_id not in folds:
+        raise UsageError(f"--model {model}: no fold held {object_id!r} out in {win} (folds {folds})")
+    k = folds.index(object_id)
+    dt = float(params.ingest.sample_interval_s)
+    t0 = t[-1]
+    gaps = np.diff(t)
+    if gaps.max() > params.ingest.max_gap_s:
+        raise UsageError(f"--fix: a gap of {gaps.max():g} s between fixes (ingest.max_gap_s {params.ingest.max_gap_s:g})")
+    # 1 Hz grid ending at the last fix, then l_d t_h seconds of forecast (no positions there)
+    start = t0 - np.floor((t0 - t[0]) / dt) * dt
+    grid = np.arange(start, t0 + max_s + dt / 2, dt)
+    past = grid <= t0 + 1e-9
+    frame = LocalFrame(float(lat[-1]), float(lon[-1]), 0.0)
+    e, n, _ = frame.to_enu(lat, lon)
+    de, dn = np.full(grid.size, np.nan), np.full(grid.size, np.nan)
+    de[past], dn[past] = hold_last(grid[past], t, e), hold_last(grid[past], t, n)
+    for f in (forcing.wind, forcing.current):
+        f.check_covers(grid[0], grid[-1], lat[-1], lon[-1])
+    we, wn = _field_at(forcing.wind, grid, lat[-1], lon[-1])
+    ce, cn = _field_at(forcing.current, grid, lat[-1], lon[-1])
+    tau = grid - grid[0]
+    A = {"units": "1", "long_name": "x"}
+    obs = xr.Dataset({"wind_east_mps": ("time", we, A), "wind_north_mps": ("time", wn, A),
+                      "current_east_mps": ("time", ce, A), "current_north_mps": ("time", cn, A),
+                      "drift_east_m": (("time", "object"), de[:, None], A), "drift_north_m": (("time", "object"), dn[:, None], A)},
+                     coords={"time": tau, "object": [object_id]})
+    with xr.open_dataset(coef_path) as coef:
+        feats = build_features(obs, coef.load(), objects, params.forces.velocity_window_s, params.forces.velocity_polyorder)
+    f = feats.sel(object=object_id)
+    stride = int(round(t_h / dt))
+    n_past = int(np.flatnonzero(past)[-1])                       # the last fix's grid index
+    first = n_past % stride                                     # steps of t_h that end on the last fix
+    idx = np.arange(first, grid.size, stride)
+    x = np.stack([f[nm].values for nm in NUMERIC_FEATURES], axis=1)[idx]
+    y = np.stack([f.drift_east_m.values, f.drift_north_m.values], axis=1)[idx]
+    o = int(np.flatnonzero(idx == n_past)[0])                   # origin index at t_h
+    _, x_enc, _, _, origin = cut(x[o - l_e + 1: o + l_d + 1], np.nan_to_num(y[o - l_e + 1: o + l_d + 1]), l_e, l_d, "forecast")
+    if not np.isfinite(x_enc).all():
+        raise UsageError("--fix/--forcing: the encoder window has gaps (non-finite features before the last fix)")
+    wind, cur = np.stack([f.wind_east_mps.values, f.wind_north_mps.values], 1), np.stack([f.current_east_mps.values,
+                                                                                          f.current_north_mps.values], 1)
+    o_full = np.array([n_past])
+    forcing_lead, _ = forcing_after_origin(wind, cur, tau, o_full, o_full[:, None] + np.arange(1, l_d + 1) * stride)
+    vel0 = np.array([[f.object_vel_east_mps.values[n_past], f.object_vel_north_mps.values[n_past]]], np.float32)
+    stats = dict(np.load(weights))
+    K = len(folds)
+    data = FoldData("forecast", float(t_h), folds, np.concatenate([x_enc, x_enc]).astype(np.float32),
+                    forcing_lead.astype(np.float32), np.zeros((1, l_d, 2), np.float32), origin.astype(np.float32),
+                    np.array([ids.index(object_id)], np.int32), emb, stats["__x_mean"], stats["__x_std"],
+                    stats["__y_mean"], stats["__y_std"], [np.array([0])] * K, [np.array([0])] * K, [np.array([0])] * K,
+                    kf, vel0)
+    graphdef, state = load_stack(model, weights, x_enc.shape[-1], l_d, K, emb.shape[1])
+    point = predict_folds(model, graphdef, state, data, idx_list=[np.array([0])] * K)[k][0, 0]   # forcing-forecast mode
+    with xr.open_dataset(preds) as p:
+        other = p.fold_index.values != k
+        resid = (p.truth.values - p.prediction.values[0])[other]         # (N, l_d, 2)
+    rng = np.random.default_rng(seed)
+    draw = resid[rng.integers(0, len(resid), members)]                 # (M, l_d, 2)
+    disp = point[None] - origin[0][None, None] + draw                   # metres from the last fix
+    disp = np.concatenate([np.zeros((members, 1, 2)), disp], axis=1)[:, : n_lead + 1]
+    la, lo, _ = frame.to_geodetic(disp[..., 0].T, disp[..., 1].T)
+    times = t0 + np.arange(n_lead + 1) * t_h
+    info = {"t_h_s": t_h, "fold": object_id, "residuals_from": f"{int(other.sum())} test forecasts of the other objects",
+            "point_displacement_end_m": float(np.hypot(*point[n_lead - 1] - origin[0]))}
+    return times, np.asarray(la), np.asarray(lo), point - origin[0], info
