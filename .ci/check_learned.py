@@ -22,8 +22,12 @@ from leeway.params import load_params
 def main(model: str) -> int:
     p, objs = load_params(), load_objects()
     th = max(p.windows.t_h)
-    obs = xr.open_dataset("data/interim/observations.nc", decode_times=False)
-    pr = xr.open_dataset(f"data/predictions/{model}/forecast_th{th}.nc")
+    # loaded and closed: the forecaster opens the predictions file itself (netCDF4 handles of one file
+    # opened twice, one closed under the other, crash HDF5)
+    with xr.open_dataset("data/interim/observations.nc", decode_times=False) as f:
+        obs = f.load()
+    with xr.open_dataset(f"data/predictions/{model}/forecast_th{th}.nc") as f:
+        pr = f.load()
     t0 = parse_utc(obs.attrs["start_utc"])
     tt = t0 + obs.time.values
     field = lambda u, v, what: Field(what, "observations", tt, np.zeros(1), np.zeros(1), u[:, None, None], v[:, None, None])
