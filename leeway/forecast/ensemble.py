@@ -57,18 +57,20 @@ def sample(field: dict, t, lat, lon):
     import jax.numpy as jnp
 
     ti0, ti1, tw = _axis_weights(field["time"], jnp.asarray(t)[None])
+    # the time slice first (one grid, both components), then 4 corner gathers of (u, v) pairs
+    slab = (1 - tw[0]) * field["uv"][ti0[0]] + tw[0] * field["uv"][ti1[0]]          # (Y, X, 2)
     yi0, yi1, yw = _axis_weights(field["lat"], lat)
     xi0, xi1, xw = _axis_weights(field["lon"], lon)
-    corners = [(ti, yi, xi, wt * wy * wx) for ti, wt in ((ti0, 1 - tw), (ti1, tw))
-               for yi, wy in ((yi0, 1 - yw), (yi1, yw)) for xi, wx in ((xi0, 1 - xw), (xi1, xw))]
-    return tuple(sum(w * a[ti, yi, xi] for ti, yi, xi, w in corners) for a in (field["u"], field["v"]))
+    out = sum((wy * wx)[:, None] * slab[yi, xi] for yi, wy in ((yi0, 1 - yw), (yi1, yw))
+              for xi, wx in ((xi0, 1 - xw), (xi1, xw)))                             # (M, 2)
+    return out[:, 0], out[:, 1]
 
 
 def _device(field: Field, t0: float) -> dict:
     import jax.numpy as jnp
 
     return {"time": jnp.asarray(field.time - t0), "lat": jnp.asarray(field.lat), "lon": jnp.asarray(field.lon),
-            "u": jnp.asarray(field.u), "v": jnp.asarray(field.v)}
+            "uv": jnp.asarray(np.stack([field.u, field.v], axis=-1))}
 
 
 def leeway_ensemble(forcing: Forcing, cat: LeewayCategory, lat0: float, lon0: float, t0: float, n_steps: int,
@@ -128,11 +130,23 @@ def _steps_impl(wind, cur, coef, const, carry, draws, k0, n: int, m: int, noisy:
     r_dw, r_cw = draws
     dt, phi, kick, wind_sigma, cur_sigma, p_jibe, lat0, lon0 = (const[i] for i in range(8))
 
-    def step(carry, k):
+    # every step's random numbers at once, from keys folded from the step index (so a step's draws
+    # do not depend on how the steps are chunked)
+    key = carry[-1]
+    ks = k0 + jnp.arange(n)
+    step_keys = jax.vmap(lambda k: jax.random.split(jax.random.fold_in(key, k), 3))(ks)       # (n, 3, key)
+    u_jibe = jax.vmap(lambda kk: jax.random.uniform(kk, (m,)))(step_keys[:, 0])
+    if noisy:
+        n_wind = jax.vmap(lambda kk: jax.random.normal(kk, (2, m)))(step_keys[:, 1])
+        n_cur = jax.vmap(lambda kk: jax.random.normal(kk, (2, m)))(step_keys[:, 2])
+    else:
+        n_wind = n_cur = jnp.zeros((n, 1, 1))
+
+    def step(carry, xs):
         # offsets from the fix in degrees: small numbers, so float32 keeps millimetres
         dlat, dlon, right, ew, ec, key = carry
+        k, uj, nw, nc = xs
         lat, lon = lat0 + dlat, lon0 + dlon
-        key, kw, kc, kj = jax.random.split(key, 4)
         t = k * dt
         ue, vn = sample(wind, t, lat, lon)
         ue, vn = ue + ew[0], vn + ew[1]
@@ -148,12 +162,12 @@ def _steps_impl(wind, cur, coef, const, carry, draws, k0, n: int, m: int, noisy:
         dlat = dlat + jnp.rad2deg(dn / EARTH_RADIUS_M)
         dlon = dlon + jnp.rad2deg(de / (EARTH_RADIUS_M * jnp.cos(jnp.deg2rad(lat))))
         if noisy:
-            ew = phi * ew + kick * wind_sigma * jax.random.normal(kw, ew.shape)
-            ec = phi * ec + kick * cur_sigma * jax.random.normal(kc, ec.shape)
-        right = jnp.where(jax.random.uniform(kj, (m,)) < p_jibe, ~right, right)
+            ew = phi * ew + kick * wind_sigma * nw
+            ec = phi * ec + kick * cur_sigma * nc
+        right = jnp.where(uj < p_jibe, ~right, right)
         return (dlat, dlon, right, ew, ec, key), (dlat, dlon)
 
-    return jax.lax.scan(step, carry, k0 + jnp.arange(n))
+    return jax.lax.scan(step, carry, (ks, u_jibe, n_wind, n_cur))
 
 
 _JIT = {}
