@@ -2,8 +2,9 @@
 
 The same category, last fix, gridded forcing (``data/examples/forcing_grid.nc``, read by
 OpenDrift's own CF reader), members, time step and length; no forcing errors in ours (OpenDrift
-adds none), jibing at OpenDrift's 4 %/h. Prints particle-steps per second of each (compilation and
-reader set-up excluded from ours, set-up included in OpenDrift's run call) and the ratio, and the
+adds none), jibing at OpenDrift's 4 %/h, no coastline in either. Prints particle-steps per second of
+each (compilation excluded from ours; OpenDrift warmed up by a first small run, its per-run reader
+set-up included in its run call) and the ratio, and the
 distance between the two ensembles' mean positions at the end relative to the distance drifted.
 
     python bench/forecast.py [--members 1000 10000] [--hours 12] [--json FILE]
@@ -74,6 +75,7 @@ def main() -> None:
     logging.getLogger("opendrift").setLevel(logging.ERROR)
     _, lat, lon = read_fixes(EXAMPLES / "fix.csv")
     rows = []
+    opendrift(10, a.dt / 3600, a.dt)            # OpenDrift's one-time start-up (imports, landmask, config) out of the timing
     print(f"{'members':>8} {'ours (particle-steps/s)':>24} {'OpenDrift':>12} {'ratio':>7} {'mean-position gap':>18}")
     for m in a.members:
         r_ours, p_ours = ours(m, a.hours, a.dt)

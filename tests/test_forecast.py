@@ -205,15 +205,15 @@ def test_leeway_fit_model_is_the_objects_own_fold_and_drifts_by_it(tmp_path):
 def test_opendrift_model_drifts_as_our_table_ensemble():
     cat = category("LIFE-RAFT-NB-2")
     f = Forcing(uniform(0.0, 10.0, "wind"), uniform(0.05, 0.0, "current"))
-    s = replace(QUIET, members=40)
+    s = replace(QUIET, members=400)     # the means' sampling error ~50 m of the 4.4 km drift: 5 % is > 4 sigma
     sea = (FIX[0], np.array([55.0]), np.array([-25.0]))     # open Atlantic: OpenDrift strands on its coastline
     od = forecast(cat, sea, f, 2 * 3600, 3600, s, "x", "opendrift")
     ours = forecast(cat, sea, f, 2 * 3600, 3600, s, "x", "table")
-    assert od.lat.shape == ours.lat.shape == (3, 40) and od.model == "opendrift"
+    assert od.lat.shape == ours.lat.shape == (3, 400) and od.model == "opendrift"
     k = np.cos(np.deg2rad(55.0))
     d = lambda r: EARTH_RADIUS_M * np.deg2rad(np.hypot(np.mean(r.lat[-1]) - 55.0, k * (np.mean(r.lon[-1]) + 25.0)))
     gap = EARTH_RADIUS_M * np.deg2rad(np.hypot(np.mean(od.lat[-1] - ours.lat[-1]), k * np.mean(od.lon[-1] - ours.lon[-1])))
-    assert gap < 0.05 * d(od), (gap, d(od))              # same law: means within 5 % of the drift (40 members)
+    assert gap < 0.05 * d(od), (gap, d(od))              # same law: means within 5 % of the drift
 
 
 def _untrained_weights(path):
