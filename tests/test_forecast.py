@@ -315,3 +315,16 @@ def test_bad_learned_forecasts_are_refused_clearly(case, tmp_path, capsys, monke
               "not-a-model": "not a neural drift model"}[case]
     assert rc == 1 and expect in err and "Traceback" not in err, err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_regular_axis_finds_its_cells_by_arithmetic_as_searchsorted_does():
+    import jax.numpy as jnp
+
+    from leeway.forecast.ensemble import _axis_weights, _regular
+
+    axis = np.round(np.arange(59.65, 60.26, 0.1), 3)
+    grid = jnp.asarray(axis)
+    x = jnp.asarray(np.random.default_rng(0).uniform(59.4, 60.5, 500))
+    assert _regular(axis) and _regular(axis.astype(np.float32)) and not _regular(np.array([0.0, 1.0, 3.0]))
+    for a, b in zip(_axis_weights(grid, x, True), _axis_weights(grid, x, False)):
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), atol=1e-6)

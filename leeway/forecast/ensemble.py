@@ -41,29 +41,41 @@ class EnsembleSettings:
     seed: int = 0
 
 
-def _axis_weights(grid, x):
+def _axis_weights(grid, x, regular: bool = False):
+    """Lower and upper neighbour indices and the weight of the upper one; a regular axis finds its
+    cell by arithmetic (XLA's searchsorted is a loop of gathers on the CPU)."""
     import jax.numpy as jnp
 
     n = grid.shape[0]
     if n == 1:
         return jnp.zeros_like(x, dtype=jnp.int32), jnp.zeros_like(x, dtype=jnp.int32), jnp.zeros_like(x)
-    i = jnp.clip(jnp.searchsorted(grid, x, side="right") - 1, 0, n - 2)
+    if regular:
+        i = jnp.clip(jnp.floor((x - grid[0]) / (grid[1] - grid[0])).astype(jnp.int32), 0, n - 2)
+    else:
+        i = jnp.clip(jnp.searchsorted(grid, x, side="right") - 1, 0, n - 2)
     w = jnp.clip((x - grid[i]) / (grid[i + 1] - grid[i]), 0.0, 1.0)
     return i, i + 1, w
 
 
-def sample(field: dict, t, lat, lon):
-    """Trilinear (time, lat, lon) interpolation of a field at ``t`` (scalar) and positions (M,)."""
+def sample(field: dict, t, lat, lon, regular: tuple[bool, bool] = (False, False)):
+    """Trilinear (time, lat, lon) interpolation of a field at ``t`` (scalar) and positions (M,);
+    ``regular``: whether the lat and lon axes are evenly spaced."""
     import jax.numpy as jnp
 
     ti0, ti1, tw = _axis_weights(field["time"], jnp.asarray(t)[None])
     # the time slice first (one grid, both components), then 4 corner gathers of (u, v) pairs
     slab = (1 - tw[0]) * field["uv"][ti0[0]] + tw[0] * field["uv"][ti1[0]]          # (Y, X, 2)
-    yi0, yi1, yw = _axis_weights(field["lat"], lat)
-    xi0, xi1, xw = _axis_weights(field["lon"], lon)
+    yi0, yi1, yw = _axis_weights(field["lat"], lat, regular[0])
+    xi0, xi1, xw = _axis_weights(field["lon"], lon, regular[1])
     out = sum((wy * wx)[:, None] * slab[yi, xi] for yi, wy in ((yi0, 1 - yw), (yi1, yw))
               for xi, wx in ((xi0, 1 - xw), (xi1, xw)))                             # (M, 2)
     return out[:, 0], out[:, 1]
+
+
+def _regular(axis: np.ndarray) -> bool:
+    d = np.diff(np.asarray(axis, float))
+    # 1e-4 of a cell: float32 coordinates pass; an index off by one that near a node costs < 1e-4 of a cell
+    return bool(len(d) and np.all(np.abs(d - d.mean()) <= 1e-4 * max(abs(d.mean()), 1e-300)))
 
 
 def _device(field: Field, t0: float) -> dict:
@@ -74,11 +86,12 @@ def _device(field: Field, t0: float) -> dict:
 
 
 def leeway_ensemble(forcing: Forcing, cat: LeewayCategory, lat0: float, lon0: float, t0: float, n_steps: int,
-                    s: EnsembleSettings, chunks: int = 20, progress: bool = True):
+                    s: EnsembleSettings, chunks: int | None = None, progress: bool = True):
     """Positions (n_steps + 1, M) in degrees, members in columns, at t0 + k dt_s.
 
-    The steps run as ``chunks`` equal jitted scans (a progress bar between them; the random stream
-    is carried through, so the result does not depend on ``chunks``)."""
+    The steps run as ``chunks`` equal jitted scans (default: 20 with a progress bar between them
+    when the ensemble is large, else one; the random stream is carried through, so the result does
+    not depend on ``chunks``)."""
     import jax.numpy as jnp
 
     from leeway.progress import Progress
@@ -91,14 +104,16 @@ def leeway_ensemble(forcing: Forcing, cat: LeewayCategory, lat0: float, lon0: fl
     noisy = bool(s.wind_error_mps > 0 or s.current_error_mps > 0)
     wind, cur = _device(forcing.wind, t0), _device(forcing.current, t0)
     n_steps, m = int(n_steps), int(s.members)
-    chunks = max(1, min(int(chunks), n_steps))
+    regular = tuple(_regular(a) for f in (forcing.wind, forcing.current) for a in (f.lat, f.lon))
+    show = progress and n_steps * m >= 10 ** 6
+    chunks = max(1, min(int(chunks) if chunks else (20 if show else 1), n_steps))
     size = -(-n_steps // chunks)
     carry, draws = _jit("init")(coef, s.seed, m=m)
     la, lo = [np.zeros((1, m))], [np.zeros((1, m))]
-    with Progress(chunks * size * m, "leeway ensemble", unit="particle-step", enabled=progress and n_steps * m >= 10 ** 6) as bar:
+    with Progress(chunks * size * m, "leeway ensemble", unit="particle-step", enabled=show) as bar:
         for c in range(chunks):
             carry, (a, b) = _jit("steps")(wind, cur, coef, const, carry, draws, jnp.asarray(c * size), n=size, m=m,
-                                          noisy=noisy)
+                                          noisy=noisy, regular=regular)
             la.append(np.asarray(a, float))
             lo.append(np.asarray(b, float))
             bar.update(size * m)
@@ -121,7 +136,8 @@ def _init_impl(coef, seed, m: int):
     return (start, start, right, zeros, zeros, k_run), (r_dw, r_cw)
 
 
-def _steps_impl(wind, cur, coef, const, carry, draws, k0, n: int, m: int, noisy: bool = True):
+def _steps_impl(wind, cur, coef, const, carry, draws, k0, n: int, m: int, noisy: bool = True,
+                regular: tuple = (False, False, False, False)):
     """``n`` steps from ``carry`` (step indices k0 ...); ``noisy=False``: no forcing errors, none drawn."""
     import jax
     import jax.numpy as jnp
@@ -148,7 +164,7 @@ def _steps_impl(wind, cur, coef, const, carry, draws, k0, n: int, m: int, noisy:
         k, uj, nw, nc = xs
         lat, lon = lat0 + dlat, lon0 + dlon
         t = k * dt
-        ue, vn = sample(wind, t, lat, lon)
+        ue, vn = sample(wind, t, lat, lon, regular[:2])
         ue, vn = ue + ew[0], vn + ew[1]
         speed = jnp.hypot(ue, vn)
         dwl = (dw[0] + r_dw * dw[2]) * speed + dw[1] + r_dw * dw[3]
@@ -156,7 +172,7 @@ def _steps_impl(wind, cur, coef, const, carry, draws, k0, n: int, m: int, noisy:
         cwl = (side[:, 0] + r_cw * side[:, 2]) * speed + side[:, 1] + r_cw * side[:, 3]
         sin_d = jnp.where(speed > 0, ue / jnp.maximum(speed, 1e-12), 0.0)     # downwind unit vector
         cos_d = jnp.where(speed > 0, vn / jnp.maximum(speed, 1e-12), 0.0)
-        ce, cn = sample(cur, t, lat, lon)
+        ce, cn = sample(cur, t, lat, lon, regular[2:])
         de = (dwl * sin_d - cwl * cos_d + ce + ec[0]) * dt
         dn = (dwl * cos_d + cwl * sin_d + cn + ec[1]) * dt
         dlat = dlat + jnp.rad2deg(dn / EARTH_RADIUS_M)
@@ -179,5 +195,5 @@ def _jit(name: str):
 
     if name not in _JIT:
         _JIT["init"] = jax.jit(_init_impl, static_argnames=("m",))
-        _JIT["steps"] = jax.jit(_steps_impl, static_argnames=("n", "m", "noisy"))
+        _JIT["steps"] = jax.jit(_steps_impl, static_argnames=("n", "m", "noisy", "regular"))
     return _JIT[name]
