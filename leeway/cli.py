@@ -142,22 +142,10 @@ def _forecast(args) -> None:
         cat, info = new_object_law(args.silhouette, args.description, args.air_area, args.water_area,
                                    load_params(args.params), args.cnn_weights)
         oid = args.object_name
-    elif args.model not in ("table", "leeway-fit", "opendrift"):
-        from leeway.forecast import learned_ensemble
-        from leeway.objects import load_objects
-        from leeway.params import load_params
-
+    elif args.model not in ("table", "leeway-fit", "opendrift"):       # a learned model of the pipeline
         if not args.object:
             raise UsageError(f"--model {args.model} (a learned model) needs a catalogue --object")
-        fixes = read_fixes(args.fix)
-        forcing = read_forcing(args.forcing, args.current)
-        s = EnsembleSettings(args.members, 1.0, seed=args.seed)
-        res = learned_ensemble(args.model, args.object, fixes, forcing, args.hours * 3600.0, s, load_params(args.params),
-                      load_objects(args.objects), args.learned_th)
-        paths = write_all(res, out, stem)
-        print(f"{args.object} ({args.model}), {s.members} members, {FORCING_MODE}: +{res.time[-1] - res.time[0]:g} s "
-              f"90 % area {res.areas[-1][0.9][1] * 1e6:.3g} m2; wrote {', '.join(str(p) for p in paths.values())}")
-        return
+        oid, cat = args.object, None
     elif args.model == "leeway-fit":
         from leeway.forecast.models import fitted_law
 
@@ -169,6 +157,18 @@ def _forecast(args) -> None:
         oid, cat = object_category(args.object, args.category, args.params, args.objects)
     fixes = read_fixes(args.fix)
     forcing = read_forcing(args.forcing, args.current)
+    if cat is None:
+        from leeway.forecast import learned_ensemble
+        from leeway.objects import load_objects
+        from leeway.params import load_params
+
+        s = EnsembleSettings(args.members, 1.0, seed=args.seed)
+        res = learned_ensemble(args.model, oid, fixes, forcing, args.hours * 3600.0, s, load_params(args.params),
+                               load_objects(args.objects), args.learned_th)
+        paths = write_all(res, out, stem)
+        print(f"{oid} ({args.model}), {s.members} members, {FORCING_MODE}: +{res.time[-1] - res.time[0]:g} s "
+              f"90 % area {res.areas[-1][0.9][1] * 1e6:.3g} m2; wrote {', '.join(str(p) for p in paths.values())}")
+        return
     s = EnsembleSettings(args.members, args.step_minutes * 60.0, args.wind_error, args.current_error,
                          args.error_hours * 3600.0, args.jibe_per_hour, args.seed)
     res = forecast(cat, fixes, forcing, args.hours * 3600.0, args.output_minutes * 60.0, s, oid, args.model, info)
