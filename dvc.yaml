@@ -85,7 +85,7 @@ stages:
     # §II-B.1: every geometry solved at the configured Re (Dask tasks) -> time-averaged Cd, Cl
     cmd: >-
       python stages/cfd_label.py --geometries data/cfd/geometries.nc --mesh-dir data/cfd/meshes
-      --out data/cfd/labels.nc --figure reports/figures/cfd_labels.png
+      --out data/cfd/labels.nc --figure reports/figures/cfd_labels.png --store data/cfd/store_label
     deps:
       - stages/cfd_label.py
       - leeway/plots.py
@@ -97,6 +97,8 @@ stages:
       - cfd_label.reynolds
     outs:
       - data/cfd/labels.nc
+      - data/cfd/store_label:   # the content-addressed case store: kept between runs, reused by key
+          persist: true
     plots:
       - reports/figures/cfd_labels.png:
           cache: false

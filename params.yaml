@@ -67,16 +67,22 @@ ingest:                        # raw logs -> observations.nc (stage ingest)
   on_short_record: error       # ... else refuse (error) or cut every record to the common span (warn)
 
 cfd:                           # finite-volume Navier-Stokes solver (cfd run, cfd_validate, cfd_label)
-  mach: 0.2                    # paper: 0.1 (profiles/paper.yaml)
-  cfl: 0.8
+  mach: 0.1                    # paper: 0.1
+  scheme: implicit             # BDF2 + Newton (steady: pseudo-transient continuation); explicit: SSP-RK3
+  dt: 0.05                     # t*, implicit step; paper: 0.05
+  newton_tol: 1.0e-4
+  newton_max: 20
+  ptc_cfl0: 10.0
+  ptc_max_steps: 150
+  cfl: 0.8                     # explicit only
   float64: true
   limiter_k: 5.0
   t_end: 60.0                  # t/t*; paper: 1000
   t_avg_start: 30.0            # t/t*; paper: 500
   steady_below_re: 47.0
-  steady_max_iters: 12000
-  steady_tol: 1.0e-4
-  steady_force_tol: 1.0e-3
+  steady_max_iters: 12000      # explicit only
+  steady_tol: 1.0e-8           # residual drop
+  steady_force_tol: 1.0e-6
   mesh:
     h_wall: 0.06
     h_near: 0.15

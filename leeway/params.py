@@ -197,17 +197,27 @@ class CfdMesh(_Section):
 class Cfd(_Section):
     """The finite-volume Navier-Stokes solver (shared by cfd run, cfd_validate and cfd_label)."""
 
-    mach: float = knob(0.2, "free-stream Mach number (paper: 0.1)", "-", gt=0.01, le=0.5)
-    cfl: float = knob(0.8, "CFL number of the SSP-RK3 step", "-", gt=0, le=1.5)
+    mach: float = knob(0.1, "free-stream Mach number (paper: 0.1)", "-", gt=0.01, le=0.5)
+    scheme: str = knob("implicit", "time integration: implicit (BDF2 + Newton; steady: pseudo-transient "
+                       "continuation + Newton) or explicit (SSP-RK3 at the acoustic CFL; local time steps)",
+                       pattern="^(implicit|explicit)$")
+    dt: float = knob(0.05, "implicit time step (paper: 0.05)", "t*", gt=0, le=1)
+    newton_tol: float = knob(1e-4, "implicit: Newton converged when max |dU| / U_scale is below this", "-",
+                             gt=0, lt=1)
+    newton_max: int = knob(20, "implicit: Newton iterations allowed per time step", "-", ge=1)
+    ptc_cfl0: float = knob(10.0, "steady implicit: initial pseudo-time CFL (grows as r0 / r)", "-", gt=0)
+    ptc_max_steps: int = knob(150, "steady implicit: pseudo-steps allowed", "-", ge=2)
+    cfl: float = knob(0.8, "explicit: CFL number of the SSP-RK3 step", "-", gt=0, le=1.5)
     float64: bool = knob(True, "solve in float64 (else float32)")
     limiter_k: float = knob(5.0, "Venkatakrishnan limiter constant K (larger: less limiting)", "-", gt=0)
     t_end: float = knob(60.0, "end of an unsteady run (paper: 1000)", "t*", gt=1)
     t_avg_start: float = knob(30.0, "start of the averaging window (paper: 500)", "t*", ge=0)
     steady_below_re: float = knob(47.0, "Re below which a case is solved as steady (local time steps)",
                                   "-", ge=0)
-    steady_max_iters: int = knob(30000, "iteration cap of a steady solve", "-", ge=100)
-    steady_tol: float = knob(1e-4, "steady convergence: density residual drop", "-", gt=0, lt=1)
-    steady_force_tol: float = knob(1e-3, "steady convergence: largest change of C_D, C_L over 500 iterations",
+    steady_max_iters: int = knob(30000, "explicit: iteration cap of a steady solve", "-", ge=100)
+    steady_tol: float = knob(1e-8, "steady convergence: RMS density residual drop", "-", gt=0, lt=1)
+    steady_force_tol: float = knob(1e-6, "steady convergence: largest change of C_D, C_L (implicit: over the "
+                                   "last pseudo-step; explicit: between the last two 2000-iteration blocks)",
                                    "-", gt=0, lt=1)
     mesh: CfdMesh = CfdMesh()
 

@@ -53,8 +53,9 @@ def test_freestream_preserved_on_irregular_mesh(cyl):
     u0 = freestream(m.n_cells, cond)
     r, _ = res(u0)
     assert float(jnp.abs(r).max()) < 1e-9 * cond.p_inf
-    h = run(m, 100.0, SolverSettings(t_end=0.5, chunk=50, perturbation=0.0))
-    np.testing.assert_allclose(h.state, np.asarray(u0), rtol=0, atol=1e-11 * cond.p_inf)
+    for scheme in ("explicit", "implicit"):
+        h = run(m, 100.0, SolverSettings(t_end=0.5, chunk=50, perturbation=0.0, scheme=scheme, mach=0.2))
+        np.testing.assert_allclose(h.state, np.asarray(u0), rtol=0, atol=1e-11 * cond.p_inf, err_msg=scheme)
 
 
 def test_conservation_mass_flux_balance(cyl):
@@ -133,17 +134,59 @@ def test_quiescent_gas_feels_no_force(cyl):
     assert np.abs(force).max() < 1e-9 * cond.p_inf
 
 
-def test_cylinder_re40_drag_in_sane_band(cyl):
-    """A coarse steady Re-40 cylinder (~2k cells): C_D near the published 1.52-1.57."""
-    h = run(cyl, 40.0, SolverSettings(steady=True, max_iters=6000, tol=1e-4, chunk=500))
-    cd = h.cd[-50:].mean()
-    assert 1.3 < cd < 1.9, cd
-    assert abs(h.cl[-50:].mean()) < 0.1
+def test_cylinder_re40_steady_newton_converges(cyl):
+    """A coarse steady Re-40 cylinder (~2k cells) by pseudo-transient continuation with Newton: the
+    residual falls by 1e8 within a few tens of pseudo-steps and C_D is near the published 1.52-1.57
+    (the explicit local-time-stepping solve is still oscillating by +-0.5 in C_D after 4,000 iterations
+    at Mach 0.1 on this mesh: the reason the implicit solver exists)."""
+    h = run(cyl, 40.0, SolverSettings(steady=True, scheme="implicit", tol=1e-8, force_tol=1e-6))
+    assert h.converged and h.residual[-1] / h.residual[0] < 1e-8 and h.steps < 60
+    assert abs(h.cd[-1] - h.cd[-2]) < 1e-6
+    assert 1.4 < h.cd[-1] < 1.8, h.cd[-1]
+    assert abs(h.cl[-1]) < 0.02
+
+
+def test_implicit_jacobian_is_the_residuals(cyl):
+    """The coloured-JVP Jacobian equals JAX's own Jacobian-vector product in random directions."""
+    import scipy.sparse as sp
+
+    from leeway.cfd.implicit import jacobian_pattern, make_iteration_matrix
+
+    cond = FlowConditions(100.0, 0.1)
+    res = make_residual(mesh_arrays(cyl), cond)
+    rng = np.random.default_rng(0)
+    u = freestream(cyl.n_cells, cond) * (1 + 1e-2 * jnp.asarray(rng.standard_normal((4, cyl.n_cells))))
+    pat = jacobian_pattern(cyl)
+    assert pat.n_colours < 40
+    vals = make_iteration_matrix(lambda x: res(x)[0], pat)(u, jnp.zeros((4, cyl.n_cells)))
+    jac = -sp.csr_matrix((np.asarray(vals), pat.indices, pat.indptr), shape=(4 * cyl.n_cells,) * 2)
+    for _ in range(3):
+        d = rng.standard_normal((4, cyl.n_cells))
+        jv = np.asarray(jax.jvp(lambda x: res(x)[0], (u,), (jnp.asarray(d),))[1])
+        np.testing.assert_allclose(jac @ d.T.ravel(), jv.T.ravel(), rtol=0, atol=1e-9 * np.abs(jv).max())
+
+
+def test_bdf2_matches_the_explicit_reference(cyl):
+    """Re 100 from the same start: BDF2 at dt = 0.005 t* (about 7x the explicit step) follows SSP-RK3
+    at the acoustic CFL through the acoustic start-up (the C_D history over t/t* = 1-3 within 1 %)."""
+    s = dict(t_end=3.0, mach=0.2, perturbation=0.3)
+    e = run(cyl, 100.0, SolverSettings(scheme="explicit", chunk=100, **s))
+    i = run(cyl, 100.0, SolverSettings(scheme="implicit", dt=0.005, newton_tol=1e-6, **s))
+    assert i.steps == 600 and i.jacobians < 60 and i.stalled < 10
+    window = (i.t >= 1.0) & (i.t <= 3.0)
+    ref = np.interp(i.t[window], e.t, e.cd)
+    assert np.abs(i.cd[window] - ref).max() < 0.01 * np.abs(ref).mean()
 
 
 def test_divergence_is_reported(cyl):
     with pytest.raises(DivergenceError, match=r"circle-test: .*diverged|negative density"):
-        run(cyl, 100.0, SolverSettings(t_end=20.0, cfl=40.0, chunk=20), label="circle-test")
+        run(cyl, 100.0, SolverSettings(t_end=20.0, cfl=40.0, chunk=20, scheme="explicit"), label="circle-test")
+    with pytest.raises(DivergenceError, match=r"circle-test: the steady solve did not converge in 3 pseudo-steps "
+                                              r"\(cfd.ptc_max_steps\): residual drop .* history"):
+        run(cyl, 40.0, SolverSettings(steady=True, scheme="implicit", ptc_max_steps=3), label="circle-test")
+    with pytest.raises(DivergenceError, match=r"circle-test: Newton did not converge in 1 iterations at step 1"):
+        run(cyl, 100.0, SolverSettings(t_end=1.0, scheme="implicit", newton_max=1, newton_tol=1e-12),
+            label="circle-test")
 
 
 def test_strouhal_and_summary_on_synthetic_signal():
@@ -169,3 +212,53 @@ def test_every_family_meshes_and_rasterises(family, tmp_path):
     frac = np.isin(img, (0, 255)).mean()
     assert frac > 0.95  # binary-like: only the edge pixels are grey
     assert np.allclose(polygon_centroid(outline(shape)), 0.0, atol=1e-9)
+
+
+def test_case_store_solves_only_new_cases(tmp_path, monkeypatch):
+    """An extended sweep reads the cases it has solved before from the store and solves only the new
+    ones; a changed setting is a different case."""
+    import leeway.cfd.sweep as sweep
+    from leeway.cfd.store import CaseStore
+    from leeway.params import Cfd
+
+    spec = MeshSpec(h_wall=0.25, h_near=0.5, h_wake=0.8, h_far=3.0, wake_length=3, upstream=10, downstream=10,
+                    lateral=10)
+    meshes = [generate_mesh(Shape("circle", 1.0), tmp_path / f"m{i}.msh", spec) for i in range(3)]
+    cfg = Cfd(steady_below_re=47.0)
+    solved = []
+    real_run_task = sweep.run_task
+
+    def counting(task, c):
+        solved.append(task.name)
+        return real_run_task(task, c)
+
+    class Immediate:   # the Dask client without processes: run the task in the submit call
+        def __init__(self, *a, **k):
+            pass
+
+        def submit(self, fn, *args, **kw):
+            from concurrent.futures import Future
+            f = Future()
+            f.set_result(fn(*args))
+            return f
+
+        def close(self):
+            pass
+
+    import dask.distributed
+    monkeypatch.setattr(dask.distributed, "Client", Immediate)
+    monkeypatch.setattr(dask.distributed, "LocalCluster", Immediate)
+    monkeypatch.setattr(dask.distributed, "as_completed", lambda futs: list(futs))
+    monkeypatch.setattr(sweep, "run_task", counting)
+    store = CaseStore(tmp_path / "store")
+    tasks = [sweep.Task(f"g{i}", Shape("circle"), 20.0 + i, str(m)) for i, m in enumerate(meshes)]
+    first = sweep.run_sweep(tasks[:2], cfg, store=store)
+    assert solved == ["g0", "g1"] and all(r["ok"] and not r["stored"] for r in first)
+    solved.clear()
+    second = sweep.run_sweep(tasks, cfg, store=store)
+    assert solved == ["g2"] and [r["stored"] for r in second] == [True, True, False]
+    assert float(second[0]["dataset"].cd_mean) == float(first[0]["dataset"].cd_mean)
+    solved.clear()
+    third = sweep.run_sweep(tasks[:1], cfg.model_copy(update={"steady_tol": 1e-9}), store=store)
+    assert solved == ["g0"] and third[0]["ok"], third[0].get("reason")
+    assert len(store.keys()) == 4

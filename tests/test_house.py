@@ -82,7 +82,7 @@ def test_the_solver_refuses_float64_when_jax_runs_in_float32(tmp_path):
         run(fv, 20.0, SolverSettings(float64=True, t_end=0.01))
     assert not jax.config.jax_enable_x64
     with jax.enable_x64(False):
-        h = run(fv, 20.0, SolverSettings(float64=False, t_end=0.05, chunk=5))
+        h = run(fv, 20.0, SolverSettings(float64=False, t_end=0.05, chunk=5, scheme="explicit"))
     assert np.all(np.isfinite(np.asarray(h.cd)))
 
 

@@ -22,7 +22,9 @@ def mesh_spec(cfg: Cfd) -> MeshSpec:
 
 def solver_settings(cfg: Cfd, reynolds: float) -> SolverSettings:
     steady = reynolds < cfg.steady_below_re
-    return SolverSettings(mach=cfg.mach, cfl=cfg.cfl, t_end=cfg.t_end, t_avg_start=cfg.t_avg_start,
+    return SolverSettings(mach=cfg.mach, scheme=cfg.scheme, dt=cfg.dt, newton_tol=cfg.newton_tol,
+                          newton_max=cfg.newton_max, ptc_cfl0=cfg.ptc_cfl0, ptc_max_steps=cfg.ptc_max_steps,
+                          cfl=cfg.cfl, t_end=cfg.t_end, t_avg_start=cfg.t_avg_start,
                           steady=steady, max_iters=cfg.steady_max_iters, tol=cfg.steady_tol,
                           force_tol=cfg.steady_force_tol,
                           float64=cfg.float64, limiter_k=cfg.limiter_k,
@@ -45,7 +47,12 @@ def solve_case(shape: Shape, reynolds: float, cfg: Cfd, mesh_path: str | Path | 
     s = solver_settings(cfg, reynolds)
     label = f"{shape.family} (size {shape.size:.3g}, angle {shape.angle_deg:.1f} deg) at Re {reynolds:.4g}"
     h = run(fv, reynolds, s, progress=progress, label=label)
-    if s.steady:  # the mean (and remaining scatter) over the last block of iterations
+    if s.steady and s.scheme == "implicit":   # converged to steady_tol: the final coefficients
+        summary = dict(cd_mean=float(h.cd[-1]), cd_std=0.0, cl_mean=float(h.cl[-1]), cl_std=0.0,
+                       cl_amplitude=0.0, strouhal=0.0)
+        window = (float(h.t[-1]), float(h.t[-1]))
+        time_name = "pseudo-step (pseudo-transient continuation with Newton)"
+    elif s.steady:  # explicit: the mean (and remaining scatter) over the last block of iterations
         tail = min(len(h.cd), s.block)
         cd_t, cl_t = h.cd[-tail:], h.cl[-tail:]
         summary = dict(cd_mean=float(cd_t.mean()), cd_std=float(cd_t.std()), cl_mean=float(cl_t.mean()),
@@ -75,9 +82,14 @@ def solve_case(shape: Shape, reynolds: float, cfg: Cfd, mesh_path: str | Path | 
             "run_time_s": ((), time.perf_counter() - t0, {"units": "s", "long_name": "wall-clock time of the case"}),
             "n_cells": ((), np.int32(fv.n_cells), {"units": "1", "long_name": "number of mesh cells"}),
             "steps": ((), np.int32(h.steps), {"units": "1", "long_name": "time steps taken"}),
+            "jacobians": ((), np.int32(h.jacobians),
+                          {"units": "1", "long_name": "Jacobians formed and factorised (implicit; 0: explicit)"}),
+            "residual_drop": ((), float(h.residual[-1] / h.residual[0]) if s.steady else np.nan,
+                              {"units": "1", "long_name": "final / initial RMS density residual (steady)",
+                               "allow_nan": 1}),
         },
         coords={"time": ("time", h.t[::stride], {"units": "1", "long_name": time_name})},
-        attrs={**{f"shape_{k}": v for k, v in shape.as_dict().items()},
+        attrs={**{f"shape_{k}": v for k, v in shape.as_dict().items()}, "scheme": s.scheme,
                "characteristic_length": CHARACTERISTIC_LENGTH[shape.family],
                "reynolds": reynolds, "mach": s.mach, "steady": int(s.steady),
                "averaging_window": f"{window[0]:.6g} to {window[1]:.6g}"},

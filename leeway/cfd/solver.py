@@ -1,6 +1,10 @@
-"""Time integration of the finite-volume residual: SSP-RK3 (Shu & Osher) inside ``lax.scan``.
+"""Time integration of the finite-volume residual.
 
-Unsteady runs use the global stable time step (recomputed every step from the state, never
+``scheme="implicit"`` (the default, :mod:`leeway.cfd.implicit`): BDF2 with Newton at the fixed
+step ``dt`` (paper: 0.05 t*) for unsteady runs, pseudo-transient continuation with Newton for
+steady ones, converged to a residual drop of ``tol``.
+
+``scheme="explicit"`` (the reference): SSP-RK3 (Shu & Osher) inside ``lax.scan``.  Unsteady runs use the global stable time step (recomputed every step from the state, never
 guessed); steady runs (``steady=True``, for Re below vortex shedding) use local time stepping
 and stop when the density residual has fallen by ``tol``.  The loop runs in jitted chunks of
 ``chunk`` steps; between chunks the host checks for NaN/Inf (a diverged run raises
@@ -36,6 +40,12 @@ _CFD = Cfd()
 class SolverSettings:
     # defaults are params.yaml's cfd section (leeway.cfd.case.solver_settings builds it from params)
     mach: float = _CFD.mach
+    scheme: str = _CFD.scheme                 # implicit | explicit
+    dt: float = _CFD.dt                       # implicit: time step in t*
+    newton_tol: float = _CFD.newton_tol
+    newton_max: int = _CFD.newton_max
+    ptc_cfl0: float = _CFD.ptc_cfl0
+    ptc_max_steps: int = _CFD.ptc_max_steps
     cfl: float = _CFD.cfl
     t_end: float = _CFD.t_end                 # unsteady: end time in t*
     t_avg_start: float = _CFD.t_avg_start     # unsteady: start of the averaging window in t*
@@ -61,6 +71,9 @@ class History:
     converged: bool
     wall_s: float
     state: np.ndarray = field(repr=False)
+    newton: np.ndarray | None = None     # implicit: Newton iterations per step (steady: None)
+    jacobians: int = 0                   # implicit: Jacobians formed and factorised
+    stalled: int = 0                     # implicit: steps whose Newton update stalled near the tolerance
 
 
 def _stepper(residual, mesh, cond, cfl: float, local: bool):
@@ -98,6 +111,10 @@ def run(fv: FVMesh, reynolds: float, s: SolverSettings, progress=None, label: st
     cond = FlowConditions(reynolds, s.mach)
     mesh = mesh_arrays(fv, dtype)
     residual = make_residual(mesh, cond, s.limiter_k, s.low_mach)
+    if s.scheme == "implicit":
+        return _run_implicit(fv, mesh, cond, residual, s, dtype, progress, label)
+    if s.scheme != "explicit":
+        raise ValueError(f"{label}: unknown time scheme {s.scheme!r}; expected implicit or explicit")
     step = _stepper(residual, mesh, cond, s.cfl, local=s.steady)
 
     @jax.jit
@@ -149,3 +166,27 @@ def run(fv: FVMesh, reynolds: float, s: SolverSettings, progress=None, label: st
     f = np.concatenate(fs)
     return History(np.concatenate(ts), 2.0 * f[:, 0], 2.0 * f[:, 1], np.concatenate(rs), steps,
                    converged, time.perf_counter() - t0, np.asarray(u))
+
+
+def _run_implicit(fv, mesh, cond, residual, s: SolverSettings, dtype, progress, label) -> History:
+    from leeway.cfd.implicit import bdf2, ptc
+
+    t0 = time.perf_counter()
+    u0 = np.asarray(initial_state(fv, cond, 0.0 if s.steady else s.perturbation, dtype))
+    if s.steady:
+        rs, fs, converged, u, stats = ptc(residual, u0, fv, mesh, cond, cfl0=s.ptc_cfl0, tol=s.tol,
+                                          force_tol=s.force_tol, max_iters=s.ptc_max_steps,
+                                          progress=progress, label=label)
+        if not converged:
+            hist = ", ".join(f"{r / rs[0]:.1e}" for r in rs[:: max(1, len(rs) // 12)])
+            raise DivergenceError(
+                f"{label}: the steady solve did not converge in {s.ptc_max_steps} pseudo-steps (cfd.ptc_max_steps): "
+                f"residual drop {rs[-1] / rs[0]:.2e} of {s.tol:g} required; history {hist}")
+        return History(np.arange(len(rs), dtype=float), 2.0 * fs[:, 0], 2.0 * fs[:, 1], rs, len(rs) - 1,
+                       True, time.perf_counter() - t0, u, None, stats.jacobians)
+    e_inf = cond.p_inf / (1.4 - 1.0) + 0.5
+    ts, fs, its, u, stats, _ = bdf2(residual, u0, fv, np.array([1.0, 1.0, 1.0, e_inf]), s.dt, s.t_end,
+                                    newton_tol=s.newton_tol, newton_max=s.newton_max, progress=progress,
+                                    label=label)
+    return History(ts, 2.0 * fs[:, 0], 2.0 * fs[:, 1], np.r_[0, its].astype(float), len(its), True,
+                   time.perf_counter() - t0, u, its, stats.jacobians, stats.stalled)

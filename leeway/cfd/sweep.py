@@ -44,14 +44,45 @@ def run_task(task: Task, cfg: Cfd) -> dict:
         with jax.enable_x64(c.float64):   # scoped to this task: the worker's JAX state is left as it was
             ds = solve_case(task.shape, task.reynolds, c, task.mesh_path)
     except Exception as exc:  # a failed geometry is reported, not fatal to the sweep
+        from leeway.errors import DivergenceError, MeshError
+
         reason = f"{type(exc).__name__}: {exc}"
-        return {"name": task.name, "ok": False, "reason": reason, "traceback": traceback.format_exc()}
+        return {"name": task.name, "ok": False, "reason": reason, "traceback": traceback.format_exc(),
+                "deterministic": isinstance(exc, (DivergenceError, MeshError))}
     return {"name": task.name, "ok": True, "dataset": ds}
 
 
+def task_key(task: Task, cfg: Cfd) -> str:
+    from leeway.cfd.store import case_key
+
+    c = task.cfg or cfg
+    return case_key(task.shape.as_dict(), task.reynolds, c.model_dump(), task.mesh_path)
+
+
 def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_workers: int = 0,
-              desc: str = "cfd") -> list[dict]:
-    """Run every task on Dask with a progress bar; results in task order."""
+              desc: str = "cfd", store=None) -> list[dict]:
+    """Run every task on Dask with a progress bar; results in task order.
+
+    With ``store`` (a :class:`leeway.cfd.store.CaseStore`), cases already in it are read, not
+    solved (their result has ``"stored": True``), and every newly solved case is stored as soon
+    as it finishes."""
+    results: list[dict | None] = [None] * len(tasks)
+    keys = [task_key(t, cfg) for t in tasks] if store is not None else [None] * len(tasks)
+    todo = []
+    for i, (t, k) in enumerate(zip(tasks, keys)):
+        ds = store.get(k) if store is not None else None
+        failed = store.failure(k) if store is not None and ds is None else None
+        if ds is not None:
+            results[i] = {"name": t.name, "ok": True, "dataset": ds, "stored": True}
+        elif failed is not None:
+            results[i] = {"name": t.name, "ok": False, "reason": failed + " (from the case store)", "stored": True}
+        else:
+            todo.append(i)
+    if store is not None:
+        log.info("%s: %d of %d cases from the case store %s, %d to solve", desc, len(tasks) - len(todo),
+                 len(tasks), store.root, len(todo))
+    if not todo:
+        return results  # type: ignore[return-value]
     from dask.distributed import Client, LocalCluster, as_completed
 
     logging.getLogger("distributed").setLevel(logging.WARNING)  # importing it reset the level
@@ -59,20 +90,25 @@ def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_worker
         client, cluster = Client(scheduler_address), None
     else:
         workers = n_workers or os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=min(workers, len(tasks)) or 1, threads_per_worker=1,
+        cluster = LocalCluster(n_workers=min(workers, len(todo)) or 1, threads_per_worker=1,
                                processes=True, dashboard_address=None, silence_logs=logging.ERROR,
                                env=SINGLE_THREAD_ENV)   # the worker processes' environment, not ours
         client = Client(cluster)
     try:
-        futures = {client.submit(run_task, t, cfg, key=f"cfd-{t.name}", pure=False): i
-                   for i, t in enumerate(tasks)}
-        results: list[dict | None] = [None] * len(tasks)
-        with Progress(len(tasks), desc, "case") as bar:
+        futures = {client.submit(run_task, tasks[i], cfg, key=f"cfd-{tasks[i].name}", pure=False): i
+                   for i in todo}
+        with Progress(len(todo), desc, "case") as bar:
             for fut in as_completed(futures):
                 res = fut.result()
-                results[futures[fut]] = res
+                i = futures[fut]
+                res["stored"] = False
+                results[i] = res
                 if not res["ok"]:
                     log.warning("%s failed and is excluded: %s", res["name"], res["reason"])
+                    if store is not None and res["deterministic"]:   # not a killed worker or full disk
+                        store.put_failure(keys[i], res["reason"])
+                elif store is not None:
+                    store.put(keys[i], res["dataset"])
                 bar.update(1)
         return results  # type: ignore[return-value]
     finally:
