@@ -45,11 +45,14 @@ stages:
 
   geometries:
     # §II-B.1: seeded random primitives of six families -> gmsh meshes + 128x128 images
-    cmd: python stages/geometries.py --mesh-dir data/cfd/meshes --out data/cfd/geometries.nc
+    cmd: >-
+      python stages/geometries.py --mesh-dir data/cfd/meshes --out data/cfd/geometries.nc
+      --montage reports/figures/geometries.png --mesh-figure reports/figures/mesh_domain.png
     deps:
       - stages/geometries.py
       - leeway/cfd/geometry.py
       - leeway/cfd/mesh.py
+      - leeway/plots.py
     params:
       - seed
       - geometries
@@ -57,12 +60,19 @@ stages:
     outs:
       - data/cfd/meshes
       - data/cfd/geometries.nc
+    plots:
+      - reports/figures/geometries.png:
+          cache: false
+      - reports/figures/mesh_domain.png:
+          cache: false
 
   cfd_validate:
     # §II-B.1: the solver on the circular cylinder at Re 20-150 against published values
     cmd: >-
       python stages/cfd_validate.py --out data/cfd/validation.nc --table reports/cfd_validation.md
       --metrics reports/cfd_validation.json --figure reports/figures/cfd_validation.png
+      --grid-table reports/cfd_grid_study.md --grid-figure reports/figures/cfd_grid_study.png
+      --store data/cfd/store_validate --cdcl-figure reports/figures/cfd_cdcl.png
     deps:
       - stages/cfd_validate.py
       - leeway/plots.py
@@ -72,13 +82,21 @@ stages:
       - cfd_validate
     outs:
       - data/cfd/validation.nc
+      - data/cfd/store_validate:   # the content-addressed case store: kept between runs, reused by key
+          persist: true
       - reports/cfd_validation.md:
+          cache: false
+      - reports/cfd_grid_study.md:
           cache: false
     metrics:
       - reports/cfd_validation.json:
           cache: false
     plots:
       - reports/figures/cfd_validation.png:
+          cache: false
+      - reports/figures/cfd_grid_study.png:
+          cache: false
+      - reports/figures/cfd_cdcl.png:
           cache: false
 
   cfd_label:

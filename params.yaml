@@ -87,12 +87,12 @@ cfd:                           # finite-volume Navier-Stokes solver (cfd run, cf
     h_wall: 0.06
     h_near: 0.15
     h_wake: 0.25
-    h_far: 1.5
+    h_far: 2.5
     wake_length: 10.0
     wake_width: 3.0
-    upstream: 10.0
-    downstream: 20.0
-    lateral: 12.0
+    upstream: 20.0               # 10/20/12 D: C_D +3.6 % (Re 20), +4 % (Re 40) from the blockage
+    downstream: 30.0
+    lateral: 25.0
 
 geometries:                    # random primitives (stage geometries)
   n: 40                        # paper: 179
@@ -111,9 +111,15 @@ cfd_validate:                  # circular cylinder vs literature (stage cfd_vali
   h_wall: 0.04
   h_near: 0.12
   h_wake: 0.2
-  t_end: 50.0
-  t_avg_start: 25.0
+  t_end: 100.0                # unsteady validation and grid-study runs
+  t_avg_start: 50.0
   label_mesh_reynolds: [20.0, 40.0]   # steady cases, on the sweep mesh the labels use
+  grid_reynolds: [40.0, 100.0]       # grid-convergence study: the sweep mesh refined twice
+  grid_levels: 3
+  grid_ratio: 1.41421356
+  cdcl_reynolds: 100.0         # the paper's Fig. CdCl: circle and ellipse at 0, 30, 40 deg (sweep mesh)
+  cdcl_angles: [0.0, 30.0, 40.0]
+  cdcl_aspect: 0.5
 
 coefficients:                  # coefficient CNNs, Table III, the objects' Cd/Cl (stage coefficients)
   variants: [lightweight_cnn, cnn_attention_1, cnn_attention_2, cnn_attention_4, cnn_attention_8]

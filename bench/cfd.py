@@ -1,9 +1,17 @@
-"""Benchmark of the finite-volume residual: the jitted JAX solver vs plain vectorised numpy.
+"""Benchmarks of the CFD solver.
 
-For circular-cylinder meshes of about 2k, 10k and 50k cells it prints residual evaluations per
-second for both implementations of the same residual (numpy scatters face fluxes to cells with
-np.bincount), the ratio, and nanoseconds per cell per Runge-Kutta stage of the jitted SSP-RK3
-time loop (lax.scan).  Run: python bench/cfd.py [--json FILE] [--float32] [--sizes 2k 10k 50k]
+1. The finite-volume residual: for circular-cylinder meshes of about 2k, 10k and 50k cells,
+   residual evaluations per second of the jitted JAX residual and of plain vectorised numpy (which
+   scatters face fluxes to cells with np.bincount), the ratio, and nanoseconds per cell per
+   Runge-Kutta stage of the jitted SSP-RK3 time loop (lax.scan).
+2. Time integration (``--integration``): CPU seconds per convective time t* of the implicit
+   solver (BDF2 + Newton at dt = cfd.dt) and of the explicit one (SSP-RK3 at the acoustic CFL) on
+   the validation mesh at Mach 0.1 and 0.2, Re 100, both started from the same developed shedding
+   state and run over the same window, with the mean C_D and the C_L period of each so that the
+   ratio is between runs that agree.
+
+Run: python bench/cfd.py [--json FILE] [--float32] [--sizes 2k 10k 50k] [--integration]
+     [--window 6] [--machs 0.1 0.2]
 """
 
 from __future__ import annotations
@@ -39,7 +47,13 @@ def main() -> int:
     ap.add_argument("--json", type=Path)
     ap.add_argument("--float32", action="store_true")
     ap.add_argument("--sizes", nargs="+", default=list(MESHES), choices=list(MESHES))
+    ap.add_argument("--integration", action="store_true", help="only the implicit vs explicit benchmark")
+    ap.add_argument("--window", type=float, default=6.0, help="t* integrated by both solvers")
+    ap.add_argument("--spinup", type=float, default=40.0, help="t* of implicit spin-up to developed shedding")
+    ap.add_argument("--machs", nargs="+", type=float, default=[0.1, 0.2])
     args = ap.parse_args()
+    if args.integration:
+        return integration(args)
 
     import jax
     import jax.numpy as jnp
@@ -108,6 +122,91 @@ def main() -> int:
               f"{r['speedup_vs_numpy']:>6.1f}x {r['ns_per_cell_per_rk_stage']:>17.0f}")
     if args.json:
         args.json.write_text(json.dumps({"precision": prec, "cpu_count": os.cpu_count(),
+                                         "jax_version": jax.__version__, "rows": rows}, indent=2) + "\n")
+    return 0
+
+
+def _period(t, cl) -> float:
+    """Mean period of C_L from its upward zero crossings (about its mean), linearly interpolated."""
+    c = cl - cl.mean()
+    i = np.flatnonzero((c[:-1] < 0) & (c[1:] >= 0))
+    tc = t[i] - c[i] * (t[i + 1] - t[i]) / (c[i + 1] - c[i])
+    return float(np.diff(tc).mean()) if tc.size >= 2 else float("nan")
+
+
+def integration(args) -> int:
+    import jax
+    import jax.numpy as jnp
+
+    jax.config.update("jax_enable_x64", True)
+    from leeway.cfd.case import mesh_spec
+    from leeway.cfd.finite_volume import FlowConditions, make_residual, mesh_arrays, spectral_dt
+    from leeway.cfd.geometry import Shape
+    from leeway.cfd.implicit import bdf2
+    from leeway.cfd.mesh import generate_mesh, read_mesh
+    from leeway.cfd.solver import _stepper, initial_state
+    from leeway.params import load_params
+
+    p = load_params()
+    v = p.cfd_validate
+    spec = mesh_spec(p.cfd.model_copy(update={"mesh": p.cfd.mesh.model_copy(
+        update={"h_wall": v.h_wall, "h_near": v.h_near, "h_wake": v.h_wake})}))
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        fv = read_mesh(generate_mesh(Shape("circle"), Path(tmp) / "validation.msh", spec))
+    for mach in args.machs:
+        cond = FlowConditions(100.0, mach)
+        ma = mesh_arrays(fv)
+        res = make_residual(ma, cond, p.cfd.limiter_k)
+        scale = np.array([1.0, 1.0, 1.0, cond.p_inf / 0.4 + 0.5])
+        u0 = np.asarray(initial_state(fv, cond, 0.3, jnp.float64))
+        print(f"  Mach {mach}: implicit spin-up to t* = {args.spinup:g} ...", file=sys.stderr, flush=True)
+        *_, u_dev, _, _ = bdf2(res, u0, fv, scale, p.cfd.dt, args.spinup, newton_tol=p.cfd.newton_tol)
+        # implicit over the window (its compile and first Jacobian included: they are part of its cost)
+        c0 = time.process_time()
+        ts, fs, its, _, st, _ = bdf2(res, u_dev, fv, scale, p.cfd.dt, args.window, newton_tol=p.cfd.newton_tol)
+        cpu_imp = time.process_time() - c0
+        # explicit over the same window from the same state, global stable step, jitted chunks
+        step = _stepper(res, ma, cond, p.cfd.cfl, local=False)
+
+        @jax.jit
+        def chunk(u, t):
+            (u, t), out = jax.lax.scan(step, (u, t), None, length=200)
+            return u, t, out
+
+        u, t = jnp.asarray(u_dev), jnp.asarray(0.0)
+        chunk(u, t)[0].block_until_ready()       # compile outside the timing, in the explicit solver's favour
+        dt_ex = float(jnp.min(spectral_dt(u, ma, cond, p.cfd.cfl)))
+        c0 = time.process_time()
+        te, fe = [], []
+        while float(t) < args.window:
+            u, t, (tt, ff, _) = chunk(u, t)
+            te.append(np.asarray(tt))
+            fe.append(np.asarray(ff))
+        cpu_exp = time.process_time() - c0
+        te, fe = np.concatenate(te), 2.0 * np.concatenate(fe)
+        keep = te <= args.window
+        te, fe = te[keep], fe[keep]
+        fi = 2.0 * fs
+        row = {"mach": mach, "cells": fv.n_cells, "window_t_star": args.window, "dt_implicit": p.cfd.dt,
+               "dt_explicit": dt_ex, "cpu_s_per_t_star_implicit": cpu_imp / args.window,
+               "cpu_s_per_t_star_explicit": cpu_exp / args.window, "ratio": cpu_exp / cpu_imp,
+               "newton_per_step": float(its.mean()), "jacobians": st.jacobians,
+               "cd_mean_implicit": float(fi[:, 0].mean()), "cd_mean_explicit": float(fe[:, 0].mean()),
+               "cl_period_implicit": _period(ts, fi[:, 1]), "cl_period_explicit": _period(te, fe[:, 1])}
+        row["cd_mean_diff_pct"] = 100 * (row["cd_mean_implicit"] / row["cd_mean_explicit"] - 1)
+        row["period_diff_pct"] = 100 * (row["cl_period_implicit"] / row["cl_period_explicit"] - 1)
+        rows.append(row)
+    print(f"\nTime integration, cylinder Re 100, validation mesh ({fv.n_cells} cells), {args.window:g} t* from "
+          f"the same developed state, {os.cpu_count()} CPU cores, jax {jax.__version__}")
+    print(f"{'Mach':>5} {'dt expl':>9} {'dt impl':>8} {'CPU s/t* expl':>14} {'CPU s/t* impl':>14} {'ratio':>7} "
+          f"{'Newton/step':>11} {'C_D diff':>9} {'period diff':>11}")
+    for r in rows:
+        print(f"{r['mach']:>5} {r['dt_explicit']:>9.2e} {r['dt_implicit']:>8.3f} {r['cpu_s_per_t_star_explicit']:>14.2f} "
+              f"{r['cpu_s_per_t_star_implicit']:>14.2f} {r['ratio']:>6.1f}x {r['newton_per_step']:>11.2f} "
+              f"{r['cd_mean_diff_pct']:>+8.2f}% {r['period_diff_pct']:>+10.2f}%")
+    if args.json:
+        args.json.write_text(json.dumps({"benchmark": "time integration", "cpu_count": os.cpu_count(),
                                          "jax_version": jax.__version__, "rows": rows}, indent=2) + "\n")
     return 0
 

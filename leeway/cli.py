@@ -72,7 +72,8 @@ def _cfd_run(args) -> None:
     p = load_params(args.params)
     cfd = p.cfd
     _check_cfd_args(args)
-    options = {"mach": "--mach", "t_end": "--t-end", "t_avg_start": "--t-avg-start"}
+    options = {"mach": "--mach", "t_end": "--t-end", "t_avg_start": "--t-avg-start", "scheme": "--scheme",
+               "dt": "--dt"}
     updates = {k: getattr(args, k) for k in options if getattr(args, k) is not None}
     if updates:
         from pydantic import ValidationError
@@ -234,6 +235,9 @@ def build_parser() -> argparse.ArgumentParser:
     fr.add_argument("--mach", type=float, help="free-stream Mach number (default: params cfd.mach)")
     fr.add_argument("--t-end", type=float, help="end time in t* (default: params cfd.t_end)")
     fr.add_argument("--t-avg-start", type=float, help="averaging window start in t*")
+    fr.add_argument("--scheme", choices=("implicit", "explicit"),
+                    help="time integration (default: params cfd.scheme): implicit BDF2/Newton or explicit SSP-RK3")
+    fr.add_argument("--dt", type=float, help="implicit time step in t* (default: params cfd.dt)")
     fr.add_argument("--params", type=Path, default=Path("params.yaml"))
     fr.add_argument("--out", type=Path, default=Path("cfd_case.nc"))
     fr.add_argument("--force", action="store_true", help="overwrite --out if it exists")

@@ -186,12 +186,12 @@ class CfdMesh(_Section):
     h_wall: float = knob(0.06, "cell size at the wall", "c", gt=0.002, le=0.5)
     h_near: float = knob(0.15, "cell size 0.6 c from the wall", "c", gt=0.005, le=1)
     h_wake: float = knob(0.25, "cell size in the wake box", "c", gt=0.01, le=2)
-    h_far: float = knob(1.5, "cell size at the far field", "c", gt=0.05, le=5)
+    h_far: float = knob(2.5, "cell size at the far field", "c", gt=0.05, le=5)
     wake_length: float = knob(10.0, "length of the refined wake box behind the body", "c", gt=0)
     wake_width: float = knob(3.0, "width of the refined wake box", "c", gt=0)
-    upstream: float = knob(10.0, "distance from the body to the inlet (paper: >= 10)", "c", ge=10)
-    downstream: float = knob(20.0, "distance from the body to the outlet", "c", ge=10)
-    lateral: float = knob(12.0, "distance from the body to each lateral edge (paper: >= 10)", "c", ge=10)
+    upstream: float = knob(20.0, "distance from the body to the inlet (paper: >= 10)", "c", ge=10)
+    downstream: float = knob(30.0, "distance from the body to the outlet", "c", ge=10)
+    lateral: float = knob(25.0, "distance from the body to each lateral edge (paper: >= 10)", "c", ge=10)
 
 
 class Cfd(_Section):
@@ -267,9 +267,19 @@ class CfdValidate(_Section):
     h_wall: float = knob(0.04, "cell size at the wall of the validation mesh", "D", gt=0.002, le=0.5)
     h_near: float = knob(0.12, "cell size 0.6 D from the wall of the validation mesh", "D", gt=0.005, le=1)
     h_wake: float = knob(0.2, "wake cell size of the validation mesh", "D", gt=0.01, le=2)
-    t_end: float = knob(50.0, "end of the unsteady validation runs", "t*", gt=1)
-    t_avg_start: float = knob(25.0, "start of their averaging window", "t*", ge=0)
+    t_end: float = knob(100.0, "end of the unsteady validation and grid-study runs", "t*", gt=1)
+    t_avg_start: float = knob(50.0, "start of their averaging window", "t*", ge=0)
     label_mesh_reynolds: list[float] = knob([20.0, 40.0], "Re validated on the sweep's own mesh", "-")
+    grid_reynolds: list[float] = knob([40.0, 100.0], "Re of the grid-convergence study (empty: none)", "-")
+    grid_levels: int = knob(3, "meshes of the grid study: the sweep's mesh and levels-1 refinements", "-", ge=3,
+                            le=5)
+    grid_ratio: float = knob(1.41421356, "refinement ratio of the grid study (every cell size / this)", "-",
+                             gt=1.1, le=2.0)
+    cdcl_reynolds: float = knob(100.0, "Re of the C_D/C_L history figure (circle, ellipse at cdcl_angles)", "-",
+                                gt=1)
+    cdcl_angles: list[float] = knob([0.0, 30.0, 40.0], "angles of the ellipse in that figure (paper: 0, 30, 40)",
+                                    "degree")
+    cdcl_aspect: float = knob(0.5, "minor/major axis ratio of that ellipse", "-", gt=0.05, le=1)
 
     @model_validator(mode="after")
     def _window(self) -> CfdValidate:

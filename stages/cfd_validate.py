@@ -15,8 +15,13 @@ def main() -> None:
     ap.add_argument("--table", type=Path, default=Path("reports/cfd_validation.md"))
     ap.add_argument("--metrics", type=Path, default=Path("reports/cfd_validation.json"))
     ap.add_argument("--figure", type=Path, default=Path("reports/figures/cfd_validation.png"))
+    ap.add_argument("--grid-table", type=Path, default=Path("reports/cfd_grid_study.md"))
+    ap.add_argument("--grid-figure", type=Path, default=Path("reports/figures/cfd_grid_study.png"))
+    ap.add_argument("--store", type=Path, default=Path("data/cfd/store_validate"))
+    ap.add_argument("--cdcl-figure", type=Path, default=Path("reports/figures/cfd_cdcl.png"))
     args = ap.parse_args()
-    run_validation(load_params(), args.out, args.table, args.metrics, args.figure)
+    run_validation(load_params(), args.out, args.table, args.metrics, args.figure, args.grid_table,
+                   args.grid_figure, args.store, args.cdcl_figure)
 
 
 if __name__ == "__main__":

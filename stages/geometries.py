@@ -1,6 +1,7 @@
 """Stage geometries: N seeded random primitives -> gmsh meshes + 128x128 images (paper §II-B.1)."""
 
 import logging
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -16,11 +17,13 @@ from leeway.stage import run_stage, stage_paths
 
 MESH_DIR = Path("data/cfd/meshes")
 OUT = Path("data/cfd/geometries.nc")
+MONTAGE = Path("reports/figures/geometries.png")
+MESH_FIGURE = Path("reports/figures/mesh_domain.png")
 log = logging.getLogger("leeway.geometries")
 
 
 def main() -> None:
-    a = stage_paths(mesh_dir=MESH_DIR, out=OUT)
+    a = stage_paths(mesh_dir=MESH_DIR, out=OUT, montage=MONTAGE, mesh_figure=MESH_FIGURE)
     p = load_params()
     g = p.geometries
     rng = np.random.default_rng([p.seed, 3])  # stream 3: geometries
@@ -65,6 +68,13 @@ def main() -> None:
     )
     used = {"seed": p.seed, "geometries": g.model_dump(), "mesh": p.cfd.mesh.model_dump()}
     write_dataset(ds, a.out, provenance("geometries", params_hash(used)))
+    from leeway.cfd.geometry import Shape
+    from leeway.plots import plot_geometry_montage, plot_mesh_domain, save_figure
+
+    save_figure(plot_geometry_montage(ds), a.montage)
+    with tempfile.TemporaryDirectory() as d:   # the domain and its mesh, around the unit circle
+        fv = read_mesh(generate_mesh(Shape("circle"), Path(d) / "circle.msh", spec))
+    save_figure(plot_mesh_domain(fv, spec), a.mesh_figure)
     log.info("%d geometries meshed (%d failed), %d-%d cells", len(rows), len(failed),
              ds.n_cells.min(), ds.n_cells.max())
 

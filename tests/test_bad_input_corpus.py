@@ -265,6 +265,7 @@ CASES = [
     ("cfd-out-is-a-directory", cfd_case(prepare=lambda out: out.mkdir()), ["is a directory"]),
     ("cfd-out-exists", cfd_case(prepare=lambda out: out.write_text("keep")), ["--force"]),
     ("cfd-t-end-too-short", cfd_case("--t-end", "0.5"), ["--t-end = 0.5"]),
+    ("cfd-dt-zero", cfd_case("--dt", "0"), ["--dt = 0.0: expected", "greater than 0"]),
     # coefficients predict (item 3)
     ("png-truncated", coef_case(truncated_png), ["not a readable image"]),
     ("png-inverted", coef_case(inverted_png), ["black body on white"]),

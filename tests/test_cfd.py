@@ -261,4 +261,21 @@ def test_case_store_solves_only_new_cases(tmp_path, monkeypatch):
     solved.clear()
     third = sweep.run_sweep(tasks[:1], cfg.model_copy(update={"steady_tol": 1e-9}), store=store)
     assert solved == ["g0"] and third[0]["ok"], third[0].get("reason")
+    print(sorted(p.name for p in store.root.iterdir()))
     assert len(store.keys()) == 4
+
+
+def test_richardson_recovers_a_known_order_and_limit():
+    from leeway.cfd.grid_study import richardson
+
+    r = 2 ** 0.5
+    exact, c = 1.5, 0.4
+    vals = [exact + c * (r ** k) ** 2 for k in (2, 1, 0)]   # coarsest first, error ~ h^2
+    rr = richardson(vals, r)
+    assert rr.monotone and rr.order == pytest.approx(2.0, abs=1e-9)
+    assert rr.extrapolated == pytest.approx(exact, abs=1e-9)
+    assert rr.error_of(vals[0]) == pytest.approx(4 * c / exact)
+    osc = richardson([1.0, 1.2, 1.1], r)          # oscillatory: the formal order, said so
+    assert not osc.monotone and osc.order == 2.0
+    with pytest.raises(ValueError, match="three meshes"):
+        richardson([1.0, 1.1], r)

@@ -82,6 +82,8 @@ def solve_case(shape: Shape, reynolds: float, cfg: Cfd, mesh_path: str | Path | 
             "run_time_s": ((), time.perf_counter() - t0, {"units": "s", "long_name": "wall-clock time of the case"}),
             "n_cells": ((), np.int32(fv.n_cells), {"units": "1", "long_name": "number of mesh cells"}),
             "steps": ((), np.int32(h.steps), {"units": "1", "long_name": "time steps taken"}),
+            "limiter_frozen_at": ((), np.int32(h.limiter_frozen_at),
+                                  {"units": "1", "long_name": "pseudo-step at which the limiter was frozen (-1: never)"}),
             "jacobians": ((), np.int32(h.jacobians),
                           {"units": "1", "long_name": "Jacobians formed and factorised (implicit; 0: explicit)"}),
             "residual_drop": ((), float(h.residual[-1] / h.residual[0]) if s.steady else np.nan,

@@ -35,6 +35,7 @@ from leeway.cfd.mesh import KIND, FVMesh
 
 GAMMA = 1.4
 PRANDTL = 0.72
+SWITCH_WIDTH = 0.01   # u_inf: width of the far field's inflow/outflow blend
 
 
 @dataclass(frozen=True)
@@ -138,9 +139,13 @@ def ghost_states(w_in, kind, nx, ny, cond: FlowConditions, xp=jnp):
     r_inc = nx - 2.0 * c_inf / g1            # free stream: u = (1, 0), so u.n = nx
     un_b = 0.5 * (r_out + r_inc)
     c_b = 0.25 * g1 * (r_out - r_inc)
-    inflow = un_b < 0
-    s_b = xp.where(inflow, cond.p_inf, p / rho ** GAMMA)
-    ut_b = xp.where(inflow, -ny, -vx * ny + vy * nx)   # tangential velocity, t = (-ny, nx)
+    # inflow (un_b < 0) takes entropy and tangential velocity from the free stream, outflow from the
+    # interior; blended over |un_b| < SWITCH_WIDTH u_inf so that the state is smooth where the flow is
+    # tangent to the boundary (the lateral edges): a hard switch there flip-flops between Newton
+    # iterations and stalls a steady solve at a residual drop of ~1e-7
+    inflow = 0.5 * (1.0 - xp.tanh(un_b / SWITCH_WIDTH))
+    s_b = inflow * cond.p_inf + (1.0 - inflow) * (p / rho ** GAMMA)
+    ut_b = inflow * (-ny) + (1.0 - inflow) * (-vx * ny + vy * nx)   # tangential velocity, t = (-ny, nx)
     rho_b = (c_b * c_b / (GAMMA * s_b)) ** (1.0 / g1)
     wall = kind == KIND["wall"]
     return xp.stack([xp.where(wall, rho, rho_b),
@@ -238,7 +243,7 @@ def venkatakrishnan(delta2, dmax, dmin, eps2, xp=jnp):
 
 def make_residual(mesh: MeshArrays, cond: FlowConditions, limiter_k: float = 5.0,
                   low_mach: bool = True, second_order: bool = True, xp=jnp):
-    """Return ``residual(U) -> (dU/dt, wall force (Fx, Fy))``; ``U`` is (4, N).
+    """Return ``residual(U, phi=None) -> (dU/dt, wall force (Fx, Fy))``; ``U`` is (4, N).
 
     ``xp`` is the array module: ``jax.numpy`` (jit-able; faces are gathered back to cells
     through the cell-to-face table) or ``numpy`` (the reference implementation of the
@@ -261,7 +266,7 @@ def make_residual(mesh: MeshArrays, cond: FlowConditions, limiter_k: float = 5.0
                       - np.bincount(mesh.face_left, flux[v], minlength=n_cells))
         return out
 
-    def face_flux(u):
+    def gradients(u):
         w = primitive(u, xp)
         wg = ghost_states(w[:, bcell], mesh.bkind, bnx, bny, cond, xp)
         wext = xp.concatenate([w, wg], axis=1)
@@ -269,13 +274,27 @@ def make_residual(mesh: MeshArrays, cond: FlowConditions, limiter_k: float = 5.0
         gx = sum(mesh.lsq_x[k] * dw[k] for k in range(3))
         gy = sum(mesh.lsq_y[k] * dw[k] for k in range(3))
         delta2 = [mesh.rx[k] * gx + mesh.ry[k] * gy for k in range(3)]
+        return w, wext, dw, gx, gy, delta2
+
+    def limiter_of(dw, delta2):
+        dmax = xp.maximum(xp.maximum(xp.maximum(dw[0], dw[1]), dw[2]), 0.0)
+        dmin = xp.minimum(xp.minimum(xp.minimum(dw[0], dw[1]), dw[2]), 0.0)
+        return xp.minimum(xp.minimum(
+            venkatakrishnan(delta2[0], dmax, dmin, eps2, xp),
+            venkatakrishnan(delta2[1], dmax, dmin, eps2, xp)),
+            venkatakrishnan(delta2[2], dmax, dmin, eps2, xp))
+
+    def limiter(u):
+        """Venkatakrishnan's limiter value (4, N) of every cell at ``u``."""
+        _, _, dw, _, _, delta2 = gradients(u)
+        return limiter_of(dw, delta2)
+
+    def face_flux(u, phi=None):
+        """``phi``: a frozen limiter (4, N) in place of the one of ``u`` (a steady Newton solve
+        freezes it when the limiter's switching stalls the convergence)."""
+        w, wext, dw, gx, gy, delta2 = gradients(u)
         if second_order:
-            dmax = xp.maximum(xp.maximum(xp.maximum(dw[0], dw[1]), dw[2]), 0.0)
-            dmin = xp.minimum(xp.minimum(xp.minimum(dw[0], dw[1]), dw[2]), 0.0)
-            phi = xp.minimum(xp.minimum(
-                venkatakrishnan(delta2[0], dmax, dmin, eps2, xp),
-                venkatakrishnan(delta2[1], dmax, dmin, eps2, xp)),
-                venkatakrishnan(delta2[2], dmax, dmin, eps2, xp))
+            phi = limiter_of(dw, delta2) if phi is None else phi
             w_side = xp.concatenate([w + phi * d for d in delta2], axis=1)   # (4, 3N)
         else:
             w_side = xp.concatenate([w, w, w], axis=1)
@@ -296,14 +315,15 @@ def make_residual(mesh: MeshArrays, cond: FlowConditions, limiter_k: float = 5.0
         f_vis = viscous_flux(0.5 * (w_l + w_r), gxf, gyf, mesh.nx, mesh.ny, cond.mu, is_wall_face, xp)
         return (f_inv - f_vis) * mesh.length
 
-    def residual(u):
-        flux = face_flux(u)
+    def residual(u, phi=None):
+        flux = face_flux(u, phi)
         rhs = accumulate(flux) / mesh.area
         # the momentum flux into the wall is the force of the fluid on the body
         wall_flux = xp.where(mesh.wall, flux[1:3, n_int:], 0.0)
         return rhs, wall_flux.sum(axis=1)
 
     residual.face_flux = face_flux
+    residual.limiter = limiter
     return residual
 
 

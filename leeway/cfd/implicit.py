@@ -263,23 +263,32 @@ def bdf2(residual, u0, fv: FVMesh, scale: np.ndarray, dt: float, t_end: float, *
 
 
 def ptc(residual, u0, fv: FVMesh, mesh, cond: FlowConditions, *, cfl0: float = 10.0, cfl_max: float = 1e10,
-        ser_exponent: float = 1.0, tol: float = 1e-8, force_tol: float = 1e-6, max_iters: int = 200,
-        progress=None, label: str = "case"):
+        ser_exponent: float = 1.0, tol: float = 1e-8, force_tol: float = 1e-6, max_iters: int = 150,
+        freeze_below: float = 1e-4, stall_steps: int = 4, progress=None, label: str = "case"):
     """Steady state by pseudo-transient continuation with Newton (SER CFL growth).
 
     Converged when the RMS density residual has fallen by ``tol`` *and* C_D, C_L changed by less
-    than ``force_tol`` over the last pseudo-step.  Returns (residual history, force history,
-    converged, final state, stats)."""
+    than ``force_tol`` over the last pseudo-step.  Venkatakrishnan's limiter is piecewise smooth:
+    where it switches between iterations Newton can stall (seen at a residual drop of ~1e-7 on
+    coarse meshes).  When the drop is already below ``freeze_below`` and has not halved in
+    ``stall_steps`` pseudo-steps, the limiter is frozen at its current value (the usual practice of
+    implicit solvers) and Newton goes on with a smooth residual; the returned ``frozen_at`` says at
+    which pseudo-step (-1: never).  Returns (residual history, force history, converged, final
+    state, stats, frozen_at)."""
     n = fv.n_cells
     pat = jacobian_pattern(fv)
-    rhs = lambda u: residual(u)[0]
-    values = make_iteration_matrix(rhs, pat)
-    res_force = jax.jit(residual)
     local_dt = jax.jit(lambda u: spectral_dt(u, mesh, cond, 1.0))
+    limiter = jax.jit(residual.limiter)
     stats = ImplicitStats()
+
+    def compile_for(phi):
+        rhs = (lambda u: residual(u)[0]) if phi is None else (lambda u: residual(u, phi)[0])
+        return make_iteration_matrix(rhs, pat), jax.jit(lambda u: residual(u, phi))
+
+    values, res_force = compile_for(None)
     u = np.asarray(u0)
     rs, fs = [], []
-    r0, converged = None, False
+    r0, converged, frozen_at = None, False, -1
     for it in range(max_iters):
         r, force = res_force(jnp.asarray(u))
         r = np.asarray(r)
@@ -294,6 +303,13 @@ def ptc(residual, u0, fv: FVMesh, mesh, cond: FlowConditions, *, cfl0: float = 1
         if it > 0 and rn <= tol * r0 and 2.0 * float(np.abs(fs[-1] - fs[-2]).max()) < force_tol:
             converged = True
             break
+        if (frozen_at < 0 and it >= stall_steps and rn < freeze_below * r0
+                and rn > 0.5 * rs[-1 - stall_steps]):
+            frozen_at = it
+            phi = limiter(jnp.asarray(u))
+            values, res_force = compile_for(phi)
+            r, _ = res_force(jnp.asarray(u))
+            r = np.asarray(r)
         cfl = min(cfl_max, cfl0 * (r0 / max(rn, 1e-300)) ** ser_exponent)
         d = 1.0 / (cfl * np.asarray(local_dt(jnp.asarray(u))))
         tj = time.perf_counter()
@@ -312,4 +328,4 @@ def ptc(residual, u0, fv: FVMesh, mesh, cond: FlowConditions, *, cfl0: float = 1
         if float(u[0].min()) <= 0:
             raise DivergenceError(f"{label}: negative density {float(u[0].min()):.3g} at pseudo-step {it} "
                                   f"(CFL {cfl:.3g}); lower cfd.ptc_cfl0")
-    return np.asarray(rs), np.asarray(fs), converged, u, stats
+    return np.asarray(rs), np.asarray(fs), converged, u, stats, frozen_at

@@ -74,6 +74,7 @@ class History:
     newton: np.ndarray | None = None     # implicit: Newton iterations per step (steady: None)
     jacobians: int = 0                   # implicit: Jacobians formed and factorised
     stalled: int = 0                     # implicit: steps whose Newton update stalled near the tolerance
+    limiter_frozen_at: int = -1          # implicit steady: pseudo-step the limiter was frozen at (-1: never)
 
 
 def _stepper(residual, mesh, cond, cfl: float, local: bool):
@@ -174,7 +175,7 @@ def _run_implicit(fv, mesh, cond, residual, s: SolverSettings, dtype, progress, 
     t0 = time.perf_counter()
     u0 = np.asarray(initial_state(fv, cond, 0.0 if s.steady else s.perturbation, dtype))
     if s.steady:
-        rs, fs, converged, u, stats = ptc(residual, u0, fv, mesh, cond, cfl0=s.ptc_cfl0, tol=s.tol,
+        rs, fs, converged, u, stats, frozen_at = ptc(residual, u0, fv, mesh, cond, cfl0=s.ptc_cfl0, tol=s.tol,
                                           force_tol=s.force_tol, max_iters=s.ptc_max_steps,
                                           progress=progress, label=label)
         if not converged:
@@ -183,7 +184,7 @@ def _run_implicit(fv, mesh, cond, residual, s: SolverSettings, dtype, progress, 
                 f"{label}: the steady solve did not converge in {s.ptc_max_steps} pseudo-steps (cfd.ptc_max_steps): "
                 f"residual drop {rs[-1] / rs[0]:.2e} of {s.tol:g} required; history {hist}")
         return History(np.arange(len(rs), dtype=float), 2.0 * fs[:, 0], 2.0 * fs[:, 1], rs, len(rs) - 1,
-                       True, time.perf_counter() - t0, u, None, stats.jacobians)
+                       True, time.perf_counter() - t0, u, None, stats.jacobians, 0, frozen_at)
     e_inf = cond.p_inf / (1.4 - 1.0) + 0.5
     ts, fs, its, u, stats, _ = bdf2(residual, u0, fv, np.array([1.0, 1.0, 1.0, e_inf]), s.dt, s.t_end,
                                     newton_tol=s.newton_tol, newton_max=s.newton_max, progress=progress,

@@ -26,6 +26,67 @@ LITERATURE = {
 
 # the bands the default profile must meet (issue: Cd within 5 % at Re 40 and 100, St at Re 100)
 REQUIRED = {(40.0, "cd_mean"): 0.05, (100.0, "cd_mean"): 0.05, (100.0, "strouhal"): 0.05}
+# the grid study's extrapolated values (issue 14: within 2 % of the bands)
+REQUIRED_EXTRAPOLATED = {(40.0, "cd_mean"): 0.02, (100.0, "cd_mean"): 0.02, (100.0, "strouhal"): 0.02}
+
+
+def grid_specs(mesh, levels: int, ratio: float) -> list:
+    """The grid study's meshes: the sweep's own mesh and ``levels - 1`` refinements of every cell size
+    by ``ratio`` (coarsest first)."""
+    out = []
+    for k in range(levels):
+        f = ratio ** k
+        out.append(mesh.model_copy(update={"h_wall": mesh.h_wall / f, "h_near": mesh.h_near / f,
+                                           "h_wake": mesh.h_wake / f, "h_far": mesh.h_far / f}))
+    return out
+
+
+def grid_study_report(p, runs: dict) -> tuple[list[str], dict, dict]:
+    """Markdown lines, metrics and checks of the grid study; ``runs[(re, level)]`` is a case dataset."""
+    from leeway.cfd.grid_study import richardson
+
+    v = p.cfd_validate
+    lines = [
+        "# Grid-convergence study: circular cylinder",
+        "",
+        f"Mach {p.cfd.mach}, {p.cfd.scheme} time integration"
+        + (f" (dt = {p.cfd.dt} t*)" if p.cfd.scheme == "implicit" else "")
+        + f"; {v.grid_levels} meshes, every cell size divided by r = {v.grid_ratio:.4g} per level, level 0 "
+        "being the sweep's own mesh (the one the labels use). Unsteady cases averaged over "
+        f"t/t* = {v.t_avg_start:g}-{v.t_end:g}. Observed order p and Richardson extrapolation from the three "
+        "finest meshes; GCI: fine-grid convergence index (Celik et al. 2008).",
+        "",
+        "| Re | quantity | " + " | ".join(f"level {k}" for k in range(v.grid_levels))
+        + " | order p | extrapolated | GCI fine | literature | extrapolated vs band | label mesh error |",
+        "|---|---|" + "---|" * v.grid_levels + "---|---|---|---|---|---|",
+    ]
+    metrics, checks = {}, {}
+    for re in v.grid_reynolds:
+        sets = [runs[(re, k)] for k in range(v.grid_levels)]
+        cells = ", ".join(str(int(ds.n_cells)) for ds in sets)
+        for q, (lo, hi, _src) in LITERATURE.get(re, {}).items():
+            if re >= p.cfd.steady_below_re or q == "cd_mean":
+                vals = [float(ds[q]) for ds in sets]
+                rr = richardson(vals, v.grid_ratio)
+                err = relative_error(rr.extrapolated, lo, hi)
+                label_err = rr.error_of(vals[0])
+                order = f"{rr.order:.2f}" + ("" if rr.monotone else " (not monotone: formal order)")
+                lines.append(f"| {re:g} | {q} | " + " | ".join(f"{x:.4f}" for x in vals)
+                             + f" | {order} | {rr.extrapolated:.4f} | {100 * rr.gci_fine:.2f} % | {lo:g}-{hi:g} "
+                             f"| {100 * err:+.2f} % | {100 * label_err:+.2f} % |")
+                key = f"grid_re{re:g}_{q}"
+                metrics.update({f"{key}_extrapolated": rr.extrapolated, f"{key}_order": rr.order,
+                                f"{key}_error_pct": round(100 * err, 2),
+                                f"{key}_label_mesh_error_pct": round(100 * label_err, 2)})
+                if (re, q) in REQUIRED_EXTRAPOLATED:
+                    checks[f"{key}_extrapolated_within_{100 * REQUIRED_EXTRAPOLATED[(re, q)]:g}pct"] = \
+                        abs(err) <= REQUIRED_EXTRAPOLATED[(re, q)]
+        lines.append(f"| {re:g} | cells | {cells} |" + " |" * 6)
+    lines += ["", "Label mesh error: the sweep mesh's value against the extrapolated one, i.e. the "
+              "discretisation error the CFD labels carry.", "",
+              "Required (extrapolated within 2 % of the band): " + ", ".join(
+                  f"{k}: {'pass' if ok else 'FAIL'}" for k, ok in checks.items())]
+    return lines, metrics, checks
 
 
 def relative_error(value: float, low: float, high: float) -> float:
@@ -37,11 +98,14 @@ def relative_error(value: float, low: float, high: float) -> float:
     return 0.0
 
 
-def run_validation(p: Params, out: Path, table: Path, metrics_json: Path, figure: Path) -> None:
+def run_validation(p: Params, out: Path, table: Path, metrics_json: Path, figure: Path,
+                   grid_table: Path | None = None, grid_figure: Path | None = None, store: Path | None = None,
+                   cdcl_figure: Path | None = None) -> None:
     """Solve the validation cases (cfd_validate.reynolds on the validation mesh, label_mesh_reynolds
     on the sweep's mesh), compare them with the published bands and write the dataset, the table,
     the metrics and the figure (stage ``cfd_validate``)."""
     from leeway.cfd.geometry import Shape
+    from leeway.cfd.store import CaseStore
     from leeway.cfd.sweep import Task, run_sweep
     from leeway.io import atomic_write_text, provenance, write_dataset
     from leeway.params import params_hash
@@ -53,8 +117,23 @@ def run_validation(p: Params, out: Path, table: Path, metrics_json: Path, figure
         "t_end": v.t_end, "t_avg_start": v.t_avg_start})
     tasks = [Task(f"cylinder_re{re:g}", Shape("circle"), re, None, fine) for re in v.reynolds]
     tasks += [Task(f"cylinder_re{re:g}_label_mesh", Shape("circle"), re, None) for re in v.label_mesh_reynolds]
+    grid = [] if grid_table is None else [(re, k) for re in v.grid_reynolds for k in range(v.grid_levels)]
+    specs = grid_specs(p.cfd.mesh, v.grid_levels, v.grid_ratio)
+    grid_cfg = p.cfd.model_copy(update={"t_end": v.t_end, "t_avg_start": v.t_avg_start})
+    n_main = len(tasks)
+    tasks += [Task(f"cylinder_re{re:g}_grid{k}", Shape("circle"), re, None,
+                   grid_cfg.model_copy(update={"mesh": specs[k]})) for re, k in grid]
+    n_grid = len(tasks)
+    cdcl = [] if cdcl_figure is None else (
+        [("circular cylinder", Shape("circle"))]
+        + [(f"elliptical cylinder (aspect {v.cdcl_aspect:g}) at {a:g} deg", Shape("ellipse", 1.0, a, v.cdcl_aspect))
+           for a in v.cdcl_angles])
+    tasks += [Task(f"cdcl_{i}", shape, v.cdcl_reynolds, None, grid_cfg) for i, (_, shape) in enumerate(cdcl)]
     results = run_sweep(tasks, p.cfd, p.cfd_label.scheduler_address, p.cfd_label.n_workers,
-                        desc="cylinder validation")
+                        desc="cylinder validation", store=CaseStore(store) if store is not None else None)
+    grid_runs = {rk: r["dataset"] for rk, r in zip(grid, results[n_main:n_grid]) if r["ok"]}
+    cdcl_runs = {title: r["dataset"] for (title, _), r in zip(cdcl, results[n_grid:]) if r["ok"]}
+    results = results[:n_main] + [r for r in results[n_main:] if not r["ok"]]
     failed = [r for r in results if not r["ok"]]
     if failed:
         raise DivergenceError("; ".join(f"{r['name']}: {r['reason']}" for r in failed))
@@ -71,11 +150,16 @@ def run_validation(p: Params, out: Path, table: Path, metrics_json: Path, figure
     lines = [
         "# CFD validation: flow past a circular cylinder",
         "",
-        f"Mach {p.cfd.mach}; Re < {p.cfd.steady_below_re:g} solved as steady (local time stepping).",
+        f"Mach {p.cfd.mach}, {p.cfd.scheme} time integration; Re < {p.cfd.steady_below_re:g} solved as steady ("
+        + ("pseudo-transient continuation with Newton to a residual drop of "
+           f"{p.cfd.steady_tol:g})." if p.cfd.scheme == "implicit" else "explicit local time stepping)."),
         f"Validation mesh: {describe(fine.mesh, fine.t_end, fine.t_avg_start)}.",
         f"Sweep (label) mesh, rows marked *: {describe(p.cfd.mesh, p.cfd.t_end, p.cfd.t_avg_start)}.",
-        "Steady cases report the mean over the last 2000 iterations; `converged` below says whether "
-        "the block means had settled.",
+        ("Steady cases report the converged coefficients; `converged`: the residual fell by "
+         f"{p.cfd.steady_tol:g} and C_D, C_L changed by less than {p.cfd.steady_force_tol:g} in the last "
+         "pseudo-step (a case that does not is reported as failed)." if p.cfd.scheme == "implicit" else
+         "Steady cases report the mean over the last 2000 iterations; `converged` below says whether "
+         "the block means had settled."),
         "",
         "| Re | quantity | ours | literature | source | error vs band | cells | run time | converged |",
         "|---|---|---|---|---|---|---|---|---|",
@@ -96,11 +180,24 @@ def run_validation(p: Params, out: Path, table: Path, metrics_json: Path, figure
                         abs(err) <= REQUIRED[(re, q)]
     lines += ["", "Required bands (default profile): " + ", ".join(
         f"{k}: {'pass' if v else 'FAIL'}" for k, v in checks.items())]
+    if grid:
+        glines, gmetrics, gchecks = grid_study_report(p, grid_runs)
+        metrics.update(gmetrics)
+        checks.update(gchecks)
+        atomic_write_text(grid_table, "\n".join(glines) + "\n")
+        from leeway.plots import plot_grid_study
+        save_figure(plot_grid_study(grid_runs, p.cfd_validate, LITERATURE), grid_figure)
+    if cdcl:
+        from leeway.plots import plot_cdcl_histories
+        save_figure(plot_cdcl_histories({f"{t}, Re {v.cdcl_reynolds:g}": ds for t, ds in cdcl_runs.items()}),
+                    cdcl_figure)
     metrics["checks"] = checks
     atomic_write_text(table, "\n".join(lines) + "\n")
     atomic_write_text(metrics_json, json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     every = [(re, "validation", ds) for re, ds in runs.items()] + [(re, "sweep", ds) for re, ds in label_runs.items()]
+    every_grid = [(re, f"grid level {k}", ds) for (re, k), ds in grid_runs.items()]
     save_figure(plot_cylinder_validation({f"{re:g} ({mesh} mesh)": ds for re, mesh, ds in every}), figure)
+    every = every + every_grid
     combined = xr.concat([ds[["cd_mean", "cl_mean", "cl_amplitude", "strouhal", "n_cells", "run_time_s", "converged"]]
                           for _, _, ds in every], dim="case")
     combined = combined.assign_coords(
