@@ -261,7 +261,12 @@ def test_case_store_solves_only_new_cases(tmp_path, monkeypatch):
     solved.clear()
     third = sweep.run_sweep(tasks[:1], cfg.model_copy(update={"steady_tol": 1e-9}), store=store)
     assert solved == ["g0"] and third[0]["ok"], third[0].get("reason")
-    print(sorted(p.name for p in store.root.iterdir()))
+    solved.clear()    # the same case twice in one sweep (a steady case ignores t_end): solved once
+    twice = [sweep.Task("a", Shape("circle"), 25.0, str(meshes[0])),
+             sweep.Task("b", Shape("circle"), 25.0, str(meshes[0]), cfg.model_copy(update={"t_end": 99.0}))]
+    both = sweep.run_sweep(twice, cfg)
+    assert solved == ["a"] and [r["name"] for r in both] == ["a", "b"]
+    assert float(both[0]["dataset"].cd_mean) == float(both[1]["dataset"].cd_mean)
     assert len(store.keys()) == 4
 
 

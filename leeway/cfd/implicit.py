@@ -120,7 +120,7 @@ def jacobian_pattern(fv: FVMesh) -> JacobianPattern:
 
 def make_iteration_matrix(rhs, pat: JacobianPattern, batch: int = 16):
     """Return jitted ``values(u, d)``: the CSR values of diag(d) - dR/dU at ``u`` (d: (4, N))."""
-    n, n_col = pat.n_cells, pat.n_colours
+    n_col = pat.n_colours
     colour = jnp.asarray(pat.colour)
     seed_ix, var_ix, cell_ix = (jnp.asarray(a) for a in (pat.seed, pat.out_var, pat.out_cell))
     diag = jnp.asarray(pat.diag)

@@ -4,8 +4,9 @@
 step ``dt`` (paper: 0.05 t*) for unsteady runs, pseudo-transient continuation with Newton for
 steady ones, converged to a residual drop of ``tol``.
 
-``scheme="explicit"`` (the reference): SSP-RK3 (Shu & Osher) inside ``lax.scan``.  Unsteady runs use the global stable time step (recomputed every step from the state, never
-guessed); steady runs (``steady=True``, for Re below vortex shedding) use local time stepping
+``scheme="explicit"`` (the reference): SSP-RK3 (Shu & Osher) inside ``lax.scan``.  Unsteady
+runs use the global stable time step (recomputed every step from the state, never guessed);
+steady runs (``steady=True``, for Re below vortex shedding) use local time stepping
 and stop when the density residual has fallen by ``tol``.  The loop runs in jitted chunks of
 ``chunk`` steps; between chunks the host checks for NaN/Inf (a diverged run raises
 :class:`DivergenceError`) and advances the progress bar.

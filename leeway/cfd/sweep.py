@@ -55,8 +55,11 @@ def run_task(task: Task, cfg: Cfd) -> dict:
 def task_key(task: Task, cfg: Cfd) -> str:
     from leeway.cfd.store import case_key
 
-    c = task.cfg or cfg
-    return case_key(task.shape.as_dict(), task.reynolds, c.model_dump(), task.mesh_path)
+    c = (task.cfg or cfg).model_dump()
+    if task.reynolds < c["steady_below_re"]:   # a steady solve does not read the unsteady run's settings
+        for k in ("t_end", "t_avg_start", "dt", "newton_tol", "newton_max"):
+            c.pop(k)
+    return case_key(task.shape.as_dict(), task.reynolds, c, task.mesh_path)
 
 
 def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_workers: int = 0,
@@ -67,9 +70,15 @@ def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_worker
     solved (their result has ``"stored": True``), and every newly solved case is stored as soon
     as it finishes."""
     results: list[dict | None] = [None] * len(tasks)
-    keys = [task_key(t, cfg) for t in tasks] if store is not None else [None] * len(tasks)
+    keys = [task_key(t, cfg) for t in tasks]
+    first: dict[str, int] = {}      # identical cases (same key) are solved once
+    duplicates: dict[int, list[int]] = {}
     todo = []
     for i, (t, k) in enumerate(zip(tasks, keys)):
+        if k in first:
+            duplicates.setdefault(first[k], []).append(i)
+            continue
+        first[k] = i
         ds = store.get(k) if store is not None else None
         failed = store.failure(k) if store is not None and ds is None else None
         if ds is not None:
@@ -79,10 +88,17 @@ def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_worker
         else:
             todo.append(i)
     if store is not None:
-        log.info("%s: %d of %d cases from the case store %s, %d to solve", desc, len(tasks) - len(todo),
-                 len(tasks), store.root, len(todo))
+        log.info("%s: %d of %d cases from the case store %s, %d to solve", desc, len(first) - len(todo),
+                 len(first), store.root, len(todo))
+
+    def done():
+        for i, same in duplicates.items():
+            for j in same:
+                results[j] = {**results[i], "name": tasks[j].name}
+        return results
+
     if not todo:
-        return results  # type: ignore[return-value]
+        return done()  # type: ignore[return-value]
     from dask.distributed import Client, LocalCluster, as_completed
 
     logging.getLogger("distributed").setLevel(logging.WARNING)  # importing it reset the level
@@ -110,7 +126,7 @@ def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_worker
                 elif store is not None:
                     store.put(keys[i], res["dataset"])
                 bar.update(1)
-        return results  # type: ignore[return-value]
+        return done()  # type: ignore[return-value]
     finally:
         client.close()
         if cluster is not None:

@@ -70,7 +70,9 @@ def grid_study_report(p, runs: dict) -> tuple[list[str], dict, dict]:
                 rr = richardson(vals, v.grid_ratio)
                 err = relative_error(rr.extrapolated, lo, hi)
                 label_err = rr.error_of(vals[0])
-                order = f"{rr.order:.2f}" + ("" if rr.monotone else " (not monotone: formal order)")
+                order = f"{rr.order:.2f}" + ("" if not rr.monotone else " (p < 1: not yet asymptotic, the "
+                                             "extrapolation is unreliable)" if rr.order < 1 else "") \
+                    + ("" if rr.monotone else " (not monotone: formal order)")
                 lines.append(f"| {re:g} | {q} | " + " | ".join(f"{x:.4f}" for x in vals)
                              + f" | {order} | {rr.extrapolated:.4f} | {100 * rr.gci_fine:.2f} % | {lo:g}-{hi:g} "
                              f"| {100 * err:+.2f} % | {100 * label_err:+.2f} % |")
