@@ -10,8 +10,14 @@
    state and run over the same window, with the mean C_D and the C_L period of each so that the
    ratio is between runs that agree.
 
+3. Paper-profile cost (``--paper-cost``): one label case at the paper profile's settings
+   (profiles/paper.yaml merged into params.yaml: its mesh, Mach, Re = cfd_label.reynolds x c,
+   implicit BDF2), integrated for ``--window`` t* after a ``--spinup``; the CPU seconds per t*
+   extrapolated to the profile's t_end give the cost per geometry and for ``geometries.n`` of them
+   on this machine (one worker per core) and on a Dask cluster of ``--cluster-cores``.
+
 Run: python bench/cfd.py [--json FILE] [--float32] [--sizes 2k 10k 50k] [--integration]
-     [--window 6] [--machs 0.1 0.2]
+     [--window 6] [--machs 0.1 0.2] [--paper-cost --cluster-cores 64]
 """
 
 from __future__ import annotations
@@ -51,9 +57,13 @@ def main() -> int:
     ap.add_argument("--window", type=float, default=6.0, help="t* integrated by both solvers")
     ap.add_argument("--spinup", type=float, default=40.0, help="t* of implicit spin-up to developed shedding")
     ap.add_argument("--machs", nargs="+", type=float, default=[0.1, 0.2])
+    ap.add_argument("--paper-cost", action="store_true", help="only the paper-profile cost per geometry")
+    ap.add_argument("--cluster-cores", type=int, default=64)
     args = ap.parse_args()
     if args.integration:
         return integration(args)
+    if args.paper_cost:
+        return paper_cost(args)
 
     import jax
     import jax.numpy as jnp
@@ -208,6 +218,58 @@ def integration(args) -> int:
     if args.json:
         args.json.write_text(json.dumps({"benchmark": "time integration", "cpu_count": os.cpu_count(),
                                          "jax_version": jax.__version__, "rows": rows}, indent=2) + "\n")
+    return 0
+
+
+def paper_cost(args) -> int:
+    import jax
+    import jax.numpy as jnp
+    import yaml
+
+    jax.config.update("jax_enable_x64", True)
+    from leeway.cfd.case import mesh_spec
+    from leeway.cfd.finite_volume import FlowConditions, make_residual, mesh_arrays
+    from leeway.cfd.geometry import Shape
+    from leeway.cfd.implicit import bdf2
+    from leeway.cfd.mesh import generate_mesh, read_mesh
+    from leeway.cfd.solver import initial_state
+    from leeway.params import Params
+    from leeway.profiles import apply_profile
+
+    root = Path(__file__).resolve().parents[1]
+    merged = apply_profile(yaml.safe_load((root / "params.yaml").read_text()),
+                           yaml.safe_load((root / "profiles/paper.yaml").read_text()), "paper")
+    p = Params.model_validate(merged)
+    shape = Shape("ellipse", 1.0, 30.0, 0.5)          # a typical label geometry, c = 1
+    re = p.cfd_label.reynolds * shape.size
+    with tempfile.TemporaryDirectory() as tmp:
+        fv = read_mesh(generate_mesh(shape, Path(tmp) / "paper.msh", mesh_spec(p.cfd)))
+    cond = FlowConditions(re, p.cfd.mach)
+    res = make_residual(mesh_arrays(fv), cond, p.cfd.limiter_k)
+    scale = np.array([1.0, 1.0, 1.0, cond.p_inf / 0.4 + 0.5])
+    u0 = np.asarray(initial_state(fv, cond, 0.3, jnp.float64))
+    c0 = time.process_time()
+    *_, u, _, _ = bdf2(res, u0, fv, scale, p.cfd.dt, args.spinup, newton_tol=p.cfd.newton_tol)
+    c_spin = time.process_time() - c0
+    c0 = time.process_time()
+    *_, st, _ = bdf2(res, u, fv, scale, p.cfd.dt, args.window, newton_tol=p.cfd.newton_tol)
+    per_t = (time.process_time() - c0) / args.window
+    per_geo = c_spin + per_t * (p.cfd.t_end - args.spinup)
+    n = p.geometries.n
+    cores = os.cpu_count() or 1
+    row = {"cells": fv.n_cells, "mach": p.cfd.mach, "reynolds": re, "dt": p.cfd.dt, "t_end": p.cfd.t_end,
+           "cpu_s_per_t_star": per_t, "spinup_cpu_s": c_spin, "cpu_h_per_geometry": per_geo / 3600,
+           "geometries": n, "hours_this_machine": n * per_geo / 3600 / cores,
+           "hours_on_cluster": n * per_geo / 3600 / args.cluster_cores, "cluster_cores": args.cluster_cores,
+           "jacobians_in_window": st.jacobians}
+    print(f"\nPaper-profile label case: {shape.family} at {shape.angle_deg:g} deg, Re {re:g}, Mach {p.cfd.mach}, "
+          f"{fv.n_cells} cells, BDF2 dt = {p.cfd.dt} t*")
+    print(f"  {per_t:.2f} CPU s per t* (measured over {args.window:g} t* after {args.spinup:g} t* of spin-up)")
+    print(f"  {row['cpu_h_per_geometry']:.2f} CPU h per geometry to t/t* = {p.cfd.t_end:g}")
+    print(f"  {n} geometries: {row['hours_this_machine']:.1f} h on this machine ({cores} cores), "
+          f"{row['hours_on_cluster']:.1f} h on a {args.cluster_cores}-core Dask cluster")
+    if args.json:
+        args.json.write_text(json.dumps({"benchmark": "paper-profile cost", "rows": [row]}, indent=2) + "\n")
     return 0
 
 
