@@ -8,7 +8,8 @@
    solver (BDF2 + Newton at dt = cfd.dt) and of the explicit one (SSP-RK3 at the acoustic CFL) on
    the validation mesh at Mach 0.1 and 0.2, Re 100, both started from the same developed shedding
    state and run over the same window, with the mean C_D and the C_L period of each so that the
-   ratio is between runs that agree.
+   ratio is between runs that agree (C_D, and the largest C_L difference over the window relative
+   to the C_L amplitude, which a phase or frequency error would grow).
 
 3. Paper-profile cost (``--paper-cost``): one label case at the paper profile's settings
    (profiles/paper.yaml merged into params.yaml: its mesh, Mach, Re = cfd_label.reynolds x c,
@@ -172,10 +173,16 @@ def integration(args) -> int:
         u0 = np.asarray(initial_state(fv, cond, 0.3, jnp.float64))
         print(f"  Mach {mach}: implicit spin-up to t* = {args.spinup:g} ...", file=sys.stderr, flush=True)
         *_, u_dev, _, _ = bdf2(res, u0, fv, scale, p.cfd.dt, args.spinup, newton_tol=p.cfd.newton_tol)
-        # implicit over the window (its compile and first Jacobian included: they are part of its cost)
+        # implicit over the window, and over 1 t* from the same state: each call compiles the Jacobian
+        # for the mesh and forms its first factorisation (one-off costs of a run); the difference of
+        # the two is the marginal cost per t*, the figure that decides a 1000 t* run
+        c0 = time.process_time()
+        bdf2(res, u_dev, fv, scale, p.cfd.dt, 1.0, newton_tol=p.cfd.newton_tol)
+        cpu_one = time.process_time() - c0
         c0 = time.process_time()
         ts, fs, its, _, st, _ = bdf2(res, u_dev, fv, scale, p.cfd.dt, args.window, newton_tol=p.cfd.newton_tol)
-        cpu_imp = time.process_time() - c0
+        cpu_whole = time.process_time() - c0
+        cpu_imp = (cpu_whole - cpu_one) * args.window / (args.window - 1.0)
         # explicit over the same window from the same state, global stable step, jitted chunks
         step = _stepper(res, ma, cond, p.cfd.cfl, local=False)
 
@@ -203,18 +210,25 @@ def integration(args) -> int:
                "cpu_s_per_t_star_explicit": cpu_exp / args.window, "ratio": cpu_exp / cpu_imp,
                "newton_per_step": float(its.mean()), "jacobians": st.jacobians,
                "cd_mean_implicit": float(fi[:, 0].mean()), "cd_mean_explicit": float(fe[:, 0].mean()),
-               "cl_period_implicit": _period(ts, fi[:, 1]), "cl_period_explicit": _period(te, fe[:, 1])}
+               "cl_period_implicit": _period(ts, fi[:, 1]), "cl_period_explicit": _period(te, fe[:, 1]),
+               "cpu_s_implicit_one_off": cpu_whole - cpu_imp,
+               "cl_max_diff_over_amplitude": float(np.abs(fi[:, 1] - np.interp(ts, te, fe[:, 1])).max()
+                                                   / (0.5 * np.ptp(fe[:, 1])))}
         row["cd_mean_diff_pct"] = 100 * (row["cd_mean_implicit"] / row["cd_mean_explicit"] - 1)
         row["period_diff_pct"] = 100 * (row["cl_period_implicit"] / row["cl_period_explicit"] - 1)
         rows.append(row)
     print(f"\nTime integration, cylinder Re 100, validation mesh ({fv.n_cells} cells), {args.window:g} t* from "
           f"the same developed state, {os.cpu_count()} CPU cores, jax {jax.__version__}")
     print(f"{'Mach':>5} {'dt expl':>9} {'dt impl':>8} {'CPU s/t* expl':>14} {'CPU s/t* impl':>14} {'ratio':>7} "
-          f"{'Newton/step':>11} {'C_D diff':>9} {'period diff':>11}")
+          f"{'Newton/step':>11} {'C_D diff':>9} {'max dC_L/amp':>12} {'impl one-off':>12}")
     for r in rows:
         print(f"{r['mach']:>5} {r['dt_explicit']:>9.2e} {r['dt_implicit']:>8.3f} {r['cpu_s_per_t_star_explicit']:>14.2f} "
               f"{r['cpu_s_per_t_star_implicit']:>14.2f} {r['ratio']:>6.1f}x {r['newton_per_step']:>11.2f} "
-              f"{r['cd_mean_diff_pct']:>+8.2f}% {r['period_diff_pct']:>+10.2f}%")
+              f"{r['cd_mean_diff_pct']:>+8.2f}% {100 * r['cl_max_diff_over_amplitude']:>11.2f}% "
+              f"{r['cpu_s_implicit_one_off']:>10.1f} s")
+    print("CPU s/t* impl: marginal (a run over the window minus one over 1 t*, so without the one-off "
+          "compilation and first factorisation, shown apart); explicit compiled before timing. CPU seconds "
+          "count both cores' threads.")
     if args.json:
         args.json.write_text(json.dumps({"benchmark": "time integration", "cpu_count": os.cpu_count(),
                                          "jax_version": jax.__version__, "rows": rows}, indent=2) + "\n")
@@ -251,9 +265,12 @@ def paper_cost(args) -> int:
     c0 = time.process_time()
     *_, u, _, _ = bdf2(res, u0, fv, scale, p.cfd.dt, args.spinup, newton_tol=p.cfd.newton_tol)
     c_spin = time.process_time() - c0
+    c0 = time.process_time()     # marginal cost: a run over the window minus one over 1 t* (compile apart)
+    bdf2(res, u, fv, scale, p.cfd.dt, 1.0, newton_tol=p.cfd.newton_tol)
+    c_one = time.process_time() - c0
     c0 = time.process_time()
     *_, st, _ = bdf2(res, u, fv, scale, p.cfd.dt, args.window, newton_tol=p.cfd.newton_tol)
-    per_t = (time.process_time() - c0) / args.window
+    per_t = (time.process_time() - c0 - c_one) / (args.window - 1.0)
     per_geo = c_spin + per_t * (p.cfd.t_end - args.spinup)
     n = p.geometries.n
     cores = os.cpu_count() or 1
