@@ -114,7 +114,7 @@ cfd_validate:                  # circular cylinder vs literature (stage cfd_vali
   t_end: 100.0                # unsteady validation and grid-study runs
   t_avg_start: 50.0
   label_mesh_reynolds: [20.0, 40.0]   # steady cases, on the sweep mesh the labels use
-  grid_reynolds: [40.0, 100.0]       # grid-convergence study: the sweep mesh refined twice
+  grid_reynolds: [40.0]              # grid-convergence study: the sweep mesh refined twice (Re 100: profiles/validation.yaml)
   grid_levels: 3
   grid_ratio: 1.41421356
   cdcl_reynolds: 100.0         # the paper's Fig. CdCl: circle and ellipse at 0, 30, 40 deg (sweep mesh)

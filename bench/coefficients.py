@@ -1,10 +1,12 @@
 """Benchmark: training throughput of the coefficient CNNs (stage coefficients) on this machine.
 
 Trains each variant for a few epochs on random 128x128 images (the pipeline's shape and batch
-size) with the trainer the stage uses (`leeway.coefficients.train.train`), and prints images per
-second, the achieved GFLOP/s (forward + backward ~ 3x the forward FLOPs, counted by XLA's cost
-analysis of the jitted forward pass) and, measured in the same run, the rate of a dense float32
-matmul (what this CPU does at best), with their ratio.
+size) with the trainer the stage uses (`leeway.coefficients.train.train`) and, in the same run,
+with the reference trainer (`fast=False`: Flax's convolution and pooling, a jitted step per batch
+with a host round trip, a separate evaluation pass), and prints images per second of each and
+their ratio, the achieved GFLOP/s (forward + backward ~ 3x the forward FLOPs, counted by XLA's
+cost analysis of the jitted forward pass) and the rate of a dense float32 matmul measured in the
+same run (what this CPU does at best).
 
     python bench/coefficients.py [--images 36] [--epochs 5] [--json FILE]
 """
@@ -64,18 +66,24 @@ def main() -> None:
     peak = matmul_gflops()
     rows = []
     print(f"dense f32 matmul: {peak:.1f} GFLOP/s")
-    print(f"{'variant':>18} {'images/s':>9} {'s/epoch':>8} {'GFLOP/s':>8} {'of matmul':>9}")
+    print(f"{'variant':>18} {'trainer':>9} {'images/s':>9} {'s/epoch':>8} {'GFLOP/s':>8} {'of matmul':>9} {'speed-up':>8}")
     for variant in VARIANTS:
         flops = forward_flops(build(variant, 0, 128), jnp.asarray(x[:1])) * 3      # forward + backward
-        train(variant, x[:8], y[:8], TrainConfig(max_epochs=1, patience=2))           # compile
-        t = time.perf_counter()
-        train(variant, x, y, cfg, np.arange(len(x)), np.arange(len(x)))
-        sec = time.perf_counter() - t
-        ips = a.images * a.epochs / sec
-        gf = flops * ips / 1e9
-        rows.append({"variant": variant, "images_per_s": ips, "seconds_per_epoch": sec / a.epochs,
-                     "gflop_per_image_fwd_bwd": flops / 1e9, "gflops": gf, "fraction_of_matmul": gf / peak})
-        print(f"{variant:>18} {ips:>9.1f} {sec / a.epochs:>8.2f} {gf:>8.2f} {gf / peak:>9.1%}")
+        base = None
+        for fast in (False, True):
+            train(variant, x, y, TrainConfig(max_epochs=1, patience=2), np.arange(len(x)), np.arange(len(x)),
+                  fast=fast)                                                           # compile
+            t = time.perf_counter()
+            train(variant, x, y, cfg, np.arange(len(x)), np.arange(len(x)), fast=fast)
+            sec = time.perf_counter() - t
+            ips = a.images * a.epochs / sec
+            base = ips if base is None else base
+            gf = flops * ips / 1e9
+            rows.append({"variant": variant, "trainer": "jit epoch" if fast else "reference", "images_per_s": ips,
+                         "seconds_per_epoch": sec / a.epochs, "gflop_per_image_fwd_bwd": flops / 1e9,
+                         "gflops": gf, "fraction_of_matmul": gf / peak, "speedup": ips / base})
+            print(f"{variant:>18} {'jit epoch' if fast else 'reference':>9} {ips:>9.1f} {sec / a.epochs:>8.2f} "
+                  f"{gf:>8.2f} {gf / peak:>9.1%} {ips / base:>7.2f}x")
     if a.json:
         Path(a.json).write_text(json.dumps({"machine": platform.processor() or platform.machine(), "images": a.images,
                                             "epochs": a.epochs, "matmul_gflops": peak, "rows": rows}, indent=1) + "\n")

@@ -270,7 +270,7 @@ class CfdValidate(_Section):
     t_end: float = knob(100.0, "end of the unsteady validation and grid-study runs", "t*", gt=1)
     t_avg_start: float = knob(50.0, "start of their averaging window", "t*", ge=0)
     label_mesh_reynolds: list[float] = knob([20.0, 40.0], "Re validated on the sweep's own mesh", "-")
-    grid_reynolds: list[float] = knob([40.0, 100.0], "Re of the grid-convergence study (empty: none)", "-")
+    grid_reynolds: list[float] = knob([40.0], "Re of the grid-convergence study (empty: none; profiles/validation.yaml adds 100)", "-")
     grid_levels: int = knob(3, "meshes of the grid study: the sweep's mesh and levels-1 refinements", "-", ge=3,
                             le=5)
     grid_ratio: float = knob(1.41421356, "refinement ratio of the grid study (every cell size / this)", "-",

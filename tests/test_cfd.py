@@ -166,6 +166,29 @@ def test_implicit_jacobian_is_the_residuals(cyl):
         np.testing.assert_allclose(jac @ d.T.ravel(), jv.T.ravel(), rtol=0, atol=1e-9 * np.abs(jv).max())
 
 
+def test_padded_jacobian_equals_the_meshs_own_and_is_compiled_once(cyl):
+    """The Jacobian on the mesh padded to bucketed sizes (inert cells and faces) equals the one on
+    the mesh itself, with and without a frozen limiter; a second mesh in the same buckets reuses
+    the compilation."""
+    from leeway.cfd import implicit
+    from leeway.cfd.implicit import iteration_matrix, jacobian_pattern, make_iteration_matrix
+
+    cond = FlowConditions(40.0, 0.1)
+    res = make_residual(mesh_arrays(cyl), cond)
+    rng = np.random.default_rng(1)
+    u = freestream(cyl.n_cells, cond) * (1 + 1e-2 * jnp.asarray(rng.standard_normal((4, cyl.n_cells))))
+    d = jnp.asarray(rng.uniform(1, 2, (4, cyl.n_cells)))
+    pat = jacobian_pattern(cyl)
+    for phi in (None, res.limiter(u)):
+        ref = make_iteration_matrix(lambda x, phi=phi: res(x, phi)[0], pat)(u, d)
+        got = iteration_matrix(res, pat, phi)(u, d)
+        np.testing.assert_allclose(got, np.asarray(ref), rtol=1e-12, atol=1e-12 * float(np.abs(ref).max()))
+    before = implicit._padded_values._cache_size()
+    other = make_residual(mesh_arrays(cyl), FlowConditions(30.0, 0.1))   # another Re: an argument, not a constant
+    iteration_matrix(other, pat)(u, d)
+    assert implicit._padded_values._cache_size() == before
+
+
 def test_bdf2_matches_the_explicit_reference(cyl):
     """Re 100 from the same start: BDF2 at dt = 0.005 t* (about 7x the explicit step) follows SSP-RK3
     at the acoustic CFL through the acoustic start-up (the C_D history over t/t* = 1-3 within 1 %)."""

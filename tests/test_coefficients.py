@@ -35,6 +35,38 @@ def test_paper_sized_feature_map():
     assert build("lightweight_cnn", 0, 128)(np.zeros((1, 128, 128, 1), np.float32)).shape == (1, 2)
 
 
+@pytest.mark.parametrize("variant", ["lightweight_cnn", "cnn_attention_2"])
+def test_fast_convolution_and_pooling_equal_flax(variant):
+    """The custom-gradient convolution and the reshape pooling give Flax's outputs and gradients
+    (odd image size: 'VALID' pooling drops the last row and column)."""
+    import jax
+    import jax.numpy as jnp
+    from flax import nnx
+
+    x, y = shapes_dataset(3, size=37)
+    out, grads = {}, {}
+    for fast in (False, True):
+        gd, st = nnx.split(build(variant, 0, 37, fast=fast))
+        loss = lambda s, gd=gd: jnp.mean((nnx.merge(gd, s)(x) - y) ** 2)
+        out[fast] = np.asarray(nnx.merge(gd, st)(x))
+        grads[fast] = jax.tree.leaves(jax.grad(loss)(st))
+    np.testing.assert_allclose(out[True], out[False], rtol=1e-5, atol=1e-6)
+    for a, b in zip(grads[True], grads[False]):
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-3, atol=1e-6 * float(np.abs(b).max()))
+
+
+def test_jit_epoch_trainer_equals_the_reference_trainer():
+    """One jitted epoch (scan over the full batches, then the partial one, metrics inside) does
+    the same optimisation as the per-batch reference loop."""
+    x, y = shapes_dataset(9)
+    cfg = TrainConfig(max_epochs=4, patience=10, batch_size=4, seed=1)
+    a = train("lightweight_cnn", x, y, cfg, np.arange(7), np.arange(7, 9))
+    b = train("lightweight_cnn", x, y, cfg, np.arange(7), np.arange(7, 9), fast=False)
+    for k in a.history:
+        np.testing.assert_allclose(a.history[k], b.history[k], rtol=2e-3)
+    assert a.best_epoch == b.best_epoch
+
+
 def test_lightweight_cnn_overfits_eight_images():
     x, y = shapes_dataset(8)
     idx = np.arange(8)

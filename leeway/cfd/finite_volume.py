@@ -324,6 +324,7 @@ def make_residual(mesh: MeshArrays, cond: FlowConditions, limiter_k: float = 5.0
 
     residual.face_flux = face_flux
     residual.limiter = limiter
+    residual.spec = (mesh, cond, limiter_k, low_mach, second_order)   # to rebuild it on a padded mesh
     return residual
 
 

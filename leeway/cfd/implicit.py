@@ -26,6 +26,7 @@ residual falls.
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
@@ -35,8 +36,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from leeway.cfd.finite_volume import FlowConditions, spectral_dt
-from leeway.cfd.mesh import FVMesh
+from leeway.cfd.finite_volume import FlowConditions, freestream, spectral_dt
+from leeway.cfd.mesh import KIND, FVMesh
 from leeway.errors import DivergenceError
 
 
@@ -137,6 +138,117 @@ def make_iteration_matrix(rhs, pat: JacobianPattern, batch: int = 16):
     return values
 
 
+# ---------------------------------------------------------------- one compilation per mesh size
+# Compiling the coloured-JVP Jacobian is ~10 s of XLA per mesh (a steady label case solves in
+# ~12 s more): with the mesh's arrays as constants, every geometry compiles it anew.  Instead the
+# mesh is padded to bucketed sizes and passed as an argument, so that the cases of a sweep whose
+# meshes fall in the same buckets share one compilation (per worker process).  Padded cells and
+# faces are inert: zero face lengths, zero gradient weights, no faces of their own.
+# The cell count is rounded up to a multiple of CELL_QUANTUM and everything else follows from it
+# (a triangle has <= 3 neighbours, so < 1.5 interior faces per cell and <= 10 cells within two
+# faces: <= 160 Jacobian entries per cell), except the boundary faces and the colours, which
+# vary little: the label sweep's meshes (3.9k-4.3k cells) fall in two buckets.
+CELL_QUANTUM, BOUNDARY_QUANTUM, COLOUR_QUANTUM = 1024, 256, 8
+
+
+def _up(n: int, q: int, extra: int = 0) -> int:
+    return q * -(-(n + extra) // q)
+
+
+def pad_mesh(mesh, n_cells: int, n_interior: int, n_boundary: int):
+    """``mesh`` (:class:`MeshArrays`) with ``n_cells`` cells, ``n_interior`` interior and
+    ``n_boundary`` boundary faces; the residual of the real cells is unchanged."""
+    from leeway.cfd.finite_volume import MeshArrays
+
+    m = {k: np.asarray(v) for k, v in mesh._asdict().items()}
+    n, fi = m["area"].shape[0], m["slot_right"].shape[0]
+    b = m["face_left"].shape[0] - fi
+    assert n_cells > n and n_interior > fi and n_boundary >= b
+    pc = n                                               # a padded cell: the padded faces' owner
+
+    def cells_or_ghosts(a):                              # ghost n + k -> n_cells + k
+        return np.where(a >= n, a - n + n_cells, a)
+
+    def faces(a):                                        # boundary face fi + k -> n_interior + k
+        return np.where(a >= fi, a - fi + n_interior, a)
+
+    def slots(a):                                        # side * n + cell -> side * n_cells + cell
+        return (a // n) * n_cells + a % n
+
+    def per_face(a, fill_int, fill_bnd=None):
+        fill_bnd = fill_int if fill_bnd is None else fill_bnd
+        return np.concatenate([a[:fi], np.full(n_interior - fi, fill_int, a.dtype), a[fi:],
+                               np.full(n_boundary - b, fill_bnd, a.dtype)])
+
+    def per_cell(a, fill):                               # (N,) or (3, N)
+        pad = np.full(a.shape[:-1] + (n_cells - n,), fill, a.dtype)
+        return np.concatenate([a, pad], axis=-1)
+
+    ghost_pad = n_cells + np.arange(b, n_boundary)
+    face_right = np.concatenate([m["face_right"][:fi], np.full(n_interior - fi, pc, np.int32),
+                                 cells_or_ghosts(m["face_right"][fi:]), ghost_pad.astype(np.int32)])
+    pad_cells = np.arange(n, n_cells, dtype=np.int32)
+    out = dict(
+        area=per_cell(m["area"], 1.0), face_left=per_face(m["face_left"], pc), face_right=face_right,
+        nx=per_face(m["nx"], 1.0), ny=per_face(m["ny"], 0.0), length=per_face(m["length"], 0.0),
+        tx=per_face(m["tx"], 1.0), ty=per_face(m["ty"], 0.0), dist=per_face(m["dist"], 1.0),
+        cell_faces=per_cell(faces(m["cell_faces"]), fi), cell_sign=per_cell(m["cell_sign"], 0.0),
+        cell_nbr=np.concatenate([cells_or_ghosts(m["cell_nbr"]), np.broadcast_to(pad_cells, (3, n_cells - n))],
+                                axis=1),
+        lsq_x=per_cell(m["lsq_x"], 0.0), lsq_y=per_cell(m["lsq_y"], 0.0),
+        rx=per_cell(m["rx"], 0.0), ry=per_cell(m["ry"], 0.0),
+        slot_left=per_face(slots(m["slot_left"]), pc), slot_right=np.concatenate(
+            [slots(m["slot_right"]), np.full(n_interior - fi, pc, np.int32)]),
+        bkind=np.concatenate([m["bkind"], np.full(n_boundary - b, KIND["outlet"], m["bkind"].dtype)]),
+        wall=np.concatenate([m["wall"], np.zeros(n_boundary - b, bool)]), h_cell=per_cell(m["h_cell"], 1.0))
+    return MeshArrays(**{k: jnp.asarray(np.ascontiguousarray(v)) for k, v in out.items()})
+
+
+@functools.partial(jax.jit, static_argnames=("n_col", "limiter_k", "low_mach", "second_order", "batch"))
+def _padded_values(u, phi, mesh, reynolds, mach, colour, seed_ix, var_ix, cell_ix, *, n_col, limiter_k,
+                   low_mach, second_order, batch):
+    from leeway.cfd.finite_volume import make_residual
+
+    res = make_residual(mesh, FlowConditions(reynolds, mach), limiter_k, low_mach, second_order)
+    var = jnp.arange(4)[:, None]
+
+    def probe(s):
+        tangent = ((var == s // n_col) & (colour[None, :] == s % n_col)).astype(u.dtype)
+        return jax.jvp(lambda x: res(x, phi)[0], (u,), (tangent,))[1]
+    compressed = jax.lax.map(probe, jnp.arange(4 * n_col), batch_size=batch)   # (S, 4, N)
+    return -compressed[seed_ix, var_ix, cell_ix]
+
+
+def iteration_matrix(residual, pat: JacobianPattern, phi=None, batch: int = 16):
+    """``values(u, d)`` as :func:`make_iteration_matrix` for ``residual(u, phi)[0]``, on the mesh
+    padded to bucketed sizes: one XLA compilation serves every mesh in the same buckets."""
+    mesh, cond, limiter_k, low_mach, second_order = residual.spec
+    n, fi = mesh.area.shape[0], mesh.slot_right.shape[0]
+    b = mesh.face_left.shape[0] - fi
+    n_p = _up(n, CELL_QUANTUM, 1)
+    fi_p, b_p, nnz_p = 3 * n_p // 2, _up(b, BOUNDARY_QUANTUM), 160 * n_p
+    n_col = _up(pat.n_colours, COLOUR_QUANTUM)
+    padded = pad_mesh(mesh, n_p, fi_p, b_p)
+    nnz = pat.seed.size
+    fill = lambda a: jnp.asarray(np.concatenate([a, np.zeros(nnz_p - nnz, a.dtype)]).astype(np.int32))
+    seed = (pat.seed // pat.n_colours) * n_col + pat.seed % pat.n_colours
+    idx = (fill(seed), fill(pat.out_var), fill(pat.out_cell))
+    colour = jnp.asarray(np.r_[pat.colour, np.full(n_p - n, -1)].astype(np.int32))
+    free = np.asarray(freestream(1, cond, mesh.area.dtype, np))[:, 0]
+    pad_u = np.broadcast_to(free[:, None], (4, n_p - n))
+    phi_p = None if phi is None else jnp.asarray(np.concatenate([np.asarray(phi), np.ones((4, n_p - n))], axis=1))
+    re, mach = jnp.asarray(cond.reynolds, mesh.area.dtype), jnp.asarray(cond.mach, mesh.area.dtype)
+    diag = pat.diag
+
+    def values(u, d):
+        u_p = jnp.asarray(np.concatenate([np.asarray(u), pad_u], axis=1))
+        v = np.array(_padded_values(u_p, phi_p, padded, re, mach, colour, *idx, n_col=n_col, limiter_k=limiter_k,
+                                    low_mach=low_mach, second_order=second_order, batch=batch)[:nnz])
+        v[diag] += np.asarray(d).T.reshape(-1)
+        return v
+    return values
+
+
 PIVOT_THRESHOLD = 0.0
 # The iteration matrix is factorised in float32: half the memory traffic of the triangular solves that
 # dominate a Newton iteration, while the nonlinear residual stays float64, so the converged state is
@@ -187,8 +299,7 @@ def bdf2(residual, u0, fv: FVMesh, scale: np.ndarray, dt: float, t_end: float, *
     """
     n = fv.n_cells
     pat = jacobian_pattern(fv)
-    rhs = lambda u: residual(u)[0]
-    values = make_iteration_matrix(rhs, pat)
+    values = iteration_matrix(residual, pat)
     res_force = jax.jit(residual)
     inv_scale = np.tile(1.0 / np.asarray(scale, dtype=float), n)
     stats = ImplicitStats()
@@ -203,7 +314,6 @@ def bdf2(residual, u0, fv: FVMesh, scale: np.ndarray, dt: float, t_end: float, *
         nonlocal lu, lu_a0
         tj = time.perf_counter()
         vals = values(jnp.asarray(state), jnp.full((4, n), a0, dtype=state.dtype))
-        vals.block_until_ready()
         tf = time.perf_counter()
         lu, lu_a0 = factorise(pat, vals), a0
         stats.jacobian_s += tf - tj
@@ -282,8 +392,7 @@ def ptc(residual, u0, fv: FVMesh, mesh, cond: FlowConditions, *, cfl0: float = 1
     stats = ImplicitStats()
 
     def compile_for(phi):
-        rhs = (lambda u: residual(u)[0]) if phi is None else (lambda u: residual(u, phi)[0])
-        return make_iteration_matrix(rhs, pat), jax.jit(lambda u: residual(u, phi))
+        return iteration_matrix(residual, pat, phi), jax.jit(lambda u: residual(u, phi))
 
     values, res_force = compile_for(None)
     u = np.asarray(u0)
@@ -314,7 +423,6 @@ def ptc(residual, u0, fv: FVMesh, mesh, cond: FlowConditions, *, cfl0: float = 1
         d = 1.0 / (cfl * np.asarray(local_dt(jnp.asarray(u))))
         tj = time.perf_counter()
         vals = values(jnp.asarray(u), jnp.asarray(np.broadcast_to(d, (4, n)), dtype=u.dtype))
-        vals.block_until_ready()
         tf = time.perf_counter()
         lu = factorise(pat, vals)
         stats.factor_s += time.perf_counter() - tf

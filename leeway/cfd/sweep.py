@@ -52,6 +52,15 @@ def run_task(task: Task, cfg: Cfd) -> dict:
     return {"name": task.name, "ok": True, "dataset": ds}
 
 
+def task_cost(task: Task, cfg: Cfd) -> float:
+    """A relative cost estimate (time steps x cells ~ h_wall^-2) to start the longest cases first:
+    with a few long unsteady cases among short steady ones, the sweep's wall time is then close
+    to the longest case or the total over the workers, whichever is larger."""
+    c = task.cfg or cfg
+    steps = 15.0 if task.reynolds < c.steady_below_re else c.t_end / c.dt
+    return steps / c.mesh.h_wall ** 2
+
+
 def task_key(task: Task, cfg: Cfd) -> str:
     from leeway.cfd.store import case_key
 
@@ -111,8 +120,9 @@ def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_worker
                                env=SINGLE_THREAD_ENV)   # the worker processes' environment, not ours
         client = Client(cluster)
     try:
-        futures = {client.submit(run_task, tasks[i], cfg, key=f"cfd-{tasks[i].name}", pure=False): i
-                   for i in todo}
+        todo.sort(key=lambda i: -task_cost(tasks[i], cfg))   # longest first (results stay in task order)
+        futures = {client.submit(run_task, tasks[i], cfg, key=f"cfd-{tasks[i].name}", pure=False,
+                                 priority=len(todo) - rank): i for rank, i in enumerate(todo)}
         with Progress(len(todo), desc, "case") as bar:
             for fut in as_completed(futures):
                 res = fut.result()

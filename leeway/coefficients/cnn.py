@@ -14,18 +14,68 @@ from flax import nnx
 
 from leeway.coefficients import VARIANTS
 
+_DN = ("NHWC", "HWIO", "NHWC")
+
+
+def _conv(x, k):
+    return jax.lax.conv_general_dilated(x, k, (1, 1), "VALID", dimension_numbers=_DN)
+
+
+@jax.custom_vjp
+def conv2d(x, k):
+    """A 'VALID', stride-1 NHWC convolution whose kernel gradient is one dense matmul.
+
+    XLA's CPU backend runs a convolution's forward pass and its input gradient at the speed of a
+    matmul, but its kernel gradient (the correlation of the input with the output gradient, a
+    reduction over batch and space) ~20x slower: it was 2/3 of a training step.  Here the kernel
+    gradient is the (kh kw ci, n h w) patch matrix of the input times the (n h w, co) output
+    gradient, laid out so that the long axis is the contraction of a plain row-major matmul."""
+    return _conv(x, k)
+
+
+def _conv2d_fwd(x, k):
+    return _conv(x, k), (x, k)
+
+
+def _conv2d_bwd(res, g):
+    x, k = res
+    kh, kw, ci, co = k.shape
+    _, vjp_x = jax.vjp(lambda x_: _conv(x_, k), x)
+    n, h, w, _ = g.shape
+    xc = jnp.transpose(x, (3, 0, 1, 2))                                        # (ci, n, H, W)
+    patches = jnp.stack([xc[:, :, i:i + h, j:j + w] for i in range(kh) for j in range(kw)])
+    dk = (patches.reshape(kh * kw * ci, n * h * w) @ g.reshape(n * h * w, co)).reshape(kh, kw, ci, co)
+    return vjp_x(g)[0], dk
+
+
+conv2d.defvjp(_conv2d_fwd, _conv2d_bwd)
+
+
+def max_pool2(x):
+    """2x2 max pooling, stride 2 ('VALID': an odd last row/column dropped) as a reshape and a max:
+    its gradient is elementwise, where ``reduce_window``'s (select-and-scatter) is slow on CPU."""
+    n, h, w, c = x.shape
+    return x[:, : h // 2 * 2, : w // 2 * 2].reshape(n, h // 2, 2, w // 2, 2, c).max(axis=(2, 4))
+
 
 class ConvFeatures(nnx.Module):
-    """Conv2D(64, 5x5, ReLU) -> MaxPool 2x2 -> Conv2D(32, 3x3, ReLU) -> MaxPool -> Conv2D(32, 3x3, ReLU) -> MaxPool."""
+    """Conv2D(64, 5x5, ReLU) -> MaxPool 2x2 -> Conv2D(32, 3x3, ReLU) -> MaxPool -> Conv2D(32, 3x3, ReLU) -> MaxPool.
 
-    def __init__(self, *, rngs: nnx.Rngs):
+    ``fast=False`` runs Flax's own ``nnx.Conv`` and ``nnx.max_pool`` (the same function, the
+    reference for ``bench/coefficients.py`` and the tests)."""
+
+    def __init__(self, *, rngs: nnx.Rngs, fast: bool = True):
         self.conv1 = nnx.Conv(1, 64, (5, 5), padding="VALID", rngs=rngs)
         self.conv2 = nnx.Conv(64, 32, (3, 3), padding="VALID", rngs=rngs)
         self.conv3 = nnx.Conv(32, 32, (3, 3), padding="VALID", rngs=rngs)
+        self.fast = fast
 
     def __call__(self, x):
         for conv in (self.conv1, self.conv2, self.conv3):
-            x = nnx.max_pool(jax.nn.relu(conv(x)), (2, 2), strides=(2, 2))
+            if self.fast:
+                x = max_pool2(jax.nn.relu(conv2d(x, conv.kernel[...]) + conv.bias[...]))
+            else:
+                x = nnx.max_pool(jax.nn.relu(conv(x)), (2, 2), strides=(2, 2))
         return x
 
 
@@ -39,9 +89,9 @@ def feature_shape(image_size: int) -> tuple[int, int, int]:
 class LightweightCNN(nnx.Module):
     """Algorithm 1: conv features -> Flatten -> Dense(32, ReLU) -> Dense(2)."""
 
-    def __init__(self, image_size: int = 128, *, rngs: nnx.Rngs):
+    def __init__(self, image_size: int = 128, *, rngs: nnx.Rngs, fast: bool = True):
         h, w, c = feature_shape(image_size)
-        self.features = ConvFeatures(rngs=rngs)
+        self.features = ConvFeatures(rngs=rngs, fast=fast)
         self.dense1 = nnx.Linear(h * w * c, 32, rngs=rngs)
         self.dense2 = nnx.Linear(32, 2, rngs=rngs)
 
@@ -56,9 +106,10 @@ class AttentionCNN(nnx.Module):
     (random-normal initialised), multi-head self-attention with d_k = 32 per head, global
     average pooling, Dense(32, ReLU) -> Dense(2)."""
 
-    def __init__(self, num_heads: int, image_size: int = 128, key_dim: int = 32, *, rngs: nnx.Rngs):
+    def __init__(self, num_heads: int, image_size: int = 128, key_dim: int = 32, *, rngs: nnx.Rngs,
+                 fast: bool = True):
         h, w, c = feature_shape(image_size)
-        self.features = ConvFeatures(rngs=rngs)
+        self.features = ConvFeatures(rngs=rngs, fast=fast)
         self.pos = nnx.Param(jax.random.normal(rngs.params(), (h * w, c)) * 0.02)
         self.attention = nnx.MultiHeadAttention(num_heads=num_heads, in_features=c,
                                                 qkv_features=num_heads * key_dim, out_features=c,
@@ -83,11 +134,11 @@ PAPER_TABLE_III = {"lightweight_cnn": (1.5537, 0.9239), "cnn_attention_1": (8.93
                    "cnn_attention_8": (5.0413, 1.5854)}
 
 
-def build(variant: str, seed: int, image_size: int = 128) -> nnx.Module:
+def build(variant: str, seed: int, image_size: int = 128, fast: bool = True) -> nnx.Module:
     if variant not in VARIANTS:
         raise ValueError(f"unknown CNN variant {variant!r}; expected one of {list(VARIANTS)}")
     heads = VARIANTS[variant]
     rngs = nnx.Rngs(params=seed)
     if heads is None:
-        return LightweightCNN(image_size, rngs=rngs)
-    return AttentionCNN(heads, image_size, rngs=rngs)
+        return LightweightCNN(image_size, rngs=rngs, fast=fast)
+    return AttentionCNN(heads, image_size, rngs=rngs, fast=fast)

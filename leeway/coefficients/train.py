@@ -9,6 +9,7 @@ in coefficient units, averaged over samples and both outputs (as Keras reports t
 
 from __future__ import annotations
 
+import functools
 import logging
 from dataclasses import dataclass, field
 
@@ -104,15 +105,6 @@ def split(n: int, val_fraction: float, rng: np.random.Generator) -> tuple[np.nda
 
 
 @nnx.jit
-def _train_step(model, optimizer, x, y):
-    def loss_fn(m):
-        return jnp.mean((m(x) - y) ** 2)
-    loss, grads = nnx.value_and_grad(loss_fn)(model)
-    optimizer.update(model, grads)
-    return loss
-
-
-@nnx.jit
 def _forward(model, x):
     return model(x)
 
@@ -122,10 +114,49 @@ def predict(model, x: np.ndarray, mean: np.ndarray, std: np.ndarray, batch: int 
     return np.concatenate(out) * std + mean
 
 
+@functools.lru_cache(maxsize=16)
+def _make_epoch(graphdef, learning_rate: float, batch: int, n_train: int):
+    """One jitted epoch: a ``lax.scan`` over the full batches of a shuffled order, then the last
+    partial batch (fixed shapes: one compilation per variant), then the predictions of the
+    training and validation images for the epoch's metrics -- one dispatch from Python per epoch."""
+    n_full, rest = divmod(n_train, batch)
+    tx = optax.adam(learning_rate)
+
+    def step(carry, idx, x, yz):
+        params, opt_state = carry
+        def loss_fn(p):
+            return jnp.mean((nnx.merge(graphdef, p)(x[idx]) - yz[idx]) ** 2)
+        loss, grads = jax.value_and_grad(loss_fn)(params)
+        updates, opt_state = tx.update(grads, opt_state, params)
+        return (optax.apply_updates(params, updates), opt_state), loss
+
+    @jax.jit
+    def epoch(params, opt_state, x, yz, order, eval_idx):
+        carry = (params, opt_state)
+        losses = []
+        if n_full:
+            carry, full = jax.lax.scan(lambda c, i: step(c, i, x, yz), carry,
+                                       order[: n_full * batch].reshape(n_full, batch))
+            losses.append(full)
+        if rest:
+            carry, last = step(carry, order[n_full * batch:], x, yz)
+            losses.append(last[None])
+        params, opt_state = carry
+        pred = nnx.merge(graphdef, params)(x[eval_idx])
+        return params, opt_state, jnp.concatenate(losses), pred
+
+    return epoch
+
+
 def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
           train_idx: np.ndarray | None = None, val_idx: np.ndarray | None = None,
-          progress: bool = False) -> TrainResult:
-    """Train one variant on images ``x`` (N, H, W, 1) in [0, 1] and targets ``y`` (N, 2)."""
+          progress: bool = False, fast: bool = True) -> TrainResult:
+    """Train one variant on images ``x`` (N, H, W, 1) in [0, 1] and targets ``y`` (N, 2).
+
+    ``fast=False``: Flax's convolution and pooling and a Python loop of jitted batch steps with
+    a host round trip per batch and a separate evaluation pass (the trainer before
+    ``bench/coefficients.py`` measured it: the same optimisation, kept as that benchmark's
+    baseline)."""
     rng = np.random.default_rng([cfg.seed, 7])
     if train_idx is None:
         train_idx, val_idx = split(len(x), cfg.val_fraction, rng)
@@ -133,27 +164,44 @@ def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
     mean = y[train_idx].mean(axis=0)
     std = np.where(y[train_idx].std(axis=0) > 1e-8, y[train_idx].std(axis=0), 1.0).astype(np.float32)
     yz = (y - mean) / std
-    model = build(variant, cfg.seed, x.shape[1])
-    optimizer = nnx.Optimizer(model, optax.adam(cfg.learning_rate), wrt=nnx.Param)
+    model = build(variant, cfg.seed, x.shape[1], fast=fast)
     hist = {k: [] for k in ("train_mse", "train_mae", "val_mse", "val_mae")}
-    best, best_epoch, best_state, wait = np.inf, -1, None, 0
+    best, best_epoch, best_params, wait = np.inf, -1, None, 0
     has_val = val_idx is not None and len(val_idx) > 0
+    vidx = np.asarray(val_idx if has_val else train_idx)
+    tx = optax.adam(cfg.learning_rate)
+    if fast:
+        graphdef, params = nnx.split(model)
+        opt_state = tx.init(params)
+        epoch_fn = _make_epoch(graphdef, float(cfg.learning_rate), cfg.batch_size, len(train_idx))
+        xd, yzd = jnp.asarray(x), jnp.asarray(yz)
+        eval_idx = jnp.asarray(np.concatenate([train_idx, vidx]))
+    else:
+        optimizer = nnx.Optimizer(model, tx, wrt=nnx.Param)
     bar = Progress(cfg.max_epochs, variant, "epoch", enabled=progress, leave=False)
     for epoch in range(cfg.max_epochs):
         order = rng.permutation(train_idx)
-        for i in range(0, len(order), cfg.batch_size):
-            b = order[i:i + cfg.batch_size]
-            loss = float(_train_step(model, optimizer, jnp.asarray(x[b]), jnp.asarray(yz[b])))
-            if not np.isfinite(loss):
-                raise DivergenceError(f"{variant}: loss is {loss} at epoch {epoch + 1}; lower the learning rate")
-        for part, idx in (("train", train_idx), ("val", val_idx if has_val else train_idx)):
-            err = predict(model, x[idx], mean, std) - y[idx]
+        if fast:
+            params, opt_state, losses, pred = epoch_fn(params, opt_state, xd, yzd, jnp.asarray(order), eval_idx)
+            losses, pred = np.asarray(losses), np.asarray(pred) * std + mean
+            parts = {"train": pred[: len(train_idx)] - y[train_idx], "val": pred[len(train_idx):] - y[vidx]}
+        else:
+            losses = []
+            for i in range(0, len(order), cfg.batch_size):
+                b = order[i:i + cfg.batch_size]
+                losses.append(float(_train_step(model, optimizer, jnp.asarray(x[b]), jnp.asarray(yz[b]))))
+            parts = {"train": predict(model, x[train_idx], mean, std) - y[train_idx],
+                     "val": predict(model, x[vidx], mean, std) - y[vidx]}
+        if not np.all(np.isfinite(losses)):
+            raise DivergenceError(f"{variant}: loss is {np.asarray(losses)[~np.isfinite(losses)][0]} at epoch "
+                                  f"{epoch + 1}; lower coefficients.learning_rate ({cfg.learning_rate:g})")
+        for part, err in parts.items():
             hist[f"{part}_mse"].append(float(np.mean(err ** 2)))
             hist[f"{part}_mae"].append(float(np.mean(np.abs(err))))
         monitor = hist["val_mse"][-1]
         if monitor < best:
             best, best_epoch, wait = monitor, epoch, 0
-            best_state = jax.tree.map(jnp.copy, nnx.state(model))
+            best_params = params if fast else jax.tree.map(jnp.copy, nnx.state(model))
         else:
             wait += 1
         bar.set_total(min(cfg.max_epochs, epoch + 1 + cfg.patience - wait))   # early stopping's horizon
@@ -162,15 +210,26 @@ def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
         if wait >= cfg.patience:
             break
     bar.close()
-    nnx.update(model, best_state)
-    vidx = val_idx if has_val else train_idx
+    if fast:
+        model = nnx.merge(graphdef, best_params)
+    else:
+        nnx.update(model, best_params)
     val_pred = predict(model, x[vidx], mean, std)
-    res = TrainResult(variant, model, hist, best_epoch, np.asarray(train_idx), np.asarray(vidx),
+    res = TrainResult(variant, model, hist, best_epoch, np.asarray(train_idx), vidx,
                       val_pred, y[vidx], mean, std)
     res.metrics = {"val_mse": float(np.mean((val_pred - y[vidx]) ** 2)),
                    "val_mae": float(np.mean(np.abs(val_pred - y[vidx]))),
                    "best_epoch": best_epoch + 1, "epochs_run": len(hist["val_mse"])}
     return res
+
+
+@nnx.jit
+def _train_step(model, optimizer, x, y):      # the reference trainer's batch step (fast=False)
+    def loss_fn(m):
+        return jnp.mean((m(x) - y) ** 2)
+    loss, grads = nnx.value_and_grad(loss_fn)(model)
+    optimizer.update(model, grads)
+    return loss
 
 
 def save_weights(model: nnx.Module, path, extra: dict[str, np.ndarray] | None = None) -> None:

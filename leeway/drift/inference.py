@@ -63,6 +63,7 @@ class Batcher:
             "obj": jnp.asarray(pad(data.obj)), "emb": jnp.asarray(data.emb),
             "xm": jnp.asarray(data.x_mean, jnp.float32), "xs": jnp.asarray(data.x_std, jnp.float32),
             "ym": jnp.asarray(data.y_mean, jnp.float32), "ys": jnp.asarray(data.y_std, jnp.float32),
+            "dt": jnp.asarray(self.t_h, jnp.float32),     # an argument, not a constant: one compile for all t_h
         }
 
     def pool(self, idx: np.ndarray) -> np.ndarray:
@@ -108,7 +109,7 @@ def roll(model, batcher: Batcher, a, st, idx, obj, mode):
     kf = a["kf"][obj]
     last = numeric[:, -1]
     t0, mass, gamma = last[:, I_TIME], last[:, I_MASS], last[:, I_GAMMA]
-    dt = batcher.t_h
+    dt = a["dt"]
     tc = (jnp.arange(x.shape[1]) - (x.shape[1] - 1) / 2) * dt        # centred times of the l_e positions
     cur = jnp.zeros((x.shape[0], 2), x.dtype)
     preds = []
@@ -171,7 +172,7 @@ def predict_folds(model: str, graphdef, state, data: FoldData, chunk: int = 512,
     ``idx_list``); fixed-size chunks, so one compilation serves every windows file of one shape."""
     spec = MODELS[model]
     batcher = Batcher(data, spec, capacity)
-    key = (graphdef, model, batcher.protocol, batcher.W, batcher.l_d, batcher.t_h)
+    key = (graphdef, model, batcher.protocol == "forecast", batcher.W, batcher.l_d)   # t_h is an argument
     if key not in _PREDICT:
         _PREDICT[key] = make_predict(graphdef, batcher)
     predict = _PREDICT[key]

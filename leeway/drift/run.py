@@ -65,10 +65,12 @@ def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, pred
             from leeway.drift.data import load_fold_data
             from leeway.drift.train import TrainConfig, train_folds
             data = {c: load_fold_data(ds, tc.val_fraction) for c, ds in windows.items()}
+            # every windows file padded to the same capacity: one compilation of the training and
+            # prediction functions per input shape (paper inputs, forecast inputs), not per file
+            cap = max(d.n_windows for d in data.values())
+            vcap = max(len(v) for d in data.values() for v in d.val_idx)
             for pr in dict.fromkeys(c[0] for c in combos):
                 group = {c: d for c, d in data.items() if c[0] == pr}
-                cap = max(d.n_windows for d in group.values())
-                vcap = max(len(v) for d in group.values() for v in d.val_idx)
                 for (_, th), d in group.items():
                     cfg = TrainConfig.from_params(p, model, cap, vcap)
                     res = train_folds(model, d, cfg, progress=True, desc=f"{model} {pr} t_h={th}")

@@ -92,9 +92,10 @@ _FUNCTIONS: dict = {}
 
 
 def make_functions(graphdef, batcher: Batcher, learning_rate: float):
-    """Jitted (epoch, validation loss) functions, cached so that every windows file of
-    the same shapes (same capacity, l_d, protocol) reuses one compilation."""
-    key = (graphdef, batcher.spec.name, batcher.protocol, batcher.W, batcher.l_d, float(learning_rate))
+    """Jitted (epoch, validation loss) functions, cached so that every windows file of the same
+    capacity and l_d reuses them (jit compiles once per input shape: once for the paper inputs of
+    every t_h and split, once for the forecast inputs)."""
+    key = (graphdef, batcher.spec.name, batcher.W, batcher.l_d, float(learning_rate))
     if key not in _FUNCTIONS:
         _FUNCTIONS[key] = _make_functions(graphdef, batcher, optax.adam(learning_rate))
     return _FUNCTIONS[key]
