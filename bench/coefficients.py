@@ -79,10 +79,10 @@ def main() -> None:
             ips = a.images * a.epochs / sec
             base = ips if base is None else base
             gf = flops * ips / 1e9
-            rows.append({"variant": variant, "trainer": "jit epoch" if fast else "reference", "images_per_s": ips,
+            rows.append({"variant": variant, "trainer": "fast" if fast else "reference", "images_per_s": ips,
                          "seconds_per_epoch": sec / a.epochs, "gflop_per_image_fwd_bwd": flops / 1e9,
                          "gflops": gf, "fraction_of_matmul": gf / peak, "speedup": ips / base})
-            print(f"{variant:>18} {'jit epoch' if fast else 'reference':>9} {ips:>9.1f} {sec / a.epochs:>8.2f} "
+            print(f"{variant:>18} {'fast' if fast else 'reference':>9} {ips:>9.1f} {sec / a.epochs:>8.2f} "
                   f"{gf:>8.2f} {gf / peak:>9.1%} {ips / base:>7.2f}x")
     if a.json:
         Path(a.json).write_text(json.dumps({"machine": platform.processor() or platform.machine(), "images": a.images,

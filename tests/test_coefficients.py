@@ -55,9 +55,9 @@ def test_fast_convolution_and_pooling_equal_flax(variant):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-3, atol=1e-6 * float(np.abs(b).max()))
 
 
-def test_jit_epoch_trainer_equals_the_reference_trainer():
-    """One jitted epoch (scan over the full batches, then the partial one, metrics inside) does
-    the same optimisation as the per-batch reference loop."""
+def test_fast_trainer_equals_the_reference_trainer():
+    """The fast trainer (custom-gradient convolutions, no host round trip per batch, the partial
+    last batch included) does the same optimisation as the reference loop."""
     x, y = shapes_dataset(9)
     cfg = TrainConfig(max_epochs=4, patience=10, batch_size=4, seed=1)
     a = train("lightweight_cnn", x, y, cfg, np.arange(7), np.arange(7, 9))

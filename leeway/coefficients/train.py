@@ -116,34 +116,31 @@ def predict(model, x: np.ndarray, mean: np.ndarray, std: np.ndarray, batch: int 
 
 @functools.lru_cache(maxsize=16)
 def _make_epoch(graphdef, learning_rate: float, batch: int, n_train: int):
-    """One jitted epoch: a ``lax.scan`` over the full batches of a shuffled order, then the last
-    partial batch (fixed shapes: one compilation per variant), then the predictions of the
-    training and validation images for the epoch's metrics -- one dispatch from Python per epoch."""
-    n_full, rest = divmod(n_train, batch)
+    """An epoch without host round trips: jitted batch steps dispatched back to back (the full
+    batches of a shuffled order, then the last partial one: two compilations per variant), then the
+    training and validation predictions for the epoch's metrics; Python waits once per epoch.
+    (A ``lax.scan`` over the batches was measured 1.5-10x slower: XLA's CPU backend runs the
+    convolutions inside a loop body far slower than at the top level of a program.)"""
     tx = optax.adam(learning_rate)
 
-    def step(carry, idx, x, yz):
-        params, opt_state = carry
+    @jax.jit
+    def step(params, opt_state, x, yz, idx):
         def loss_fn(p):
             return jnp.mean((nnx.merge(graphdef, p)(x[idx]) - yz[idx]) ** 2)
         loss, grads = jax.value_and_grad(loss_fn)(params)
         updates, opt_state = tx.update(grads, opt_state, params)
-        return (optax.apply_updates(params, updates), opt_state), loss
+        return optax.apply_updates(params, updates), opt_state, loss
 
     @jax.jit
+    def evaluate(params, x, idx):
+        return nnx.merge(graphdef, params)(x[idx])
+
     def epoch(params, opt_state, x, yz, order, eval_idx):
-        carry = (params, opt_state)
         losses = []
-        if n_full:
-            carry, full = jax.lax.scan(lambda c, i: step(c, i, x, yz), carry,
-                                       order[: n_full * batch].reshape(n_full, batch))
-            losses.append(full)
-        if rest:
-            carry, last = step(carry, order[n_full * batch:], x, yz)
-            losses.append(last[None])
-        params, opt_state = carry
-        pred = nnx.merge(graphdef, params)(x[eval_idx])
-        return params, opt_state, jnp.concatenate(losses), pred
+        for i in range(0, n_train, batch):
+            params, opt_state, loss = step(params, opt_state, x, yz, order[i:i + batch])
+            losses.append(loss)
+        return params, opt_state, jnp.stack(losses), evaluate(params, x, eval_idx)
 
     return epoch
 
@@ -153,10 +150,9 @@ def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
           progress: bool = False, fast: bool = True) -> TrainResult:
     """Train one variant on images ``x`` (N, H, W, 1) in [0, 1] and targets ``y`` (N, 2).
 
-    ``fast=False``: Flax's convolution and pooling and a Python loop of jitted batch steps with
-    a host round trip per batch and a separate evaluation pass (the trainer before
-    ``bench/coefficients.py`` measured it: the same optimisation, kept as that benchmark's
-    baseline)."""
+    ``fast=False``: Flax's convolution and pooling, a host round trip per batch and a separate
+    evaluation pass (the trainer before ``bench/coefficients.py`` measured it: the same
+    optimisation, kept as that benchmark's baseline and the tests' reference)."""
     rng = np.random.default_rng([cfg.seed, 7])
     if train_idx is None:
         train_idx, val_idx = split(len(x), cfg.val_fraction, rng)
@@ -182,7 +178,7 @@ def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
     for epoch in range(cfg.max_epochs):
         order = rng.permutation(train_idx)
         if fast:
-            params, opt_state, losses, pred = epoch_fn(params, opt_state, xd, yzd, jnp.asarray(order), eval_idx)
+            params, opt_state, losses, pred = epoch_fn(params, opt_state, xd, yzd, order, eval_idx)
             losses, pred = np.asarray(losses), np.asarray(pred) * std + mean
             parts = {"train": pred[: len(train_idx)] - y[train_idx], "val": pred[len(train_idx):] - y[vidx]}
         else:
