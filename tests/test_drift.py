@@ -202,3 +202,23 @@ def test_bad_training_params_are_refused_with_the_key(tmp_path):
         load_params(f)
     msg = str(e.value)
     assert "train.common" in msg and "lstm9" in msg and "train.rnn.learning_rate = -1" in msg
+
+
+def test_one_prediction_compile_serves_every_t_h_and_uses_each_files_own():
+    """t_h is an argument of the cached prediction program, not a constant of its first file: the
+    second t_h adds no compilation and predicts exactly what a fresh compilation does."""
+    import dataclasses
+
+    from leeway.drift import inference
+
+    d1 = tiny_data(protocol="forecast")
+    res = train_folds("rnn", d1, TrainConfig(batch_size=4, max_epochs=1))
+    d3 = dataclasses.replace(d1, t_h=3.0)
+    res.predict(d1)
+    n_programs = len(inference._PREDICT)
+    cached = res.predict(d3)
+    assert len(inference._PREDICT) == n_programs
+    inference._PREDICT.clear()
+    fresh = res.predict(d3)
+    np.testing.assert_array_equal(cached[0], fresh[0])
+    assert not np.allclose(cached[0][:, :, 1:], res.predict(d1)[0][:, :, 1:])   # t_h does reach the rollout
