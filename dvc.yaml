@@ -366,6 +366,172 @@ stages:
       - reports/metrics.json:
           cache: false
 
+  # ---- beyond the paper: drifter datasets at SAR horizons (hours), leave one type out ----
+  simulate_ocean:
+    # the synthetic ocean drifter set in the documented format; the forecaster's forcing is a model with stated errors
+    cmd: >-
+      python stages/simulate_ocean.py --raw-dir data/raw/ocean --truth data/truth/ocean_truth.nc
+      --figure reports/figures/ocean_set.png
+    deps:
+      - stages/simulate_ocean.py
+      - leeway/drifters/simulate.py
+      - leeway/drifters/catalogue.py
+      - leeway/drifters/plots.py
+      - leeway/forces.py
+      - leeway/geo.py
+      - data/ocean/catalogue.yaml
+    params:
+      - seed
+      - ocean
+      - drifters.catalogue
+    outs:
+      - data/raw/ocean
+      - data/truth/ocean_truth.nc
+    plots:
+      - reports/figures/ocean_set.png:
+          cache: false
+
+  ingest_drifters:
+    # CF trajectory files -> ragged observations: the hourly grid, gaps splitting tracks, east/north per segment
+    cmd: python stages/ingest_drifters.py --out data/interim/drifter_observations.nc
+    deps:
+      - stages/ingest_drifters.py
+      - leeway/drifters/ingest.py
+      - leeway/drifters/format.py
+      - leeway/drifters/catalogue.py
+      - leeway/geo.py
+      - leeway/wind.py
+      - ${drifters.raw_dir}
+      - ${drifters.catalogue}
+    params:
+      - drifters.raw_dir
+      - drifters.catalogue
+      - drifters.sample_interval_s
+      - drifters.snap_tolerance_s
+      - drifters.max_gap_s
+      - drifters.max_speed_mps
+      - drifters.wind_power_law_beta
+      - drifters.t_h
+      - drifters.encoder_length
+      - drifters.decoder_length
+    outs:
+      - data/interim/drifter_observations.nc
+
+  drifter_windows:
+    # Table I features per segment, the types' C_D/C_L (CNN or given), text embeddings, leave-one-type-out windows
+    cmd: >-
+      python stages/drifter_windows.py --observations data/interim/drifter_observations.nc
+      --weights data/coefficients/lightweight_cnn.npz --out-dir data/drifters/windows
+    deps:
+      - stages/drifter_windows.py
+      - leeway/drifters/windows.py
+      - leeway/drifters/catalogue.py
+      - leeway/features.py
+      - leeway/windows.py
+      - leeway/embeddings.py
+      - data/interim/drifter_observations.nc
+      - data/coefficients
+      - ${drifters.catalogue}
+    params:
+      - seed
+      - drifters.catalogue
+      - drifters.velocity_window_s
+      - drifters.velocity_polyorder
+      - drifters.t_h
+      - drifters.encoder_length
+      - drifters.decoder_length
+      - drifters.augment_noise
+      - drifters.text_ablation
+      - geometries.image_pixels
+      - geometries.image_extent
+      - coefficients.object_size_lref
+      - coefficients.object_angle_deg
+    outs:
+      - data/drifters/windows
+
+  train_drifters:
+    # the paper's drift models on the drifter windows (and without the text embedding: the ablation)
+    matrix:
+      model: ${drifters.models}
+    cmd: >-
+      python stages/train.py --model ${item.model} --dataset drifters --windows data/drifters/windows
+      --models data/drifters/models --predictions data/drifters/predictions --figures reports/figures/drifters
+    deps:
+      - stages/train.py
+      - leeway/drift
+      - leeway/features.py
+      - leeway/windows.py
+      - leeway/evaluation/predictions.py
+      - leeway/plots.py
+      - data/drifters/windows
+    params:
+      - seed
+      - drifters.t_h
+      - drifters.text_ablation
+      - drifters.models
+      - train.common
+      - train.${item.model}
+    outs:
+      - data/drifters/models/${item.model}
+      - data/drifters/predictions/${item.model}
+    plots:
+      - reports/figures/drifters/train_${item.model}.png:
+          cache: false
+
+  drifter_baselines:
+    # persistence, the fitted leeway model, current + a fixed wind fraction, OpenDrift's Leeway per type
+    cmd: python stages/drifter_baselines.py --windows data/drifters/windows --out data/drifters/predictions
+    deps:
+      - stages/drifter_baselines.py
+      - leeway/baselines.py
+      - leeway/opendrift_leeway.py
+      - leeway/drifters/catalogue.py
+      - leeway/evaluation/predictions.py
+      - leeway/windows.py
+      - data/drifters/windows
+      - ${drifters.catalogue}
+    params:
+      - seed
+      - drifters.t_h
+      - drifters.catalogue
+      - drifters.wind_fraction
+      - drifters.opendrift_members
+    outs:
+      - data/drifters/predictions/persistence_naive
+      - data/drifters/predictions/persistence_ls
+      - data/drifters/predictions/leeway_fit
+      - data/drifters/predictions/wind_fraction
+      - data/drifters/predictions/opendrift_leeway
+
+  evaluate_drifters:
+    # separation (km) and Liu-Weisberg skill per lead (1-24 h), track-bootstrap intervals, headline, text ablation
+    cmd: >-
+      python stages/evaluate_drifters.py --windows data/drifters/windows --predictions data/drifters/predictions
+      --reports reports/drifters --figure reports/figures/drifters_lead_time.png
+    deps:
+      - stages/evaluate_drifters.py
+      - leeway/drifters/evaluate.py
+      - leeway/geo.py
+      - leeway/plots.py
+      - data/drifters/windows
+      - data/drifters/predictions
+    params:
+      - seed
+      - drifters.raw_dir
+      - drifters.catalogue
+      - drifters.t_h
+      - drifters.models
+      - drifters.text_ablation
+      - drifters.wind_fraction
+      - drifters.bootstrap_samples
+      - drifters.confidence
+    outs:
+      - reports/drifters:
+          cache: false
+    plots:
+      - reports/figures/drifters_lead_time.png:
+          cache: false
+
 # `dvc plots show`: RMSE vs lead per protocol and t_h (one file each), one line per forecaster
 plots:
   - reports/lead_time:

@@ -170,3 +170,62 @@ opendrift:                     # OpenDrift's Leeway as a baseline (stage opendri
   members: 10
 calibration:                   # 50/90 % search areas of leeway ensembles on the hold-out (stage calibrate)
   members: 100
+ocean:                         # the synthetic ocean drifter set (stage simulate_ocean)
+  tracks_per_type: 8
+  duration_h: 120.0
+  dt_s: 600.0
+  start_utc: "2025-03-01T00:00:00Z"
+  lat_range: [35.0, 55.0]
+  lon_range: [-40.0, -10.0]
+  wind_speed_range: [4.0, 12.0]
+  synoptic_amp_mps: 4.0
+  synoptic_period_h: 72.0
+  gust_sigma_mps: 1.0
+  gust_time_h: 3.0
+  current_speed_range: [0.02, 0.15]
+  tide_amp_range: [0.05, 0.25]
+  inertial_amp_range: [0.03, 0.12]
+  ekman_factor: 0.015
+  unresolved_sigma_mps: 0.02
+  unresolved_time_h: 6.0
+  cd_range: [0.6, 1.4]         # the simulator's own hidden truth, not the catalogue's
+  cl_abs_max: 0.3
+  coefficient_spread: 0.1
+  jibe_time_h: 12.0
+  fix_jitter_s: 120.0
+  fix_dropout: 0.03
+  outage_probability: 0.3
+  outage_h: [3.0, 8.0]
+  gps_sigma_m: 15.0
+  model_wind_speed_bias: 0.10  # the forcing handed to the forecaster is a model of the truth:
+  model_wind_dir_bias_deg: 10.0
+  model_wind_timing_error_h: 3.0
+  model_wind_noise_mps: 1.0
+  model_wind_noise_time_h: 6.0
+  model_mean_current_error_mps: 0.03
+  model_tide_phase_error_h: 0.75
+  model_tide_amp_error: 0.15
+  model_inertial_fraction: 0.5
+  model_inertial_phase_error_deg: 45.0
+  model_current_noise_mps: 0.04
+  model_current_noise_time_h: 12.0
+drifters:                      # any drifter dataset: CF trajectory files (README: the drifter format)
+  raw_dir: data/raw/ocean      # point this at a directory of your own files
+  catalogue: data/ocean/catalogue.yaml
+  sample_interval_s: 3600.0
+  snap_tolerance_s: 600.0
+  max_gap_s: 7200.0            # one missing hourly fix is filled; longer gaps split a track
+  max_speed_mps: 5.0
+  wind_power_law_beta: 0.11
+  velocity_window_s: 10800.0
+  velocity_polyorder: 1
+  t_h: [3600]
+  encoder_length: 6
+  decoder_length: 24
+  augment_noise: 0.05
+  text_ablation: true
+  models: [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm, mm_sts_transformer]
+  wind_fraction: 0.03
+  opendrift_members: 10
+  bootstrap_samples: 1000
+  confidence: 0.95

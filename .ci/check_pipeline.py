@@ -6,10 +6,12 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 
@@ -102,9 +104,18 @@ def main() -> int:
         status = json.loads(dvc("status", "--json") or "{}")
     finally:
         params.write_text(original)
-    if sorted(status) != ["train@rnn"]:
+    if sorted(status) != ["train@rnn", "train_drifters@rnn"]:
         problems.append(f"changing train.rnn.learning_rate changed stages {sorted(status)}; expected "
-                        "train@rnn only")
+                        "train@rnn and train_drifters@rnn only")
+    # a drifter param: its stage and later, never the lake's stages
+    try:
+        params.write_text(original.replace("  wind_fraction: 0.03", "  wind_fraction: 0.035"))
+        status = json.loads(dvc("status", "--json") or "{}")
+    finally:
+        params.write_text(original)
+    if sorted(status) != ["drifter_baselines", "evaluate_drifters"]:
+        problems.append(f"changing drifters.wind_fraction changed stages {sorted(status)}; expected "
+                        "drifter_baselines and evaluate_drifters only")
 
     try:
         params.write_text(original.replace("\n  members: 100\n", "\n  members: 120\n"))
@@ -146,9 +157,36 @@ def main() -> int:
                 if (pr, mode, m) not in seen:
                     problems.append(f"reports/drift_metrics.csv: no rows for {m}, {pr}, {mode} forcing")
 
+    # the drifter set: every model (and its text ablation) and baseline x t_h x fold x mode
+    from leeway.drift import MODELS
+    drifter_baselines = ["persistence_naive", "persistence_ls", "leeway_fit", "wind_fraction", "opendrift_leeway"]
+    for m in list(pv.drifters.models) + drifter_baselines:
+        for th, pr in pv.drifters.combos():
+            if pr == "forecast_notext" and (m not in MODELS or not MODELS[m].text):
+                continue
+            f = Path(f"data/drifters/predictions/{m}/{pr}_th{th}.nc")
+            if not f.exists():
+                problems.append(f"{f} missing")
+                continue
+            with xr.open_dataset(f) as ds:
+                if set(ds.fold_index.values.tolist()) != set(range(ds.sizes["fold"])):
+                    problems.append(f"{f}: predictions for some folds only")
+                if not np.isfinite(ds.prediction.values).all():
+                    problems.append(f"{f}: non-finite predictions")
+    with open("reports/drifters/lead_time.csv") as f:
+        rows = list(csv.DictReader(f))
+    seen = {(r["mode"], r["forecaster"]) for r in rows}
+    for m in list(pv.drifters.models) + drifter_baselines:
+        for mode in FORCING_MODES:
+            if (mode, m) not in seen:
+                problems.append(f"reports/drifters/lead_time.csv: no rows for {m}, {mode} forcing")
+    for n, row in enumerate(rows, 2):
+        sep, lo, hi = (float(row[k]) for k in ("sep_km", "sep_lo_km", "sep_hi_km"))
+        if not (math.isfinite(sep) and 0 <= float(row["skill"]) <= 1 and lo - 1e-6 <= sep <= hi + 1e-6):
+            problems.append(f"reports/drifters/lead_time.csv:{n}: {row}")
+
     # every number of the reports is there and finite
-    import math
-    for path in sorted(Path("reports").glob("*.json")):
+    for path in sorted(Path("reports").glob("*.json")) + sorted(Path("reports/drifters").glob("*.json")):
         def walk(node, where):
             if isinstance(node, dict):
                 for k, v in node.items():
@@ -156,7 +194,7 @@ def main() -> int:
             elif isinstance(node, float) and not math.isfinite(node):
                 problems.append(f"{where} is {node}")
         walk(json.loads(path.read_text()), path.name)
-    for path in sorted(Path("reports").glob("*.md")):
+    for path in sorted(Path("reports").glob("*.md")) + sorted(Path("reports/drifters").glob("*.md")):
         for n, line in enumerate(path.read_text().splitlines(), 1):
             if not line.startswith("|") or set(line) <= set("|-: "):
                 continue

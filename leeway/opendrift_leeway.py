@@ -62,7 +62,8 @@ def category_names() -> dict[str, str]:
     return {p["OBJKEY"].strip(): p["Description"].strip() for p in o.leewayprop.values()}
 
 
-def _reader(lon0, lat0, t0: np.ndarray, t_h: float, forcing: np.ndarray, mode: int, start: datetime):
+def _reader(lon0, lat0, t0: np.ndarray, t_h: float, forcing: np.ndarray, mode: int, start: datetime,
+            spacing: float = SPACING_DEG, row_len: int = ROW):
     """A ContinuousReader that gives every virtual site (window) its own forcing time series."""
     from opendrift.readers.basereader.continuous import ContinuousReader
 
@@ -79,9 +80,9 @@ def _reader(lon0, lat0, t0: np.ndarray, t_h: float, forcing: np.ndarray, mode: i
             super().__init__()
 
         def get_variables(self, requested, time=None, x=None, y=None, z=None):
-            col = np.rint((np.asarray(x) - lon0) / SPACING_DEG).astype(int)
-            row = np.rint((np.asarray(y) - lat0) / SPACING_DEG).astype(int)
-            w = np.clip(row * ROW + col, 0, len(t0) - 1)
+            col = np.rint((np.asarray(x) - lon0) / spacing).astype(int)
+            row = np.rint((np.asarray(y) - lat0) / spacing).astype(int)
+            w = np.clip(row * row_len + col, 0, len(t0) - 1)
             tau = (time - start).total_seconds() - t0[w]
             # step k of the forcing: at the origin (k = 0) the value observed at t0, then each lead
             k = np.clip(np.floor(tau / t_h + 1e-6).astype(int), 0, forcing.shape[2])
@@ -97,23 +98,27 @@ def _reader(lon0, lat0, t0: np.ndarray, t_h: float, forcing: np.ndarray, mode: i
 
 def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.ndarray, object_type: list[str],
                      lead_s: np.ndarray, t_h: float, members: int = 10, seed: int = 0, chunk_s: float = 400.0,
-                     progress: bool = False) -> np.ndarray:
+                     progress: bool = False, spacing_deg: float = SPACING_DEG, row: int = ROW) -> np.ndarray:
     """(mode, W, L, 2) ensemble-mean OpenDrift Leeway forecasts (absolute east/north, m).
 
     ``origin_en`` (W, 2) last fixes; ``origin_t_s`` (W,) origin times (s, any epoch);
     ``forcing`` (W, mode, L, 4) wind and current at the leads per mode (the windows'
     ``forcing_lead``; its last mode must be ``persistence``, whose values are those at t0);
-    ``object_type`` (W,) OpenDrift object category names.
+    ``object_type`` (W,) OpenDrift object category names.  ``spacing_deg`` / ``row``: the virtual
+    sites' spacing and sites per row (a site must be farther from the next than anything drifts:
+    hours-long leads need degrees).
     """
     from opendrift.models.leeway import Leeway
 
     start_utc = EPOCH
-    site_lat = site_lon = 0.5 * SPACING_DEG
+    site_lat = site_lon = 0.5 * spacing_deg
     W, L = len(origin_t_s), len(lead_s)
     n_modes = forcing.shape[1]
-    col, row = np.arange(W) % ROW, np.arange(W) // ROW
-    lon_w = site_lon + col * SPACING_DEG
-    lat_w = site_lat + row * SPACING_DEG
+    col, rows = np.arange(W) % row, np.arange(W) // row
+    lon_w = site_lon + col * spacing_deg
+    lat_w = site_lat + rows * spacing_deg
+    if lat_w.max() > 80 or lon_w.max() > 180:
+        raise ValueError(f"{W} windows at {spacing_deg} deg spacing, {row} per row, do not fit on the globe")
     mx, my = _ellipsoid_scales(lat_w)
     out = np.zeros((n_modes, W, L, 2))
     order = np.argsort(origin_t_s, kind="stable")
@@ -125,7 +130,7 @@ def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.
         np.random.seed((seed * 7919 + m * 104729 + int(origin_t_s[sel[0]])) % 2 ** 32)
         o = Leeway(loglevel=50, logfile=[_QUIET])     # a handler of ours: no coloredlogs on the root logger
         o.set_config("general:use_auto_landmask", False)
-        o.add_reader(_reader(site_lon, site_lat, origin_t_s, t_h, forcing, m, start_utc))
+        o.add_reader(_reader(site_lon, site_lat, origin_t_s, t_h, forcing, m, start_utc, spacing_deg, row))
         first = start_utc + timedelta(seconds=float(origin_t_s[sel].min()))
         seeded = []            # window of each element, in seeding order: category by category
         for cat in sorted(set(object_type[i] for i in sel)):

@@ -442,6 +442,113 @@ class Calibration(_Section):
                         "the members nearest the median)", "-", ge=10, le=2000)
 
 
+class Ocean(_Section):
+    """The synthetic ocean drifter set (stage simulate_ocean): truth, fixes and the forecaster's modelled forcing."""
+
+    tracks_per_type: int = knob(8, "tracks of every catalogue type", "-", ge=1, le=200)
+    duration_h: float = knob(120.0, "length of every track", "h", gt=12, le=2000)
+    dt_s: float = knob(600.0, "integration step of the truth", "s", gt=0, le=3600)
+    start_utc: str = knob("2025-03-01T00:00:00Z", "UTC start of the tracks (ISO 8601, ends in Z)",
+                          pattern=r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ$")
+    lat_range: Pair = knob((35.0, 55.0), "latitudes of the tracks' patches of ocean (north: inertial clockwise)", "deg")
+    lon_range: Pair = knob((-40.0, -10.0), "longitudes of the patches", "deg")
+    wind_speed_range: Pair = knob((4.0, 12.0), "mean 10 m wind speed of a track", "m/s")
+    synoptic_amp_mps: float = knob(4.0, "amplitude of the weather-scale wind oscillations", "m/s", ge=0, le=30)
+    synoptic_period_h: float = knob(72.0, "their period (each track +-30 %)", "h", gt=1)
+    gust_sigma_mps: float = knob(1.0, "std of the hourly-scale wind fluctuations (OU)", "m/s", ge=0, le=10)
+    gust_time_h: float = knob(3.0, "their time scale", "h", gt=0)
+    current_speed_range: Pair = knob((0.02, 0.15), "mean current speed of a track", "m/s")
+    tide_amp_range: Pair = knob((0.05, 0.25), "M2 tidal current amplitude (major axis)", "m/s")
+    inertial_amp_range: Pair = knob((0.03, 0.12), "inertial oscillation amplitude", "m/s")
+    ekman_factor: float = knob(0.015, "wind-driven current / U10, 45 deg right of the wind", "-", ge=0, le=0.1)
+    unresolved_sigma_mps: float = knob(0.02, "std of the unresolved current (OU)", "m/s", ge=0, le=1)
+    unresolved_time_h: float = knob(6.0, "its time scale", "h", gt=0)
+    cd_range: Pair = knob((0.6, 1.4), "range of the types' hidden true drag coefficients (air and water)", "-")
+    cl_abs_max: float = knob(0.3, "largest |C_L| of a type's hidden lift", "-", ge=0, le=2)
+    coefficient_spread: float = knob(0.1, "per-track +- fraction on each hidden drag factor", "-", ge=0, lt=1)
+    jibe_time_h: float = knob(12.0, "mean time between jibes (the lift changes side)", "h", gt=0)
+    fix_jitter_s: float = knob(120.0, "std of the fix times about the hour", "s", ge=0, le=900)
+    fix_dropout: float = knob(0.03, "probability that an hourly fix is missing", "-", ge=0, lt=0.5)
+    outage_probability: float = knob(0.3, "probability that a track has one outage", "-", ge=0, le=1)
+    outage_h: Pair = knob((3.0, 8.0), "length of an outage", "h")
+    gps_sigma_m: float = knob(15.0, "position noise of a fix", "m", ge=0, le=1000)
+    model_wind_speed_bias: float = knob(0.10, "forcing model: relative 10 m wind speed bias", "-", gt=-0.9, le=1)
+    model_wind_dir_bias_deg: float = knob(10.0, "forcing model: wind direction bias (counter-clockwise)", "deg",
+                                          ge=-90, le=90)
+    model_wind_timing_error_h: float = knob(3.0, "forcing model: timing (phase) error of the weather", "h", ge=-48, le=48)
+    model_wind_noise_mps: float = knob(1.0, "forcing model: wind error noise std (OU; gusts are not modelled)", "m/s",
+                                       ge=0, le=10)
+    model_wind_noise_time_h: float = knob(6.0, "its time scale", "h", gt=0)
+    model_mean_current_error_mps: float = knob(0.03, "forcing model: error of the mean current", "m/s", ge=0, le=1)
+    model_tide_phase_error_h: float = knob(0.75, "forcing model: M2 phase error", "h", ge=-6.3, le=6.3)
+    model_tide_amp_error: float = knob(0.15, "forcing model: relative M2 amplitude error", "-", gt=-1, le=1)
+    model_inertial_fraction: float = knob(0.5, "forcing model: fraction of the inertial oscillation it has", "-",
+                                          ge=0, le=2)
+    model_inertial_phase_error_deg: float = knob(45.0, "forcing model: largest inertial phase error", "deg", ge=0, le=180)
+    model_current_noise_mps: float = knob(0.04, "forcing model: current error noise std (OU)", "m/s", ge=0, le=1)
+    model_current_noise_time_h: float = knob(12.0, "its time scale", "h", gt=0)
+
+    @model_validator(mode="after")
+    def _ranges_ordered(self) -> Ocean:
+        for name in ("lat_range", "lon_range", "wind_speed_range", "current_speed_range", "tide_amp_range",
+                     "inertial_amp_range", "cd_range", "outage_h"):
+            lo, hi = getattr(self, name)
+            if not lo <= hi:
+                raise ValueError(f"ocean.{name} = [{lo}, {hi}]: expected low <= high")
+        if not (-90 < self.lat_range[0] and self.lat_range[1] < 90 and min(self.cd_range) > 0):
+            raise ValueError("ocean.lat_range inside (-90, 90) and ocean.cd_range positive expected")
+        return self
+
+
+class Drifters(_Section):
+    """Drifter datasets (stages ingest_drifters .. evaluate_drifters): ingest, windows, folds, scoring."""
+
+    raw_dir: str = knob("data/raw/ocean", "directory of CF trajectory files (README: the drifter format)", min_length=1)
+    catalogue: str = knob("data/ocean/catalogue.yaml", "the object-type catalogue of those files", min_length=1)
+    sample_interval_s: float = knob(3600.0, "grid the tracks are put on", "s", ge=60, le=86400)
+    snap_tolerance_s: float = knob(600.0, "a fix this close to a grid time stands for it (else a gap)", "s", ge=0)
+    max_gap_s: float = knob(7200.0, "grid times between fixes at most this far apart are filled; a longer gap "
+                            "splits the track", "s", ge=0)
+    max_speed_mps: float = knob(5.0, "plausibility: a fix implying more from its predecessor is refused", "m/s", gt=0)
+    wind_power_law_beta: float = knob(0.11, "power-law exponent for winds not at 10 m (height attribute)", "-",
+                                      ge=0, le=0.5)
+    velocity_window_s: float = knob(10800.0, "past window of the causal least-squares track velocity", "s", gt=0)
+    velocity_polyorder: int = knob(1, "degree of that polynomial", "-", ge=1, le=3)
+    t_h: list[int] = knob([3600], "time horizons t_h (steps of the windows)", "s")
+    encoder_length: int = knob(6, "encoder window l_e", "steps", ge=2, le=1000)
+    decoder_length: int = knob(24, "decoder window l_d (leads t_h .. l_d t_h)", "steps", ge=1, le=1000)
+    augment_noise: float = knob(0.05, "uniform multiplicative noise of the augmented copy", "-", ge=0, le=0.5)
+    text_ablation: bool = knob(True, "also train every model with the text embedding removed (zeros)")
+    models: list[str] = knob(list(DRIFT_MODELS), "drift models trained on the drifter set (train.<model> settings)")
+    wind_fraction: float = knob(0.03, "the 'current + fixed wind fraction' sanity baseline (downwind)", "-",
+                                ge=0, le=0.2)
+    opendrift_members: int = knob(10, "OpenDrift Leeway elements per forecast (even)", "-", ge=2, le=1000)
+    bootstrap_samples: int = knob(1000, "track-bootstrap resamples of the intervals", "-", ge=10, le=100000)
+    confidence: float = knob(0.95, "level of the intervals", "-", gt=0.5, lt=1)
+
+    @field_validator("models")
+    @classmethod
+    def _known(cls, v):
+        bad = [m for m in v if m not in DRIFT_MODELS]
+        if bad or len(set(v)) != len(v):
+            raise ValueError(f"distinct names from {DRIFT_MODELS}, got {v}")
+        return v
+
+    @field_validator("t_h")
+    @classmethod
+    def _positive(cls, v):
+        if not v or min(v) < 1 or len(set(v)) != len(v):
+            raise ValueError(f"distinct positive seconds, got {v}")
+        return v
+
+    def protocols(self) -> list[str]:
+        """The windows files of the drifter set: ``forecast`` and, with the ablation, ``forecast_notext``."""
+        return ["forecast"] + (["forecast_notext"] if self.text_ablation else [])
+
+    def combos(self) -> list[tuple[int, str]]:
+        return [(t, p) for p in self.protocols() for t in self.t_h]
+
+
 class Params(_Section):
     """The whole ``params.yaml``."""
 
@@ -462,6 +569,8 @@ class Params(_Section):
     evaluate: Evaluate = Evaluate()
     opendrift: OpenDrift = OpenDrift()
     calibration: Calibration = Calibration()
+    ocean: Ocean = Ocean()
+    drifters: Drifters = Drifters()
 
     @model_validator(mode="after")
     def _windows_fit_the_experiment(self) -> Params:

@@ -16,8 +16,9 @@ def main() -> None:
     ap.add_argument("--models", type=Path, default=Path("data/models"))
     ap.add_argument("--predictions", type=Path, default=Path("data/predictions"))
     ap.add_argument("--figures", type=Path, default=Path("reports/figures"))
+    ap.add_argument("--dataset", default="lake", choices=["lake", "drifters"])
     args = ap.parse_args()
-    train_model(load_params(), args.model, args.windows, args.models, args.predictions, args.figures)
+    train_model(load_params(), args.model, args.windows, args.models, args.predictions, args.figures, args.dataset)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ from leeway.drift import MODELS
 from leeway.drift.data import FoldData
 from leeway.features import NUMERIC_FEATURES, table_i_rows
 
-MAX_SPEED = 3.0      # m/s: a predicted step faster than this is clipped before its forces are computed
+MAX_SPEED = 3.0      # m/s: a predicted step (forecast inputs) and the velocity its forces use are clipped to this
 I_TIME, I_MASS, I_GAMMA = (NUMERIC_FEATURES.index(n) for n in ("time_s", "mass_kg", "submersion_rate"))
 
 
@@ -131,6 +131,8 @@ def roll(model, batcher: Batcher, a, st, idx, obj, mode):
         feats = jnp.concatenate([numeric, track - cur[:, None]], axis=-1) if n_track else numeric
         xz, e = batcher.inputs(a, st, feats, obj)
         d = model(xz, None, emb=e, train=False)[:, 0] * st["ys"] + st["ym"]
+        if n_track:   # a step faster than MAX_SPEED is no drift (far outside the training inputs): clipped
+            d = jnp.clip(d, -MAX_SPEED * dt, MAX_SPEED * dt)
         cur = cur + d if n_track else d
         preds.append(cur)
     return jnp.stack(preds, axis=1)

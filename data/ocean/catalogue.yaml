@@ -1,0 +1,52 @@
+# Object types of the synthetic ocean drifter set (drifters.catalogue; format: leeway/drifters/catalogue.py).
+#   air_area_m2 (A_a) and water_area_fraction (A_w / A_a): the areas the wind and the water act on
+#     (a drogue adds water area); cd/cl given directly, or silhouette_m (plan view, metres) for the
+#     coefficient CNN of the coefficients stage.
+#   opendrift_category: the OpenDrift Leeway OBJKEY the OpenDrift baseline uses for the type.
+#   The simulator moves the objects with its own hidden coefficients, not these.
+types:
+  - id: life_raft_nb
+    name: Life raft, no ballast, no drogue
+    kind: inflatable
+    description: >-
+      Four-person inflatable life raft with no ballast, no canopy and no drogue; a round orange
+      tube that rides high on the water and skates downwind.
+    mass_kg: 30.0
+    air_area_m2: 1.2
+    water_area_fraction: 0.4
+    opendrift_category: LIFE-RAFT-NB-2
+    silhouette_m: [[0.831, 0.344], [0.344, 0.831], [-0.344, 0.831], [-0.831, 0.344], [-0.831, -0.344], [-0.344, -0.831], [0.344, -0.831], [0.831, -0.344]]
+  - id: life_raft_db_drogue
+    name: Life raft, deep ballast, canopy, drogue
+    kind: inflatable
+    description: >-
+      Six-person life raft with deep ballast bags under the floor, a canopy and a sea anchor
+      (drogue) streamed; it sits low in the water and resists the wind.
+    mass_kg: 90.0
+    air_area_m2: 2.2
+    water_area_fraction: 2.5
+    opendrift_category: LIFE-RAFT-DB-15
+    silhouette_m: [[1.016, 0.421], [0.421, 1.016], [-0.421, 1.016], [-1.016, 0.421], [-1.016, -0.421], [-0.421, -1.016], [0.421, -1.016], [1.016, -0.421]]
+  - id: person_in_water
+    name: Person in the water, life jacket
+    kind: person
+    description: >-
+      Person in the water wearing a life jacket, floating upright with only the head and shoulders
+      above the surface.
+    mass_kg: 80.0
+    air_area_m2: 0.12
+    water_area_fraction: 6.0
+    opendrift_category: PIW-1
+    cd: 1.0
+    cl: 0.0
+  - id: skiff
+    name: Skiff, V-hull, empty
+    kind: rigid
+    description: >-
+      Small open aluminium skiff with a V-hull, empty and undamaged, lying broadside with its
+      freeboard to the wind.
+    mass_kg: 250.0
+    air_area_m2: 2.5
+    water_area_fraction: 0.35
+    opendrift_category: SKIFF-2
+    silhouette_m: [[-2.0, -0.7], [1.0, -0.7], [1.6, -0.45], [2.0, 0.0], [1.6, 0.45], [1.0, 0.7], [-2.0, 0.7]]

@@ -1,0 +1,159 @@
+"""Drifter tracks onto a regular time grid: the ragged observations contract.
+
+Every track is put on the grid of multiples of ``sample_interval_s`` (UTC, on the hour for 3600 s):
+a grid time takes the fix nearest to it within ``snap_tolerance_s`` (its position and forcing),
+and a grid time with no such fix is missing.  A missing grid time between two fixes at most
+``max_gap_s`` apart is *filled* by linear interpolation between them (flagged ``real_fix = 0``);
+a longer gap **splits the track**: each run of grid times with fixes or fills, starting and
+ending on a fix, is a segment, and segments shorter than ``min_samples`` are dropped (logged).
+Positions are east/north metres about each segment's own first fix
+(:class:`leeway.geo.LocalFrame`), lat/lon kept.
+
+Causality: the windows stage puts forecast origins on real fixes only, so a filled encoder sample
+rests on fixes at or before the origin; and since a fix up to ``snap_tolerance_s`` after a grid
+time may stand for it, a forecast from origin t0 is one a planner could issue at
+t0 + snap_tolerance_s (the README says so): nothing later than that is in its inputs.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from leeway.errors import LogError
+from leeway.geo import LocalFrame
+from leeway.drifters.format import Track, read_tracks
+
+log = logging.getLogger("leeway.drifters")
+
+
+@dataclass
+class Segment:
+    track: Track
+    seg_id: str
+    t: np.ndarray           # grid times, s since 1970 UTC
+    fix_offset: np.ndarray  # fix time - grid time (s); 0 where filled
+    real: np.ndarray        # a fix stands for the grid time (False: filled between fixes)
+    lat: np.ndarray
+    lon: np.ndarray
+    east: np.ndarray        # m about the segment's first fix
+    north: np.ndarray
+    wind: np.ndarray
+    current: np.ndarray
+
+
+def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: float, max_gap: float) -> list[Segment]:
+    """The gap-free segments of one track on the ``dt`` grid (see the module docstring)."""
+    grid = np.arange(np.ceil((tr.t[0] - tol) / dt), np.floor((tr.t[-1] + tol) / dt) + 1) * dt
+    k = np.clip(np.searchsorted(tr.t, grid), 1, len(tr.t) - 1)
+    near = np.where(np.abs(tr.t[k - 1] - grid) <= np.abs(tr.t[k] - grid), k - 1, k)
+    ok = np.abs(tr.t[near] - grid) <= tol
+    frame = LocalFrame(float(tr.lat[0]), float(tr.lon[0]))
+    e, n, _ = frame.to_enu(tr.lat, tr.lon)
+    # speed between consecutive fixes: an implausible one is refused, naming the sample
+    sp = np.hypot(np.diff(e), np.diff(n)) / np.diff(tr.t)
+    bad = np.flatnonzero(sp > max_speed)
+    if len(bad):
+        i = int(bad[0]) + 1
+        raise LogError(tr.source, i, f"track {tr.track_id}: fix {i} implies {sp[bad[0]]:.2f} m/s from the previous "
+                                     f"one, more than drifters.max_speed_mps = {max_speed:g}")
+    # a grid time without a fix is filled between the fixes around it when they are <= max_gap apart
+    after = np.clip(np.searchsorted(tr.t, grid, side="right"), 1, len(tr.t) - 1)
+    span = tr.t[after] - tr.t[after - 1]
+    inside = (tr.t[after - 1] <= grid) & (grid <= tr.t[after])
+    filled = ~ok & inside & (span <= max_gap)
+    if len(np.unique(near[ok])) != ok.sum():
+        raise LogError(tr.source, None, f"track {tr.track_id}: one fix nearest two grid times; "
+                                        "drifters.snap_tolerance_s must be under half drifters.sample_interval_s")
+    out = []
+    runs = np.flatnonzero(np.diff(np.concatenate([[0], (ok | filled).astype(int), [0]])))
+    for a, b in zip(runs[::2], runs[1::2]):
+        # a segment starts and ends on a real fix
+        while a < b and not ok[a]:
+            a += 1
+        while b > a and not ok[b - 1]:
+            b -= 1
+        if b - a < min_samples:
+            if b - a > 0:
+                log.info("%s: track %s: a segment of %d samples dropped (fewer than %d)", Path(tr.source).name,
+                         tr.track_id, b - a, min_samples)
+            continue
+        g = grid[a:b]
+        real = ok[a:b]
+        idx = near[a:b]
+        ee = np.where(real, e[idx], np.interp(g, tr.t, e))
+        nn = np.where(real, n[idx], np.interp(g, tr.t, n))
+        lat, lon, _ = frame.to_geodetic(ee, nn)
+        fr = LocalFrame(float(lat[0]), float(lon[0]))
+        ee, nn, _ = fr.to_enu(lat, lon)
+        # forcing at a fix's grid time is the fix's own (nothing after grid time + snap tolerance);
+        # at a filled time it is interpolated between the fixes around it, like the position
+        interp = lambda f: np.where(real[:, None], f[idx], np.stack([np.interp(g, tr.t, f[:, j]) for j in range(2)], 1))
+        out.append(Segment(tr, f"{tr.track_id}-{len(out)}", g, np.where(real, tr.t[idx] - g, 0.0), real, lat, lon,
+                           ee, nn, interp(tr.wind), interp(tr.current)))
+    return out
+
+
+def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: float, min_samples: int,
+                     max_speed: float, beta: float, max_gap: float) -> xr.Dataset:
+    """Every ``*.nc`` of ``raw_dir`` -> the ragged observations dataset (CF DSG contiguous ragged)."""
+    raw_dir = Path(raw_dir)
+    files = sorted(raw_dir.glob("*.nc"))
+    if not files:
+        raise LogError(raw_dir, None, "no *.nc drifter files (drifters.raw_dir)")
+    if not 0 <= tol < dt / 2:
+        raise LogError(raw_dir, None, f"drifters.snap_tolerance_s = {tol:g} must be in [0, sample_interval_s / 2)")
+    segs: list[Segment] = []
+    for f in files:
+        for tr in read_tracks(f, beta):
+            if tr.object_type not in types:
+                raise LogError(f, None, f"track {tr.track_id}: object type {tr.object_type!r} not in the catalogue "
+                                        f"(types {types})")
+            segs += segments(tr, dt, tol, min_samples, max_speed, max_gap)
+    if not segs:
+        raise LogError(raw_dir, None, f"no track holds a gap-free segment of {min_samples} samples")
+    ids = [s.seg_id for s in segs]
+    if len(set(ids)) != len(ids):
+        raise LogError(raw_dir, None, "two tracks share a trajectory_id")
+    cat = lambda f: np.concatenate([f(s) for s in segs])
+    A = lambda u, n, **kw: {"units": u, "long_name": n, **kw}
+    t = cat(lambda s: s.t)
+    ds = xr.Dataset(
+        {
+            "lat": ("obs", cat(lambda s: s.lat), A("degrees_north", "latitude of the fix", standard_name="latitude")),
+            "lon": ("obs", cat(lambda s: s.lon), A("degrees_east", "longitude of the fix", standard_name="longitude")),
+            "east_m": ("obs", cat(lambda s: s.east), A("m", "east of the segment's first fix")),
+            "north_m": ("obs", cat(lambda s: s.north), A("m", "north of the segment's first fix")),
+            "fix_offset_s": ("obs", cat(lambda s: s.fix_offset), A("s", "time of the fix minus the grid time")),
+            "real_fix": ("obs", cat(lambda s: s.real).astype(np.int8),
+                         A("1", "1: a fix stands for the grid time; 0: filled between the fixes around it")),
+            "wind_east_mps": ("obs", cat(lambda s: s.wind[:, 0]), A("m s-1", "10 m wind, east (forcing product)",
+                                                                   standard_name="eastward_wind")),
+            "wind_north_mps": ("obs", cat(lambda s: s.wind[:, 1]), A("m s-1", "10 m wind, north (forcing product)",
+                                                                    standard_name="northward_wind")),
+            "current_east_mps": ("obs", cat(lambda s: s.current[:, 0]), A("m s-1", "surface current, east (forcing product)",
+                                                                         standard_name="eastward_sea_water_velocity")),
+            "current_north_mps": ("obs", cat(lambda s: s.current[:, 1]), A("m s-1", "surface current, north (forcing product)",
+                                                                          standard_name="northward_sea_water_velocity")),
+            "trajectory_id": ("trajectory", np.array(ids, dtype=object), A("1", "segment identifier (track-segment)",
+                                                                          cf_role="trajectory_id")),
+            "track_id": ("trajectory", np.array([s.track.track_id for s in segs], dtype=object), A("1", "track identifier")),
+            "object_type": ("trajectory", np.array([s.track.object_type for s in segs], dtype=object),
+                            A("1", "catalogue object type")),
+            "source_file": ("trajectory", np.array([Path(s.track.source).name for s in segs], dtype=object),
+                            A("1", "file the track came from")),
+            "origin_lat": ("trajectory", np.array([s.lat[0] for s in segs]), A("degrees_north", "latitude of the first fix")),
+            "origin_lon": ("trajectory", np.array([s.lon[0] for s in segs]), A("degrees_east", "longitude of the first fix")),
+            "rowSize": ("trajectory", np.array([len(s.t) for s in segs], np.int32),
+                        A("1", "samples of each segment", sample_dimension="obs")),
+        },
+        coords={"time": ("obs", t, A("seconds since 1970-01-01T00:00:00Z", "grid time (UTC)", standard_name="time",
+                                     calendar="standard"))},
+        attrs={"Conventions": "CF-1.11", "featureType": "trajectory", "sample_interval_s": dt,
+               "snap_tolerance_s": tol, "source_dir": str(raw_dir)},
+    )
+    return ds

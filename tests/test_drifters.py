@@ -1,0 +1,289 @@
+"""Drifter datasets: the documented CF trajectory format (files written here from scratch, not by
+the simulator) through ingest -> windows -> a model -> evaluate; bad files; gaps; causality;
+the Liu-Weisberg score; the simulator's leeway balance."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from leeway.drifters.catalogue import ObjectType, load_catalogue
+from leeway.drifters.evaluate import liu_weisberg, path_length_km, separation_km, track_bootstrap
+from leeway.drifters.format import read_tracks
+from leeway.drifters.ingest import ingest_directory
+from leeway.drifters.simulate import leeway_velocity
+from leeway.drifters.windows import build_drifter_windows
+from leeway.errors import LogError, ParamsError
+from leeway.geo import LocalFrame
+from leeway.windows import TEST, TRAIN
+
+ROOT = Path(__file__).resolve().parents[1]
+H = 3600.0
+T0 = 1.7e9 - (1.7e9 % H)          # on the hour, 2023-11-14
+
+
+def types():
+    mk = lambda i, wf: ObjectType(id=f"type_{i}", name=f"Type {i}", kind="inflatable", mass_kg=10.0 * (i + 1),
+                                  description=f"A test object number {i} that floats and drifts.",
+                                  air_area_m2=1.0 + i, water_area_fraction=wf, opendrift_category="PIW-1",
+                                  cd=1.0, cl=0.1 * i)
+    return [mk(0, 0.5), mk(1, 1.0), mk(2, 3.0)]
+
+
+def track_arrays(n, seed, windage, gap=None, jitter=60.0, t_start=T0):
+    """Hourly fixes of an object moving with current + windage x wind (east/north about 50N 20W)."""
+    rng = np.random.default_rng(seed)
+    t = t_start + np.arange(n) * H + rng.uniform(-jitter, jitter, n)
+    t[0] = t_start
+    wind = np.stack([6 + 2 * np.sin(t / 40000.0), 3 + np.cos(t / 30000.0)], 1)
+    cur = np.stack([0.1 * np.cos(2 * np.pi * t / (12.42 * H)), 0.05 + 0.0 * t], 1)
+    v = cur + windage * wind
+    pos = np.concatenate([[[0.0, 0.0]], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t)[:, None], 0)])
+    lat, lon, _ = LocalFrame(50.0, -20.0).to_geodetic(pos[:, 0], pos[:, 1])
+    keep = np.ones(n, bool)
+    if gap is not None:
+        keep[gap[0]:gap[1]] = False
+    return t[keep], lat[keep], lon[keep], wind[keep], cur[keep]
+
+
+def write_track(path, t, lat, lon, wind, cur, otype="type_0", wind_units="m s-1", wind_scale=1.0, height=None,
+                drop=()):
+    v = {"lat": ("time", lat, {"standard_name": "latitude", "units": "degrees_north"}),
+         "lon": ("time", lon, {"standard_name": "longitude", "units": "degrees_east"}),
+         "u10": ("time", wind[:, 0] * wind_scale, {"standard_name": "eastward_wind", "units": wind_units}),
+         "v10": ("time", wind[:, 1] * wind_scale, {"standard_name": "northward_wind", "units": wind_units}),
+         "uo": ("time", cur[:, 0], {"standard_name": "eastward_sea_water_velocity", "units": "m s-1"}),
+         "vo": ("time", cur[:, 1], {"standard_name": "northward_sea_water_velocity", "units": "m s-1"})}
+    if height is not None:
+        v["u10"][2]["height"] = v["v10"][2]["height"] = height
+    for k in drop:
+        v.pop(k)
+    attrs = {"featureType": "trajectory", "Conventions": "CF-1.11"}
+    if otype:
+        attrs["object_type"] = otype
+    ds = xr.Dataset(v, coords={"time": ("time", t, {"units": "seconds since 1970-01-01T00:00:00Z",
+                                                      "standard_name": "time"})}, attrs=attrs)
+    ds.to_netcdf(path, engine="netcdf4")
+    return path
+
+
+def write_dsg(path, tracks, otypes):
+    """Several tracks in one CF DSG contiguous ragged array file."""
+    cat = lambda k: np.concatenate([tr[k] for tr in tracks])
+    ds = xr.Dataset({
+        "lat": ("obs", cat(1), {"standard_name": "latitude", "units": "degrees_north"}),
+        "lon": ("obs", cat(2), {"standard_name": "longitude", "units": "degrees_east"}),
+        "u10": ("obs", cat(3)[:, 0], {"standard_name": "eastward_wind", "units": "m s-1"}),
+        "v10": ("obs", cat(3)[:, 1], {"standard_name": "northward_wind", "units": "m s-1"}),
+        "uo": ("obs", cat(4)[:, 0], {"standard_name": "eastward_sea_water_velocity", "units": "m s-1"}),
+        "vo": ("obs", cat(4)[:, 1], {"standard_name": "northward_sea_water_velocity", "units": "m s-1"}),
+        "rowSize": ("trajectory", np.array([len(tr[0]) for tr in tracks]), {"sample_dimension": "obs"}),
+        "object_type": ("trajectory", np.array(otypes, dtype=object)),
+        "traj": ("trajectory", np.array([f"dsg_{i}" for i in range(len(tracks))], dtype=object),
+                 {"cf_role": "trajectory_id"})},
+        coords={"time": ("obs", cat(0), {"units": "seconds since 1970-01-01T00:00:00Z"})},
+        attrs={"featureType": "trajectory"})
+    ds.to_netcdf(path, engine="netcdf4")
+    return path
+
+
+@pytest.fixture
+def directory(tmp_path):
+    d = tmp_path / "tracks"
+    d.mkdir()
+    windage = {0: 0.04, 1: 0.025, 2: 0.012}
+    for j in range(3):
+        for k in range(2):
+            tr = track_arrays(70, 10 * j + k, windage[j], gap=(40, 41) if k == 0 else None)
+            if j == 1 and k == 1:     # knots at 4 m: the reader converts to m/s at 10 m
+                from leeway.wind import power_law
+                write_track(d / f"t{j}{k}.nc", *tr[:3], power_law(tr[3], 10.0, 4.0, 0.11), tr[4], f"type_{j}",
+                            "knots", 1 / 0.514444, "4 m")
+            else:
+                write_track(d / f"t{j}{k}.nc", *tr, f"type_{j}")
+    write_dsg(d / "many.nc", [track_arrays(60, 99, 0.04, t_start=T0 + 5 * H), track_arrays(60, 98, 0.012)],
+              ["type_0", "type_2"])
+    return d
+
+
+def ingest(d, **kw):
+    args = dict(dt=H, tol=600.0, min_samples=30, max_speed=5.0, beta=0.11, max_gap=2 * H)
+    args.update(kw)
+    return ingest_directory(d, [t.id for t in types()], **args)
+
+
+def test_a_directory_of_cf_files_runs_through_ingest_windows_a_model_and_evaluate(directory):
+    from leeway.baselines import baseline_folds
+    from leeway.drift.data import load_fold_data
+    from leeway.drift.train import TrainConfig, train_folds
+
+    obs = ingest(directory)
+    assert obs.attrs["featureType"] == "trajectory" and obs.sizes["trajectory"] == 8
+    assert int(obs.rowSize.sum()) == obs.sizes["obs"]
+    assert (obs.real_fix.values == 0).sum() == 2            # the one-fix gaps, filled and flagged
+    # the knots-at-4-m track reads back as the m/s-at-10-m wind of the others
+    t1 = read_tracks(directory / "t11.nc")[0]
+    ref = track_arrays(70, 11, 0.025)
+    assert np.allclose(t1.wind, ref[3], rtol=1e-6)
+    emb = np.random.default_rng(0).normal(size=(3, 384)).astype(np.float32)
+    coef = np.array([[1.0, 0.0], [1.0, 0.1], [1.0, 0.2]])
+    ds = build_drifter_windows(obs, types(), coef, emb, 3600, 6, 12)
+    assert ds.sizes["fold"] == 3 and ds.lead.values[-1] == 12 * H
+    for k in range(3):       # leave one type out: the held-out type only in the test, all others in training
+        held = ds.window_object.values == k
+        assert (ds.role.values[k][held] == TEST).all() and (ds.role.values[k][~held] == TRAIN).all()
+    data = load_fold_data(ds, 0.1)
+    res = train_folds("rnn", data, TrainConfig(batch_size=16, max_epochs=2, patience=5, steps_per_epoch=3))
+    preds = res.predict(data)
+    idx, base, _ = baseline_folds("leeway_fit", ds)
+    w = np.concatenate(data.test_idx)
+    seg = ds.window_segment.values[w]
+    lat0, lon0 = ds.segment_origin_lat.values, ds.segment_origin_lon.values
+    truth = ds.y_out.values[w] + ds.origin.values[w][:, None]
+    for p in (np.concatenate(preds, axis=1)[0], np.concatenate(base, axis=1)[0]):
+        sep = separation_km(p, truth, seg, lat0, lon0)
+        skill = liu_weisberg(sep, path_length_km(ds.origin.values[w], truth, seg, lat0, lon0))
+        assert sep.shape == (len(w), 12) and np.isfinite(sep).all() and ((0 <= skill) & (skill <= 1)).all()
+    # the leeway model fitted on the other types (other windages) still beats staying at the last fix
+    sep_fit = separation_km(np.concatenate(base, axis=1)[0], truth, seg, lat0, lon0)
+    stay = separation_km(np.broadcast_to(ds.origin.values[w][:, None], truth.shape), truth, seg, lat0, lon0)
+    assert sep_fit[:, -1].mean() < 0.7 * stay[:, -1].mean()
+
+
+def test_a_long_gap_splits_a_track_and_short_segments_are_dropped(tmp_path, caplog):
+    write_track(tmp_path / "a.nc", *track_arrays(90, 1, 0.03, gap=(40, 45)))
+    obs = ingest(tmp_path)
+    assert list(obs.rowSize.values) == [40, 45] and list(obs.track_id.values) == ["a", "a"]
+    # each segment has its own frame: east/north 0 at its first fix, lat/lon kept
+    first = np.concatenate([[0], np.cumsum(obs.rowSize.values)[:-1]])
+    assert np.allclose(obs.east_m.values[first], 0, atol=1e-6) and np.allclose(obs.north_m.values[first], 0, atol=1e-6)
+    assert np.allclose(obs.lat.values[first], obs.origin_lat.values)
+    caplog.set_level("INFO", logger="leeway.drifters")
+    obs = ingest(tmp_path, min_samples=42)
+    assert list(obs.rowSize.values) == [45] and "dropped" in caplog.text
+
+
+def test_windows_see_nothing_after_the_origin(tmp_path):
+    """Perturb every fix after t0 (+ the snap tolerance): every window with origin <= t0 keeps its inputs."""
+    tr = list(track_arrays(80, 3, 0.03))
+    write_track(tmp_path / "a.nc", *tr)
+    other = tmp_path / "o"
+    other.mkdir()
+    write_track(other / "b.nc", *track_arrays(80, 4, 0.02), "type_1")
+    shutil_copy = lambda src, dst: dst.write_bytes(src.read_bytes())
+    t0 = T0 + 50 * H
+    late = tr[0] > t0 + 600.0
+    pert = [a.copy() for a in tr]
+    pert[1][late] += 0.05
+    pert[3][late] *= 3.0        # the forcing after t0 too: it enters only through the forcing modes
+    d1, d2 = tmp_path / "d1", tmp_path / "d2"
+    d1.mkdir(), d2.mkdir()
+    write_track(d1 / "a.nc", *tr)
+    write_track(d2 / "a.nc", *pert)
+    for d in (d1, d2):
+        shutil_copy(other / "b.nc", d / "b.nc")
+    emb = np.zeros((3, 384), np.float32)
+    coef = np.ones((3, 2))
+    w1, w2 = (build_drifter_windows(ingest(d), types(), coef, emb, 3600, 6, 12) for d in (d1, d2))
+    sel = (w1.window_object.values == 0) & (w1.origin_time_s.values <= t0)
+    assert sel.sum() > 10 and np.array_equal(w1.origin_time_s.values, w2.origin_time_s.values)
+    for v in ("x_enc", "track_enc", "origin", "origin_velocity"):
+        assert np.array_equal(w1[v].values[sel], w2[v].values[sel]), v
+    assert np.array_equal(w1.forcing_lead.values[sel][:, 1], w2.forcing_lead.values[sel][:, 1])   # persistence
+    assert not np.array_equal(w1.forcing_lead.values[sel][:, 0], w2.forcing_lead.values[sel][:, 0])  # hindcast
+
+
+@pytest.mark.parametrize("problem, kwargs, message", [
+    ("latlon", {"drop": ("lat",)}, "no latitude/longitude"),
+    ("type", {"otype": ""}, "no object type"),
+    ("units", {"wind_units": "furlongs per fortnight"}, "units 'furlongs per fortnight' unknown"),
+    ("forcing", {"drop": ("uo",)}, "eastward_sea_water_velocity"),
+])
+def test_a_bad_file_gets_file_and_problem(tmp_path, problem, kwargs, message):
+    f = write_track(tmp_path / f"bad_{problem}.nc", *track_arrays(40, 5, 0.03), **kwargs)
+    with pytest.raises(LogError, match=rf"bad_{problem}.nc.*{message}"):
+        ingest(tmp_path)
+
+
+def test_times_not_increasing_and_latitude_out_of_range_name_the_sample(tmp_path):
+    t, lat, lon, w, c = track_arrays(40, 6, 0.03)
+    t[12] = t[11] - 1
+    write_track(tmp_path / "t.nc", t, lat, lon, w, c)
+    with pytest.raises(LogError, match=r"t.nc:12: .*times not increasing at sample 12"):
+        ingest(tmp_path)
+    (tmp_path / "t.nc").unlink()
+    t, lat, lon, w, c = track_arrays(40, 6, 0.03)
+    lat[7] = 91.0
+    write_track(tmp_path / "l.nc", t, lat, lon, w, c)
+    with pytest.raises(LogError, match=r"l.nc:7: .*latitude 91 outside \[-90, 90\]"):
+        ingest(tmp_path)
+    (tmp_path / "l.nc").write_text("not netcdf")
+    with pytest.raises(LogError, match=r"l.nc: not a readable CF netCDF"):
+        ingest(tmp_path)
+
+
+def test_the_ingest_stage_writes_nothing_on_a_bad_file_and_leaves_inputs_alone(tmp_path):
+    import yaml
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    write_track(raw / "good.nc", *track_arrays(40, 7, 0.03))
+    write_track(raw / "bad.nc", *track_arrays(40, 8, 0.03), otype="no_such_type")
+    before = {f.name: f.read_bytes() for f in raw.iterdir()}
+    p = yaml.safe_load((ROOT / "params.yaml").read_text())
+    p["drifters"]["raw_dir"] = str(raw)
+    p["drifters"]["catalogue"] = str(ROOT / "data/ocean/catalogue.yaml")
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(p))
+    out = tmp_path / "obs.nc"
+    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest_drifters.py"), "--out", str(out)], cwd=tmp_path,
+                       capture_output=True, text=True)
+    assert r.returncode == 1
+    assert "bad.nc: track bad: object type 'no_such_type' not in the catalogue" in r.stderr
+    assert not out.exists() and not list(tmp_path.glob("*.tmp*"))
+    assert {f.name: f.read_bytes() for f in raw.iterdir()} == before
+
+
+def test_the_shipped_catalogue_and_a_bad_one(tmp_path):
+    ts = load_catalogue(ROOT / "data/ocean/catalogue.yaml")
+    assert len(ts) >= 4 and {t.kind for t in ts} >= {"inflatable", "rigid", "person"}
+    bad = tmp_path / "c.yaml"
+    bad.write_text("types:\n  - {id: a, name: A, kind: inflatable, description: a long description, mass_kg: 1,\n"
+                   "     air_area_m2: 1, water_area_fraction: 1, opendrift_category: PIW-1}\n"
+                   "  - {id: b, name: B, kind: rigid, description: another description, mass_kg: 1, cd: 1,\n"
+                   "     air_area_m2: 1, water_area_fraction: 1, opendrift_category: PIW-1}\n")
+    with pytest.raises(ParamsError, match=r"types.0: .*needs cd and cl, or a silhouette_m"):
+        load_catalogue(bad)
+
+
+def test_liu_weisberg_skill():
+    path = np.array([[1.0, 2.0, 3.0]])
+    assert np.allclose(liu_weisberg(np.zeros((1, 3)), path), 1.0)
+    # s = (0.5 + 1 + 1.5) / (1 + 2 + 3) = 0.5 at the last lead
+    assert np.allclose(liu_weisberg(np.array([[0.5, 1.0, 1.5]]), path)[0, -1], 0.5)
+    assert np.allclose(liu_weisberg(np.array([[5.0, 5.0, 5.0]]), path), 0.0)     # no skill, not negative
+    # separation of 1 km due north at 50 N
+    lat, lon, _ = LocalFrame(50.0, -20.0).to_geodetic(np.array([0.0]), np.array([1000.0]))
+    s = separation_km(np.array([[[0.0, 1000.0]]]), np.zeros((1, 1, 2)), np.array([0]), np.array([50.0]),
+                      np.array([-20.0]))
+    assert abs(s[0, 0] - 1.0) < 1e-3
+    res = track_bootstrap(np.array(["a", "a", "b"]), 50, 0)
+    assert all(set(r.tolist()) <= {0, 1, 2} for r in res) and any(len(r) == 4 for r in res)  # tracks move together
+
+
+def test_the_simulators_leeway_balances_the_drag_and_lift():
+    rng = np.random.default_rng(0)
+    wind = rng.normal(0, 8, (50, 2))
+    ka, kw = np.full(50, 0.8), np.full(50, 400.0)
+    u = leeway_velocity(wind, ka, kw, np.zeros(50), np.zeros(50))
+    # no lift: u along the wind, sqrt(ka) / (sqrt(ka) + sqrt(kw)) of it
+    assert np.allclose(u, wind * np.sqrt(0.8) / (np.sqrt(0.8) + np.sqrt(400.0)), rtol=1e-8)
+    # air lift (C_L / C_D = 0.3), none in the water: drag + lift balance, the leeway left of downwind
+    u = leeway_velocity(wind, ka, kw, np.full(50, 0.3), np.zeros(50))
+    R = np.array([[0, -1], [1, 0]])
+    ra = wind - u
+    fa = ka[:, None] * np.linalg.norm(ra, axis=1)[:, None] * (ra + 0.3 * ra @ R.T)
+    fw = kw[:, None] * np.linalg.norm(u, axis=1)[:, None] * u
+    assert np.allclose(fa, fw, rtol=1e-8, atol=1e-10)
+    assert (wind[:, 0] * u[:, 1] - wind[:, 1] * u[:, 0] > 0).all()
