@@ -17,7 +17,7 @@ from leeway.evaluation.predictions import predictions_dataset
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.params import ParamsError, load_params, params_hash
 from leeway.stage import run_stage
-from leeway.windows import FORCING_MODES, INTEGRANDS, TEST
+from leeway.windows import INTEGRANDS, TEST
 
 log = logging.getLogger("leeway.drifters")
 VARS = ["y_out", "origin", "role", "window_object", "window_start", "origin_time_s", "track_enc",

@@ -13,8 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from leeway.drift import MODELS
-from leeway.drifters.evaluate import (liu_weisberg, mean_with_interval, path_length_km, separation_km,
-                                      track_bootstrap)
+from leeway.drifters.evaluate import liu_weisberg, mean_with_interval, path_length_km, separation_km, track_bootstrap
 from leeway.io import atomic_write_text, read_dataset
 from leeway.params import load_params
 from leeway.plots import save_figure
@@ -44,7 +43,7 @@ def main() -> None:
     cw = csv.writer(rows, lineterminator="\n")
     cw.writerow(["t_h_s", "mode", "forecaster", "kind", "lead_h", "sep_km", "sep_lo_km", "sep_hi_km",
                  "skill", "skill_lo", "skill_hi", "n_forecasts"])
-    lines = [f"# Drifter set: separation and skill vs lead (leave one type out)", "",
+    lines = ["# Drifter set: separation and skill vs lead (leave one type out)", "",
              f"Dataset `{d.raw_dir}` (catalogue `{d.catalogue}`). Every forecast from a real fix, at every window "
              f"of the held-out type; mean geodesic separation (km) with {100 * d.confidence:g} % intervals from a "
              f"bootstrap over tracks ({d.bootstrap_samples} resamples), Liu-Weisberg skill (n = 1).", ""]
@@ -67,7 +66,7 @@ def main() -> None:
                 names[f"{m}_notext"] = (MODELS[m].label + ", no text", "learned", "forecast_notext")
         lead_h = None
         sep, skill = {}, {}
-        for n, (lab, kind, pr) in names.items():
+        for n, (_, _, pr) in names.items():
             src = n.removesuffix("_notext")
             ds = read_dataset(args.predictions / src / f"{pr}_th{th}.nc", variables=["prediction", "truth", "window_index"])
             wi = ds.window_index.values
@@ -84,7 +83,7 @@ def main() -> None:
         res = track_bootstrap(tracks, d.bootstrap_samples, p.seed)
         for mode in MODES:
             table = {}
-            for n, (lab, kind, pr) in names.items():
+            for n, (lab, kind, _) in names.items():
                 m, lo, hi = mean_with_interval(sep[(mode, n)], res, d.confidence)
                 sm, slo, shi = mean_with_interval(skill[(mode, n)], res, d.confidence)
                 table[n] = {"label": lab, "kind": kind, "sep": m, "sep_lo": lo, "sep_hi": hi,
@@ -99,7 +98,7 @@ def main() -> None:
             lines += [f"## t_h = {th / 3600:g} h, forcing: {MODES[mode]}", "",
                       "| forecaster | " + " | ".join(f"{lead_h[i]:g} h" for i in show) + " | skill at "
                       f"{lead_h[-1]:g} h |", "|---|" + "---|" * (len(show) + 1)]
-            for n, s in sorted(table.items(), key=lambda kv: kv[1]["sep"][-1]):
+            for s in sorted(table.values(), key=lambda v: v["sep"][-1]):
                 cells = [f"{s['sep'][i]:.2f} [{s['sep_lo'][i]:.2f}, {s['sep_hi'][i]:.2f}]" for i in show]
                 lines.append(f"| {s['label']}{' (learned)' if s['kind'] == 'learned' else ''} | " + " | ".join(cells)
                              + f" | {s['skill'][-1]:.2f} [{s['skill_lo'][-1]:.2f}, {s['skill_hi'][-1]:.2f}] |")
@@ -173,7 +172,7 @@ def _figure(figs, th):
     fig, axes = subplots(2, 2, figsize=(14, 9))
     for r, mode in enumerate(MODES):
         table, lead_h = figs[(th, mode)]
-        for i, (n, s) in enumerate(table.items()):
+        for i, s in enumerate(table.values()):
             ls = "-" if s["kind"] == "learned" else "--"
             for ax, key in ((axes[r, 0], "sep"), (axes[r, 1], "skill")):
                 ax.plot(lead_h, s[key], ls=ls, color=f"C{i % 10}", lw=1.2, label=s["label"])

@@ -6,16 +6,15 @@ forcing along them) and the truth (true forcing, positions, leeway every ``ocean
 """
 
 import logging
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from leeway.drifters.catalogue import load_catalogue
+from leeway.drifters.plots import plot_ocean_set
 from leeway.drifters.simulate import epoch_seconds, hidden_coefficients, simulate_track, track_file
 from leeway.io import atomic_directory, provenance, write_dataset
 from leeway.params import load_params, params_hash
-from leeway.drifters.plots import plot_ocean_set
 from leeway.plots import save_figure
 from leeway.progress import track
 from leeway.stage import run_stage, stage_paths
@@ -31,7 +30,7 @@ def main() -> None:
     hidden = hidden_coefficients(types, oc, p.seed)
     epoch = epoch_seconds(oc.start_utc)
     phash = params_hash({"seed": p.seed, "ocean": oc.model_dump()})
-    truths, files = [], []
+    truths = []
     jobs = [(j, t, k) for j, t in enumerate(types) for k in range(oc.tracks_per_type)]
     with atomic_directory(a.raw_dir) as raw:
         for j, t, k in track(jobs, "simulate ocean tracks", "track"):
@@ -40,7 +39,6 @@ def main() -> None:
             tid = f"{t.id}_{k:02d}"
             write_dataset(track_file(fixes, t.id, tid), raw / f"{tid}.nc", provenance("simulate_ocean", phash))
             truths.append((tid, t.id, truth, fixes))
-    n = len(truths[0][2]["t"])
     A = lambda u, nm: {"units": u, "long_name": nm}
     st = lambda key, j: np.stack([tr[2][key][:, j] for tr in truths])
     ds = xr.Dataset(
@@ -65,10 +63,10 @@ def main() -> None:
     write_dataset(ds, a.truth, provenance("simulate_ocean", phash))
     # the forcing model's errors at the fixes (what the README states)
     werr, cerr = [], []
-    for tid, _, truth, fixes in truths:
-        at = lambda key: np.stack([np.interp(fixes["t"], truth["t"], truth[key][:, j]) for j in range(2)], 1)
-        werr.append(fixes["wind"] - at("wind"))
-        cerr.append(fixes["current"] - at("current"))
+    for _, _, truth, fixes in truths:
+        at = [np.stack([np.interp(fixes["t"], truth["t"], truth[k][:, j]) for j in range(2)], 1) for k in ("wind", "current")]
+        werr.append(fixes["wind"] - at[0])
+        cerr.append(fixes["current"] - at[1])
     werr, cerr = np.concatenate(werr), np.concatenate(cerr)
     log.info("forcing model errors at the fixes: wind RMS %.2f m/s (mean %s), current RMS %.3f m/s (mean %s); "
              "%d tracks, %d fixes", np.sqrt((werr ** 2).sum(1).mean()), np.round(werr.mean(0), 2).tolist(),

@@ -203,7 +203,7 @@ def test_windows_see_nothing_after_the_origin(tmp_path):
     ("forcing", {"drop": ("uo",)}, "eastward_sea_water_velocity"),
 ])
 def test_a_bad_file_gets_file_and_problem(tmp_path, problem, kwargs, message):
-    f = write_track(tmp_path / f"bad_{problem}.nc", *track_arrays(40, 5, 0.03), **kwargs)
+    write_track(tmp_path / f"bad_{problem}.nc", *track_arrays(40, 5, 0.03), **kwargs)
     with pytest.raises(LogError, match=rf"bad_{problem}.nc.*{message}"):
         ingest(tmp_path)
 

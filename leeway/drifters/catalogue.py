@@ -97,10 +97,10 @@ def type_coefficients(types: list[ObjectType], params, weights: str | Path = "da
     out, source = np.zeros((len(types), 2)), []
     need_cnn = [t for t in types if t.cd is None]
     if need_cnn:
+        from leeway.cfd.geometry import rasterise
         from leeway.coefficients.cnn import build
         from leeway.coefficients.silhouettes import normalised_silhouette
         from leeway.coefficients.train import check_images, load_weights, predict
-        from leeway.cfd.geometry import rasterise
         weights = Path(weights)
         if not weights.is_file():
             raise ParamsError(f"{weights}: no trained coefficient CNN for the silhouettes of "

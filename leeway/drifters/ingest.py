@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from leeway.drifters.format import Track, read_tracks
 from leeway.errors import LogError
 from leeway.geo import LocalFrame
-from leeway.drifters.format import Track, read_tracks
 
 log = logging.getLogger("leeway.drifters")
 
@@ -44,6 +44,11 @@ class Segment:
     north: np.ndarray
     wind: np.ndarray
     current: np.ndarray
+
+
+def _at_grid(f, t, g, real, idx):
+    """(G, 2) a fix's own forcing at its grid time; between the fixes around a filled time."""
+    return np.where(real[:, None], f[idx], np.stack([np.interp(g, t, f[:, j]) for j in range(2)], 1))
 
 
 def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: float, max_gap: float) -> list[Segment]:
@@ -92,9 +97,8 @@ def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: floa
         ee, nn, _ = fr.to_enu(lat, lon)
         # forcing at a fix's grid time is the fix's own (nothing after grid time + snap tolerance);
         # at a filled time it is interpolated between the fixes around it, like the position
-        interp = lambda f: np.where(real[:, None], f[idx], np.stack([np.interp(g, tr.t, f[:, j]) for j in range(2)], 1))
         out.append(Segment(tr, f"{tr.track_id}-{len(out)}", g, np.where(real, tr.t[idx] - g, 0.0), real, lat, lon,
-                           ee, nn, interp(tr.wind), interp(tr.current)))
+                           ee, nn, _at_grid(tr.wind, tr.t, g, real, idx), _at_grid(tr.current, tr.t, g, real, idx)))
     return out
 
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from leeway.plots import subplots
 
 
@@ -11,10 +9,12 @@ def plot_ocean_set(truth, tracks):
     """The synthetic tracks (true positions, km from release) and one track's true vs modelled forcing."""
     fig, axes = subplots(1, 3, figsize=(16, 4.8), gridspec_kw={"width_ratios": [1.1, 1, 1]})
     types = list(dict.fromkeys(str(t) for t in truth.object_type.values))
-    for i, tid in enumerate(truth.track.values):
+    labelled = set()
+    for i in range(truth.sizes["track"]):
         j = types.index(str(truth.object_type.values[i]))
         axes[0].plot(truth.east_m.values[i] / 1e3, truth.north_m.values[i] / 1e3, lw=0.8, color=f"C{j}",
-                     label=types[j] if types.index(types[j]) == j and i == list(truth.object_type.values).index(types[j]) else None)
+                     label=None if j in labelled else types[j])
+        labelled.add(j)
     axes[0].plot(0, 0, "k.", ms=6)
     axes[0].set(xlabel="east of release (km)", ylabel="north of release (km)", aspect="equal",
                 title="true tracks (each from its own release)")
