@@ -287,3 +287,37 @@ def test_the_simulators_leeway_balances_the_drag_and_lift():
     fw = kw[:, None] * np.linalg.norm(u, axis=1)[:, None] * u
     assert np.allclose(fa, fw, rtol=1e-8, atol=1e-10)
     assert (wind[:, 0] * u[:, 1] - wind[:, 1] * u[:, 0] > 0).all()
+
+
+def test_tracks_without_forcing_take_it_from_gridded_fields(tmp_path):
+    """Forcing is optional in a track file: the CF fields in forcing/ are sampled at its fixes."""
+    t, lat, lon, wind, cur = track_arrays(50, 9, 0.03)
+    write_track(tmp_path / "a.nc", t, lat, lon, wind, cur, drop=("u10", "v10", "uo", "vo"))
+    (tmp_path / "forcing").mkdir()
+    tg = T0 - 2 * H + np.arange(60) * H
+    la, lo = np.linspace(45, 55, 11), np.linspace(-25, -15, 11)
+    # wind varying in time, latitude and longitude; current uniform in space (a point series)
+    U = 5 + 0.1 * (tg[:, None, None] - T0) / H + 0.3 * la[None, :, None] + 0.2 * lo[None, None, :]
+    V = np.broadcast_to(2.0 - 0.1 * la[None, :, None], U.shape)
+    xr.Dataset({"u10": (("time", "lat", "lon"), U, {"standard_name": "eastward_wind", "units": "m s-1"}),
+                "v10": (("time", "lat", "lon"), V, {"standard_name": "northward_wind", "units": "m s-1"})},
+               coords={"time": ("time", tg, {"units": "seconds since 1970-01-01"}),
+                       "lat": ("lat", la, {"standard_name": "latitude", "units": "degrees_north"}),
+                       "lon": ("lon", lo, {"standard_name": "longitude", "units": "degrees_east"})}
+               ).to_netcdf(tmp_path / "forcing" / "wind.nc")
+    xr.Dataset({"uo": ("time", 0.1 + 0 * tg, {"standard_name": "eastward_sea_water_velocity", "units": "cm s-1"}),
+                "vo": ("time", -0.2 + 0 * tg, {"standard_name": "northward_sea_water_velocity", "units": "m s-1"})},
+               coords={"time": ("time", tg, {"units": "seconds since 1970-01-01"})}).to_netcdf(tmp_path / "forcing" / "cur.nc")
+    obs = ingest(tmp_path)
+    from leeway.drifters.windows import obs_seconds
+    tt = obs_seconds(obs)
+    k = [int(np.argmin(np.abs(t - g))) for g in tt]        # each grid time's own fix: the field at the fix
+    expect_u = 5 + 0.1 * (t[k] - T0) / H + 0.3 * lat[k] + 0.2 * lon[k]     # linear: interpolation is exact
+    assert np.allclose(obs.wind_east_mps.values, expect_u, atol=1e-6)
+    assert np.allclose(obs.wind_north_mps.values, 2.0 - 0.1 * lat[k], atol=1e-6)
+    assert np.allclose(obs.current_east_mps.values, 0.001) and np.allclose(obs.current_north_mps.values, -0.2)
+    # a track outside every field: file, track and what is missing
+    t2, lat2, lon2, w2, c2 = track_arrays(50, 9, 0.03, t_start=T0 + 400 * H)
+    write_track(tmp_path / "b.nc", t2, lat2, lon2, w2, c2, drop=("u10", "v10"))
+    with pytest.raises(LogError, match=r"b.nc: track b: no wind in the file and no gridded wind field"):
+        ingest(tmp_path)

@@ -13,9 +13,10 @@ A directory of ``*.nc`` files, each either
 Forcing along the track is found by ``standard_name``: ``eastward_wind`` / ``northward_wind``
 (10 m, or at the height of a ``height`` attribute such as ``"2 m"``, brought to 10 m by the power
 law) and ``eastward_sea_water_velocity`` / ``northward_sea_water_velocity``; units ``m s-1``
-(also ``m/s``, ``m s**-1``, ``cm s-1``, ``cm/s``, ``knots``).  The pipeline needs both; a
-forecaster's forcing is a model product sampled along the track, so the file carries what the
-forecaster had, not an instrument on the object.  A missing fix is a NaN latitude/longitude
+(also ``m/s``, ``m s**-1``, ``cm s-1``, ``cm/s``, ``knots``).  It is optional: a track without
+it takes the wind / current of the gridded CF fields in the directory's ``forcing/`` folder
+(:func:`leeway.drifters.ingest.sample_fields`), sampled at its fixes.  A forecaster's forcing is
+a model product, so the file carries what the forecaster had, not an instrument on the object.  A missing fix is a NaN latitude/longitude
 (dropped); a fix with missing forcing takes the forcing interpolated between its neighbours.
 
 Every problem raises :class:`~leeway.errors.LogError` ``file: problem`` (with the sample index).
@@ -48,8 +49,8 @@ class Track:
     t: np.ndarray          # (N,) float64 s since 1970-01-01T00:00:00Z
     lat: np.ndarray        # (N,) deg
     lon: np.ndarray        # (N,) deg
-    wind: np.ndarray       # (N, 2) m/s at 10 m, east/north
-    current: np.ndarray    # (N, 2) m/s, east/north
+    wind: np.ndarray | None     # (N, 2) m/s at 10 m, east/north; None: not in the file
+    current: np.ndarray | None  # (N, 2) m/s, east/north; None: not in the file
     wind_height_m: float
 
 
@@ -76,11 +77,10 @@ def _height(var, src) -> float:
     return h
 
 
-def _speed(ds, name: str, src) -> np.ndarray:
+def _speed(ds, name: str, src) -> np.ndarray | None:
     v = _by_standard_name(ds, name)
     if v is None:
-        raise LogError(src, None, f"no variable with standard_name {name!r} (the pipeline needs wind and current "
-                                  "along the track; see the README's drifter format)")
+        return None
     units = str(ds[v].attrs.get("units", "")).strip()
     if units not in SPEED_UNITS:
         raise LogError(src, None, f"variable {v!r} ({name}): units {units!r} unknown; expected one of "
@@ -127,13 +127,16 @@ def _track(src, tid, otype, t, lat, lon, wind, cur, height, beta) -> Track:
     keep = np.isfinite(lat) & np.isfinite(lon)
     if keep.sum() < 2:
         raise LogError(src, None, f"track {tid}: fewer than 2 fixes with latitude and longitude")
-    wind = _fill_forcing(t, wind, src, "wind")
-    cur = _fill_forcing(t, cur, src, "current")
-    if height != 10.0:
-        from leeway.wind import power_law
-        wind = power_law(wind, height, 10.0, beta)
+    if wind is not None:
+        wind = _fill_forcing(t, wind, src, "wind")
+        if height != 10.0:
+            from leeway.wind import power_law
+            wind = power_law(wind, height, 10.0, beta)
+        wind = wind[keep]
+    if cur is not None:
+        cur = _fill_forcing(t, cur, src, "current")[keep]
     lon = np.where(lon > 180, lon - 360, lon)
-    return Track(str(src), str(tid), str(otype), t[keep], lat[keep], lon[keep], wind[keep], cur[keep], height)
+    return Track(str(src), str(tid), str(otype), t[keep], lat[keep], lon[keep], wind, cur, height)
 
 
 def read_tracks(path: str | Path, beta: float = 0.11) -> list[Track]:
@@ -154,11 +157,16 @@ def read_tracks(path: str | Path, beta: float = 0.11) -> list[Track]:
         lat, lon = np.asarray(ds[la].values, float), np.asarray(ds[lo].values, float)
         if lat.shape != t.shape or lon.shape != t.shape:
             raise LogError(src, None, f"latitude {lat.shape}, longitude {lon.shape} and time {t.shape} differ in shape")
-        wind = np.stack([_speed(ds, n, src) for n in FORCING["wind"]], axis=1)
-        cur = np.stack([_speed(ds, n, src) for n in FORCING["current"]], axis=1)
-        if wind.shape[0] != t.size or cur.shape[0] != t.size:
-            raise LogError(src, None, "wind/current do not run along the time dimension")
-        height = _height(ds[_by_standard_name(ds, "eastward_wind")], src)
+        found = {}
+        for what, names in FORCING.items():
+            comps = [_speed(ds, n, src) for n in names]
+            if (comps[0] is None) != (comps[1] is None):
+                raise LogError(src, None, f"{what}: {names[0]} and {names[1]} go together (one is missing)")
+            found[what] = None if comps[0] is None else np.stack(comps, axis=1)
+            if found[what] is not None and found[what].shape[0] != t.size:
+                raise LogError(src, None, f"{what} does not run along the time dimension")
+        wind, cur = found["wind"], found["current"]
+        height = _height(ds[_by_standard_name(ds, "eastward_wind")], src) if wind is not None else 10.0
         if "rowSize" in ds.variables:           # CF DSG contiguous ragged array: many tracks
             rows = np.asarray(ds["rowSize"].values, int)
             if rows.sum() != t.size or (rows < 0).any():
@@ -169,7 +177,9 @@ def read_tracks(path: str | Path, beta: float = 0.11) -> list[Track]:
             idv = next((v for v in ds.variables if ds[v].attrs.get("cf_role") == "trajectory_id"), None)
             ids = [str(x) for x in ds[idv].values] if idv else [f"{src.stem}_{i}" for i in range(len(rows))]
             edges = np.concatenate([[0], np.cumsum(rows)])
-            return [_track(src, ids[i], types[i], t[a:b], lat[a:b], lon[a:b], wind[a:b], cur[a:b], height, beta)
+            part = lambda f, a, b: None if f is None else f[a:b]
+            return [_track(src, ids[i], types[i], t[a:b], lat[a:b], lon[a:b], part(wind, a, b), part(cur, a, b),
+                           height, beta)
                     for i, (a, b) in enumerate(zip(edges[:-1], edges[1:]))]
         otype = ds.attrs.get("object_type") or (str(ds["object_type"].values) if "object_type" in ds.variables else "")
         tid = ds.attrs.get("trajectory_id") or src.stem

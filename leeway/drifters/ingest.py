@@ -7,7 +7,8 @@ and a grid time with no such fix is missing.  A missing grid time between two fi
 a longer gap **splits the track**: each run of grid times with fixes or fills, starting and
 ending on a fix, is a segment, and segments shorter than ``min_samples`` are dropped (logged).
 Positions are east/north metres about each segment's own first fix
-(:class:`leeway.geo.LocalFrame`), lat/lon kept.
+(:class:`leeway.geo.LocalFrame`), lat/lon kept.  A track whose file has no wind or current
+takes them from the gridded CF fields of ``raw_dir/forcing/*.nc``, sampled at its fixes.
 
 Causality: the windows stage puts forecast origins on real fixes only, so a filled encoder sample
 rests on fixes at or before the origin; and since a fix up to ``snap_tolerance_s`` after a grid
@@ -49,6 +50,42 @@ class Segment:
 def _at_grid(f, t, g, real, idx):
     """(G, 2) a fix's own forcing at its grid time; between the fixes around a filled time."""
     return np.where(real[:, None], f[idx], np.stack([np.interp(g, t, f[:, j]) for j in range(2)], 1))
+
+
+def read_fields(folder: Path) -> dict:
+    """Gridded CF wind and current fields of ``folder/*.nc`` (by standard_name, as `leeway forecast`
+    reads them): {"wind": [Field, ...], "current": [...]}."""
+    from leeway.errors import UsageError
+    from leeway.forecast.forcing import _read_netcdf
+
+    out = {"wind": [], "current": []}
+    for f in sorted(folder.glob("*.nc")) if folder.is_dir() else []:
+        for what in out:
+            try:
+                out[what].append(_read_netcdf(f, what))
+            except UsageError as exc:
+                if "no " + what + " variables" not in str(exc):
+                    raise LogError(f, None, str(exc).removeprefix(f"{f}: ")) from None
+    return out
+
+
+def sample_fields(fields: list, what: str, tr: Track) -> np.ndarray:
+    """(N, 2) a gridded field's values at the track's fixes (linear in time, latitude and longitude)."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    for fl in fields:
+        inside = fl.time[0] <= tr.t.min() and tr.t.max() <= fl.time[-1]
+        if fl.gridded:
+            inside &= bool((fl.lat[0] <= tr.lat.min()) & (tr.lat.max() <= fl.lat[-1])
+                           & (fl.lon[0] <= tr.lon.min()) & (tr.lon.max() <= fl.lon[-1]))
+        if not inside:
+            continue
+        if not fl.gridded:
+            return np.stack([np.interp(tr.t, fl.time, c[:, 0, 0]) for c in (fl.u, fl.v)], axis=1)
+        pts = np.stack([tr.t, tr.lat, tr.lon], axis=1)
+        return np.stack([RegularGridInterpolator((fl.time, fl.lat, fl.lon), c)(pts) for c in (fl.u, fl.v)], axis=1)
+    raise LogError(tr.source, None, f"track {tr.track_id}: no {what} in the file and no gridded {what} field in "
+                                    f"forcing/ covering its times and positions ({len(fields)} {what} fields there)")
 
 
 def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: float, max_gap: float) -> list[Segment]:
@@ -112,8 +149,13 @@ def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: floa
     if not 0 <= tol < dt / 2:
         raise LogError(raw_dir, None, f"drifters.snap_tolerance_s = {tol:g} must be in [0, sample_interval_s / 2)")
     segs: list[Segment] = []
+    fields = read_fields(raw_dir / "forcing")
     for f in files:
         for tr in read_tracks(f, beta):
+            if tr.wind is None:
+                tr.wind = sample_fields(fields["wind"], "wind", tr)
+            if tr.current is None:
+                tr.current = sample_fields(fields["current"], "current", tr)
             if tr.object_type not in types:
                 raise LogError(f, None, f"track {tr.track_id}: object type {tr.object_type!r} not in the catalogue "
                                         f"(types {types})")
