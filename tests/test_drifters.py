@@ -321,3 +321,44 @@ def test_tracks_without_forcing_take_it_from_gridded_fields(tmp_path):
     write_track(tmp_path / "b.nc", t2, lat2, lon2, w2, c2, drop=("u10", "v10"))
     with pytest.raises(LogError, match=r"b.nc: track b: no wind in the file and no gridded wind field"):
         ingest(tmp_path)
+
+
+@pytest.fixture
+def lake_observations(lake, short_params, objects):
+    from leeway.lake.ingest import ingest as lake_ingest
+    p = short_params
+    return lake_ingest(lake[0], objects, p.site, p.instruments, p.ingest)
+
+
+def test_the_lake_is_one_case_of_the_drifter_contract(tmp_path, lake_observations):
+    """The lake's observations, written in the drifter format, go through the drifter ingest and
+    windows to the lake's own Table I inputs and targets (forecast protocol)."""
+    from leeway.cli import main
+    from leeway.features import build_features
+    from leeway.objects import load_objects
+    from leeway.windows import build_windows
+
+    obs_path = tmp_path / "observations.nc"
+    lake_observations.to_netcdf(obs_path)
+    assert main(["drifters", "export-lake", "--observations", str(obs_path), "--out", str(tmp_path / "cf"),
+                 "--params", str(ROOT / "params.yaml"), "--objects", str(ROOT / "data/objects.yaml")]) == 0
+    types = load_catalogue(tmp_path / "cf" / "catalogue.yaml")
+    ragged = ingest_directory(tmp_path / "cf", [t.id for t in types], 1.0, 0.0, 20, 5.0, 0.11, 2.0)
+    assert ragged.sizes["trajectory"] == lake_observations.sizes["object"]
+    coef = np.tile([[1.1, 0.05]], (len(types), 1))
+    emb = np.zeros((len(types), 384), np.float32)
+    w_drift = build_drifter_windows(ragged, types, coef, emb, 3, 10, 10, velocity_window_s=30.0)
+    c = xr.Dataset({k: ("object", np.full(len(types), v)) for k, v in
+                    (("cd_air", 1.1), ("cl_air", 0.05), ("cd_water", 1.1), ("cl_water", 0.05))},
+                   coords={"object": [t.id for t in types]})
+    feats = build_features(lake_observations, c, load_objects(ROOT / "data/objects.yaml"), 30.0)
+    e = xr.Dataset({"embedding": (("object", "embedding_dim"), emb)}, coords={"object": [t.id for t in types]})
+    w_lake = build_windows(feats, e, 3, 10, 10, "forecast")
+    assert w_drift.sizes["window"] == w_lake.sizes["window"]
+    assert [str(o) for o in w_drift.object.values] == [str(o) for o in w_lake.object.values]
+    for j in range(len(types)):
+        a, b = w_drift.window_object.values == j, w_lake.window_object.values == j
+        assert a.sum() == b.sum() > 0
+        # the same inputs and targets: positions differ only by each track's own frame (a constant shift)
+        for v, tol in (("x_enc", 1e-3), ("y_out", 1e-3), ("forcing_integral", 1e-6), ("origin_velocity", 1e-5)):
+            assert np.allclose(w_drift[v].values[a], w_lake[v].values[b], rtol=1e-4, atol=tol), (types[j].id, v)
