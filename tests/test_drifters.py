@@ -362,3 +362,41 @@ def test_the_lake_is_one_case_of_the_drifter_contract(tmp_path, lake_observation
         # the same inputs and targets: positions differ only by each track's own frame (a constant shift)
         for v, tol in (("x_enc", 1e-3), ("y_out", 1e-3), ("forcing_integral", 1e-6), ("origin_velocity", 1e-5)):
             assert np.allclose(w_drift[v].values[a], w_lake[v].values[b], rtol=1e-4, atol=tol), (types[j].id, v)
+
+
+def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_path):
+    """The stage scripts themselves, on the directory written above: ingest_drifters ->
+    drifter_windows -> train (curve fit) -> drifter_baselines (OpenDrift included) -> evaluate_drifters."""
+    import csv
+
+    import yaml
+    work = tmp_path / "work"
+    work.mkdir()
+    cat = {"types": [t.model_dump(exclude_none=True) for t in types()]}
+    (work / "catalogue.yaml").write_text(yaml.safe_dump(cat))
+    p = yaml.safe_load((ROOT / "params.yaml").read_text())
+    p["drifters"].update(raw_dir=str(directory), catalogue="catalogue.yaml", models=["curve_fit"], text_ablation=False,
+                         decoder_length=12, bootstrap_samples=50, opendrift_members=2)
+    (work / "params.yaml").write_text(yaml.safe_dump(p))
+    run = lambda *a: subprocess.run([sys.executable, str(ROOT / "stages" / a[0]), *a[1:]], cwd=work,
+                                    capture_output=True, text=True, timeout=600)
+    for cmd in (["ingest_drifters.py", "--out", "obs.nc"],
+                ["drifter_windows.py", "--observations", "obs.nc", "--out-dir", "win"],
+                ["train.py", "--model", "curve_fit", "--dataset", "drifters", "--windows", "win", "--models", "models",
+                 "--predictions", "pred", "--figures", "figs"],
+                ["drifter_baselines.py", "--windows", "win", "--out", "pred"],
+                ["evaluate_drifters.py", "--windows", "win", "--predictions", "pred", "--reports", "rep",
+                 "--figure", "rep/lead.png"]):
+        r = run(*cmd)
+        assert r.returncode == 0, f"{cmd[0]}: {r.stderr[-2000:]}"
+    rows = list(csv.DictReader((work / "rep" / "lead_time.csv").open()))
+    names = {r["forecaster"] for r in rows}
+    assert names == {"curve_fit", "persistence_naive", "persistence_ls", "leeway_fit", "wind_fraction",
+                     "opendrift_leeway"}
+    assert len(rows) == len(names) * 2 * 12                  # every forecaster, forcing mode and lead
+    for r in rows:
+        assert float(r["sep_lo_km"]) <= float(r["sep_km"]) <= float(r["sep_hi_km"])
+        assert 0 <= float(r["skill"]) <= 1
+    head = (work / "rep" / "headline.md").read_text()
+    assert "A learned model beats the best baseline" in head and "Sanity check" in head
+    assert (work / "rep" / "lead.png").stat().st_size > 10_000
