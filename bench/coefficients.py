@@ -1,9 +1,12 @@
 """Benchmark: training throughput of the coefficient CNNs (stage coefficients) on this machine.
 
 Trains each variant for a few epochs on random 128x128 images (the pipeline's shape and batch
-size) with the trainer the stage uses (`leeway.coefficients.train.train`) and, in the same run,
-with the reference trainer (`fast=False`: Flax's convolution and pooling, a jitted step per batch
-with a host round trip, a separate evaluation pass), and prints images per second of each and
+size) with the trainer the stage uses (`leeway.coefficients.train.train`: XLA's convolution
+compiled without YNNPACK fusions, a one-pass pooling gradient, steps dispatched back to back,
+training metrics from the steps' own predictions) and, in the same run, with the reference
+trainer (`fast=False`, the trainer of the day issue 17 was filed: Flax's convolution and pooling
+at XLA's default options, a jitted step per batch with a host round trip, a separate evaluation
+pass of the training and validation images), and prints images per second of each and
 their ratio, the achieved GFLOP/s (forward + backward ~ 3x the forward FLOPs, counted by XLA's
 cost analysis of the jitted forward pass) and the rate of a dense float32 matmul measured in the
 same run (what this CPU does at best).

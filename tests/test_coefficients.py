@@ -56,15 +56,27 @@ def test_fast_convolution_and_pooling_equal_flax(variant):
 
 
 def test_fast_trainer_equals_the_reference_trainer():
-    """The fast trainer (custom-gradient convolutions, no host round trip per batch, the partial
-    last batch included) does the same optimisation as the reference loop."""
+    """The fast trainer (XLA's convolution without YNNPACK, the one-pass pooling gradient, no host
+    round trip per batch, the partial last batch included) does the same optimisation as the
+    reference loop; its training metrics are over each batch's predictions before its update
+    (Keras's), so the first epoch's equal the untrained model's on the training images."""
+    from leeway.coefficients.cnn import build
+    from leeway.coefficients.train import predict
+
     x, y = shapes_dataset(9)
     cfg = TrainConfig(max_epochs=4, patience=10, batch_size=4, seed=1)
     a = train("lightweight_cnn", x, y, cfg, np.arange(7), np.arange(7, 9))
     b = train("lightweight_cnn", x, y, cfg, np.arange(7), np.arange(7, 9), fast=False)
-    for k in a.history:
+    for k in ("val_mse", "val_mae"):
         np.testing.assert_allclose(a.history[k], b.history[k], rtol=2e-3)
     assert a.best_epoch == b.best_epoch
+    # one batch per epoch: epoch 1's training metrics are the untrained model's on those images
+    one = train("lightweight_cnn", x, y, TrainConfig(max_epochs=2, patience=10, batch_size=7, seed=1),
+                np.arange(7), np.arange(7, 9))
+    err = predict(build("lightweight_cnn", 1, x.shape[1]), x[:7], one.mean, one.std) - y[:7]
+    np.testing.assert_allclose(one.history["train_mse"][0], np.mean(err ** 2), rtol=1e-5)
+    np.testing.assert_allclose(one.history["train_mae"][0], np.mean(np.abs(err)), rtol=1e-5)
+    assert one.history["train_mse"][1] != one.history["train_mse"][0]
 
 
 def test_lightweight_cnn_overfits_eight_images():

@@ -16,53 +16,65 @@ from leeway.coefficients import VARIANTS
 
 _DN = ("NHWC", "HWIO", "NHWC")
 
+# Compiler options of every jitted CNN program of the fast path.  XLA's CPU backend hands
+# convolutions to YNNPACK fusions by default; on this machine's CPUs these ran the 3x3 convolutions
+# 6-8x slower than XLA's own convolution (conv2 forward, batch 32: 177 vs 28 ms; its kernel
+# gradient 312 vs 66 ms), and a dense matmul a little slower too (9.2 vs 7.9 ms at 1024^2).
+# Set per program (not by XLA_FLAGS), so the reference path keeps the defaults it was measured with.
+XLA_OPTIONS = {"xla_cpu_experimental_ynn_fusion_type": ""}
 
-def _conv(x, k):
+
+def conv2d(x, k):
+    """A 'VALID', stride-1 NHWC convolution (XLA's, with its own gradient)."""
     return jax.lax.conv_general_dilated(x, k, (1, 1), "VALID", dimension_numbers=_DN)
 
 
-@jax.custom_vjp
-def conv2d(x, k):
-    """A 'VALID', stride-1 NHWC convolution whose kernel gradient is one dense matmul.
-
-    XLA's CPU backend runs a convolution's forward pass and its input gradient at the speed of a
-    matmul, but its kernel gradient (the correlation of the input with the output gradient, a
-    reduction over batch and space) ~20x slower: it was 2/3 of a training step.  Here the kernel
-    gradient is the (kh kw ci, n h w) patch matrix of the input times the (n h w, co) output
-    gradient, laid out so that the long axis is the contraction of a plain row-major matmul."""
-    return _conv(x, k)
-
-
-def _conv2d_fwd(x, k):
-    return _conv(x, k), (x, k)
-
-
-def _conv2d_bwd(res, g):
-    x, k = res
-    kh, kw, ci, co = k.shape
-    _, vjp_x = jax.vjp(lambda x_: _conv(x_, k), x)
-    n, h, w, _ = g.shape
-    xc = jnp.transpose(x, (3, 0, 1, 2))                                        # (ci, n, H, W)
-    patches = jnp.stack([xc[:, :, i:i + h, j:j + w] for i in range(kh) for j in range(kw)])
-    dk = (patches.reshape(kh * kw * ci, n * h * w) @ g.reshape(n * h * w, co)).reshape(kh, kw, ci, co)
-    return vjp_x(g)[0], dk
-
-
-conv2d.defvjp(_conv2d_fwd, _conv2d_bwd)
-
-
-def max_pool2(x):
-    """2x2 max pooling, stride 2 ('VALID': an odd last row/column dropped) as a reshape and a max:
-    its gradient is elementwise, where ``reduce_window``'s (select-and-scatter) is slow on CPU."""
+def _window(x):
     n, h, w, c = x.shape
-    return x[:, : h // 2 * 2, : w // 2 * 2].reshape(n, h // 2, 2, w // 2, 2, c).max(axis=(2, 4))
+    return x[:, : h // 2 * 2, : w // 2 * 2].reshape(n, h // 2, 2, w // 2, 2, c)
+
+
+@jax.custom_vjp
+def max_pool2(x):
+    """2x2 max pooling, stride 2 ('VALID': an odd last row/column dropped) as a reshape and a max.
+
+    Its gradient goes to the first maximum of each window in row-major order, as Flax's
+    ``max_pool`` (select-and-scatter with ``>=``) gives it, but as one elementwise pass: XLA's CPU
+    select-and-scatter, and the tie-splitting gradient of a max reduction, were measured slower."""
+    return _window(x).max(axis=(2, 4))
+
+
+def _max_pool2_fwd(x):
+    p = max_pool2(x)
+    return p, (x, p)
+
+
+def _max_pool2_bwd(res, g):
+    x, p = res
+    n, h, w, c = x.shape
+    win = _window(x)
+    pb, gb = p[:, :, None, :, None], g[:, :, None, :, None]
+    taken = jnp.zeros(p.shape, bool)[:, :, None, :, None]
+    parts = []
+    for i, j in ((0, 0), (0, 1), (1, 0), (1, 1)):                       # window order of reduce_window
+        hit = (win[:, :, i:i + 1, :, j:j + 1] == pb) & ~taken
+        taken = taken | hit
+        parts.append(jnp.where(hit, gb, 0.0))
+    top = jnp.concatenate(parts[:2], axis=4)
+    bottom = jnp.concatenate(parts[2:], axis=4)
+    gx = jnp.concatenate([top, bottom], axis=2).reshape(n, h // 2 * 2, w // 2 * 2, c)
+    return (jnp.pad(gx, ((0, 0), (0, h - h // 2 * 2), (0, w - w // 2 * 2), (0, 0))),)
+
+
+max_pool2.defvjp(_max_pool2_fwd, _max_pool2_bwd)
 
 
 class ConvFeatures(nnx.Module):
     """Conv2D(64, 5x5, ReLU) -> MaxPool 2x2 -> Conv2D(32, 3x3, ReLU) -> MaxPool -> Conv2D(32, 3x3, ReLU) -> MaxPool.
 
-    ``fast=False`` runs Flax's own ``nnx.Conv`` and ``nnx.max_pool`` (the same function, the
-    reference for ``bench/coefficients.py`` and the tests)."""
+    ``fast=False`` runs Flax's own ``nnx.Conv`` and ``nnx.max_pool`` (the same function and the
+    same gradients, the reference for ``bench/coefficients.py`` and the tests); the fast path is
+    meant to be compiled with :data:`XLA_OPTIONS`."""
 
     def __init__(self, *, rngs: nnx.Rngs, fast: bool = True):
         self.conv1 = nnx.Conv(1, 64, (5, 5), padding="VALID", rngs=rngs)
@@ -72,8 +84,8 @@ class ConvFeatures(nnx.Module):
 
     def __call__(self, x):
         for conv in (self.conv1, self.conv2, self.conv3):
-            if self.fast:
-                x = max_pool2(jax.nn.relu(conv2d(x, conv.kernel[...]) + conv.bias[...]))
+            if self.fast:       # max(relu(z + b)) = relu(max(z) + b): the ReLU on a quarter of the values
+                x = jax.nn.relu(max_pool2(conv2d(x, conv.kernel[...])) + conv.bias[...])
             else:
                 x = nnx.max_pool(jax.nn.relu(conv(x)), (2, 2), strides=(2, 2))
         return x

@@ -4,7 +4,9 @@ Images scaled to [0, 1]; a seeded 90/10 train/validation split; Adam (lr 1e-3), 
 up to 200 epochs, early stopping with patience 30 on the validation MSE, best weights
 restored.  Targets (C_D, C_L) are standardised with the training split's mean and std for
 the optimisation (the two coefficients have different scales); the reported MSE and MAE are
-in coefficient units, averaged over samples and both outputs (as Keras reports them).
+in coefficient units, averaged over samples and both outputs (as Keras reports them); the
+training metrics of an epoch are, as Keras's, over the predictions its batches made before
+their updates (the reference trainer, ``fast=False``, re-evaluates the training images).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import optax
 from flax import nnx
 
 from leeway.coefficients import ImageError
-from leeway.coefficients.cnn import build
+from leeway.coefficients.cnn import XLA_OPTIONS, build
 from leeway.errors import DivergenceError
 from leeway.params import Coefficients, Params
 from leeway.progress import Progress
@@ -105,12 +107,23 @@ def split(n: int, val_fraction: float, rng: np.random.Generator) -> tuple[np.nda
 
 
 @nnx.jit
-def _forward(model, x):
+def _forward(model, x):            # the reference path's forward pass (XLA's default options)
     return model(x)
 
 
-def predict(model, x: np.ndarray, mean: np.ndarray, std: np.ndarray, batch: int = 64) -> np.ndarray:
-    out = [np.asarray(_forward(model, jnp.asarray(x[i:i + batch]))) for i in range(0, len(x), batch)]
+@functools.lru_cache(maxsize=16)
+def _forward_fast(graphdef):
+    return jax.jit(lambda state, x: nnx.merge(graphdef, state)(x), compiler_options=XLA_OPTIONS)
+
+
+def predict(model, x: np.ndarray, mean: np.ndarray, std: np.ndarray, batch: int = 64,
+            fast: bool = True) -> np.ndarray:
+    if fast:
+        graphdef, state = nnx.split(model)
+        fwd = _forward_fast(graphdef)
+        out = [np.asarray(fwd(state, jnp.asarray(x[i:i + batch]))) for i in range(0, len(x), batch)]
+    else:
+        out = [np.asarray(_forward(model, jnp.asarray(x[i:i + batch]))) for i in range(0, len(x), batch)]
     return np.concatenate(out) * std + mean
 
 
@@ -118,31 +131,36 @@ def predict(model, x: np.ndarray, mean: np.ndarray, std: np.ndarray, batch: int 
 def _make_epoch(graphdef, learning_rate: float, batch: int, n_train: int):
     """An epoch without host round trips: jitted batch steps dispatched back to back (the full
     batches of a shuffled order, then the last partial one: two compilations per variant), then the
-    training and validation predictions for the epoch's metrics; Python waits once per epoch.
-    (A ``lax.scan`` over the batches was measured 1.5-10x slower: XLA's CPU backend runs the
-    convolutions inside a loop body far slower than at the top level of a program.)"""
+    validation predictions; Python waits once per epoch.  Each step also returns its batch's
+    predictions before the update, from which the epoch's training metrics are computed as Keras
+    reports them (the running mean over the epoch's batches), so no second pass over the training
+    images.  Compiled with :data:`XLA_OPTIONS`.  (A ``lax.scan`` over the batches was measured
+    1.5-10x slower: XLA's CPU backend ran the convolutions inside a loop body far slower than at
+    the top level of a program.)  Returns the epoch function and the optimiser."""
     tx = optax.adam(learning_rate)
 
-    @jax.jit
+    @functools.partial(jax.jit, compiler_options=XLA_OPTIONS)
     def step(params, opt_state, x, yz, idx):
         def loss_fn(p):
-            return jnp.mean((nnx.merge(graphdef, p)(x[idx]) - yz[idx]) ** 2)
-        loss, grads = jax.value_and_grad(loss_fn)(params)
+            pred = nnx.merge(graphdef, p)(x[idx])
+            return jnp.mean((pred - yz[idx]) ** 2), pred
+        (loss, pred), grads = jax.value_and_grad(loss_fn, has_aux=True)(params)
         updates, opt_state = tx.update(grads, opt_state, params)
-        return optax.apply_updates(params, updates), opt_state, loss
+        return optax.apply_updates(params, updates), opt_state, loss, pred
 
-    @jax.jit
+    @functools.partial(jax.jit, compiler_options=XLA_OPTIONS)
     def evaluate(params, x, idx):
         return nnx.merge(graphdef, params)(x[idx])
 
     def epoch(params, opt_state, x, yz, order, eval_idx):
-        losses = []
+        losses, preds = [], []
         for i in range(0, n_train, batch):
-            params, opt_state, loss = step(params, opt_state, x, yz, order[i:i + batch])
+            params, opt_state, loss, pred = step(params, opt_state, x, yz, order[i:i + batch])
             losses.append(loss)
-        return params, opt_state, jnp.stack(losses), evaluate(params, x, eval_idx)
+            preds.append(pred)
+        return params, opt_state, jnp.stack(losses), jnp.concatenate(preds), evaluate(params, x, eval_idx)
 
-    return epoch
+    return epoch, tx
 
 
 def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
@@ -165,29 +183,29 @@ def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
     best, best_epoch, best_params, wait = np.inf, -1, None, 0
     has_val = val_idx is not None and len(val_idx) > 0
     vidx = np.asarray(val_idx if has_val else train_idx)
-    tx = optax.adam(cfg.learning_rate)
     if fast:
         graphdef, params = nnx.split(model)
+        epoch_fn, tx = _make_epoch(graphdef, float(cfg.learning_rate), cfg.batch_size, len(train_idx))
         opt_state = tx.init(params)
-        epoch_fn = _make_epoch(graphdef, float(cfg.learning_rate), cfg.batch_size, len(train_idx))
         xd, yzd = jnp.asarray(x), jnp.asarray(yz)
-        eval_idx = jnp.asarray(np.concatenate([train_idx, vidx]))
+        eval_idx = jnp.asarray(vidx)
     else:
-        optimizer = nnx.Optimizer(model, tx, wrt=nnx.Param)
+        optimizer = nnx.Optimizer(model, optax.adam(cfg.learning_rate), wrt=nnx.Param)
     bar = Progress(cfg.max_epochs, variant, "epoch", enabled=progress, leave=False)
     for epoch in range(cfg.max_epochs):
         order = rng.permutation(train_idx)
         if fast:
-            params, opt_state, losses, pred = epoch_fn(params, opt_state, xd, yzd, order, eval_idx)
-            losses, pred = np.asarray(losses), np.asarray(pred) * std + mean
-            parts = {"train": pred[: len(train_idx)] - y[train_idx], "val": pred[len(train_idx):] - y[vidx]}
+            params, opt_state, losses, train_pred, val_pred = epoch_fn(params, opt_state, xd, yzd, order, eval_idx)
+            losses = np.asarray(losses)
+            parts = {"train": np.asarray(train_pred) * std + mean - y[order],
+                     "val": np.asarray(val_pred) * std + mean - y[vidx]}
         else:
             losses = []
             for i in range(0, len(order), cfg.batch_size):
                 b = order[i:i + cfg.batch_size]
                 losses.append(float(_train_step(model, optimizer, jnp.asarray(x[b]), jnp.asarray(yz[b]))))
-            parts = {"train": predict(model, x[train_idx], mean, std) - y[train_idx],
-                     "val": predict(model, x[vidx], mean, std) - y[vidx]}
+            parts = {"train": predict(model, x[train_idx], mean, std, fast=False) - y[train_idx],
+                     "val": predict(model, x[vidx], mean, std, fast=False) - y[vidx]}
         if not np.all(np.isfinite(losses)):
             raise DivergenceError(f"{variant}: loss is {np.asarray(losses)[~np.isfinite(losses)][0]} at epoch "
                                   f"{epoch + 1}; lower coefficients.learning_rate ({cfg.learning_rate:g})")
@@ -210,7 +228,7 @@ def train(variant: str, x: np.ndarray, y: np.ndarray, cfg: TrainConfig,
         model = nnx.merge(graphdef, best_params)
     else:
         nnx.update(model, best_params)
-    val_pred = predict(model, x[vidx], mean, std)
+    val_pred = predict(model, x[vidx], mean, std, fast=fast)
     res = TrainResult(variant, model, hist, best_epoch, np.asarray(train_idx), vidx,
                       val_pred, y[vidx], mean, std)
     res.metrics = {"val_mse": float(np.mean((val_pred - y[vidx]) ** 2)),
