@@ -71,10 +71,9 @@ def main() -> int:
 
     f64 = not args.float32
     jax.config.update("jax_enable_x64", f64)
-    from leeway.cfd.finite_volume import FlowConditions, make_residual, mesh_arrays
+    from leeway.cfd.finite_volume import FlowConditions
     from leeway.cfd.geometry import Shape
     from leeway.cfd.mesh import MeshSpec, generate_mesh, read_mesh
-    from leeway.cfd.solver import _stepper, initial_state
 
     dtype = jnp.float64 if f64 else jnp.float32
     cond = FlowConditions(100.0, 0.2)
@@ -82,59 +81,72 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for size in args.sizes:
             hw, hn, hk, hf = MESHES[size]
-            fv = read_mesh(generate_mesh(Shape("circle"), Path(tmp) / f"{size}.msh",
-                                         MeshSpec(h_wall=hw, h_near=hn, h_wake=hk, h_far=hf)))
-            n = fv.n_cells
-            u0 = initial_state(fv, cond, 0.3, dtype)
-            # JAX: residual evaluations inside one jitted scan (no per-call dispatch)
-            ma = mesh_arrays(fv, dtype)
-            res = make_residual(ma, cond)
-            k = max(10, int(2e6 / n))
-
-            @jax.jit
-            def many(u):
-                def body(u, _):
-                    r, _f = res(u)
-                    return u + 1e-9 * r, None
-                return jax.lax.scan(body, u, None, length=k)[0]
-
-            many(u0).block_until_ready()
-            t_jax = best_of(lambda: many(u0).block_until_ready(), 3) / k
-            # the full time loop: SSP-RK3 steps in a jitted scan
-            steps = max(5, int(6e5 / n))
-            step = _stepper(res, ma, cond, 0.8, local=False)
-
-            @jax.jit
-            def loop(u):
-                return jax.lax.scan(step, (u, jnp.asarray(0.0, dtype)), None, length=steps)[0][0]
-
-            loop(u0).block_until_ready()
-            t_loop = best_of(lambda: loop(u0).block_until_ready(), 3)
-            ns_stage = t_loop / (steps * 3 * n) * 1e9
-            # numpy: the same residual, vectorised, bincount scatters
-            np_dtype = np.float64 if f64 else np.float32
-            man = mesh_arrays(fv, np_dtype, np)
-            resn = make_residual(man, cond, xp=np)
-            un = np.asarray(u0, dtype=np_dtype)
-            kn = max(3, int(2e5 / n))
-            resn(un)
-            t_np = best_of(lambda: [resn(un) for _ in range(kn)], 3) / kn
-            rows.append({"mesh": size, "cells": n, "jax_residuals_per_s": 1 / t_jax,
-                         "numpy_residuals_per_s": 1 / t_np, "speedup_vs_numpy": t_np / t_jax,
-                         "ns_per_cell_per_rk_stage": ns_stage,
-                         "numpy_ns_per_cell_per_residual": t_np / n * 1e9})
-            print(f"  {size}: {n} cells done", file=sys.stderr, flush=True)
+            msh = generate_mesh(Shape("circle"), Path(tmp) / f"{size}.msh",
+                                MeshSpec(h_wall=hw, h_near=hn, h_wake=hk, h_far=hf))
+            for order in ("gmsh", "rcm"):
+                rows.append(residual_row(jax, jnp, read_mesh(msh, renumber=order == "rcm"), size, order, cond,
+                                         dtype, f64))
+                print(f"  {size} ({order} order): {rows[-1]['cells']} cells done", file=sys.stderr, flush=True)
 
     prec = "float64" if f64 else "float32"
     print(f"\nFinite-volume residual, {prec}, {os.cpu_count()} CPU cores, jax {jax.__version__}")
-    print(f"{'mesh':>5} {'cells':>7} {'jax res/s':>10} {'numpy res/s':>12} {'ratio':>7} {'ns/cell/RK stage':>17}")
+    print(f"{'mesh':>5} {'order':>5} {'cells':>7} {'jax res/s':>10} {'numpy res/s':>12} {'ratio':>7} "
+          f"{'ns/cell/RK stage':>17} {'rcm/gmsh':>9}")
     for r in rows:
-        print(f"{r['mesh']:>5} {r['cells']:>7} {r['jax_residuals_per_s']:>10.1f} {r['numpy_residuals_per_s']:>12.1f} "
-              f"{r['speedup_vs_numpy']:>6.1f}x {r['ns_per_cell_per_rk_stage']:>17.0f}")
+        base = next(b for b in rows if b["mesh"] == r["mesh"] and b["order"] == "gmsh")
+        r["jax_speedup_vs_gmsh_order"] = r["jax_residuals_per_s"] / base["jax_residuals_per_s"]
+        print(f"{r['mesh']:>5} {r['order']:>5} {r['cells']:>7} {r['jax_residuals_per_s']:>10.1f} "
+              f"{r['numpy_residuals_per_s']:>12.1f} {r['speedup_vs_numpy']:>6.1f}x "
+              f"{r['ns_per_cell_per_rk_stage']:>17.0f} {r['jax_speedup_vs_gmsh_order']:>8.2f}x")
     if args.json:
         args.json.write_text(json.dumps({"precision": prec, "cpu_count": os.cpu_count(),
                                          "jax_version": jax.__version__, "rows": rows}, indent=2) + "\n")
     return 0
+
+
+def residual_row(jax, jnp, fv, size, order, cond, dtype, f64) -> dict:
+    """Residual evaluations per second (jitted scan; numpy), and ns per cell per SSP-RK3 stage."""
+    from leeway.cfd.finite_volume import make_residual, mesh_arrays
+    from leeway.cfd.solver import _stepper, initial_state
+
+    n = fv.n_cells
+    u0 = initial_state(fv, cond, 0.3, dtype)
+    # JAX: residual evaluations inside one jitted scan (no per-call dispatch)
+    ma = mesh_arrays(fv, dtype)
+    res = make_residual(ma, cond)
+    k = max(10, int(2e6 / n))
+
+    @jax.jit
+    def many(u):
+        def body(u, _):
+            r, _f = res(u)
+            return u + 1e-9 * r, None
+        return jax.lax.scan(body, u, None, length=k)[0]
+
+    many(u0).block_until_ready()
+    t_jax = best_of(lambda: many(u0).block_until_ready(), 3) / k
+    # the full time loop: SSP-RK3 steps in a jitted scan
+    steps = max(5, int(6e5 / n))
+    step = _stepper(res, ma, cond, 0.8, local=False)
+
+    @jax.jit
+    def loop(u):
+        return jax.lax.scan(step, (u, jnp.asarray(0.0, dtype)), None, length=steps)[0][0]
+
+    loop(u0).block_until_ready()
+    t_loop = best_of(lambda: loop(u0).block_until_ready(), 3)
+    ns_stage = t_loop / (steps * 3 * n) * 1e9
+    # numpy: the same residual, vectorised, bincount scatters
+    np_dtype = np.float64 if f64 else np.float32
+    man = mesh_arrays(fv, np_dtype, np)
+    resn = make_residual(man, cond, xp=np)
+    un = np.asarray(u0, dtype=np_dtype)
+    kn = max(3, int(2e5 / n))
+    resn(un)
+    t_np = best_of(lambda: [resn(un) for _ in range(kn)], 3) / kn
+    return {"mesh": size, "order": order, "cells": n, "jax_residuals_per_s": 1 / t_jax,
+            "numpy_residuals_per_s": 1 / t_np, "speedup_vs_numpy": t_np / t_jax,
+            "ns_per_cell_per_rk_stage": ns_stage, "numpy_ns_per_cell_per_residual": t_np / n * 1e9}
 
 
 def _period(t, cl) -> float:

@@ -88,6 +88,30 @@ def test_numpy_and_jax_residuals_agree(cyl):
     np.testing.assert_allclose(np.asarray(fj), fn, rtol=1e-9)
 
 
+def test_rcm_renumbering_is_the_same_mesh_with_nearer_neighbours(tmp_path):
+    """Reverse Cuthill-McKee renumbering (bench/cfd.py measures its effect on the residual) only
+    relabels: cell for cell, the residual of a state and the wall force are the original's, and
+    a face's two cells are nearer in index."""
+    msh = generate_mesh(Shape("circle"), tmp_path / "c.msh", SMALL)
+    a, b = read_mesh(msh), read_mesh(msh, renumber=True)
+    assert (a.n_cells, a.n_interior, a.n_boundary) == (b.n_cells, b.n_interior, b.n_boundary)
+    ia, ib = np.lexsort(a.centroid.T), np.lexsort(b.centroid.T)          # same cells by centroid
+    np.testing.assert_allclose(a.centroid[ia], b.centroid[ib], atol=1e-12)
+    b_of_a = np.empty(a.n_cells, int)
+    b_of_a[ia] = ib
+    cond = FlowConditions(100.0, 0.2)
+    rng = np.random.default_rng(3)
+    u = np.asarray(freestream(a.n_cells, cond)) * (1 + 0.01 * rng.standard_normal((4, a.n_cells)))
+    ub = np.empty_like(u)
+    ub[:, b_of_a] = u
+    ra, fa = make_residual(mesh_arrays(a, np.float64, np), cond, xp=np)(u)
+    rb, fb = make_residual(mesh_arrays(b, np.float64, np), cond, xp=np)(ub)
+    np.testing.assert_allclose(rb[:, b_of_a], ra, rtol=1e-9, atol=1e-12 * np.abs(ra).max())
+    np.testing.assert_allclose(fb, fa, rtol=1e-9)
+    span = lambda m: np.mean(np.abs(m.face_left[: m.n_interior] - m.face_right[: m.n_interior]))
+    assert span(b) < 0.5 * span(a)
+
+
 def _face_error(h, tmp_path):
     spec = MeshSpec(h_wall=h, h_near=h, h_wake=h, h_far=h, wake_length=1, upstream=10,
                     downstream=10, lateral=10)

@@ -151,8 +151,9 @@ class FVMesh:
         return self.face_left.size - self.n_interior
 
 
-def read_mesh(path: str | Path) -> FVMesh:
-    """Read a gmsh file with meshio and build the finite-volume mesh."""
+def read_mesh(path: str | Path, renumber: bool = False) -> FVMesh:
+    """Read a gmsh file with meshio and build the finite-volume mesh (``renumber``: vertices and
+    cells in reverse Cuthill-McKee order first, see :func:`rcm_renumber`)."""
     import meshio
 
     path = Path(path)
@@ -167,9 +168,30 @@ def read_mesh(path: str | Path) -> FVMesh:
     missing = [b for b in BOUNDARIES if b not in tags.values()]
     if missing:
         raise MeshError(f"{path}: missing physical groups {missing}")
-    return build_fv_mesh(m.points[:, :2].astype(float), m.cells_dict["triangle"].astype(np.int64),
-                         m.cells_dict["line"].astype(np.int64),
-                         np.array([KIND[tags[t]] for t in line_phys]))
+    points, tri, lines = (m.points[:, :2].astype(float), m.cells_dict["triangle"].astype(np.int64),
+                          m.cells_dict["line"].astype(np.int64))
+    if renumber:
+        points, tri, lines = rcm_renumber(points, tri, lines)
+    return build_fv_mesh(points, tri, lines, np.array([KIND[tags[t]] for t in line_phys]))
+
+
+def rcm_renumber(points: np.ndarray, tri: np.ndarray, lines: np.ndarray):
+    """Vertices in reverse Cuthill-McKee order of the vertex graph, cells sorted by their lowest
+    new vertex: neighbouring cells and faces (faces are numbered by their vertex pair in
+    :func:`build_fv_mesh`) get nearby indices, so the residual's gathers touch nearby memory.
+    Returns ``(points, tri, lines)`` renumbered (the boundary lines keep their order)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    n = points.shape[0]
+    e = np.r_[tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]
+    graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
+    order = reverse_cuthill_mckee(graph + graph.T, symmetric_mode=True)
+    new = np.empty(n, np.int64)
+    new[order] = np.arange(n)
+    t = new[tri]
+    t = t[np.lexsort((t.max(axis=1), t.min(axis=1)))]
+    return points[order], t, new[lines]
 
 
 def build_fv_mesh(points: np.ndarray, tri: np.ndarray, lines: np.ndarray, line_kind: np.ndarray) -> FVMesh:
