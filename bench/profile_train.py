@@ -4,9 +4,10 @@ For each model, one windows file is trained for a few epochs (fold-batched, the 
 twice: the first call compiles; the second runs under ``jax.profiler.trace`` (host tracer level 3,
 no Python tracer), whose Perfetto trace is read back and summed.  Prints, per model:
 
-* wall time of the first call (compile + run) and of the profiled second call (run);
-* the share of the run in which XLA's worker threads execute compiled code (the rest is Python,
-  dispatch and host transfers);
+* wall time of the first call (compile + run), of a second (run: the difference is compiling),
+  the epochs' share of it (the rest: building the five folds' models, batching set-up);
+* the share of a third, profiled call in which XLA's worker threads execute compiled code (the
+  rest is Python, dispatch and host transfers);
 * XLA's executed operations summed by kind (``ynn_fusion``: the dots and their fused epilogues
   handed to YNNPACK; ``dot``: XLA's own; ``copy``/``transpose`` fusions: layout changes;
   elementwise fusions; ``while``: loop control), with their shares.
@@ -78,20 +79,25 @@ def main() -> None:
         t = time.perf_counter()
         train_folds(name, data, cfg)
         first = time.perf_counter() - t
+        t = time.perf_counter()
+        res = train_folds(name, data, cfg)
+        second = time.perf_counter() - t
         with tempfile.TemporaryDirectory() as tmp:
-            t = time.perf_counter()
             with jax.profiler.trace(tmp, create_perfetto_trace=True, profiler_options=opts):
+                t = time.perf_counter()                 # (the trace's export at exit is not timed)
                 train_folds(name, data, cfg)
-            run = time.perf_counter() - t
+                run = time.perf_counter() - t
             prof = read_trace(tmp)
         ops = prof["ops_ms"]
         total = sum(ops.values())
         busy = max(prof["worker_busy_ms"].values(), default=0.0) / 1e3
-        print(f"\n{name}: {len(data.folds)} folds x {a.epochs} epochs x {a.steps} steps; first call (compile + run) "
-              f"{first:.1f} s, profiled run {run:.1f} s, XLA workers busy {busy:.1f} s ({busy / run:.0%} of the run)")
+        print(f"\n{name}: {len(data.folds)} folds x {a.epochs} epochs x {a.steps} steps; first call {first:.1f} s, "
+              f"second {second:.1f} s (so compiling ~{first - second:.1f} s; the epochs {res.seconds:.1f} s of it), "
+              f"profiled {run:.1f} s: XLA's workers busy {busy:.1f} s ({busy / run:.0%})")
         for kind, ms in sorted(ops.items(), key=lambda kv: -kv[1])[:8]:
             print(f"  {kind:32s} {ms / 1e3:7.2f} s  {ms / total:6.1%}")
-        out.append({"model": name, "first_call_s": first, "profiled_run_s": run, "worker_busy_s": busy,
+        out.append({"model": name, "first_call_s": first, "second_call_s": second, "epochs_s": res.seconds,
+                    "profiled_run_s": run, "worker_busy_s": busy,
                     "ops_s": {k: v / 1e3 for k, v in ops.items()}})
     if a.json:
         with open(a.json, "w") as f:
