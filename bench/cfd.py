@@ -84,7 +84,7 @@ def main() -> int:
             msh = generate_mesh(Shape("circle"), Path(tmp) / f"{size}.msh",
                                 MeshSpec(h_wall=hw, h_near=hn, h_wake=hk, h_far=hf))
             for order in ("gmsh", "rcm"):
-                rows.append(residual_row(jax, jnp, read_mesh(msh, renumber=order == "rcm"), size, order, cond,
+                rows.append(residual_row(read_mesh(msh, renumber=order == "rcm"), size, order, cond,
                                          dtype, f64))
                 print(f"  {size} ({order} order): {rows[-1]['cells']} cells done", file=sys.stderr, flush=True)
 
@@ -104,8 +104,11 @@ def main() -> int:
     return 0
 
 
-def residual_row(jax, jnp, fv, size, order, cond, dtype, f64) -> dict:
+def residual_row(fv, size, order, cond, dtype, f64) -> dict:
     """Residual evaluations per second (jitted scan; numpy), and ns per cell per SSP-RK3 stage."""
+    import jax
+    import jax.numpy as jnp
+
     from leeway.cfd.finite_volume import make_residual, mesh_arrays
     from leeway.cfd.solver import _stepper, initial_state
 

@@ -27,11 +27,10 @@ import tempfile
 import time
 
 import xarray as xr
+from train import BATCH  # bench/train.py's batch sizes (the default profile's)
 
 from leeway.drift.data import load_fold_data
 from leeway.drift.train import TrainConfig, train_folds
-
-BATCH = {"rnn": 64, "tcn": 64, "sts_lstm": 32, "mm_attention_sts_lstm": 32, "mm_sts_transformer": 32}
 
 
 def op_kind(name: str) -> str:
