@@ -106,11 +106,53 @@ def _coef_predict(args) -> None:
     print(json.dumps({"source": str(args.shape), "model": args.model, "cd": cd, "cl": cl}))
 
 
+MAX_MEMBERS = 100_000
+MAX_HOURS = 24 * 30
+
+
+def _check_forecast_options(args) -> None:
+    """Refuse impossible forecast options before reading anything (one line each)."""
+    import math
+
+    checks = [("--hours", args.hours, lambda v: 0 < v <= MAX_HOURS, f"a forecast length in hours, 0 < h <= {MAX_HOURS}"),
+              ("--step-minutes", args.step_minutes, lambda v: 0 < v <= 360, "an integration step in minutes, 0 < m <= 360"),
+              ("--output-minutes", args.output_minutes, lambda v: v > 0, "an output interval in minutes > 0"),
+              ("--members", args.members, lambda v: 2 <= v <= MAX_MEMBERS, f"2 to {MAX_MEMBERS} members (an ensemble)"),
+              ("--wind-error", args.wind_error, lambda v: 0 <= v <= 20, "a wind error std in m/s, 0 to 20"),
+              ("--current-error", args.current_error, lambda v: 0 <= v <= 2, "a current error std in m/s, 0 to 2"),
+              ("--error-hours", args.error_hours, lambda v: v > 0, "a decorrelation time in hours > 0"),
+              ("--jibe-per-hour", args.jibe_per_hour, lambda v: 0 <= v <= 1, "a probability per hour, 0 to 1")]
+    for opt, v, ok, what in checks:
+        if v is None or not math.isfinite(v) or not ok(v):
+            raise UsageError(f"{opt} {v}: expected {what}")
+    if args.object and args.category:
+        raise UsageError("--object and --category: give one (an object's kind picks its category)")
+    steps = args.hours * 60 / args.step_minutes
+    if args.members * steps > 5e9:
+        raise UsageError(f"--members {args.members} x {steps:.0f} steps: {args.members * steps:.3g} particle-steps is more "
+                         "than this tool runs (5e9); fewer members or a longer --step-minutes")
+
+
+def _summary(res, paths) -> str:
+    from leeway.forecast.chart import _dm
+    from leeway.forecast.output import wrap_lon
+
+    c = res.counts()
+    lat0, lon0 = float(res.lat[0, 0]), float(wrap_lon(res.lon[0, 0]))
+    fix = f"last fix {lat0:.5f} N {lon0:.5f} E ({_dm(lat0, 'N', 'S')} {_dm(lon0, 'E', 'W')})"
+    return "\n".join([f"{fix}",
+                      f"forcing: {res.forcing.wind.extent()}",
+                      f"         {res.forcing.current.extent()}",
+                      f"members at the end: {c['active']} active, {c['stranded']} stranded, {c['outside_domain']} left "
+                      "the forcing domain",
+                      f"wrote {', '.join(str(p) for p in paths.values())}"])
+
+
 def _forecast(args) -> None:
     from leeway.forecast import FORCING_MODE, forecast, object_category, read_fixes
     from leeway.forecast.ensemble import EnsembleSettings
     from leeway.forecast.forcing import read_forcing
-    from leeway.forecast.output import write_all
+    from leeway.forecast.output import check_writable, output_paths, write_all
     from leeway.objectprop import load_categories
 
     if args.list_categories:
@@ -125,13 +167,16 @@ def _forecast(args) -> None:
         raise UsageError("a new object (--silhouette ...) or --object/--category, not both")
     if new and None in (args.silhouette, args.description, args.air_area, args.water_area):
         raise UsageError("a new object needs all of --silhouette, --description, --air-area and --water-area")
+    _check_forecast_options(args)
     out = Path(args.out_dir)
     stem = args.name
-    targets = [out / f"{stem}{ext}" for ext in (".nc", ".geojson", ".png")]
+    targets = output_paths(out, stem)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out-dir {out}: is a file")
-    if any(t.exists() for t in targets) and not args.force:
-        raise UsageError(f"--out-dir {out}: {stem}.nc/.geojson/.png exist; pass --force to overwrite them")
+    if any(t.exists() for t in targets.values()) and not args.force:
+        have = ", ".join(t.name for t in targets.values() if t.exists())
+        raise UsageError(f"--out-dir {out}: {have} exist; pass --force to overwrite them")
+    check_writable(out)
     info = {}
     if new:
         from leeway.forecast.models import new_object_law
@@ -157,7 +202,7 @@ def _forecast(args) -> None:
     else:
         oid, cat = object_category(args.object, args.category, args.params, args.objects)
     fixes = read_fixes(args.fix)
-    forcing = read_forcing(args.forcing, args.current)
+    forcing = read_forcing(*args.forcing)
     if cat is None:
         from leeway.forecast import learned_ensemble
         from leeway.objects import load_objects
@@ -168,17 +213,20 @@ def _forecast(args) -> None:
                                load_objects(args.objects), args.learned_th)
         paths = write_all(res, out, stem)
         print(f"{oid} ({args.model}), {s.members} members, {FORCING_MODE}: +{res.time[-1] - res.time[0]:g} s "
-              f"90 % area {res.areas[-1][0.9][1] * 1e6:.3g} m2; wrote {', '.join(str(p) for p in paths.values())}")
+              f"90 % area {res.areas[-1][0.9][1] * 1e6:.3g} m2")
+        print(_summary(res, paths))
         return
     s = EnsembleSettings(args.members, args.step_minutes * 60.0, args.wind_error, args.current_error,
                          args.error_hours * 3600.0, args.jibe_per_hour, args.seed)
-    res = forecast(cat, fixes, forcing, args.hours * 3600.0, args.output_minutes * 60.0, s, oid, args.model, info)
+    res = forecast(cat, fixes, forcing, args.hours * 3600.0, args.output_minutes * 60.0, s, oid, args.model, info,
+                   land=not args.no_land)
     paths = write_all(res, out, stem)
     a90 = res.areas[-1][0.9][1]
     if info:
         print("law: " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in info.items()))
     print(f"{oid} ({cat.key}), {args.model}, {s.members} members, {FORCING_MODE}: +{args.hours:g} h 90 % area "
-          f"{a90:.3g} km2; wrote {', '.join(str(p) for p in paths.values())}")
+          f"{a90:.3g} km2 ({a90 / 1.852 ** 2:.3g} NM2)")
+    print(_summary(res, paths))
 
 
 def _predictions_lonlat(args) -> None:
@@ -278,7 +326,7 @@ def build_parser() -> argparse.ArgumentParser:
         q.set_defaults(fn=_profile)
 
     pfc = sub.add_parser("forecast", help="drift forecast: trajectory ensemble and search areas from a last fix "
-                                          "and a wind/current forecast (CF netCDF, GeoJSON, PNG map)")
+                                          "and a wind/current forecast (CF netCDF, GeoJSON, KML, GPX, PNG chart)")
     pfc.add_argument("--object", help="catalogue object id (data/objects.yaml); its kind picks the category")
     pfc.add_argument("--category", help="a leeway category instead (e.g. LIFE-RAFT-NB-2; --list-categories)")
     pfc.add_argument("--model", default="table",
@@ -296,8 +344,9 @@ def build_parser() -> argparse.ArgumentParser:
     pfc.add_argument("--calibration", default="data/calibration/leeway_fit.nc",
                      help="--model leeway-fit: the fitted laws (stage calibrate)")
     pfc.add_argument("--fix", help="last known position(s): CSV time,lat,lon or a CF trajectory netCDF")
-    pfc.add_argument("--forcing", help="wind (and current) forecast: CSV time series or CF netCDF")
-    pfc.add_argument("--current", help="current forecast, if not in --forcing")
+    pfc.add_argument("--forcing", nargs="+", metavar="FILE",
+                     help="wind and current forecast files as downloaded (ERA5, CMEMS, GFS, HYCOM, MET Norway or any CF "
+                          "netCDF; or a CSV time series): wind and current may be in different files and grids")
     pfc.add_argument("--hours", type=float, default=6.0, help="forecast length after the last fix (h)")
     pfc.add_argument("--step-minutes", type=float, default=10.0, help="integration step (min)")
     pfc.add_argument("--output-minutes", type=float, default=60.0, help="output interval (min)")
@@ -310,6 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
     pfc.add_argument("--out-dir", default="forecast", help="folder of the outputs")
     pfc.add_argument("--name", default="forecast", help="file stem of the outputs")
     pfc.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    pfc.add_argument("--no-land", action="store_true", help="open sea: no coastline (members never strand)")
     pfc.add_argument("--list-categories", action="store_true", help="print the leeway categories and exit")
     pfc.add_argument("--params", type=Path, default=Path("params.yaml"))
     pfc.add_argument("--objects", type=Path, default=Path("data/objects.yaml"))
@@ -347,6 +397,10 @@ def main(argv: list[str] | None = None) -> int:
     except USER_ERRORS as exc:
         print(f"leeway {args.command}: error: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print(f"leeway {args.command}: interrupted; outputs are written all or none, so none of this run's were kept",
+              file=sys.stderr)
+        return 130
     return 0
 
 

@@ -25,7 +25,7 @@ def uniform(u, v, what, hours=4.0):
     return Field(what, "test", t, np.zeros(1), np.zeros(1), np.full((2, 1, 1), u), np.full((2, 1, 1), v))
 
 
-FIX = (np.array([T0]), np.array([60.0]), np.array([5.0]))
+FIX = (np.array([T0]), np.array([60.0]), np.array([2.0]))    # the open North Sea: nothing strands
 QUIET = EnsembleSettings(members=16, dt_s=600.0, wind_error_mps=0.0, current_error_mps=0.0, seed=3)
 
 
@@ -42,7 +42,7 @@ def test_no_wind_moves_every_member_with_the_current_exactly():
     res = forecast(calm, FIX, f, 3 * 3600, 3600, QUIET)
     t = 3 * 3600
     np.testing.assert_allclose(res.lat[-1], 60.0 + np.rad2deg(0.2 * t / EARTH_RADIUS_M), atol=2e-7)
-    assert np.ptp(res.lon[-1]) < 1e-6 and res.lon[-1, 0] > 5.0
+    assert np.ptp(res.lon[-1]) < 1e-6 and res.lon[-1, 0] > 2.0
 
 
 def test_downwind_leeway_is_slope_times_wind():
@@ -194,7 +194,7 @@ def test_leeway_fit_model_is_the_objects_own_fold_and_drifts_by_it(tmp_path):
     calm = replace(law, dw_std=0.0, cwr_std=0.0, cwl_std=0.0)
     res = forecast(calm, FIX, f, 3600, 3600, QUIET, "banana_boat", "leeway-fit")
     north = np.deg2rad(res.lat[-1] - 60.0) * EARTH_RADIUS_M
-    east = np.deg2rad(res.lon[-1] - 5.0) * EARTH_RADIUS_M * np.cos(np.deg2rad(60.0))
+    east = np.deg2rad(res.lon[-1] - 2.0) * EARTH_RADIUS_M * np.cos(np.deg2rad(60.0))
     np.testing.assert_allclose(north, 0.05 * 10 * 3600, rtol=1e-4)
     # crosswind a_c U + b_c = -0.1 + 0.01 m/s to the right of downwind (north): towards west
     np.testing.assert_allclose(east, (-0.01 * 10 + 0.01) * 3600, rtol=1e-3)

@@ -56,13 +56,13 @@ def read_fields(folder: Path) -> dict:
     """Gridded CF wind and current fields of ``folder/*.nc`` (by standard_name, as `leeway forecast`
     reads them): {"wind": [Field, ...], "current": [...]}."""
     from leeway.errors import UsageError
-    from leeway.forecast.forcing import _read_netcdf
+    from leeway.forecast.forcing import read_field
 
     out = {"wind": [], "current": []}
     for f in sorted(folder.glob("*.nc")) if folder.is_dir() else []:
         for what in out:
             try:
-                out[what].append(_read_netcdf(f, what))
+                out[what].append(read_field(f, what))
             except UsageError as exc:
                 if "no " + what + " variables" not in str(exc):
                     raise LogError(f, None, str(exc).removeprefix(f"{f}: ")) from None

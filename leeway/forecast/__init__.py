@@ -40,10 +40,22 @@ class ForecastResult:
     areas: list = field(default_factory=list)   # per output time: {level: (Polygon lon/lat, km2)}
     model: str = "table"                        # leeway.forecast.models.MODELS
     info: dict = field(default_factory=dict)    # where the law came from (fitted fold, new object's CNN, ...)
+    status: np.ndarray | None = None            # (K, M) uint8 leeway.forecast.land codes; None: all active
+
+    def __post_init__(self):
+        if self.status is None:
+            self.status = np.zeros(self.lat.shape, np.uint8)
 
     @property
     def median(self) -> tuple[np.ndarray, np.ndarray]:
         return np.median(self.lat, axis=1), np.median(self.lon, axis=1)
+
+    def counts(self) -> dict[str, int]:
+        """Members by their status at the end: active, stranded, outside_domain."""
+        from leeway.forecast.land import STATUS_MEANINGS
+
+        last = self.status[-1]
+        return {name: int(np.sum(last == code)) for code, name in enumerate(STATUS_MEANINGS.split())}
 
 
 def read_fixes(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -106,11 +118,13 @@ def object_category(object_id: str | None, category_key: str | None, params_path
 
 
 def forecast(category_: LeewayCategory, fixes: tuple, forcing: Forcing, duration_s: float, output_s: float,
-             settings: EnsembleSettings, object_id: str = "", model: str = "table", info: dict | None = None
-             ) -> ForecastResult:
+             settings: EnsembleSettings, object_id: str = "", model: str = "table", info: dict | None = None,
+             land: bool = True) -> ForecastResult:
     """Drift ``duration_s`` from the last fix; positions every ``output_s`` (a multiple of dt).
     ``model``: ``table`` / ``leeway-fit`` (``category_`` is then the fitted law) run our JAX ensemble,
-    ``opendrift`` OpenDrift's Leeway (:mod:`leeway.forecast.models`)."""
+    ``opendrift`` OpenDrift's Leeway (:mod:`leeway.forecast.models`). Members strand on the GSHHG
+    coastline (``land=False``: open sea everywhere) and stop at the edges of gridded forcing
+    (:mod:`leeway.forecast.land`); longitudes are continuous about the fix (outputs wrap them)."""
     from leeway.forecast.models import MODELS, opendrift_ensemble
 
     if model not in MODELS:   # the learned models run through :func:`learned`
@@ -126,14 +140,27 @@ def forecast(category_: LeewayCategory, fixes: tuple, forcing: Forcing, duration
     if settings.members < 2:
         raise UsageError("--members must be at least 2 (an ensemble)")
     n_steps = int(np.ceil(duration_s / settings.dt_s / every)) * every
+    forcing = forcing.centred(lon0)
     for f in (forcing.wind, forcing.current):
         f.check_covers(t0, t0 + n_steps * settings.dt_s, lat0, lon0)
-    run = opendrift_ensemble if model == "opendrift" else leeway_ensemble
-    la, lo = run(forcing, category_, lat0, lon0, t0, n_steps, settings)
-    la, lo = la[::every], lo[::every]
+    if land:
+        from leeway.forecast.land import on_land
+
+        if on_land(lat0, lon0)[0]:
+            raise UsageError(f"the last fix {lat0:.5f} N, {lon0:.5f} E is on land (GSHHG coastline); is the fix "
+                             "latitude, longitude, and is it right?")
+    if model == "opendrift":
+        run = opendrift_ensemble(forcing, category_, lat0, lon0, t0, n_steps, settings, land=land)
+    else:
+        from leeway.forecast.land import reach_m, status_grid
+
+        grid = status_grid(forcing, lat0, lon0, reach_m(forcing, category_, settings, n_steps * settings.dt_s),
+                           land=land)
+        run = leeway_ensemble(forcing, category_, lat0, lon0, t0, n_steps, settings, grid=grid)
+    la, lo, st = run.lat[::every], run.lon[::every], run.status[::every]
     times = t0 + np.arange(la.shape[0]) * output_s
     return with_areas(ForecastResult(category_, object_id, times, la, lo, settings, forcing, model=model,
-                                     info=dict(info or {})))
+                                     info=dict(info or {}), status=st))
 
 
 def with_areas(res: ForecastResult) -> ForecastResult:

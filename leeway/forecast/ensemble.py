@@ -15,12 +15,16 @@ A member jibes (changes side) with probability ``jibe_per_hour`` per hour. The w
 each carry a forecast error per member: an Ornstein-Uhlenbeck process per component, zero at the
 origin, of standard deviation ``wind_error_mps`` / ``current_error_mps`` and time scale
 ``error_time_s`` (the forecast's error grows with lead and decorrelates). Positions advance by
-explicit Euler steps of ``dt_s`` on the sphere (R = 6371 km); no coastline (nothing strands).
+explicit Euler steps of ``dt_s`` on the sphere (R = 6371 km). With a status raster
+(:mod:`leeway.forecast.land`) a member that reaches land strands at the coastline crossing of its step
+and one that would leave the forcing domain stops at its last position inside; each member's status
+(active, stranded, outside the domain) is returned with its positions.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -39,6 +43,12 @@ class EnsembleSettings:
     error_time_s: float = 3 * 3600.0
     jibe_per_hour: float = 0.04          # OpenDrift's default
     seed: int = 0
+
+
+class Ensemble(NamedTuple):
+    lat: np.ndarray            # (n_steps + 1, M) degrees
+    lon: np.ndarray            # (n_steps + 1, M) degrees east, continuous about the fix
+    status: np.ndarray         # (n_steps + 1, M) uint8: leeway.forecast.land ACTIVE / STRANDED / OUTSIDE
 
 
 def _axis_weights(grid, x, regular: bool = False):
@@ -86,12 +96,13 @@ def _device(field: Field, t0: float) -> dict:
 
 
 def leeway_ensemble(forcing: Forcing, cat: LeewayCategory, lat0: float, lon0: float, t0: float, n_steps: int,
-                    s: EnsembleSettings, chunks: int | None = None, progress: bool = True):
-    """Positions (n_steps + 1, M) in degrees, members in columns, at t0 + k dt_s.
+                    s: EnsembleSettings, chunks: int | None = None, progress: bool = True, grid=None) -> Ensemble:
+    """Positions (n_steps + 1, M) in degrees, members in columns, at t0 + k dt_s, and statuses.
 
-    The steps run as ``chunks`` equal jitted scans (default: 20 with a progress bar between them
-    when the ensemble is large, else one; the random stream is carried through, so the result does
-    not depend on ``chunks``)."""
+    ``grid``: a :class:`leeway.forecast.land.StatusGrid` (land and domain), or None (open sea, no
+    edges). The steps run as ``chunks`` equal jitted scans (default: 20 with a progress bar between
+    them when the ensemble is large, else one; the random stream is carried through, so the result
+    does not depend on ``chunks``)."""
     import jax.numpy as jnp
 
     from leeway.progress import Progress
@@ -100,7 +111,12 @@ def leeway_ensemble(forcing: Forcing, cat: LeewayCategory, lat0: float, lon0: fl
     phi = float(np.exp(-dt / s.error_time_s)) if s.error_time_s > 0 else 0.0
     p_jibe = float(1 - np.exp(np.log(1 - s.jibe_per_hour) * dt / 3600.0)) if s.jibe_per_hour < 1 else 1.0
     coef = jnp.asarray(cat.coefficients())
-    const = jnp.asarray([dt, phi, np.sqrt(1 - phi ** 2), s.wind_error_mps, s.current_error_mps, p_jibe, lat0, lon0])
+    if grid is None:
+        codes, g0, inv = np.zeros((1, 1), np.uint8), (lat0, lon0), (0.0, 0.0)
+    else:
+        codes, g0, inv = grid.codes, (float(grid.lat[0]), float(grid.lon[0])), tuple(1.0 / x for x in grid.spacing)
+    const = jnp.asarray([dt, phi, np.sqrt(1 - phi ** 2), s.wind_error_mps, s.current_error_mps, p_jibe, lat0, lon0,
+                         g0[0] - lat0, g0[1] - lon0, *inv])
     noisy = bool(s.wind_error_mps > 0 or s.current_error_mps > 0)
     wind, cur = _device(forcing.wind, t0), _device(forcing.current, t0)
     n_steps, m = int(n_steps), int(s.members)
@@ -109,15 +125,18 @@ def leeway_ensemble(forcing: Forcing, cat: LeewayCategory, lat0: float, lon0: fl
     chunks = max(1, min(int(chunks) if chunks else (20 if show else 1), n_steps))
     size = -(-n_steps // chunks)
     carry, draws = _jit("init")(coef, s.seed, m=m)
-    la, lo = [np.zeros((1, m))], [np.zeros((1, m))]
+    land = jnp.asarray(codes)
+    la, lo, st = [np.zeros((1, m))], [np.zeros((1, m))], [np.zeros((1, m), np.uint8)]
     with Progress(chunks * size * m, "leeway ensemble", unit="particle-step", enabled=show) as bar:
         for c in range(chunks):
-            carry, (a, b) = _jit("steps")(wind, cur, coef, const, carry, draws, jnp.asarray(c * size), n=size, m=m,
-                                          noisy=noisy, regular=regular)
+            carry, (a, b, k) = _jit("steps")(wind, cur, coef, const, land, carry, draws, jnp.asarray(c * size), n=size,
+                                             m=m, noisy=noisy, regular=regular, edges=grid is not None)
             la.append(np.asarray(a, float))
             lo.append(np.asarray(b, float))
+            st.append(np.asarray(k, np.uint8))
             bar.update(size * m)
-    return lat0 + np.concatenate(la)[: n_steps + 1], lon0 + np.concatenate(lo)[: n_steps + 1]
+    n = n_steps + 1
+    return Ensemble(lat0 + np.concatenate(la)[:n], lon0 + np.concatenate(lo)[:n], np.concatenate(st)[:n])
 
 
 def _init_impl(coef, seed, m: int):
@@ -133,18 +152,45 @@ def _init_impl(coef, seed, m: int):
     r_dw = jax.random.truncated_normal(k_dw, lower, jnp.inf, (m,))
     r_cw = jax.random.normal(k_cw, (m,))
     zeros, start = jnp.zeros((2, m)), jnp.zeros(m)
-    return (start, start, right, zeros, zeros, k_run), (r_dw, r_cw)
+    return (start, start, right, zeros, zeros, jnp.zeros(m, jnp.uint8), k_run), (r_dw, r_cw)
 
 
-def _steps_impl(wind, cur, coef, const, carry, draws, k0, n: int, m: int, noisy: bool = True,
-                regular: tuple = (False, False, False, False)):
-    """``n`` steps from ``carry`` (step indices k0 ...); ``noisy=False``: no forcing errors, none drawn."""
+def _code(land, dlat, dlon, g):
+    """Status codes of the raster ``land`` at offsets from the fix (nearest cell; off the raster: outside)."""
+    import jax.numpy as jnp
+
+    i = jnp.rint((dlat - g[0]) * g[2]).astype(jnp.int32)
+    j = jnp.rint((dlon - g[1]) * g[3]).astype(jnp.int32)
+    ok = (i >= 0) & (i < land.shape[0]) & (j >= 0) & (j < land.shape[1])
+    return jnp.where(ok, land[jnp.clip(i, 0, land.shape[0] - 1), jnp.clip(j, 0, land.shape[1] - 1)], 2)
+
+
+def _crossing(land, a, b, g, iterations: int = 10):
+    """The first point on land along the steps a -> b ((dlat, dlon) pairs; a in water, b on land):
+    bisection to 1/1024 of the step, the land side (OpenDrift's coastline crossing)."""
+    import jax
+    import jax.numpy as jnp
+
+    def body(_, lohi):
+        lo, hi = lohi
+        mid = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]))
+        wet = _code(land, *mid, g) != 1
+        return (tuple(jnp.where(wet, x, y) for x, y in zip(mid, lo)), tuple(jnp.where(wet, y, x) for x, y in zip(mid, hi)))
+
+    return jax.lax.fori_loop(0, iterations, body, (a, b))[1]
+
+
+def _steps_impl(wind, cur, coef, const, land, carry, draws, k0, n: int, m: int, noisy: bool = True,
+                regular: tuple = (False, False, False, False), edges: bool = False):
+    """``n`` steps from ``carry`` (step indices k0 ...); ``noisy=False``: no forcing errors, none drawn;
+    ``edges``: stop members at land and the domain's edges (``land``: the status raster)."""
     import jax
     import jax.numpy as jnp
 
     dw = coef[0]
     r_dw, r_cw = draws
     dt, phi, kick, wind_sigma, cur_sigma, p_jibe, lat0, lon0 = (const[i] for i in range(8))
+    g = const[8:12]                                      # raster origin (offset from the fix) and 1 / spacing
 
     # every step's random numbers at once, from keys folded from the step index (so a step's draws
     # do not depend on how the steps are chunked)
@@ -160,7 +206,7 @@ def _steps_impl(wind, cur, coef, const, carry, draws, k0, n: int, m: int, noisy:
 
     def step(carry, xs):
         # offsets from the fix in degrees: small numbers, so float32 keeps millimetres
-        dlat, dlon, right, ew, ec, key = carry
+        dlat, dlon, right, ew, ec, status, key = carry
         k, uj, nw, nc = xs
         lat, lon = lat0 + dlat, lon0 + dlon
         t = k * dt
@@ -175,13 +221,26 @@ def _steps_impl(wind, cur, coef, const, carry, draws, k0, n: int, m: int, noisy:
         ce, cn = sample(cur, t, lat, lon, regular[2:])
         de = (dwl * sin_d - cwl * cos_d + ce + ec[0]) * dt
         dn = (dwl * cos_d + cwl * sin_d + cn + ec[1]) * dt
-        dlat = dlat + jnp.rad2deg(dn / EARTH_RADIUS_M)
-        dlon = dlon + jnp.rad2deg(de / (EARTH_RADIUS_M * jnp.cos(jnp.deg2rad(lat))))
+        nlat = dlat + jnp.rad2deg(dn / EARTH_RADIUS_M)
+        nlon = dlon + jnp.rad2deg(de / (EARTH_RADIUS_M * jnp.cos(jnp.deg2rad(lat))))
+        if edges:
+            code = _code(land, nlat, nlon, g)
+            active = status == 0
+            hit = active & (code != 0)
+            strand = hit & (code == 1)
+            # the coastline crossing, computed only on steps where some member strands
+            clat, clon = jax.lax.cond(jnp.any(strand), lambda: _crossing(land, (dlat, dlon), (nlat, nlon), g),
+                                      lambda: (nlat, nlon))
+            move = active & ~hit
+            nlat = jnp.where(move, nlat, jnp.where(strand, clat, dlat))
+            nlon = jnp.where(move, nlon, jnp.where(strand, clon, dlon))
+            status = jnp.where(hit, code, status).astype(jnp.uint8)
+        dlat, dlon = nlat, nlon
         if noisy:
             ew = phi * ew + kick * wind_sigma * nw
             ec = phi * ec + kick * cur_sigma * nc
         right = jnp.where(uj < p_jibe, ~right, right)
-        return (dlat, dlon, right, ew, ec, key), (dlat, dlon)
+        return (dlat, dlon, right, ew, ec, status, key), (dlat, dlon, status)
 
     return jax.lax.scan(step, carry, (ks, u_jibe, n_wind, n_cur))
 
@@ -195,5 +254,5 @@ def _jit(name: str):
 
     if name not in _JIT:
         _JIT["init"] = jax.jit(_init_impl, static_argnames=("m",))
-        _JIT["steps"] = jax.jit(_steps_impl, static_argnames=("n", "m", "noisy", "regular"))
+        _JIT["steps"] = jax.jit(_steps_impl, static_argnames=("n", "m", "noisy", "regular", "edges"))
     return _JIT[name]

@@ -2,8 +2,10 @@
 can be made again): a last fix, and one 12-hour wind and current forecast both as a point time
 series (CSV) and as gridded CF netCDF fields (what a met/ocean service would deliver).
 
-The example site is in the North Sea west of Norway (59.95 N, 4.30 E). Wind: 7 -> 11 m/s veering
-from south-west to west; current: 0.08 m/s north plus an M2 tidal ellipse of 0.2 m/s.
+The example site is in the North Sea west of Norway (59.95 N, 4.30 E); the grid (59.5-60.5 N,
+3.3-5.7 E) reaches the coast, and its current is missing (fill value) on land as an ocean model's is.
+Wind: 7 -> 11 m/s veering from south-west to west; current: 0.08 m/s north plus an M2 tidal ellipse
+of 0.2 m/s.
 """
 
 from __future__ import annotations
@@ -44,11 +46,16 @@ def write_examples(folder: str | Path) -> list[Path]:
     rows = ["time,wind_east_mps,wind_north_mps,current_east_mps,current_north_mps"]
     rows += [f"{format_utc(t0 + s, 0)},{a:.3f},{b:.3f},{c:.3f},{d:.3f}" for s, a, b, c, d in zip(t, we, wn, ce, cn)]
     (out / "forcing_point.csv").write_text("\n".join(rows) + "\n")
-    lat = np.round(np.arange(LAT - 0.3, LAT + 0.301, 0.1), 3)
-    lon = np.round(np.arange(LON - 0.5, LON + 0.501, 0.1), 3)
+    lat = np.round(np.arange(LAT - 0.45, LAT + 0.551, 0.05), 3)
+    lon = np.round(np.arange(LON - 1.0, LON + 1.401, 0.1), 3)
     th = np.arange(0, HOURS * 3600 + 1, 3600.0)
     T, Y, X = np.meshgrid(th, lat, lon, indexing="ij")
     we, wn, ce, cn = series(T, Y, X)
+    # as an ocean model delivers it: no current on land (GSHHG at the cell centres), written as the fill value
+    from leeway.forecast.land import on_land
+
+    wet = ~on_land(*np.meshgrid(lat, lon, indexing="ij"))
+    ce, cn = np.where(wet, ce, np.nan), np.where(wet, cn, np.nan)
     vel = lambda a, name, long: (("time", "lat", "lon"), a.astype(np.float32),  # noqa: E731
                                  {"standard_name": name, "units": "m s-1", "long_name": long})
     ds = xr.Dataset(
@@ -63,7 +70,9 @@ def write_examples(folder: str | Path) -> list[Path]:
         attrs={"Conventions": "CF-1.11", "title": "leeway example forcing forecast (synthetic)",
                "source": "leeway.forecast.examples"})
     ds["x_wind"].attrs["coordinates"] = "height"
-    ds.to_netcdf(out / "forcing_grid.nc")
+    fill = {"_FillValue": np.float32(-32767.0)}
+    ds.to_netcdf(out / "forcing_grid.nc", encoding={"uo": fill, "vo": fill, "x_wind": {"_FillValue": None},
+                                                    "y_wind": {"_FillValue": None}})
     # a new object: a small square-sterned dinghy's plan view (metres, bow at +x, counter-clockwise)
     (out / "dinghy.yaml").write_text(
         "# plan-view silhouette of a new object for `leeway forecast --silhouette` (metres, bow at +x)\n"

@@ -1,16 +1,17 @@
 """Wind and current forecasts for `leeway forecast`: point time series (CSV or netCDF) or gridded
-CF netCDF fields found by ``standard_name``, as OpenDrift's readers find them.
+fields as the products come (:mod:`leeway.forecast.readers`: ERA5, CMEMS, GFS, HYCOM, MET Norway, any
+CF netCDF).
 
-Every field becomes a :class:`Field` on a rectilinear (time, lat, lon) grid; a time series at a
-point is a grid of one latitude and one longitude (it applies wherever the object drifts). Values
-are converted to m/s; wind at a stated height to 10 m by the power law of :mod:`leeway.wind`.
-Errors name the file, the variable (or the standard names looked for) and what was expected.
+Every field becomes a :class:`Field` on a regular (time, lat, lon) grid; a time series at a point is
+a grid of one latitude and one longitude (it applies wherever the object drifts). Values are in m/s,
+east/north; wind at a stated height is converted to 10 m by the power law of :mod:`leeway.wind`.
+Errors name the file, the variable (or the names looked for) and what was expected.
 """
 
 from __future__ import annotations
 
 import csv
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -19,12 +20,6 @@ from leeway.errors import UsageError
 from leeway.lake.formats import parse_utc
 from leeway.wind import power_law
 
-WIND_NAMES = (("eastward_wind", "x_wind"), ("northward_wind", "y_wind"))
-CURRENT_NAMES = (("eastward_sea_water_velocity", "x_sea_water_velocity", "surface_eastward_sea_water_velocity"),
-                 ("northward_sea_water_velocity", "y_sea_water_velocity", "surface_northward_sea_water_velocity"))
-TO_MPS = {"m s-1": 1.0, "m/s": 1.0, "m s**-1": 1.0, "m.s-1": 1.0, "meter second-1": 1.0, "meters/second": 1.0,
-          "cm s-1": 0.01, "cm/s": 0.01, "knots": 0.514444, "knot": 0.514444, "kt": 0.514444, "kn": 0.514444,
-          "km h-1": 1 / 3.6, "km/h": 1 / 3.6}
 CSV_COLUMNS = ("time", "wind_east_mps", "wind_north_mps", "current_east_mps", "current_north_mps")
 
 
@@ -36,24 +31,64 @@ class Field:
     source: str
     time: np.ndarray           # POSIX seconds, increasing
     lat: np.ndarray            # degrees north, increasing (one value: uniform in space)
-    lon: np.ndarray            # degrees east, increasing
+    lon: np.ndarray            # degrees east, increasing (-180..180 as read; about the fix once centred)
     u: np.ndarray              # (T, Y, X)
     v: np.ndarray
+    land: np.ndarray | None = None      # (Y, X) the product's own land (NaN/fill cells, filled from the sea)
+    inside: np.ndarray | None = None    # (Y, X) False where a resampled projected grid has no data
+    global_lon: bool = False            # the longitudes go round the globe
+    note: str = ""                      # what was read: variables, level, rotation, resampling
 
     @property
     def gridded(self) -> bool:
         return len(self.lat) > 1 or len(self.lon) > 1
 
+    def centred(self, lon0: float) -> Field:
+        """The same field with longitudes continuous about ``lon0`` (lon0 - 180 .. lon0 + 180), a
+        global grid wrapped one cell past each end, so that a member crossing the seam or the
+        antimeridian keeps interpolating."""
+        from leeway.forecast.readers import normalise_lon
+
+        if not self.gridded:
+            return self
+        lo, idx = normalise_lon(self.lon, lon0)
+        pick = lambda a: None if a is None else a[..., idx]
+        u, v, land, inside = pick(self.u), pick(self.v), pick(self.land), pick(self.inside)
+        if self.global_lon:
+            wrap = lambda a: None if a is None else np.concatenate([a[..., -1:], a, a[..., :1]], axis=-1)
+            lo = np.concatenate([[lo[-1] - 360.0], lo, [lo[0] + 360.0]])
+            u, v, land, inside = wrap(u), wrap(v), wrap(land), wrap(inside)
+        return replace(self, lon=lo, u=u, v=v, land=land, inside=inside)
+
+    def extent(self) -> str:
+        from leeway.lake.formats import format_utc
+
+        span = f"{format_utc(self.time[0], 0)} .. {format_utc(self.time[-1], 0)}"
+        if not self.gridded:
+            return f"{self.what} {self.source}: point series, {span}"
+        lon = "all longitudes" if self.global_lon else f"{self.lon[0]:.3f} .. {self.lon[-1]:.3f} E"
+        return (f"{self.what} {self.source}: {self.lat[0]:.3f} .. {self.lat[-1]:.3f} N, {lon}, {span}"
+                + (f" ({self.note})" if self.note else ""))
+
     def check_covers(self, t0: float, t1: float, lat: float, lon: float) -> None:
+        """Refuse a forecast window or last fix the field does not cover (on a centred field)."""
         from leeway.lake.formats import format_utc
 
         if not (self.time[0] <= t0 + 1e-6 and self.time[-1] >= t1 - 1e-6):
             raise UsageError(f"{self.source}: the {self.what} forecast covers {format_utc(self.time[0], 0)} .. "
                              f"{format_utc(self.time[-1], 0)}, not the forecast window {format_utc(t0, 0)} .. "
                              f"{format_utc(t1, 0)}")
-        if self.gridded and not (self.lat[0] <= lat <= self.lat[-1] and self.lon[0] <= lon <= self.lon[-1]):
+        if not self.gridded:
+            return
+        inside = self.lat[0] <= lat <= self.lat[-1] and (self.global_lon or self.lon[0] <= lon <= self.lon[-1])
+        if inside and self.inside is not None:
+            i = int(np.argmin(np.abs(self.lat - lat)))
+            j = int(np.argmin(np.abs(self.lon - lon)))
+            inside = bool(self.inside[i, j])
+        if not inside:
             raise UsageError(f"{self.source}: the last fix {lat:.4f} N, {lon:.4f} E lies outside the {self.what} grid "
-                             f"({self.lat[0]:.3f} .. {self.lat[-1]:.3f} N, {self.lon[0]:.3f} .. {self.lon[-1]:.3f} E)")
+                             f"({self.lat[0]:.3f} .. {self.lat[-1]:.3f} N, {self.lon[0]:.3f} .. {self.lon[-1]:.3f} E"
+                             f"{'' if self.inside is None else ', projected domain'}); is the fix latitude, longitude?")
 
 
 @dataclass(frozen=True)
@@ -61,23 +96,48 @@ class Forcing:
     wind: Field
     current: Field
 
+    def centred(self, lon0: float) -> Forcing:
+        return Forcing(self.wind.centred(lon0), self.current.centred(lon0))
 
-def read_forcing(path: str | Path, current_path: str | Path | None = None) -> Forcing:
-    """Wind (and current, unless ``current_path`` gives it) from ``path``."""
+
+def read_forcing(*paths: str | Path | None) -> Forcing:
+    """Wind and current from one or more files (``--forcing FILE [FILE ...]``): each is looked for
+    in every file; wind and current may come from different files and grids, but each from one."""
+    files = [Path(p) for p in paths if p is not None]
+    if not files:
+        raise UsageError("--forcing: no file given")
+    found = {}
+    for what in ("wind", "current"):
+        hits = []
+        for f in files:
+            try:
+                hits.append(read_field(f, what))
+            except UsageError as exc:
+                if f"no {what} variables" not in str(exc) and "header lacks" not in str(exc):
+                    raise
+        if not hits:
+            if len(files) == 1:
+                read_field(files[0], what)          # its own message: what was looked for
+            raise UsageError(f"--forcing: no {what} in {', '.join(map(str, files))}")
+        if len(hits) > 1:
+            raise UsageError(f"--forcing: {what} in {hits[0].source} and {hits[1].source}; give each of wind and "
+                             "current in one file")
+        found[what] = hits[0]
+    return Forcing(found["wind"], found["current"])
+
+
+def read_field(path: str | Path, what: str) -> Field:
+    """The ``what`` ("wind" or "current") of one forcing file (CSV series or netCDF product)."""
     path = Path(path)
-    wind = _read(path, "wind")
-    current = _read(Path(current_path) if current_path else path, "current")
-    return Forcing(wind, current)
-
-
-def _read(path: Path, what: str) -> Field:
     if not path.is_file():
         raise UsageError(f"{path}: no such forcing file")
     if path.suffix.lower() == ".csv":
         return _read_csv(path, what)
-    if path.suffix.lower() in (".nc", ".nc4", ".netcdf"):
-        return _read_netcdf(path, what)
-    raise UsageError(f"{path}: forcing must be a .csv time series or a CF netCDF (.nc) file")
+    if path.suffix.lower() in (".nc", ".nc4", ".netcdf", ".cdf"):
+        from leeway.forecast.readers import read_product
+
+        return read_product(path, what)
+    raise UsageError(f"{path}: forcing must be a .csv time series or a netCDF (.nc) file")
 
 
 def _read_csv(path: Path, what: str) -> Field:
@@ -111,11 +171,17 @@ def _read_csv(path: Path, what: str) -> Field:
         raise UsageError(f"{path}: {len(t)} data rows; a forecast needs at least 2 times")
     u, v = np.asarray(u), np.asarray(v)
     if z:
-        u, v = _to_10m(u, v, np.asarray(z), f"{path}: wind_height_m")
+        u, v = to_10m(u, v, np.asarray(z), f"{path}: wind_height_m")
+    from leeway.forecast.readers import MAX_SPEED_MPS
+
+    k = int(np.argmax(np.hypot(u, v)))
+    if np.hypot(u[k], v[k]) > MAX_SPEED_MPS[what]:
+        raise UsageError(f"{path}:{k + 2}: {what} speed {np.hypot(u[k], v[k]):.4g} m/s; expected at most "
+                         f"{MAX_SPEED_MPS[what]:g} m/s (wrong units?)")
     return Field(what, str(path), np.asarray(t), np.zeros(1), np.zeros(1), u[:, None, None], v[:, None, None])
 
 
-def _to_10m(u, v, height, where: str):
+def to_10m(u, v, height, where: str):
     height = np.asarray(height, float)
     if not np.all(height > 0):
         raise UsageError(f"{where}: wind height must be positive metres")
@@ -124,71 +190,3 @@ def _to_10m(u, v, height, where: str):
         np.array([float(power_law(1.0, float(h), 10.0)) for h in np.broadcast_to(height, np.shape(u)[:1])])
     scale = scale.reshape((-1,) + (1,) * (np.ndim(u) - 1)) if scale.ndim else scale
     return u * scale, v * scale
-
-
-def _find(ds, names: tuple[str, ...]):
-    for var in ds.data_vars.values():
-        if var.attrs.get("standard_name") in names:
-            return var
-    return None
-
-
-_AXES = {"lat": ("latitude", ("lat", "latitude")), "lon": ("longitude", ("lon", "longitude"))}
-
-
-def _axis(var, kind: str):
-    """The latitude or longitude coordinate of ``var``, by standard_name or by its usual names."""
-    standard, names = _AXES[kind]
-    return next((c for c in var.coords.values() if c.attrs.get("standard_name") == standard or c.name in names), None)
-
-
-def _read_netcdf(path: Path, what: str) -> Field:
-    import xarray as xr
-
-    try:
-        ds = xr.open_dataset(path)
-    except (OSError, ValueError) as exc:
-        raise UsageError(f"{path}: not a readable netCDF file ({str(exc)[:120]})") from None
-    with ds:
-        names = WIND_NAMES if what == "wind" else CURRENT_NAMES
-        uv = [_find(ds, n) for n in names]
-        if any(x is None for x in uv):
-            looked = " and ".join("/".join(n) for n in names)
-            raise UsageError(f"{path}: no {what} variables: looked for standard_name {looked}")
-        u, v = uv
-        if "time" not in u.dims:
-            raise UsageError(f"{path}: {u.name} has no time dimension (dims {u.dims})")
-        t = u["time"].values
-        if np.issubdtype(t.dtype, np.datetime64):
-            t = t.astype("datetime64[ns]").astype(np.int64) / 1e9
-        else:
-            raise UsageError(f"{path}: time of {u.name} has no CF epoch (units 'seconds since ...')")
-        lat, lon = _axis(u, "lat"), _axis(u, "lon")
-        factors = []
-        for var in (u, v):
-            units = str(var.attrs.get("units", "")).strip()
-            if units not in TO_MPS:
-                raise UsageError(f"{path}: {var.name} has units {units!r}; expected one of {sorted(set(TO_MPS))}")
-            factors.append(TO_MPS[units])
-        spatial = [d for d in u.dims if d != "time"]
-        if spatial and (lat is None or lon is None or lat.ndim != 1 or lon.ndim != 1):
-            raise UsageError(f"{path}: {u.name} varies over {spatial} but has no 1-D latitude/longitude coordinates")
-        order = ["time"] + ([lat.dims[0], lon.dims[0]] if spatial else [])
-        uu = u.transpose(*order).values * factors[0]
-        vv = v.transpose(*order).values * factors[1]
-        if not spatial:
-            uu, vv = uu[:, None, None], vv[:, None, None]
-            la, lo = np.zeros(1), np.zeros(1)
-        else:
-            la, lo = lat.values.astype(float), lon.values.astype(float)
-            if la[0] > la[-1]:
-                la, uu, vv = la[::-1], uu[:, ::-1], vv[:, ::-1]
-            if lo[0] > lo[-1]:
-                lo, uu, vv = lo[::-1], uu[:, :, ::-1], vv[:, :, ::-1]
-        if what == "wind" and "height" in u.coords:
-            uu, vv = _to_10m(uu, vv, float(u["height"].values), f"{path}: height of {u.name}")
-    if not (np.all(np.isfinite(uu)) and np.all(np.isfinite(vv))):
-        raise UsageError(f"{path}: the {what} fields hold NaN or Inf (masked land or missing data)")
-    if np.any(np.diff(t) <= 0):
-        raise UsageError(f"{path}: times of the {what} fields must increase")
-    return Field(what, str(path), np.asarray(t, float), la, lo, np.asarray(uu, float), np.asarray(vv, float))

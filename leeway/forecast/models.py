@@ -105,23 +105,36 @@ def new_object_law(silhouette: str | Path, description: str, air_area: float, wa
                  "downwind_slope_percent": float(slope), "air_area_m2": air_area, "water_area_m2": water_area}
 
 
-def _cf_forcing_file(forcing, path: Path, lat0: float, lon0: float) -> None:
-    """Each field of ``forcing`` as a CF netCDF OpenDrift's generic reader reads (a point series
-    becomes a uniform 3 x 3 grid about the fix, wide enough for any drift)."""
-    import xarray as xr
+def _opendrift_axes(f, lat0: float, lon0: float):
+    """(lat, lon, u, v) of a field as OpenDrift's CF reader takes it: a point series as a uniform
+    3 x 3 grid about the fix; longitudes in one convention without a seam inside the grid
+    (-180..180, or 0..360 for a grid across the antimeridian), no wrap columns."""
+    from leeway.forecast.readers import normalise_lon
 
-    def grid(f):
-        if f.gridded:
-            return f.lat, f.lon, f.u, f.v
+    if not f.gridded:
         lat, lon = lat0 + np.array([-0.2, 0.0, 0.2]), lon0 + np.array([-0.4, 0.0, 0.4])
         rep = lambda a: np.broadcast_to(a, (a.shape[0], 3, 3))
-        return np.clip(lat, -89.9, 89.9), lon, rep(f.u), rep(f.v)
+        lat, u, v = np.clip(lat, -89.9, 89.9), rep(f.u), rep(f.v)
+    else:
+        keep = slice(1, -1) if f.global_lon else slice(None)
+        lat, lon, u, v = f.lat, f.lon[keep], f.u[..., keep], f.v[..., keep]
+    for centre in (0.0, 180.0):
+        lo, idx = normalise_lon(lon, centre)
+        d = np.diff(lo)
+        if len(lo) < 2 or np.all(d < 2.0 * np.median(d)) or (f.gridded and f.global_lon):
+            return lat, lo, u[..., idx], v[..., idx]
+    return lat, lon, u, v
+
+
+def _cf_forcing_file(forcing, path: Path, lat0: float, lon0: float) -> None:
+    """Each field of ``forcing`` as a CF netCDF OpenDrift's generic reader reads."""
+    import xarray as xr
 
     names = {"wind": ("eastward_wind", "northward_wind"),
              "current": ("eastward_sea_water_velocity", "northward_sea_water_velocity")}
     for f in (forcing.wind, forcing.current):
         ue, vn = names[f.what]
-        lat, lon, u, v = grid(f)
+        lat, lon, u, v = _opendrift_axes(f, lat0, lon0)
         ds = xr.Dataset(
             {ue: (("time", "lat", "lon"), np.asarray(u, np.float32), {"standard_name": ue, "units": "m s-1"}),
              vn: (("time", "lat", "lon"), np.asarray(v, np.float32), {"standard_name": vn, "units": "m s-1"})},
@@ -132,14 +145,18 @@ def _cf_forcing_file(forcing, path: Path, lat0: float, lon0: float) -> None:
         ds.to_netcdf(path / f"{f.what}.nc")
 
 
-def opendrift_ensemble(forcing, cat: LeewayCategory, lat0: float, lon0: float, t0: float, n_steps: int, settings
-                       ) -> tuple[np.ndarray, np.ndarray]:
-    """OpenDrift's Leeway: positions (n_steps + 1, M) in degrees at t0 + k dt_s."""
+def opendrift_ensemble(forcing, cat: LeewayCategory, lat0: float, lon0: float, t0: float, n_steps: int, settings,
+                       land: bool = True):
+    """OpenDrift's Leeway: positions (n_steps + 1, M) in degrees at t0 + k dt_s (longitudes
+    continuous about the fix) and statuses (:class:`leeway.forecast.ensemble.Ensemble`)."""
     import logging
     from datetime import UTC, datetime, timedelta
 
     from opendrift.models.leeway import Leeway
     from opendrift.readers import reader_netCDF_CF_generic
+
+    from leeway.forecast.ensemble import Ensemble
+    from leeway.forecast.land import ACTIVE, OUTSIDE, STRANDED
 
     if cat.std_mode != "table":
         raise UsageError("--model opendrift runs OpenDrift's own table categories; give a catalogue --object or "
@@ -149,7 +166,11 @@ def opendrift_ensemble(forcing, cat: LeewayCategory, lat0: float, lon0: float, t
         _cf_forcing_file(forcing, Path(tmp), lat0, lon0)
         o = Leeway(loglevel=50)
         o.add_reader([reader_netCDF_CF_generic.Reader(str(Path(tmp) / f"{w}.nc")) for w in ("wind", "current")])
-        o.set_config("general:coastline_action", "stranding")
+        if land:
+            o.set_config("general:coastline_action", "stranding")
+        else:
+            o.set_config("general:use_auto_landmask", False)
+            o.set_config("environment:fallback:land_binary_mask", 0)
         start = datetime.fromtimestamp(float(t0), UTC).replace(tzinfo=None)
         objtype = next((k for k, v in o.leewayprop.items() if v["OBJKEY"] == cat.key), None)
         if objtype is None:
@@ -160,9 +181,20 @@ def opendrift_ensemble(forcing, cat: LeewayCategory, lat0: float, lon0: float, t
               time_step_output=settings.dt_s)
         la = np.asarray(o.result.lat.values, float).T       # (time, members)
         lo = np.asarray(o.result.lon.values, float).T
+        st = o.result.status
+        names = dict(zip(np.atleast_1d(st.attrs.get("flag_values", [])).tolist(),
+                         str(st.attrs.get("flag_meanings", "")).split()))
+        raw = np.asarray(st.values, float).T
     if la.shape[0] != n_steps + 1 or not np.isfinite(la[0]).all():
         raise UsageError(f"OpenDrift's run stopped early ({la.shape[0] - 1} of {n_steps} steps)")
-    for a in (la, lo):                                      # stranded: held at the last position
-        for k in range(1, a.shape[0]):
-            a[k] = np.where(np.isfinite(a[k]), a[k], a[k - 1])
-    return la, lo
+    code = {"active": ACTIVE, "stranded": STRANDED}
+    status = np.zeros(la.shape, np.uint8)
+    fin = np.isfinite(raw)
+    status[fin] = [code.get(names.get(int(x), ""), OUTSIDE) for x in raw[fin]]
+    for k in range(1, la.shape[0]):                         # deactivated: held at the last position and status
+        gone = ~np.isfinite(la[k])
+        la[k] = np.where(gone, la[k - 1], la[k])
+        lo[k] = np.where(gone, lo[k - 1], lo[k])
+        status[k] = np.where(gone | ~fin[k], status[k - 1], status[k])
+    lo = lon0 + np.mod(lo - lon0 + 180.0, 360.0) - 180.0    # continuous about the fix, as our ensemble
+    return Ensemble(la, lo, status)

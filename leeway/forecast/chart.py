@@ -1,0 +1,146 @@
+"""The forecast chart a planner acts on (``forecast.png``): land and coastline (GSHHG through
+roaring-landmask), a grid in degrees and minutes, a scale bar in km and nautical miles, north up,
+the members' tracks and end positions by status, the median track with its times, the 50 % and 90 %
+search areas at the end labelled in km2 and NM2, and the last fix. Sized for A4 (7.5 in wide)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from leeway.lake.formats import format_utc
+
+KM_PER_DEG = 111.195
+NM_KM = 1.852
+STEPS_DEG = (1 / 60, 2 / 60, 5 / 60, 10 / 60, 15 / 60, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 30.0)
+
+
+def _dm(value: float, pos: str, neg: str) -> str:
+    hemi = pos if value >= 0 else neg
+    a = abs(value) + 1e-9
+    d = int(a)
+    m = (a - d) * 60
+    return f"{d}°{m:02.0f}'{hemi}" if round(m) < 60 else f"{d + 1}°00'{hemi}"
+
+
+def _ticks(lo: float, hi: float, n: int = 6) -> np.ndarray:
+    step = next((s for s in STEPS_DEG if (hi - lo) / s <= n), STEPS_DEG[-1])
+    return np.arange(np.ceil(lo / step) * step, hi + 1e-9, step)
+
+
+def _nice(x: float) -> float:
+    e = 10 ** np.floor(np.log10(x))
+    return float(max(v for v in (1, 2, 5, 10) if v * e <= x) * e)
+
+
+def extent(res, pad: float = 0.15):
+    """(lat_lo, lat_hi, lon_lo, lon_hi) of the chart: every member and area, padded, >= 2 km."""
+    lat, lon = res.lat, res.lon
+    lat_c = float(np.median(lat[0]))
+    k = np.cos(np.deg2rad(lat_c))
+    la_lo, la_hi, lo_lo, lo_hi = lat.min(), lat.max(), lon.min(), lon.max()
+    for areas in res.areas[1:]:
+        for poly, _ in areas.values():
+            x0, y0, x1, y1 = poly.bounds
+            la_lo, la_hi, lo_lo, lo_hi = min(la_lo, y0), max(la_hi, y1), min(lo_lo, x0), max(lo_hi, x1)
+    half = max((la_hi - la_lo) / 2, (lo_hi - lo_lo) * k / 2, 1.0 / KM_PER_DEG) * (1 + pad)
+    mid_la, mid_lo = (la_lo + la_hi) / 2, (lo_lo + lo_hi) / 2
+    return mid_la - half, mid_la + half, mid_lo - half / k, mid_lo + half / k
+
+
+def plot_chart(res, land: bool = True):
+    from matplotlib.colors import ListedColormap
+    from matplotlib.ticker import FixedLocator, FuncFormatter
+
+    from leeway.forecast.land import OUTSIDE, STRANDED, on_land
+    from leeway.forecast.output import KM2_PER_NM2, wrap_lon
+    from leeway.plots import subplots
+
+    la_lo, la_hi, lo_lo, lo_hi = extent(res)
+    lat0 = 0.5 * (la_lo + la_hi)
+    k = np.cos(np.deg2rad(lat0))
+    fig, ax = subplots(1, 1, figsize=(7.5, 8.2))
+    ax.set_facecolor("#dcecf7")
+    if land:
+        n = 500
+        lats, lons = np.linspace(la_lo, la_hi, n), np.linspace(lo_lo, lo_hi, n)
+        LO, LA = np.meshgrid(lons, lats)
+        mask = on_land(LA, LO).astype(float)
+        if mask.any():
+            ax.imshow(mask, origin="lower", extent=(lo_lo, lo_hi, la_lo, la_hi), aspect="auto", zorder=0,
+                      cmap=ListedColormap(["#dcecf7", "#e8dcc0"]), vmin=0, vmax=1, interpolation="nearest")
+            ax.contour(lons, lats, mask, levels=[0.5], colors="#5a4a2a", linewidths=0.8, zorder=1)
+    for f in (res.forcing.wind, res.forcing.current):     # the forcing domain's edge, where it is in view
+        if f.gridded and not f.global_lon:
+            ax.plot([f.lon[0], f.lon[-1], f.lon[-1], f.lon[0], f.lon[0]], [f.lat[0], f.lat[0], f.lat[-1], f.lat[-1],
+                                                                        f.lat[0]],
+                    ls="--", color="tab:purple", lw=0.9, zorder=1, label=f"{f.what} grid edge")
+    m = res.lat.shape[1]
+    for j in np.linspace(0, m - 1, min(m, 150)).astype(int):
+        ax.plot(res.lon[:, j], res.lat[:, j], color="0.6", lw=0.4, alpha=0.7, zorder=2)
+    end = res.status[-1]
+    for code, colour, marker, name in ((0, "0.35", ".", "active"), (STRANDED, "tab:red", "x", "stranded"),
+                                       (OUTSIDE, "tab:purple", "s", "left the forcing domain")):
+        sel = end == code
+        if sel.any():
+            ax.scatter(res.lon[-1, sel], res.lat[-1, sel], s=6 if code == 0 else 14, marker=marker, color=colour,
+                       zorder=3, lw=0.8, label=f"members at +{_h(res):g} h: {int(sel.sum())} {name}")
+    if len(res.areas) > 1:
+        for q, colour in ((0.9, "tab:orange"), (0.5, "tab:red")):
+            poly, km2 = res.areas[-1][q]
+            x, y = poly.exterior.xy
+            ax.fill(x, y, color=colour, alpha=0.15, zorder=3)
+            ax.plot(x, y, color=colour, lw=1.8, zorder=4,
+                    label=f"{int(q * 100)} % area +{_h(res):g} h: {km2:.3g} km² ({km2 / KM2_PER_NM2:.3g} NM²)")
+            top = int(np.argmax(y))
+            ax.annotate(f"{int(q * 100)} %: {km2:.3g} km² / {km2 / KM2_PER_NM2:.3g} NM²", (x[top], y[top]),
+                        xytext=(0, 4), textcoords="offset points", ha="center", va="bottom", fontsize=8,
+                        color=colour, fontweight="bold", zorder=6)
+    med_lat, med_lon = res.median
+    ax.plot(med_lon, med_lat, "k-", lw=2.0, zorder=5, label="ensemble median track")
+    every = max(1, int(np.ceil((len(res.time) - 1) / 8)))
+    for i in range(every, len(res.time), every):
+        ax.plot(med_lon[i], med_lat[i], "ko", ms=3.5, zorder=5)
+        ax.annotate(f"+{(res.time[i] - res.time[0]) / 3600:g} h {format_utc(res.time[i], 0)[11:16]}Z",
+                    (med_lon[i], med_lat[i]), xytext=(5, -3), textcoords="offset points", fontsize=7.5, zorder=6,
+                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.7})
+    ax.plot(res.lon[0, 0], res.lat[0, 0], marker="*", color="tab:blue", ms=15, mec="k", zorder=7, ls="none",
+            label=f"last fix {format_utc(res.time[0], 0)[:16]}Z  {_dm(res.lat[0, 0], 'N', 'S')} "
+                  f"{_dm(float(wrap_lon(res.lon[0, 0])), 'E', 'W')}")
+    ax.set_xlim(lo_lo, lo_hi)
+    ax.set_ylim(la_lo, la_hi)
+    ax.set_aspect(1 / k)
+    ax.yaxis.set_major_locator(FixedLocator(_ticks(la_lo, la_hi)))
+    ax.xaxis.set_major_locator(FixedLocator(_ticks(lo_lo, lo_hi)))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: _dm(v, "N", "S")))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: _dm(float(wrap_lon(v)), "E", "W")))
+    ax.tick_params(labelsize=8.5)
+    ax.grid(color="0.4", lw=0.4, alpha=0.5, zorder=1)
+    _scale_bar(ax, la_lo, la_hi, lo_lo, lo_hi, k)
+    ax.annotate("N", xy=(0.95, 0.97), xytext=(0.95, 0.89), xycoords="axes fraction", ha="center", va="center",
+                fontsize=12, fontweight="bold", arrowprops={"arrowstyle": "-|>", "color": "k", "lw": 1.5}, zorder=8)
+    c = res.counts()
+    ax.set_title(f"{res.object_id or res.category.key} ({res.category.key}), {res.model}: {res.settings.members} members, "
+                 f"+{_h(res):g} h from {format_utc(res.time[0], 0)[:16]}Z\n"
+                 f"{c['active']} active, {c['stranded']} stranded, {c['outside_domain']} left the forcing domain; "
+                 "forcing-forecast", fontsize=10)
+    ax.legend(fontsize=7.5, loc="lower right", framealpha=0.9)
+    fig.tight_layout()
+    return fig
+
+
+def _scale_bar(ax, la_lo, la_hi, lo_lo, lo_hi, k):
+    """A scale bar in km with its length in nautical miles, bottom left."""
+    width_km = (lo_hi - lo_lo) * KM_PER_DEG * k
+    km = _nice(width_km / 4)
+    x0 = lo_lo + 0.05 * (lo_hi - lo_lo)
+    y0 = la_lo + 0.05 * (la_hi - la_lo)
+    dx = km / (KM_PER_DEG * k)
+    ax.plot([x0, x0 + dx], [y0, y0], color="k", lw=4, solid_capstyle="butt", zorder=8)
+    ax.plot([x0, x0 + dx / 2], [y0, y0], color="w", lw=2, solid_capstyle="butt", zorder=9)
+    ax.annotate(f"{km:g} km ({km / NM_KM:.3g} NM)", (x0 + dx / 2, y0), xytext=(0, 5), textcoords="offset points",
+                ha="center", fontsize=8.5, zorder=9, bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none",
+                                                           "alpha": 0.8})
+
+
+def _h(res) -> float:
+    return round((res.time[-1] - res.time[0]) / 3600, 2)
