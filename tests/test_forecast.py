@@ -106,21 +106,22 @@ def test_cli_writes_cf_trajectories_geojson_and_a_map(tmp_path, capsys):
 
 
 def validate_geojson(gj):
-    """RFC 7946: a FeatureCollection of Features; positions [lon, lat] in range; polygon rings
-    closed, counter-clockwise, valid."""
+    """RFC 7946: a FeatureCollection of Features; positions [lon, lat] in range (cut at the
+    antimeridian); polygon rings closed, counter-clockwise, valid."""
     from shapely.geometry import shape
 
     assert gj["type"] == "FeatureCollection" and gj["features"]
     for f in gj["features"]:
         assert f["type"] == "Feature" and isinstance(f["properties"], dict)
         g = f["geometry"]
-        coords = np.asarray(g["coordinates"][0] if g["type"] == "Polygon" else g["coordinates"], float).reshape(-1, 2)
-        assert np.all(np.abs(coords[:, 0]) <= 180) and np.all(np.abs(coords[:, 1]) <= 90)
         geom = shape(g)
+        x0, y0, x1, y1 = geom.bounds
+        assert -180 <= x0 and x1 <= 180 and -90 <= y0 and y1 <= 90
         assert geom.is_valid
-        if g["type"] == "Polygon":
-            ring = g["coordinates"][0]
-            assert ring[0] == ring[-1] and len(ring) >= 4 and geom.exterior.is_ccw
+        polys = [g["coordinates"]] if g["type"] == "Polygon" else g["coordinates"] if g["type"] == "MultiPolygon" else []
+        for rings, part in zip(polys, [geom] if g["type"] == "Polygon" else list(getattr(geom, "geoms", []))):
+            ring = rings[0]
+            assert ring[0] == ring[-1] and len(ring) >= 4 and part.exterior.is_ccw
 
 
 @pytest.mark.parametrize("case", ["no-wind-variables", "window-not-covered", "bad-units", "fix-outside-grid",

@@ -37,3 +37,10 @@ def test_the_cheap_quick_start_commands_run_as_written(tmp_path):
         assert proc.returncode == 0, f"README command failed: {cmd}\n{proc.stderr[-2000:]}"
     assert (tmp_path / "ellipse.nc").is_file()
     assert (tmp_path / "forecast" / "forecast.geojson").is_file() and (tmp_path / "forecast_piw" / "forecast.png").is_file()
+    # the CF check of the README's example forecast, as written there
+    checks = [ln for ln in lines if ln.startswith("compliance-checker ")]
+    assert checks
+    for cmd in checks:
+        exe = str(REPO / ".venv" / "bin" / "compliance-checker") if (REPO / ".venv" / "bin").is_dir() else "compliance-checker"
+        proc = subprocess.run([exe, *shlex.split(cmd)[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0 and "All tests passed!" in proc.stdout, f"{cmd}\n{proc.stdout[-3000:]}"

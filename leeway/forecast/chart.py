@@ -69,11 +69,17 @@ def plot_chart(res, land: bool = True):
             ax.imshow(mask, origin="lower", extent=(lo_lo, lo_hi, la_lo, la_hi), aspect="auto", zorder=0,
                       cmap=ListedColormap(["#dcecf7", "#e8dcc0"]), vmin=0, vmax=1, interpolation="nearest")
             ax.contour(lons, lats, mask, levels=[0.5], colors="#5a4a2a", linewidths=0.8, zorder=1)
-    for f in (res.forcing.wind, res.forcing.current):     # the forcing domain's edge, where it is in view
+    edges = {}
+    for f in (res.forcing.wind, res.forcing.current):     # the forcing grids' edges, where they are in view
         if f.gridded and not f.global_lon:
-            ax.plot([f.lon[0], f.lon[-1], f.lon[-1], f.lon[0], f.lon[0]], [f.lat[0], f.lat[0], f.lat[-1], f.lat[-1],
-                                                                        f.lat[0]],
-                    ls="--", color="tab:purple", lw=0.9, zorder=1, label=f"{f.what} grid edge")
+            box = (float(f.lat[0]), float(f.lat[-1]), float(f.lon[0]), float(f.lon[-1]))
+            in_view = (la_lo < box[0] < la_hi or la_lo < box[1] < la_hi) and box[2] < lo_hi and box[3] > lo_lo \
+                or (lo_lo < box[2] < lo_hi or lo_lo < box[3] < lo_hi) and box[0] < la_hi and box[1] > la_lo
+            if in_view:
+                edges.setdefault(box, []).append(f.what)
+    for (b0, b1, b2, b3), whats in edges.items():
+        ax.plot([b2, b3, b3, b2, b2], [b0, b0, b1, b1, b0], ls="--", color="tab:purple", lw=0.9, zorder=1,
+                label=f"{' and '.join(whats)} grid edge")
     m = res.lat.shape[1]
     for j in np.linspace(0, m - 1, min(m, 150)).astype(int):
         ax.plot(res.lon[:, j], res.lat[:, j], color="0.6", lw=0.4, alpha=0.7, zorder=2)

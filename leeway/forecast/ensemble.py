@@ -68,8 +68,10 @@ def _axis_weights(grid, x, regular: bool = False):
 
 
 def sample(field: dict, t, lat, lon, regular: tuple[bool, bool] = (False, False)):
-    """Trilinear (time, lat, lon) interpolation of a field at ``t`` (scalar) and positions (M,);
-    ``regular``: whether the lat and lon axes are evenly spaced."""
+    """Trilinear (time, lat, lon) interpolation of a field at ``t`` (scalar) and positions (M,):
+    its components (u, v; or wind u, v and current u, v of a shared grid); ``regular``: whether the
+    lat and lon axes are evenly spaced."""
+    import jax
     import jax.numpy as jnp
 
     ti0, ti1, tw = _axis_weights(field["time"], jnp.asarray(t)[None])
@@ -77,9 +79,18 @@ def sample(field: dict, t, lat, lon, regular: tuple[bool, bool] = (False, False)
     slab = (1 - tw[0]) * field["uv"][ti0[0]] + tw[0] * field["uv"][ti1[0]]          # (Y, X, 2)
     yi0, yi1, yw = _axis_weights(field["lat"], lat, regular[0])
     xi0, xi1, xw = _axis_weights(field["lon"], lon, regular[1])
-    out = sum((wy * wx)[:, None] * slab[yi, xi] for yi, wy in ((yi0, 1 - yw), (yi1, yw))
-              for xi, wx in ((xi0, 1 - xw), (xi1, xw)))                             # (M, 2)
-    return out[:, 0], out[:, 1]
+    # the cell indices computed once (XLA fuses producers into gathers, per gathered element), one
+    # flat index per corner row: ~1.3x less gather time here than an (i, j) pair
+    nx = slab.shape[1]
+    flat = slab.reshape(-1, slab.shape[2])
+    idx = jax.lax.optimization_barrier(jnp.stack([yi0 * nx + xi0, yi0 * nx + xi1, yi1 * nx + xi0, yi1 * nx + xi1]))
+    w = ((1 - yw) * (1 - xw), (1 - yw) * xw, yw * (1 - xw), yw * xw)
+    out = sum(w[k][:, None] * jnp.take(flat, idx[k], axis=0, mode="clip") for k in range(4))   # (M, C)
+    return tuple(out[:, c] for c in range(out.shape[1]))
+
+
+def _same_grid(a: Field, b: Field) -> bool:
+    return all(x.shape == y.shape and np.array_equal(x, y) for x, y in ((a.time, b.time), (a.lat, b.lat), (a.lon, b.lon)))
 
 
 def _regular(axis: np.ndarray) -> bool:
@@ -112,13 +123,18 @@ def leeway_ensemble(forcing: Forcing, cat: LeewayCategory, lat0: float, lon0: fl
     p_jibe = float(1 - np.exp(np.log(1 - s.jibe_per_hour) * dt / 3600.0)) if s.jibe_per_hour < 1 else 1.0
     coef = jnp.asarray(cat.coefficients())
     if grid is None:
-        codes, g0, inv = np.zeros((1, 1), np.uint8), (lat0, lon0), (0.0, 0.0)
+        codes, g0, inv, box = np.zeros((1, 1), np.uint8), (lat0, lon0), (0.0, 0.0), (-90.0, 90.0, -1e9, 1e9)
     else:
         codes, g0, inv = grid.codes, (float(grid.lat[0]), float(grid.lon[0])), tuple(1.0 / x for x in grid.spacing)
+        box = tuple(float(np.clip(b, -1e9, 1e9)) for b in grid.box)
     const = jnp.asarray([dt, phi, np.sqrt(1 - phi ** 2), s.wind_error_mps, s.current_error_mps, p_jibe, lat0, lon0,
-                         g0[0] - lat0, g0[1] - lon0, *inv])
+                         g0[0] - lat0, g0[1] - lon0, *inv, box[0] - lat0, box[1] - lat0, box[2] - lon0, box[3] - lon0])
     noisy = bool(s.wind_error_mps > 0 or s.current_error_mps > 0)
     wind, cur = _device(forcing.wind, t0), _device(forcing.current, t0)
+    shared = _same_grid(forcing.wind, forcing.current)
+    if shared:           # one file or grid for both: one set of weights and gathers of 4 components
+        wind = {**wind, "uv": jnp.concatenate([wind["uv"], cur["uv"]], axis=-1)}
+        cur = {k: v[:1] for k, v in cur.items()}
     n_steps, m = int(n_steps), int(s.members)
     regular = tuple(_regular(a) for f in (forcing.wind, forcing.current) for a in (f.lat, f.lon))
     show = progress and n_steps * m >= 10 ** 6
@@ -126,17 +142,20 @@ def leeway_ensemble(forcing: Forcing, cat: LeewayCategory, lat0: float, lon0: fl
     size = -(-n_steps // chunks)
     carry, draws = _jit("init")(coef, s.seed, m=m)
     land = jnp.asarray(codes)
-    la, lo, st = [np.zeros((1, m))], [np.zeros((1, m))], [np.zeros((1, m), np.uint8)]
+    n = n_steps + 1
+    # one float64 pass per output (the offsets come back in float32: millimetres about the fix)
+    la, lo, st = np.empty((chunks * size + 1, m)), np.empty((chunks * size + 1, m)), np.zeros((chunks * size + 1, m), np.uint8)
+    la[0], lo[0] = 0.0, 0.0
     with Progress(chunks * size * m, "leeway ensemble", unit="particle-step", enabled=show) as bar:
         for c in range(chunks):
             carry, (a, b, k) = _jit("steps")(wind, cur, coef, const, land, carry, draws, jnp.asarray(c * size), n=size,
-                                             m=m, noisy=noisy, regular=regular, edges=grid is not None)
-            la.append(np.asarray(a, float))
-            lo.append(np.asarray(b, float))
-            st.append(np.asarray(k, np.uint8))
+                                             m=m, noisy=noisy, regular=regular, edges=grid is not None, shared=shared)
+            rows = slice(1 + c * size, 1 + (c + 1) * size)
+            la[rows], lo[rows], st[rows] = a, b, k
             bar.update(size * m)
-    n = n_steps + 1
-    return Ensemble(lat0 + np.concatenate(la)[:n], lon0 + np.concatenate(lo)[:n], np.concatenate(st)[:n])
+    la += lat0
+    lo += lon0
+    return Ensemble(la[:n], lo[:n], st[:n])
 
 
 def _init_impl(coef, seed, m: int):
@@ -156,12 +175,14 @@ def _init_impl(coef, seed, m: int):
 
 
 def _code(land, dlat, dlon, g):
-    """Status codes of the raster ``land`` at offsets from the fix (nearest cell; off the raster: outside)."""
+    """Status codes of the raster ``land`` at offsets from the fix (nearest cell; off the raster or the
+    gridded fields' exact lat/lon box: outside)."""
     import jax.numpy as jnp
 
     i = jnp.rint((dlat - g[0]) * g[2]).astype(jnp.int32)
     j = jnp.rint((dlon - g[1]) * g[3]).astype(jnp.int32)
     ok = (i >= 0) & (i < land.shape[0]) & (j >= 0) & (j < land.shape[1])
+    ok &= (dlat >= g[4]) & (dlat <= g[5]) & (dlon >= g[6]) & (dlon <= g[7])
     return jnp.where(ok, land[jnp.clip(i, 0, land.shape[0] - 1), jnp.clip(j, 0, land.shape[1] - 1)], 2)
 
 
@@ -181,7 +202,7 @@ def _crossing(land, a, b, g, iterations: int = 10):
 
 
 def _steps_impl(wind, cur, coef, const, land, carry, draws, k0, n: int, m: int, noisy: bool = True,
-                regular: tuple = (False, False, False, False), edges: bool = False):
+                regular: tuple = (False, False, False, False), edges: bool = False, shared: bool = False):
     """``n`` steps from ``carry`` (step indices k0 ...); ``noisy=False``: no forcing errors, none drawn;
     ``edges``: stop members at land and the domain's edges (``land``: the status raster)."""
     import jax
@@ -190,7 +211,7 @@ def _steps_impl(wind, cur, coef, const, land, carry, draws, k0, n: int, m: int, 
     dw = coef[0]
     r_dw, r_cw = draws
     dt, phi, kick, wind_sigma, cur_sigma, p_jibe, lat0, lon0 = (const[i] for i in range(8))
-    g = const[8:12]                                      # raster origin (offset from the fix) and 1 / spacing
+    g = const[8:16]                 # raster origin (offset from the fix), 1 / spacing, the exact lat/lon box
 
     # every step's random numbers at once, from keys folded from the step index (so a step's draws
     # do not depend on how the steps are chunked)
@@ -210,7 +231,11 @@ def _steps_impl(wind, cur, coef, const, land, carry, draws, k0, n: int, m: int, 
         k, uj, nw, nc = xs
         lat, lon = lat0 + dlat, lon0 + dlon
         t = k * dt
-        ue, vn = sample(wind, t, lat, lon, regular[:2])
+        if shared:
+            ue, vn, ce, cn = sample(wind, t, lat, lon, regular[:2])
+        else:
+            ue, vn = sample(wind, t, lat, lon, regular[:2])
+            ce, cn = sample(cur, t, lat, lon, regular[2:])
         ue, vn = ue + ew[0], vn + ew[1]
         speed = jnp.hypot(ue, vn)
         dwl = (dw[0] + r_dw * dw[2]) * speed + dw[1] + r_dw * dw[3]
@@ -218,7 +243,6 @@ def _steps_impl(wind, cur, coef, const, land, carry, draws, k0, n: int, m: int, 
         cwl = (side[:, 0] + r_cw * side[:, 2]) * speed + side[:, 1] + r_cw * side[:, 3]
         sin_d = jnp.where(speed > 0, ue / jnp.maximum(speed, 1e-12), 0.0)     # downwind unit vector
         cos_d = jnp.where(speed > 0, vn / jnp.maximum(speed, 1e-12), 0.0)
-        ce, cn = sample(cur, t, lat, lon, regular[2:])
         de = (dwl * sin_d - cwl * cos_d + ce + ec[0]) * dt
         dn = (dwl * cos_d + cwl * sin_d + cn + ec[1]) * dt
         nlat = dlat + jnp.rad2deg(dn / EARTH_RADIUS_M)
@@ -254,5 +278,5 @@ def _jit(name: str):
 
     if name not in _JIT:
         _JIT["init"] = jax.jit(_init_impl, static_argnames=("m",))
-        _JIT["steps"] = jax.jit(_steps_impl, static_argnames=("n", "m", "noisy", "regular", "edges"))
+        _JIT["steps"] = jax.jit(_steps_impl, static_argnames=("n", "m", "noisy", "regular", "edges", "shared"))
     return _JIT[name]

@@ -6,8 +6,9 @@ reach is rasterised once (:func:`status_grid`): about the fix, as far as the fas
 drift (:func:`reach_m`: the largest current plus the largest leeway of the category at the largest
 wind, with 6-sigma forcing errors, times the duration, times 1.5), at ~100 m cells or finer (at most
 :data:`MAX_CELLS` per axis). A cell's code is :data:`STRANDED` where the GSHHG coastline says land
-at its centre, :data:`OUTSIDE` where it lies outside a gridded forcing field (its latitude/longitude
-range, or the domain of a resampled projected grid) or outside the raster, else :data:`ACTIVE`.
+at its centre, :data:`OUTSIDE` where it lies outside the domain of a resampled projected grid or
+outside the raster, else :data:`ACTIVE`; the latitude/longitude range of the gridded fields is
+checked exactly (:attr:`StatusGrid.box`), not to a cell.
 A member whose step ends in a land cell strands at the coastline crossing (found by bisection along
 its step, the first point on land as OpenDrift's ``coastline_action = stranding`` places it) and
 stays there; a member whose step would leave the domain stays at its last position inside and is
@@ -49,6 +50,7 @@ class StatusGrid:
     lat: np.ndarray            # (Y,) cell centres
     lon: np.ndarray            # (X,) continuous about the fix
     codes: np.ndarray          # (Y, X) uint8
+    box: tuple = (-90.0, 90.0, -np.inf, np.inf)   # the gridded fields' common lat/lon extent (exact edges)
 
     @property
     def spacing(self) -> tuple[float, float]:
@@ -62,6 +64,8 @@ class StatusGrid:
         ok = (i >= 0) & (i < len(self.lat)) & (j >= 0) & (j < len(self.lon))
         out = np.full(np.shape(i), OUTSIDE, np.uint8)
         out[ok] = self.codes[i[ok], j[ok]]
+        b = self.box
+        out[(np.asarray(lat) < b[0]) | (np.asarray(lat) > b[1]) | (np.asarray(lon) < b[2]) | (np.asarray(lon) > b[3])] = OUTSIDE
         return out
 
 
@@ -90,9 +94,13 @@ def status_grid(forcing, lat0: float, lon0: float, reach: float, land: bool = Tr
     lat = np.linspace(la_lo, la_hi, ny)
     lon = np.linspace(lon0 - half_lon, lon0 + half_lon, nx)
     codes = np.zeros((ny, nx), np.uint8)
+    box = [-90.0, 90.0, -np.inf, np.inf]
     for f in (forcing.wind, forcing.current):
         if not f.gridded:
             continue
+        box[0], box[1] = max(box[0], float(f.lat[0])), min(box[1], float(f.lat[-1]))
+        if not f.global_lon:
+            box[2], box[3] = max(box[2], float(f.lon[0])), min(box[3], float(f.lon[-1]))
         out_lat = (lat < f.lat[0]) | (lat > f.lat[-1])
         codes[out_lat, :] = OUTSIDE
         if not f.global_lon:
@@ -104,4 +112,4 @@ def status_grid(forcing, lat0: float, lon0: float, reach: float, land: bool = Tr
     if land:
         LO, LA = np.meshgrid(lon, lat)
         codes[on_land(LA, LO)] = STRANDED           # land wins: a domain that ends at the coast strands
-    return StatusGrid(lat, lon, codes)
+    return StatusGrid(lat, lon, codes, tuple(box))

@@ -185,12 +185,19 @@ def opendrift_ensemble(forcing, cat: LeewayCategory, lat0: float, lon0: float, t
         names = dict(zip(np.atleast_1d(st.attrs.get("flag_values", [])).tolist(),
                          str(st.attrs.get("flag_meanings", "")).split()))
         raw = np.asarray(st.values, float).T
-    if la.shape[0] != n_steps + 1 or not np.isfinite(la[0]).all():
-        raise UsageError(f"OpenDrift's run stopped early ({la.shape[0] - 1} of {n_steps} steps)")
     code = {"active": ACTIVE, "stranded": STRANDED}
     status = np.zeros(la.shape, np.uint8)
     fin = np.isfinite(raw)
     status[fin] = [code.get(names.get(int(x), ""), OUTSIDE) for x in raw[fin]]
+    last_active = np.isfinite(la[-1]) & (status[-1] == ACTIVE)
+    if la.shape[0] < n_steps + 1 and not last_active.any():    # every element deactivated: OpenDrift stops there
+        pad = n_steps + 1 - la.shape[0]
+        held = lambda a: np.concatenate([a, np.full((pad, a.shape[1]), np.nan)])
+        la, lo, raw = held(la), held(lo), held(raw)
+        fin = np.isfinite(raw)
+        status = np.concatenate([status, np.zeros((pad, status.shape[1]), np.uint8)])
+    if la.shape[0] != n_steps + 1 or not np.isfinite(la[0]).all():
+        raise UsageError(f"OpenDrift's run stopped early ({la.shape[0] - 1} of {n_steps} steps)")
     for k in range(1, la.shape[0]):                         # deactivated: held at the last position and status
         gone = ~np.isfinite(la[k])
         la[k] = np.where(gone, la[k - 1], la[k])

@@ -76,8 +76,8 @@ def trajectory_dataset(res) -> xr.Dataset:
             "area_90_km2": ("time", _areas(res, 0.9), A("km2", "area holding 90 % of the members (0 at the fix)")),
         },
         coords={
-            "trajectory": ("trajectory", np.array([f"member_{i:05d}" for i in range(m)], dtype=object),
-                           {"cf_role": "trajectory_id", "long_name": "ensemble member"}),
+            "trajectory": ("trajectory", np.arange(m, dtype=np.int32),
+                           {"cf_role": "trajectory_id", "long_name": "ensemble member number"}),
             "time": ("time", res.time.astype(float),
                      {"standard_name": "time", "long_name": "time", "units": EPOCH, "calendar": "standard",
                       "units_metadata": "leap_seconds: none", "axis": "T"}),
@@ -125,7 +125,7 @@ def _areas(res, q):
 
 def write_trajectory(res, path: str | Path) -> None:
     ds = trajectory_dataset(res)
-    enc = {n: {"_FillValue": None} for n in [*ds.data_vars, *ds.coords] if n != "trajectory"}
+    enc = {n: {"_FillValue": None} for n in [*ds.data_vars, *ds.coords]}
     for n in ds.data_vars:
         if ds[n].dtype.kind == "f":
             enc[n].update(zlib=True, complevel=4)
