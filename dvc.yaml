@@ -399,6 +399,8 @@ stages:
       - leeway/drifters/ingest.py
       - leeway/drifters/format.py
       - leeway/drifters/catalogue.py
+      - leeway/forecast/forcing.py
+      - leeway/forecast/readers.py
       - leeway/geo.py
       - leeway/wind.py
       - ${drifters.raw_dir}
@@ -410,6 +412,8 @@ stages:
       - drifters.snap_tolerance_s
       - drifters.max_gap_s
       - drifters.max_speed_mps
+      - drifters.grid_phase
+      - drifters.max_dropped_fraction
       - drifters.wind_power_law_beta
       - drifters.t_h
       - drifters.encoder_length

@@ -216,6 +216,8 @@ drifters:                      # any drifter dataset: CF trajectory files (READM
   snap_tolerance_s: 600.0
   max_gap_s: 7200.0            # one missing hourly fix is filled; longer gaps split a track
   max_speed_mps: 5.0
+  grid_phase: utc              # utc: grid times on the hour; track: each track's own phase (fixes at :32 past)
+  max_dropped_fraction: 0.25   # the ingest fails when it would drop more of the fixes than this
   wind_power_law_beta: 0.11
   velocity_window_s: 10800.0
   velocity_polyorder: 1

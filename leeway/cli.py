@@ -21,9 +21,10 @@ def _params_show(args) -> None:
 
 
 def _params_check(args) -> None:
-    from leeway.params import load_params
+    from leeway.params import check_paths, load_params
 
-    load_params(args.file)
+    p = load_params(args.file)
+    check_paths(p, args.file)
     print(f"{args.file}: ok")
 
 

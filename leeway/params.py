@@ -12,7 +12,7 @@ import hashlib
 import json
 from datetime import datetime
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -510,6 +510,10 @@ class Drifters(_Section):
     max_gap_s: float = knob(7200.0, "grid times between fixes at most this far apart are filled; a longer gap "
                             "splits the track", "s", ge=0)
     max_speed_mps: float = knob(5.0, "plausibility: a fix implying more from its predecessor is refused", "m/s", gt=0)
+    grid_phase: Literal["utc", "track"] = knob("utc", "utc: grid times are multiples of sample_interval_s (on the "
+                                               "hour); track: each track's grid follows its own fixes' phase")
+    max_dropped_fraction: float = knob(0.25, "the ingest fails when it would drop more than this share of the fixes "
+                                       "(off the grid, in too-short segments, without a position)", "-", ge=0, le=1)
     wind_power_law_beta: float = knob(0.11, "power-law exponent for winds not at 10 m (height attribute)", "-",
                                       ge=0, le=0.5)
     velocity_window_s: float = knob(10800.0, "past window of the causal least-squares track velocity", "s", gt=0)
@@ -573,6 +577,24 @@ class Params(_Section):
     drifters: Drifters = Drifters()
 
     @model_validator(mode="after")
+    def _grids_agree(self) -> Params:
+        """Cross-key rules the stages would otherwise refuse later: every t_h a whole number of its
+        dataset's sample interval, the drifter snap tolerance under half that interval."""
+        ing, d = self.ingest.sample_interval_s, self.drifters
+        for name, t_hs in (("windows.t_h", self.windows.t_h), ("windows.ablation_t_h", self.windows.ablation_t_h)):
+            bad = [t for t in t_hs if abs(t / ing - round(t / ing)) > 1e-9]
+            if bad:
+                raise ValueError(f"{name} = {bad}: each must be a whole number of ingest.sample_interval_s = {ing:g} s")
+        bad = [t for t in d.t_h if abs(t / d.sample_interval_s - round(t / d.sample_interval_s)) > 1e-9]
+        if bad:
+            raise ValueError(f"drifters.t_h = {bad}: each must be a whole number of drifters.sample_interval_s = "
+                             f"{d.sample_interval_s:g} s")
+        if not d.snap_tolerance_s < d.sample_interval_s / 2:
+            raise ValueError(f"drifters.snap_tolerance_s = {d.snap_tolerance_s:g} s: must be under half of "
+                             f"drifters.sample_interval_s = {d.sample_interval_s:g} s (else one fix stands for two grid times)")
+        return self
+
+    @model_validator(mode="after")
     def _windows_fit_the_experiment(self) -> Params:
         """Each object's record (experiment.duration_s), split into its training and test parts (and
         the purged split's blocks), must hold at least one window of l_e + l_d steps at every t_h."""
@@ -601,12 +623,27 @@ def format_errors(path: Path, err: ValidationError) -> str:
             lines.append(f"  {e['msg'].removeprefix('Value error, ')}")
             continue
         if e["type"] == "extra_forbidden":
-            lines.append(f"  {key}: unknown key (value {e['input']!r}); see `leeway params show`")
+            lines.append(f"  {key}: unknown key (value {e['input']!r}){_nearest_key(key)}; see `leeway params show`")
             continue
         shown = e["input"] if not isinstance(e["input"], dict) else "{...}"
         lines.append(f"  {key} = {shown!r}: expected {e['msg'].removeprefix('Value error, ')}"
                      f"{_units_of(key)}")
     return "\n".join(lines)
+
+
+def _nearest_key(dotted: str) -> str:
+    """`` (did you mean drifters.max_gap_s?)`` for an unknown key, from the keys of its section."""
+    import difflib
+
+    parts = dotted.split(".")
+    model: Any = Params
+    for part in parts[:-1]:
+        field = model.model_fields.get(part) if hasattr(model, "model_fields") else None
+        if field is None or not hasattr(field.annotation, "model_fields"):
+            return ""
+        model = field.annotation
+    near = difflib.get_close_matches(parts[-1], list(model.model_fields), n=1, cutoff=0.5)
+    return f" (did you mean {'.'.join(parts[:-1] + near[:1])}?)" if near else ""
 
 
 def _units_of(dotted: str) -> str:
@@ -678,6 +715,27 @@ def load_params(path: str | Path = DEFAULT_PATH) -> Params:
         raise ParamsError(f"{path}: missing sections {missing} (every section of params.yaml is required; "
                           "`leeway params show` lists them with their defaults)")
     return params
+
+
+def check_paths(p: Params, path: str | Path = DEFAULT_PATH, dvc_yaml: str | Path = "dvc.yaml") -> None:
+    """The input folders and files the params name exist, or a pipeline stage makes them (an output
+    of ``dvc.yaml`` beside the params file): what the ingest stages would refuse, said first."""
+    import yaml
+
+    base = Path(path).resolve().parent
+    made = set()
+    spec = base / dvc_yaml
+    if spec.is_file():
+        for stage in (yaml.safe_load(spec.read_text()) or {}).get("stages", {}).values():
+            for out in stage.get("outs", []) or []:
+                made.add(str(next(iter(out)) if isinstance(out, dict) else out).rstrip("/"))
+    for key, value in (("ingest.raw_dir", p.ingest.raw_dir), ("drifters.raw_dir", p.drifters.raw_dir),
+                       ("drifters.catalogue", p.drifters.catalogue)):
+        if value.rstrip("/") in made:
+            continue
+        if not (base / value).exists():
+            raise ParamsError(f"{path}: {key} = {value!r}: no such file or folder (relative to {base}), and no "
+                              f"stage of {dvc_yaml} writes it")
 
 
 def params_hash(section: BaseModel | dict) -> str:

@@ -23,7 +23,8 @@ def main() -> None:
     need = d.encoder_length + d.decoder_length
     min_samples = need * max(int(round(t / d.sample_interval_s)) for t in d.t_h)
     ds = ingest_directory(d.raw_dir, [t.id for t in types], d.sample_interval_s, d.snap_tolerance_s,
-                          min_samples, d.max_speed_mps, d.wind_power_law_beta, d.max_gap_s)
+                          min_samples, d.max_speed_mps, d.wind_power_law_beta, d.max_gap_s, d.grid_phase,
+                          d.max_dropped_fraction)
     write_dataset(ds, a.out, provenance("ingest_drifters", params_hash({"drifters": d.model_dump()})))
     n_tracks = len(set(ds.track_id.values))
     log.info("%s: %d tracks -> %d segments, %d samples (%.0f h, %d filled); |fix - grid time| median %.0f s, max %.0f s",

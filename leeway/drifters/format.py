@@ -24,6 +24,7 @@ Every problem raises :class:`~leeway.errors.LogError` ``file: problem`` (with th
 
 from __future__ import annotations
 
+import logging
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +36,9 @@ from leeway.errors import LogError
 SPEED_UNITS = {"m s-1": 1.0, "m/s": 1.0, "m s**-1": 1.0, "m.s-1": 1.0, "m s^-1": 1.0, "meter second-1": 1.0,
                "meters per second": 1.0, "cm s-1": 0.01, "cm/s": 0.01, "knots": 0.514444, "knot": 0.514444,
                "kt": 0.514444, "kn": 0.514444}
+MAX_WIND_MPS = 75.0        # plausibility: the strongest hurricanes' 10 m wind; more is a unit or file error
+MAX_CURRENT_MPS = 5.0      # the fastest ocean currents are ~2.5 m/s
+log = logging.getLogger("leeway.drifters")
 FORCING = {"wind": ("eastward_wind", "northward_wind"),
            "current": ("eastward_sea_water_velocity", "northward_sea_water_velocity")}
 
@@ -52,6 +56,7 @@ class Track:
     wind: np.ndarray | None     # (N, 2) m/s at 10 m, east/north; None: not in the file
     current: np.ndarray | None  # (N, 2) m/s, east/north; None: not in the file
     wind_height_m: float
+    n_read: int = 0             # fixes in the file, with those that had no position (dropped, logged)
 
 
 def _by_standard_name(ds, name: str, fallback: tuple[str, ...] = ()):
@@ -127,6 +132,16 @@ def _track(src, tid, otype, t, lat, lon, wind, cur, height, beta) -> Track:
     keep = np.isfinite(lat) & np.isfinite(lon)
     if keep.sum() < 2:
         raise LogError(src, None, f"track {tid}: fewer than 2 fixes with latitude and longitude")
+    if not keep.all():
+        log.info("%s: track %s: %d of %d fixes without a position dropped", Path(src).name, tid, int((~keep).sum()),
+                 len(keep))
+    for what, f, limit in (("wind", wind, MAX_WIND_MPS), ("current", cur, MAX_CURRENT_MPS)):
+        if f is not None:
+            sp = np.hypot(f[:, 0], f[:, 1])
+            bad = np.flatnonzero(np.isfinite(sp) & (sp > limit))
+            if len(bad):
+                raise LogError(src, int(bad[0]), f"track {tid}: {what} of {sp[bad[0]]:.4g} m/s at sample {bad[0]}; "
+                                                 f"expected at most {limit:g} m/s (wrong units?)")
     if wind is not None:
         wind = _fill_forcing(t, wind, src, "wind")
         if height != 10.0:
@@ -136,7 +151,7 @@ def _track(src, tid, otype, t, lat, lon, wind, cur, height, beta) -> Track:
     if cur is not None:
         cur = _fill_forcing(t, cur, src, "current")[keep]
     lon = np.where(lon > 180, lon - 360, lon)
-    return Track(str(src), str(tid), str(otype), t[keep], lat[keep], lon[keep], wind, cur, height)
+    return Track(str(src), str(tid), str(otype), t[keep], lat[keep], lon[keep], wind, cur, height, len(keep))
 
 
 def read_tracks(path: str | Path, beta: float = 0.11) -> list[Track]:
@@ -174,6 +189,9 @@ def read_tracks(path: str | Path, beta: float = 0.11) -> list[Track]:
             if "object_type" not in ds.variables:
                 raise LogError(src, None, "no object type (a per-trajectory variable object_type)")
             types = [str(x) for x in np.asarray(ds["object_type"].values).ravel()]
+            if len(types) != len(rows):
+                raise LogError(src, None, f"object_type has {len(types)} value(s) for {len(rows)} trajectories (rowSize); "
+                                          "expected one per trajectory, along the trajectory dimension")
             idv = next((v for v in ds.variables if ds[v].attrs.get("cf_role") == "trajectory_id"), None)
             ids = [str(x) for x in ds[idv].values] if idv else [f"{src.stem}_{i}" for i in range(len(rows))]
             edges = np.concatenate([[0], np.cumsum(rows)])

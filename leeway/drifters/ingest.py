@@ -52,6 +52,21 @@ def _at_grid(f, t, g, real, idx):
     return np.where(real[:, None], f[idx], np.stack([np.interp(g, t, f[:, j]) for j in range(2)], 1))
 
 
+def _why(t: Tally, tr: Track, dt: float, tol: float, grid_phase: str) -> str:
+    parts = []
+    if t.off_grid:
+        text = f"{t.off_grid} off the grid: no grid time within snap_tolerance_s = {tol:g} s"
+        if grid_phase == "utc" and t.off_grid > 0.5 * (t.fixes - t.no_position):
+            text += (f"; the fixes fall {track_phase(tr.t, dt) / 60:.0f} min after the grid times: "
+                     "drifters.grid_phase: track follows them")
+        parts.append(text)
+    if t.short:
+        parts.append(f"{t.short} in segments too short")
+    if t.no_position:
+        parts.append(f"{t.no_position} without a position")
+    return "; ".join(parts)
+
+
 def read_fields(folder: Path) -> dict:
     """Gridded CF wind and current fields of ``folder/*.nc`` (by standard_name, as `leeway forecast`
     reads them): {"wind": [Field, ...], "current": [...]}."""
@@ -88,9 +103,39 @@ def sample_fields(fields: list, what: str, tr: Track) -> np.ndarray:
                                     f"forcing/ covering its times and positions ({len(fields)} {what} fields there)")
 
 
-def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: float, max_gap: float) -> list[Segment]:
-    """The gap-free segments of one track on the ``dt`` grid (see the module docstring)."""
-    grid = np.arange(np.ceil((tr.t[0] - tol) / dt), np.floor((tr.t[-1] + tol) / dt) + 1) * dt
+def track_phase(t: np.ndarray, dt: float) -> float:
+    """The phase (s after a multiple of ``dt``) of a track's fixes: their circular mean, so hourly
+    fixes at 32 min past the hour give 1920 s."""
+    a = 2 * np.pi * np.mod(t, dt) / dt
+    return float(np.mod(np.arctan2(np.sin(a).mean(), np.cos(a).mean()) / (2 * np.pi) * dt, dt))
+
+
+@dataclass
+class Tally:
+    """What one track gave and lost: fixes read, used, off the grid, in short segments, no position."""
+
+    fixes: int = 0
+    used: int = 0
+    off_grid: int = 0
+    short: int = 0
+    no_position: int = 0
+    segments: int = 0
+
+    def __iadd__(self, o):
+        for k in vars(self):
+            setattr(self, k, getattr(self, k) + getattr(o, k))
+        return self
+
+    @property
+    def dropped(self) -> int:
+        return self.fixes - self.used
+
+
+def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: float, max_gap: float,
+             phase: float = 0.0, tally: Tally | None = None) -> list[Segment]:
+    """The gap-free segments of one track on the grid ``phase + k dt`` (see the module docstring);
+    ``tally`` counts what was used and dropped, and why."""
+    grid = phase + np.arange(np.ceil((tr.t[0] - tol - phase) / dt), np.floor((tr.t[-1] + tol - phase) / dt) + 1) * dt
     k = np.clip(np.searchsorted(tr.t, grid), 1, len(tr.t) - 1)
     near = np.where(np.abs(tr.t[k - 1] - grid) <= np.abs(tr.t[k] - grid), k - 1, k)
     ok = np.abs(tr.t[near] - grid) <= tol
@@ -112,6 +157,10 @@ def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: floa
         raise LogError(tr.source, None, f"track {tr.track_id}: one fix nearest two grid times; "
                                         "drifters.snap_tolerance_s must be under half drifters.sample_interval_s")
     out = []
+    tally = tally if tally is not None else Tally()
+    tally.fixes += tr.n_read or len(tr.t)
+    tally.no_position += (tr.n_read or len(tr.t)) - len(tr.t)
+    tally.off_grid += len(tr.t) - int(ok.sum())
     runs = np.flatnonzero(np.diff(np.concatenate([[0], (ok | filled).astype(int), [0]])))
     for a, b in zip(runs[::2], runs[1::2]):
         # a segment starts and ends on a real fix
@@ -121,9 +170,13 @@ def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: floa
             b -= 1
         if b - a < min_samples:
             if b - a > 0:
-                log.info("%s: track %s: a segment of %d samples dropped (fewer than %d)", Path(tr.source).name,
-                         tr.track_id, b - a, min_samples)
+                n_fix = int(ok[a:b].sum())
+                tally.short += n_fix
+                log.info("%s: track %s: a segment of %d samples (%d fixes) dropped (fewer than %d)",
+                         Path(tr.source).name, tr.track_id, b - a, n_fix, min_samples)
             continue
+        tally.used += int(ok[a:b].sum())
+        tally.segments += 1
         g = grid[a:b]
         real = ok[a:b]
         idx = near[a:b]
@@ -140,8 +193,14 @@ def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: floa
 
 
 def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: float, min_samples: int,
-                     max_speed: float, beta: float, max_gap: float) -> xr.Dataset:
-    """Every ``*.nc`` of ``raw_dir`` -> the ragged observations dataset (CF DSG contiguous ragged)."""
+                     max_speed: float, beta: float, max_gap: float, grid_phase: str = "utc",
+                     max_dropped_fraction: float = 1.0) -> xr.Dataset:
+    """Every ``*.nc`` of ``raw_dir`` -> the ragged observations dataset (CF DSG contiguous ragged).
+
+    ``grid_phase``: ``utc`` puts every track on the multiples of ``dt`` (on the hour); ``track`` on
+    its own fixes' phase (:func:`track_phase`). Every track that loses fixes says how many and why
+    (a log line), a summary line counts tracks and fixes kept and dropped, and the ingest fails
+    when it would drop more than ``max_dropped_fraction`` of the fixes, naming the main cause."""
     raw_dir = Path(raw_dir)
     files = sorted(raw_dir.glob("*.nc"))
     if not files:
@@ -149,6 +208,7 @@ def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: floa
     if not 0 <= tol < dt / 2:
         raise LogError(raw_dir, None, f"drifters.snap_tolerance_s = {tol:g} must be in [0, sample_interval_s / 2)")
     segs: list[Segment] = []
+    total, n_tracks, kept_tracks = Tally(), 0, 0
     fields = read_fields(raw_dir / "forcing")
     for f in files:
         for tr in read_tracks(f, beta):
@@ -159,12 +219,41 @@ def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: floa
             if tr.object_type not in types:
                 raise LogError(f, None, f"track {tr.track_id}: object type {tr.object_type!r} not in the catalogue "
                                         f"(types {types})")
-            segs += segments(tr, dt, tol, min_samples, max_speed, max_gap)
+            phase = track_phase(tr.t, dt) if grid_phase == "track" else 0.0
+            mine = Tally()
+            got = segments(tr, dt, tol, min_samples, max_speed, max_gap, phase, mine)
+            segs += got
+            total += mine
+            n_tracks += 1
+            kept_tracks += bool(got)
+            if mine.dropped:
+                why = _why(mine, tr, dt, tol, grid_phase)
+                log.info("%s: track %s: %d of %d fixes kept, %d dropped (%s)%s", f.name, tr.track_id, mine.used,
+                         mine.fixes, mine.dropped, why, "" if got else "; the whole track dropped")
+    log.info("%s: %d of %d tracks kept (%d segments); %d of %d fixes kept, %d dropped (%d off the grid, %d in "
+             "segments shorter than %d samples, %d without a position)", raw_dir, kept_tracks, n_tracks, total.segments,
+             total.used, total.fixes, total.dropped, total.off_grid, total.short, min_samples, total.no_position)
+    if total.fixes and total.dropped > max_dropped_fraction * total.fixes:
+        main = max((("off the grid", total.off_grid), ("in too-short segments", total.short),
+                    ("without a position", total.no_position)), key=lambda kv: kv[1])
+        hint = (" most fixes fall between grid times: set drifters.grid_phase: track (each track on its own phase)"
+                if main[0] == "off the grid" and grid_phase == "utc" else
+                " lower drifters.encoder_length/decoder_length or raise drifters.max_gap_s"
+                if main[0] == "in too-short segments" else "")
+        raise LogError(raw_dir, None, f"the ingest would drop {total.dropped} of {total.fixes} fixes "
+                                      f"({total.dropped / total.fixes:.0%}; drifters.max_dropped_fraction = "
+                                      f"{max_dropped_fraction:g}), most {main[0]} ({main[1]});{hint}")
     if not segs:
         raise LogError(raw_dir, None, f"no track holds a gap-free segment of {min_samples} samples")
     ids = [s.seg_id for s in segs]
     if len(set(ids)) != len(ids):
-        raise LogError(raw_dir, None, "two tracks share a trajectory_id")
+        where: dict[str, list[str]] = {}
+        for sg in segs:
+            where.setdefault(sg.seg_id, []).append(Path(sg.track.source).name)
+        sid, files = next((k, v) for k, v in where.items() if len(v) > 1)
+        tid = next(sg.track.track_id for sg in segs if sg.seg_id == sid)
+        raise LogError(raw_dir, None, f"two tracks share the trajectory_id {tid!r} (in {' and '.join(files)}); "
+                                      "give each track its own id")
     cat = lambda f: np.concatenate([f(s) for s in segs])
     A = lambda u, n, **kw: {"units": u, "long_name": n, **kw}
     t = cat(lambda s: s.t)
@@ -200,6 +289,9 @@ def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: floa
         coords={"time": ("obs", t, A("seconds since 1970-01-01T00:00:00Z", "grid time (UTC)", standard_name="time",
                                      calendar="standard"))},
         attrs={"Conventions": "CF-1.11", "featureType": "trajectory", "sample_interval_s": dt,
-               "snap_tolerance_s": tol, "source_dir": str(raw_dir)},
+               "snap_tolerance_s": tol, "source_dir": str(raw_dir), "grid_phase": grid_phase,
+               "tracks_read": n_tracks, "tracks_kept": kept_tracks, "fixes_read": total.fixes,
+               "fixes_kept": total.used, "fixes_dropped_off_grid": total.off_grid,
+               "fixes_dropped_short_segments": total.short, "fixes_dropped_no_position": total.no_position},
     )
     return ds

@@ -20,6 +20,7 @@ from leeway.errors import UsageError
 from leeway.lake.formats import parse_utc
 from leeway.wind import power_law
 
+MAX_SITE_DISTANCE_M = 100e3     # a one-cell field stands for the fix's area if it is this close
 CSV_COLUMNS = ("time", "wind_east_mps", "wind_north_mps", "current_east_mps", "current_north_mps")
 
 
@@ -38,6 +39,7 @@ class Field:
     inside: np.ndarray | None = None    # (Y, X) False where a resampled projected grid has no data
     global_lon: bool = False            # the longitudes go round the globe
     note: str = ""                      # what was read: variables, level, rotation, resampling
+    site: tuple | None = None           # (lat, lon) of a one-cell grid: a point series with a known place
 
     @property
     def gridded(self) -> bool:
@@ -79,6 +81,16 @@ class Field:
                              f"{format_utc(self.time[-1], 0)}, not the forecast window {format_utc(t0, 0)} .. "
                              f"{format_utc(t1, 0)}")
         if not self.gridded:
+            if self.site is not None:
+                from leeway.forecast.ensemble import EARTH_RADIUS_M
+
+                k = np.cos(np.deg2rad(lat))
+                d = EARTH_RADIUS_M * np.deg2rad(np.hypot(self.site[0] - lat,
+                                                         k * (np.mod(self.site[1] - lon + 180, 360) - 180)))
+                if d > MAX_SITE_DISTANCE_M:
+                    raise UsageError(f"{self.source}: a single-cell {self.what} field at {self.site[0]:.3f} N, "
+                                     f"{self.site[1]:.3f} E, {d / 1000:.0f} km from the last fix {lat:.4f} N, {lon:.4f} E; "
+                                     f"expected a field covering the fix (within {MAX_SITE_DISTANCE_M / 1000:g} km)")
             return
         inside = self.lat[0] <= lat <= self.lat[-1] and (self.global_lon or self.lon[0] <= lon <= self.lon[-1])
         if inside and self.inside is not None:

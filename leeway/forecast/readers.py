@@ -260,8 +260,11 @@ def read_product(path: str | Path, what: str):
                          "(wrong units or a corrupt file?)")
     if land is not None and land.any():
         notes.append(f"{int(land.sum())} land (NaN/fill) cells")
+    site = (float(lat[0]), float(lon[0])) if len(lat) == 1 and len(lon) == 1 and (lat[0] or lon[0]) else None
+    if site is not None:
+        notes.append(f"one cell at {site[0]:.3f} N, {site[1]:.3f} E: uniform about it")
     return Field(what, str(path), time, lat, lon, ua, va, land=land, inside=inside, global_lon=global_lon,
-                 note="; ".join(notes))
+                 note="; ".join(notes), site=site)
 
 
 def _horizontal(ds, u, v, t, tdim, spatial, grid_relative, factors, where, notes):
