@@ -63,9 +63,12 @@ def category_names() -> dict[str, str]:
 
 
 def _reader(lon0, lat0, t0: np.ndarray, t_h: float, forcing: np.ndarray, mode: int, start: datetime,
-            spacing: float = SPACING_DEG, row_len: int = ROW):
-    """A ContinuousReader that gives every virtual site (window) its own forcing time series."""
+            spacing: float = SPACING_DEG, row_len: int = ROW, windows: np.ndarray | None = None):
+    """A ContinuousReader that gives every virtual site its own window's forcing time series; site
+    ``j`` (row-major, ``row_len`` per row) is window ``windows[j]`` (default: window ``j``)."""
     from opendrift.readers.basereader.continuous import ContinuousReader
+
+    windows = np.arange(len(t0)) if windows is None else np.asarray(windows)
 
     class WindowForcing(ContinuousReader):
         def __init__(self):
@@ -74,7 +77,7 @@ def _reader(lon0, lat0, t0: np.ndarray, t_h: float, forcing: np.ndarray, mode: i
             self.proj4 = "+proj=latlong"
             self.xmin, self.xmax, self.ymin, self.ymax = -180, 180, -90, 90
             self.start_time = start
-            self.end_time = start + timedelta(seconds=float(t0.max() + (forcing.shape[2] + 2) * t_h))
+            self.end_time = start + timedelta(seconds=float(t0[windows].max() + (forcing.shape[2] + 2) * t_h))
             self.time_step = timedelta(seconds=t_h)
             self.name = "leeway_windows"
             super().__init__()
@@ -82,7 +85,7 @@ def _reader(lon0, lat0, t0: np.ndarray, t_h: float, forcing: np.ndarray, mode: i
         def get_variables(self, requested, time=None, x=None, y=None, z=None):
             col = np.rint((np.asarray(x) - lon0) / spacing).astype(int)
             row = np.rint((np.asarray(y) - lat0) / spacing).astype(int)
-            w = np.clip(row * row_len + col, 0, len(t0) - 1)
+            w = windows[np.clip(row * row_len + col, 0, len(windows) - 1)]
             tau = (time - start).total_seconds() - t0[w]
             # step k of the forcing: at the origin (k = 0) the value observed at t0, then each lead
             k = np.clip(np.floor(tau / t_h + 1e-6).astype(int), 0, forcing.shape[2])
@@ -114,23 +117,35 @@ def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.
     site_lat = site_lon = 0.5 * spacing_deg
     W, L = len(origin_t_s), len(lead_s)
     n_modes = forcing.shape[1]
-    col, rows = np.arange(W) % row, np.arange(W) // row
-    lon_w = site_lon + col * spacing_deg
-    lat_w = site_lat + rows * spacing_deg
-    if lat_w.max() > 80 or lon_w.max() > 180:
-        raise ValueError(f"{W} windows at {spacing_deg} deg spacing, {row} per row, do not fit on the globe")
-    mx, my = _ellipsoid_scales(lat_w)
+    # virtual sites are reused by every run: a run seeds at most `capacity` windows, each at its own site
+    capacity = row * max(1, int((80.0 - site_lat) // spacing_deg) + 1)
+    if row * spacing_deg + site_lon > 180:
+        raise ValueError(f"{row} sites per row at {spacing_deg} deg spacing do not fit in 180 deg of longitude")
     out = np.zeros((n_modes, W, L, 2))
-    order = np.argsort(origin_t_s, kind="stable")
-    edges = np.arange(origin_t_s.min(), origin_t_s.max() + chunk_s, chunk_s)
-    tasks = [(m, order[(origin_t_s[order] >= a) & (origin_t_s[order] < a + chunk_s)]) for m in range(n_modes)
-             for a in edges]
-    tasks = [(m, sel) for m, sel in tasks if len(sel)]
+    # a run's windows share the phase of their origins on the t_h grid (OpenDrift steps them together)
+    phase = np.round(np.mod(origin_t_s - origin_t_s.min(), t_h), 6)
+    tasks = []
+    for ph in np.unique(phase):
+        idx = np.flatnonzero(phase == ph)
+        order = idx[np.argsort(origin_t_s[idx], kind="stable")]
+        edges = np.arange(origin_t_s[order].min(), origin_t_s[order].max() + chunk_s, chunk_s)
+        for a in edges:
+            sel = order[(origin_t_s[order] >= a) & (origin_t_s[order] < a + chunk_s)]
+            for b in range(0, len(sel), capacity):
+                tasks += [(m, sel[b:b + capacity]) for m in range(n_modes)]
     for m, sel in track(tasks, "OpenDrift Leeway", "run", enabled=progress, leave=False):
         np.random.seed((seed * 7919 + m * 104729 + int(origin_t_s[sel[0]])) % 2 ** 32)
+        # sites: the window's own index while every window fits on the globe at once (as before: the
+        # same sites, the same numbers), else this run's own, reused by the next run
+        j = sel.astype(int) if W <= capacity else np.arange(len(sel))
+        lon_j = site_lon + (j % row) * spacing_deg
+        lat_j = site_lat + (j // row) * spacing_deg
+        mx, my = _ellipsoid_scales(lat_j)
+        site = {int(w): k for k, w in enumerate(sel)}     # window -> its position in this run (and in j)
         o = Leeway(loglevel=50, logfile=[_QUIET])     # a handler of ours: no coloredlogs on the root logger
         o.set_config("general:use_auto_landmask", False)
-        o.add_reader(_reader(site_lon, site_lat, origin_t_s, t_h, forcing, m, start_utc, spacing_deg, row))
+        o.add_reader(_reader(site_lon, site_lat, origin_t_s, t_h, forcing, m, start_utc, spacing_deg, row,
+                             None if W <= capacity else sel))
         first = start_utc + timedelta(seconds=float(origin_t_s[sel].min()))
         seeded = []            # window of each element, in seeding order: category by category
         for cat in sorted(set(object_type[i] for i in sel)):
@@ -138,7 +153,8 @@ def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.
             rep = np.repeat(s, members)
             seeded.append(rep)
             times = [start_utc + timedelta(seconds=float(origin_t_s[i])) for i in rep]
-            o.seed_elements(lon=lon_w[rep], lat=lat_w[rep], time=times if len(times) > 2 else times[0],
+            js = np.array([site[i] for i in rep])
+            o.seed_elements(lon=lon_j[js], lat=lat_j[js], time=times if len(times) > 2 else times[0],
                             object_type=category_index(o, cat), number=len(rep), radius=0)
         end = start_utc + timedelta(seconds=float(origin_t_s[sel].max() + lead_s[-1]))
         o.run(end_time=end, time_step=t_h, time_step_output=t_h)
@@ -154,10 +170,11 @@ def leeway_forecasts(origin_en: np.ndarray, origin_t_s: np.ndarray, forcing: np.
             if (k >= len(t_out)).any() or np.abs(t_out[np.minimum(k, len(t_out) - 1)] - (origin_t_s[i] - base + lead_s)).max() > 1e-3:
                 raise RuntimeError(f"OpenDrift output does not reach every lead of window {i} (origin times "
                                    "must lie on the t_h grid of the earliest origin)")
-            dlon = np.nanmean(lon[e][:, k], axis=0) - lon_w[i]
-            dlat = np.nanmean(lat[e][:, k], axis=0) - lat_w[i]
-            out[m, i, :, 0] = origin_en[i, 0] + dlon * mx[i]
-            out[m, i, :, 1] = origin_en[i, 1] + dlat * my[i]
+            ji = site[int(i)]
+            dlon = np.nanmean(lon[e][:, k], axis=0) - lon_j[ji]
+            dlat = np.nanmean(lat[e][:, k], axis=0) - lat_j[ji]
+            out[m, i, :, 0] = origin_en[i, 0] + dlon * mx[ji]
+            out[m, i, :, 1] = origin_en[i, 1] + dlat * my[ji]
     if not np.isfinite(out).all():
         raise RuntimeError("OpenDrift Leeway produced non-finite positions (elements deactivated?)")
     return out

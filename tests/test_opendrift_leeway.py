@@ -29,3 +29,25 @@ def test_each_window_drifts_downwind_with_its_own_forcing_and_the_modes_differ()
     assert abs(d[1, 2, -1, 1] - 0.2 * tau) < 0.6 and abs(d[1, 0, -1, 1]) < 0.6
     assert d[0, 0, -1, 0] > 1.15 * d[1, 0, -1, 0]          # hindcast saw the stronger wind, persistence did not
     np.testing.assert_allclose(d[0, 1], d[1, 1])           # window 1's forcing is the same in both modes
+
+
+def test_a_dataset_of_more_windows_than_sites_on_the_globe_runs_with_sites_reused_per_run():
+    """6,000 windows at the drifter set's 2-degree spacing (2,400 sites fit on the globe): each run
+    reuses the sites, windows of another phase on the t_h grid (fixes at :32) run apart, and every
+    window still drifts with its own current."""
+    from leeway.opendrift_leeway import leeway_forecasts
+
+    W, L, t_h = 6000, 2, 3600.0
+    i = np.arange(W)
+    origin_t = 86400.0 * 20000 + 3600.0 * (i % 3) + np.where(i % 5 == 0, 1920.0, 0.0)
+    speed = 0.5 + 0.5 * (i % 7)                                  # 0.5 .. 3.5 m/s east, per window
+    forcing = np.zeros((W, 1, L, 4))
+    forcing[:, :, :, 2] = speed[:, None, None]
+    origin = np.stack([i * 10.0, -i * 5.0], axis=1)
+    out = leeway_forecasts(origin, origin_t, forcing, ["PIW-1"] * W, np.arange(1, L + 1) * t_h, t_h, members=2,
+                           seed=3, spacing_deg=2.0, row=60)
+    assert out.shape == (1, W, L, 2) and np.isfinite(out).all()
+    east = out[0, :, -1, 0] - origin[:, 0]
+    # no wind: the current and the category's leeway offsets (their random part up to ~0.13 m/s for
+    # a mean of 2 elements) carry each window; another window's current would be >= 0.5 m/s off
+    np.testing.assert_allclose(east, speed * L * t_h, atol=0.2 * L * t_h)

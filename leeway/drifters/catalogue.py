@@ -44,6 +44,21 @@ class ObjectType(BaseModel):
             raise ValueError("cd and cl go together (or give neither and a silhouette_m)")
         return self
 
+    @field_validator("opendrift_category")
+    @classmethod
+    def _known_category(cls, key):
+        """A category of OpenDrift's Leeway table (read as data), checked here, not by a later stage."""
+        import difflib
+
+        from leeway.objectprop import load_categories
+
+        keys = list(load_categories())
+        if key not in keys:
+            near = difflib.get_close_matches(key, keys, n=3, cutoff=0.6)
+            raise ValueError(f"{key!r} is not an OpenDrift Leeway category"
+                             + (f" (nearest: {', '.join(near)})" if near else " (`leeway forecast --list-categories`)"))
+        return key
+
     @field_validator("silhouette_m")
     @classmethod
     def _simple_polygon(cls, pts):
