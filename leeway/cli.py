@@ -203,6 +203,12 @@ def _forecast(args) -> None:
     else:
         oid, cat = object_category(args.object, args.category, args.params, args.objects)
     fixes = read_fixes(args.fix)
+    if cat is not None and not args.no_land:
+        from leeway.forecast.land import on_land
+
+        if on_land(fixes[1][-1], fixes[2][-1])[0]:
+            raise UsageError(f"{args.fix}: the last fix {fixes[1][-1]:.5f} N, {fixes[2][-1]:.5f} E is on land (GSHHG "
+                             "coastline); is it latitude, longitude, and is it right?")
     forcing = read_forcing(*args.forcing)
     if cat is None:
         from leeway.forecast import learned_ensemble

@@ -719,22 +719,23 @@ def load_params(path: str | Path = DEFAULT_PATH) -> Params:
 
 def check_paths(p: Params, path: str | Path = DEFAULT_PATH, dvc_yaml: str | Path = "dvc.yaml") -> None:
     """The input folders and files the params name exist, or a pipeline stage makes them (an output
-    of ``dvc.yaml`` beside the params file): what the ingest stages would refuse, said first."""
+    of ``dvc.yaml``): what the ingest stages would refuse, said first. Paths are relative to the
+    working directory, where ``dvc repro`` runs the stages; without a ``dvc.yaml`` there only
+    absolute paths are checked."""
     import yaml
 
-    base = Path(path).resolve().parent
+    spec = Path(dvc_yaml)
     made = set()
-    spec = base / dvc_yaml
     if spec.is_file():
         for stage in (yaml.safe_load(spec.read_text()) or {}).get("stages", {}).values():
             for out in stage.get("outs", []) or []:
                 made.add(str(next(iter(out)) if isinstance(out, dict) else out).rstrip("/"))
     for key, value in (("ingest.raw_dir", p.ingest.raw_dir), ("drifters.raw_dir", p.drifters.raw_dir),
                        ("drifters.catalogue", p.drifters.catalogue)):
-        if value.rstrip("/") in made:
+        if value.rstrip("/") in made or not (spec.is_file() or Path(value).is_absolute()):
             continue
-        if not (base / value).exists():
-            raise ParamsError(f"{path}: {key} = {value!r}: no such file or folder (relative to {base}), and no "
+        if not Path(value).exists():
+            raise ParamsError(f"{path}: {key} = {value!r}: no such file or folder (relative to {Path.cwd()}), and no "
                               f"stage of {dvc_yaml} writes it")
 
 

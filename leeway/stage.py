@@ -49,8 +49,30 @@ def run_stage(name: str, main: Callable[[], None]) -> None:
         main()
     except USER_ERRORS as exc:
         print(f"leeway {name}: error: {exc}", file=sys.stderr)
-        print(f"leeway {name}: DVC removed this stage's previous outputs before running it; "
-              f"`dvc checkout {name}` restores them from the cache", file=sys.stderr)
+        if os.environ.get("DVC_STAGE"):          # run by dvc repro (DVC sets it), not by hand
+            print(f"leeway {name}: DVC removed this stage's previous outputs before running it; "
+                  f"`dvc checkout {name}` restores them from the cache", file=sys.stderr)
+        sys.exit(1)
+    except KeyboardInterrupt:
+        print(f"leeway {name}: interrupted; outputs are written atomically, so none of this run's is in place",
+              file=sys.stderr)
+        sys.exit(130)
+    except OSError as exc:                       # a full disk, a read-only or missing folder: one line
+        import errno
+
+        if exc.errno not in (errno.ENOSPC, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOENT, errno.EDQUOT):
+            raise
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"leeway {name}: error: {exc.strerror}{where}; nothing of this run was kept", file=sys.stderr)
+        sys.exit(1)
+    except RuntimeError as exc:                  # netCDF's HDF layer reports a full disk this way
+        if "HDF error" not in str(exc) and "NetCDF" not in str(exc):
+            raise
+        import shutil
+
+        free = shutil.disk_usage(".").free / 2 ** 20
+        print(f"leeway {name}: error: writing a netCDF file failed ({exc}; {free:.0f} MiB free on this disk); "
+              "nothing of this run was kept", file=sys.stderr)
         sys.exit(1)
     seconds = time.perf_counter() - t0
     log.info("%s finished in %.1f s", name, seconds)

@@ -239,6 +239,84 @@ def bad_profile(tmp):
     return ["profile", "apply", str(tmp / "prof.yaml"), "--params", str(tmp / "params.yaml")], "prof.yaml:"
 
 
+# ------------------------------------------------------------------ the forecast tool (issue 27)
+
+EX = REPO / "data" / "examples"
+FORECAST = ["forecast", "--category", "LIFE-RAFT-NB-2", "--hours", "2", "--members", "8"]
+
+
+def forecast_case(fix=None, forcing=None, extra=(), out=None):
+    """``fix(tmp)`` / ``forcing(tmp)`` write a bad input and return its path (default: the examples)."""
+    def setup(tmp):
+        f = fix(tmp) if fix else EX / "fix.csv"
+        g = forcing(tmp) if forcing else EX / "forcing_grid.nc"
+        o = out(tmp) if out else tmp / OUT / "fc"
+        return [*FORECAST, "--fix", str(f), "--forcing", str(g), "--out-dir", str(o), *extra], Path(f).name \
+            if fix else (Path(g).name if forcing else "")
+    return setup
+
+
+def _fix_text(text, name="fix.csv", mode="w"):
+    def make(tmp):
+        path = tmp / name
+        if isinstance(text, bytes):
+            path.write_bytes(text)
+        else:
+            path.write_text(text)
+        return path
+    return make
+
+
+def _fix_nc(lat, lon, times):
+    def make(tmp):
+        import xarray as xr
+
+        path = tmp / "fix.nc"
+        xr.Dataset({"lat": ("obs", np.asarray(lat, float), {"standard_name": "latitude", "units": "degrees_north"}),
+                    "lon": ("obs", np.asarray(lon, float), {"standard_name": "longitude", "units": "degrees_east"})},
+                   coords={"time": ("obs", np.asarray(times, float), {"units": "seconds since 2024-06-15 12:00:00"})},
+                   attrs={"featureType": "trajectory"}).to_netcdf(path)
+        return path
+    return make
+
+
+def _point_forcing(wind=(5.0, 0.0), cur=(0.1, 0.0)):
+    def make(tmp):
+        path = tmp / "point.csv"
+        rows = ["time,wind_east_mps,wind_north_mps,current_east_mps,current_north_mps"]
+        rows += [f"2024-06-15T{h:02d}:00:00Z,{wind[0]},{wind[1]},{cur[0]},{cur[1]}" for h in range(10, 20)]
+        path.write_text("\n".join(rows) + "\n")
+        return path
+    return make
+
+
+def _one_cell_far(tmp):
+    import xarray as xr
+
+    with xr.open_dataset(EX / "forcing_grid.nc") as ds:
+        one = ds.isel(lat=[0], lon=[0]).load()
+    one = one.assign_coords(lat=[10.0], lon=[-40.0])
+    one.to_netcdf(tmp / "one_cell.nc")
+    return tmp / "one_cell.nc"
+
+
+def _under_a_file(tmp):
+    (tmp / "afile").write_text("x")
+    return tmp / "afile" / "fc"
+
+
+def coef_opt_case(*extra, garbage_weights=False):
+    """`coefficients predict` of a good polygon with a bad option or weights file."""
+    def setup(tmp):
+        box = tmp / "box.yaml"
+        box.write_text("silhouette_m: [[-1, -0.5], [1, -0.5], [1, 0.5], [-1, 0.5]]\n")
+        w = tmp / "garbage.npz"
+        w.write_bytes(b"not a numpy archive" * 10)
+        args = ["coefficients", "predict", str(box), "--params", str(PARAMS), *extra]
+        return (args + ["--weights", str(w)] if garbage_weights else args), ("garbage.npz" if garbage_weights else "")
+    return setup
+
+
 CASES = [
     # ingest: plausibility (issue 13, item 1)
     ("gps-west-flipped-to-east", ingest_case(flip_hemisphere), ["from the site origin"]),
@@ -293,6 +371,48 @@ CASES = [
      ["windows.encoder_length = '10'"]),
     # every user error one line (item 5)
     ("profile-bad-yaml", bad_profile, ["not valid YAML"]),
+    # the forecast tool: fixes, options, forcing, outputs before any work (issue 27)
+    ("forecast-fix-binary-garbage", forecast_case(fix=_fix_text(bytes(range(256)) * 8)), ["not a UTF-8 text CSV"]),
+    ("forecast-fix-short-row", forecast_case(fix=_fix_text("time,lat,lon\n2024-06-15T12:00:00Z,59.95\n")),
+     ["fix.csv:2: 2 column(s); expected time,lat,lon"]),
+    ("forecast-fix-netcdf-latitude-95", forecast_case(fix=_fix_nc([59.9, 95.0], [4.3, 4.3], [0, 600])),
+     ["fix 1: position 95.0", "not a latitude"]),
+    ("forecast-fix-netcdf-decreasing", forecast_case(fix=_fix_nc([59.9, 59.95], [4.3, 4.3], [600, 0])),
+     ["fix 1: fix times must increase"]),
+    ("forecast-fix-netcdf-nan-last", forecast_case(fix=_fix_nc([59.9, np.nan], [4.3, np.nan], [0, 600])),
+     ["fix 1: the fix has no position"]),
+    ("forecast-fix-csv-decreasing", forecast_case(fix=_fix_text("time,lat,lon\n2024-06-15T12:10:00Z,59.9,4.3\n"
+                                                               "2024-06-15T12:00:00Z,59.95,4.3\n")),
+     ["fix.csv:3: fix times must increase"]),
+    ("forecast-members-ten-million", forecast_case(extra=["--members", "10000000"]), ["--members 10000000"]),
+    ("forecast-hours-1e9", forecast_case(extra=["--hours", "1e9"]), ["--hours 1000000000.0"]),
+    ("forecast-hours-nan", forecast_case(extra=["--hours", "nan"]), ["--hours nan"]),
+    ("forecast-hours-inf", forecast_case(extra=["--hours", "inf"]), ["--hours inf"]),
+    ("forecast-wind-error-negative", forecast_case(extra=["--wind-error", "-1"]), ["--wind-error -1.0"]),
+    ("forecast-jibe-5-per-hour", forecast_case(extra=["--jibe-per-hour", "5"]), ["--jibe-per-hour 5.0"]),
+    ("forecast-object-and-category", forecast_case(extra=["--object", "banana_boat"]), ["--object and --category"]),
+    ("forecast-out-dir-under-a-file", forecast_case(out=_under_a_file), ["is a file"]),
+    ("forecast-out-dir-in-sys", forecast_case(out=lambda tmp: Path("/sys/leeway-forecast-test")), ["cannot write"]),
+    ("forecast-wind-4000-mps", forecast_case(forcing=_point_forcing(wind=(4000.0, 0.0))), ["expected at most 100 m/s"]),
+    ("forecast-one-cell-grid-far-away", forecast_case(forcing=_one_cell_far), ["single-cell wind field", "km from"]),
+    ("forecast-fix-on-land", forecast_case(fix=_fix_text("time,lat,lon\n2024-06-15T12:00:00Z,60.39,5.32\n")),
+     ["is on land"]),
+    # coefficients predict (issue 27)
+    ("coef-weights-garbage", coef_opt_case(garbage_weights=True), ["garbage.npz: not weights of lightweight_cnn"]),
+    ("coef-unknown-model", coef_opt_case("--model", "resnet"), ["--model 'resnet'"]),
+    ("coef-size-negative", coef_opt_case("--size", "-1"), ["--size -1.0"]),
+    ("coef-angle-nan", coef_opt_case("--angle", "nan"), ["--angle nan"]),
+    # params check = what the stages accept (issue 27)
+    ("params-drifters-t_h-not-a-multiple", params_case(lambda t: t.replace("  t_h: [3600]", "  t_h: [5400]")),
+     ["drifters.t_h = [5400]", "whole number of drifters.sample_interval_s"]),
+    ("params-lake-t_h-against-the-grid", params_case(lambda t: t.replace("  sample_interval_s: 1.0", "  sample_interval_s: 2.0")),
+     ["windows.t_h = [1, 3, 5]", "ingest.sample_interval_s = 2 s"]),
+    ("params-snap-tolerance-half-the-grid", params_case(lambda t: t.replace("  snap_tolerance_s: 600.0", "  snap_tolerance_s: 1800.0")),
+     ["drifters.snap_tolerance_s = 1800 s"]),
+    ("params-raw-dir-missing", params_case(lambda t: t.replace("  raw_dir: data/raw/ocean", "  raw_dir: /nonexistent/drifters")),
+     ["drifters.raw_dir = '/nonexistent/drifters'", "no such file or folder"]),
+    ("params-unknown-key-nearest", params_case(lambda t: t.replace("  max_gap_s: 7200.0", "  max_gap_h: 7200.0")),
+     ["drifters.max_gap_h: unknown key", "did you mean drifters.max_gap_s?"]),
 ]
 
 

@@ -21,6 +21,9 @@ from leeway.geo import LocalFrame
 from leeway.windows import TEST, TRAIN
 
 ROOT = Path(__file__).resolve().parents[1]
+from conftest import REPO
+
+REPO_DATA = REPO / "data"
 H = 3600.0
 T0 = 1.7e9 - (1.7e9 % H)          # on the hour, 2023-11-14
 
@@ -400,3 +403,84 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
     head = (work / "rep" / "headline.md").read_text()
     assert "A learned model beats the best baseline" in head and "Sanity check" in head
     assert (work / "rep" / "lead.png").stat().st_size > 10_000
+
+
+def test_hourly_tracks_off_the_hour_are_refused_on_the_utc_grid_and_ingested_whole_on_their_own(tmp_path, caplog):
+    """Fixes at 32 min past the hour: the UTC grid (snap 10 min) would drop every one -- a refusal
+    that says what to set; grid_phase track keeps them all, and the summary counts them."""
+    import logging
+
+    d = tmp_path / "off"
+    d.mkdir()
+    for k in range(3):
+        write_track(d / f"t{k}.nc", *track_arrays(50, k, 0.03, jitter=0.0, t_start=T0 + 32 * 60), f"type_{k}")
+    with pytest.raises(LogError, match=r"drop 150 of 150 fixes .*most off the grid.*set drifters.grid_phase: track"):
+        ingest(d, grid_phase="utc", max_dropped_fraction=0.25)
+    with caplog.at_level(logging.INFO, logger="leeway.drifters"):
+        obs = ingest(d, grid_phase="track", max_dropped_fraction=0.25)
+    assert obs.attrs["fixes_kept"] == obs.attrs["fixes_read"] == 150 and obs.attrs["tracks_kept"] == 3
+    assert obs.sizes["obs"] == 150 and np.all(np.abs(obs.fix_offset_s.values) < 1e-6)
+    assert any("3 of 3 tracks kept" in r.getMessage() and "150 of 150 fixes kept, 0 dropped" in r.getMessage()
+               for r in caplog.records)
+    # with the loss allowed, every dropped track is logged with its count and the fix
+    caplog.clear()
+    with caplog.at_level(logging.INFO, logger="leeway.drifters"), pytest.raises(LogError, match="no track holds"):
+        ingest(d, grid_phase="utc", max_dropped_fraction=1.0)
+    lost = [r.getMessage() for r in caplog.records if ".nc: track " in r.getMessage()]
+    assert sum("0 of 50 fixes kept, 50 dropped" in m and "32 min after the grid times" in m
+               and "the whole track dropped" in m for m in lost) == 3
+
+
+def test_a_drop_past_the_limit_fails_and_below_it_is_counted(tmp_path, caplog):
+    import logging
+
+    d = tmp_path / "mix"
+    d.mkdir()
+    write_track(d / "long.nc", *track_arrays(80, 1, 0.03), "type_0")
+    write_track(d / "short.nc", *track_arrays(20, 2, 0.03), "type_1")      # under min_samples: dropped
+    with caplog.at_level(logging.INFO, logger="leeway.drifters"):
+        obs = ingest(d, max_dropped_fraction=0.25)
+    assert obs.attrs["fixes_dropped_short_segments"] == 20 and obs.attrs["tracks_kept"] == 1
+    assert any("short.nc: track short: 0 of 20 fixes kept, 20 dropped (20 in segments too short)" in r.getMessage()
+               for r in caplog.records)
+    with pytest.raises(LogError, match=r"drop 20 of 100 fixes \(20%.*in too-short segments"):
+        ingest(d, max_dropped_fraction=0.1)
+
+
+@pytest.mark.parametrize("problem, message", [
+    ("wind-900-mps", "wind of 900 m/s at sample 0; expected at most 75 m/s"),
+    ("scalar-object-type", "object_type has 1 value(s) for 2 trajectories"),
+    ("shared-trajectory-id", "two tracks share the trajectory_id 'same' (in a.nc and b.nc)"),
+])
+def test_implausible_and_inconsistent_drifter_files_are_named(problem, message, tmp_path):
+    d = tmp_path / "bad"
+    d.mkdir()
+    tr = track_arrays(40, 3, 0.03)
+    if problem == "wind-900-mps":
+        wind = tr[3].copy()
+        wind[0] = [900.0, 0.0]
+        write_track(d / "w.nc", *tr[:3], wind, tr[4], "type_0")
+    elif problem == "scalar-object-type":
+        write_dsg(d / "s.nc", [tr, track_arrays(40, 4, 0.03)], ["type_0", "type_1"])
+        with xr.open_dataset(d / "s.nc") as ds:
+            ds = ds.load()
+        ds["object_type"] = ((), "type_0")
+        (d / "s.nc").unlink()
+        ds.to_netcdf(d / "s.nc")
+    else:
+        for name in ("a", "b"):
+            write_track(d / f"{name}.nc", *track_arrays(40, ord(name), 0.03), "type_0")
+            with xr.open_dataset(d / f"{name}.nc") as ds:
+                ds = ds.load()
+            ds.attrs["trajectory_id"] = "same"
+            (d / f"{name}.nc").unlink()
+            ds.to_netcdf(d / f"{name}.nc")
+    with pytest.raises(LogError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        ingest(d, min_samples=10)
+
+
+def test_a_catalogue_category_opendrift_does_not_know_is_refused_at_load(tmp_path):
+    text = (REPO_DATA / "ocean" / "catalogue.yaml").read_text().replace("LIFE-RAFT-NB-2", "LIFE-RAFT-NB-9", 1)
+    (tmp_path / "c.yaml").write_text(text)
+    with pytest.raises(ParamsError, match="'LIFE-RAFT-NB-9' is not an OpenDrift Leeway category"):
+        load_catalogue(tmp_path / "c.yaml")

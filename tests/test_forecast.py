@@ -329,3 +329,34 @@ def test_a_regular_axis_finds_its_cells_by_arithmetic_as_searchsorted_does():
     assert _regular(axis) and _regular(axis.astype(np.float32)) and not _regular(np.array([0.0, 1.0, 3.0]))
     for a, b in zip(_axis_weights(grid, x, True), _axis_weights(grid, x, False)):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), atol=1e-6)
+
+
+def test_an_excel_csv_of_fixes_with_a_bom_is_read(tmp_path):
+    f = tmp_path / "fix.csv"
+    f.write_bytes("\ufefftime,lat,lon\r\n2024-06-15T12:00:00Z,59.95,4.3\r\n".encode("utf-8"))
+    t, lat, lon = read_fixes(f)
+    assert lat.tolist() == [59.95] and lon.tolist() == [4.3]
+
+
+@pytest.mark.parametrize("fault", ["full-disk", "ctrl-c"])
+def test_a_fault_while_writing_leaves_no_output_and_one_line(fault, tmp_path, capsys, monkeypatch):
+    import errno
+
+    import leeway.forecast.output as output
+
+    def boom(*a, **k):
+        if fault == "ctrl-c":
+            raise KeyboardInterrupt
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(output, "write_gpx", boom)          # after forecast.nc, .geojson and .kml were staged
+    out = tmp_path / "out"
+    rc = main(["forecast", "--category", "LIFE-RAFT-NB-2", "--fix", str(EX / "fix.csv"), "--forcing",
+               str(EX / "forcing_grid.nc"), "--hours", "2", "--members", "8", "--out-dir", str(out)])
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    if fault == "ctrl-c":
+        assert rc == 130 and "interrupted" in err
+    else:
+        assert rc == 1 and "No space left on device" in err and "none was written" in err
+    assert sorted(p.name for p in out.iterdir()) == []                      # no outputs, no temporaries

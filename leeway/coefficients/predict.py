@@ -52,14 +52,30 @@ def silhouette_image(src: str | Path, params, size: float = 1.0, angle: float = 
 def predict_silhouette(src: str | Path, params, model_name: str = "lightweight_cnn", weights: str | Path | None = None,
                        size: float = 1.0, angle: float = 0.0) -> tuple[float, float]:
     """(C_D, C_L) of a silhouette file by the trained CNN ``model_name``."""
-    from leeway.coefficients.cnn import build
+    import math
+    import zipfile
+
+    from leeway.coefficients.cnn import VARIANTS, build
     from leeway.coefficients.train import load_weights, predict
 
+    if model_name not in VARIANTS:
+        raise ParamsError(f"--model {model_name!r}: expected one of {list(VARIANTS)}")
+    for opt, v, ok, what in (("--size", size, lambda x: x > 0, "a positive characteristic length (m)"),
+                             ("--angle", angle, lambda x: True, "an angle in degrees")):
+        if not (math.isfinite(v) and ok(v)):
+            raise ParamsError(f"{opt} {v}: expected {what}")
     x = silhouette_image(src, params, size, angle)
     weights = Path(weights or f"data/coefficients/{model_name}.npz")
     if not weights.is_file():
         raise ParamsError(f"{weights}: no trained weights (run `dvc repro coefficients`)")
     model = build(model_name, 0, params.geometries.image_pixels)
-    extra = load_weights(model, weights)
+    try:
+        extra = load_weights(model, weights)
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
+        raise ParamsError(f"{weights}: not weights of {model_name} saved by the coefficients stage ({str(exc)[:160]})"
+                          ) from None
+    if "mean" not in extra or "std" not in extra:
+        raise ParamsError(f"{weights}: no label standardisation (mean/std) in the file; expected weights saved by "
+                          "the coefficients stage")
     cd, cl = predict(model, x, extra["mean"], extra["std"])[0]
     return float(cd), float(cl)
