@@ -21,9 +21,7 @@ from leeway.geo import LocalFrame
 from leeway.windows import TEST, TRAIN
 
 ROOT = Path(__file__).resolve().parents[1]
-from conftest import REPO
-
-REPO_DATA = REPO / "data"
+REPO_DATA = ROOT / "data"
 H = 3600.0
 T0 = 1.7e9 - (1.7e9 % H)          # on the hour, 2023-11-14
 
