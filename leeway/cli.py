@@ -132,6 +132,23 @@ def _check_forecast_options(args) -> None:
     if args.members * steps > 5e9:
         raise UsageError(f"--members {args.members} x {steps:.0f} steps: {args.members * steps:.3g} particle-steps is more "
                          "than this tool runs (5e9); fewer members or a longer --step-minutes")
+    # memory: every step's positions (float64) and status of every member, and the per-step float32 copies
+    need = (steps + 1) * args.members * (8 + 8 + 1 + 12) * 1.2
+    avail = _available_memory()
+    if avail and need > 0.8 * avail:
+        raise UsageError(f"--members {args.members} x {steps:.0f} steps needs ~{need / 2**30:.1f} GiB; this machine has "
+                         f"{avail / 2**30:.1f} GiB available: fewer members, a shorter --hours or a longer --step-minutes")
+
+
+def _available_memory() -> float:
+    """Bytes of memory available now (Linux /proc/meminfo), or 0 when unknown."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return 0.0
 
 
 def _summary(res, paths) -> str:
