@@ -386,6 +386,8 @@ CASES = [
      ["fix.csv:3: fix times must increase"]),
     ("forecast-members-ten-million", forecast_case(extra=["--members", "10000000"]), ["--members 10000000"]),
     ("forecast-hours-1e9", forecast_case(extra=["--hours", "1e9"]), ["--hours 1000000000.0"]),
+    ("forecast-more-memory-than-the-machine", forecast_case(extra=["--members", "100000", "--hours", "720",
+                                                                   "--step-minutes", "1"]), ["GiB available"]),
     ("forecast-hours-nan", forecast_case(extra=["--hours", "nan"]), ["--hours nan"]),
     ("forecast-hours-inf", forecast_case(extra=["--hours", "inf"]), ["--hours inf"]),
     ("forecast-wind-error-negative", forecast_case(extra=["--wind-error", "-1"]), ["--wind-error -1.0"]),
