@@ -482,3 +482,25 @@ def test_a_catalogue_category_opendrift_does_not_know_is_refused_at_load(tmp_pat
     (tmp_path / "c.yaml").write_text(text)
     with pytest.raises(ParamsError, match="'LIFE-RAFT-NB-9' is not an OpenDrift Leeway category"):
         load_catalogue(tmp_path / "c.yaml")
+
+
+@pytest.mark.parametrize("out", ["/sys/leeway-test/obs.nc", "/proc/leeway-test.nc"])
+def test_a_stage_that_cannot_write_its_output_says_so_in_one_line(out, tmp_path):
+    """An unwritable place for the output (as a read-only or missing mount is): one line naming it, no
+    traceback, and no word of DVC when the stage runs by hand."""
+    import yaml
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    for k in range(3):
+        write_track(raw / f"t{k}.nc", *track_arrays(40, k, 0.03), "life_raft_nb")
+    p = yaml.safe_load((ROOT / "params.yaml").read_text())
+    p["drifters"]["raw_dir"] = str(raw)
+    p["drifters"]["catalogue"] = str(ROOT / "data/ocean/catalogue.yaml")
+    p["drifters"]["decoder_length"] = 12
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(p))
+    env = {k: v for k, v in __import__("os").environ.items() if k != "DVC_STAGE"}
+    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest_drifters.py"), "--out", out], cwd=tmp_path,
+                       capture_output=True, text=True, env=env)
+    err = [ln for ln in r.stderr.splitlines() if "leeway ingest_drifters" in ln]
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr[-2000:]
+    assert len(err) == 1 and "nothing of this run was kept" in err[0] and "DVC" not in r.stderr, r.stderr[-1000:]
