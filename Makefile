@@ -15,7 +15,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# params check first: `dvc repro` alone re-runs only stages whose declared params changed, so an
+# unknown or misspelt key (e.g. drifters.max_gap_h) would pass unreported when no stage re-runs
 repro: $(STAMP)
+	$(BIN)/leeway params check params.yaml
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro
 
 test: $(STAMP)

@@ -504,3 +504,35 @@ def test_a_stage_that_cannot_write_its_output_says_so_in_one_line(out, tmp_path)
     err = [ln for ln in r.stderr.splitlines() if "leeway ingest_drifters" in ln]
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr[-2000:]
     assert len(err) == 1 and "nothing of this run was kept" in err[0] and "DVC" not in r.stderr, r.stderr[-1000:]
+
+
+def test_a_stage_that_runs_out_of_room_for_its_output_says_so_in_one_line(tmp_path):
+    """No room for the output (a file-size limit stands in for a full disk: netCDF's HDF layer fails
+    the same way): one line, no traceback, no output and no temporary left."""
+    import resource
+    import signal
+
+    import yaml
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    for k in range(3):
+        write_track(raw / f"t{k}.nc", *track_arrays(60, k, 0.03), "life_raft_nb")
+    p = yaml.safe_load((ROOT / "params.yaml").read_text())
+    p["drifters"]["raw_dir"] = str(raw)
+    p["drifters"]["catalogue"] = str(ROOT / "data/ocean/catalogue.yaml")
+    p["drifters"]["decoder_length"] = 12
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(p))
+    before = {f.name: f.read_bytes() for f in raw.iterdir()}
+
+    def no_room():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+
+    out = tmp_path / "obs.nc"
+    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest_drifters.py"), "--out", str(out)], cwd=tmp_path,
+                       capture_output=True, text=True, preexec_fn=no_room)
+    err = [ln for ln in r.stderr.splitlines() if "leeway ingest_drifters" in ln]
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr[-2000:]
+    assert len(err) == 1 and "writing a netCDF file failed" in err[0] and "nothing of this run was kept" in err[0]
+    assert not out.exists() and not list(tmp_path.glob(".obs.nc.*"))
+    assert {f.name: f.read_bytes() for f in raw.iterdir()} == before
