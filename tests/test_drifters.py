@@ -509,9 +509,6 @@ def test_a_stage_that_cannot_write_its_output_says_so_in_one_line(out, tmp_path)
 def test_a_stage_that_runs_out_of_room_for_its_output_says_so_in_one_line(tmp_path):
     """No room for the output (a file-size limit stands in for a full disk: netCDF's HDF layer fails
     the same way): one line, no traceback, no output and no temporary left."""
-    import resource
-    import signal
-
     import yaml
     raw = tmp_path / "raw"
     raw.mkdir()
@@ -524,13 +521,13 @@ def test_a_stage_that_runs_out_of_room_for_its_output_says_so_in_one_line(tmp_pa
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(p))
     before = {f.name: f.read_bytes() for f in raw.iterdir()}
 
-    def no_room():
-        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-        resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
-
     out = tmp_path / "obs.nc"
-    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest_drifters.py"), "--out", str(out)], cwd=tmp_path,
-                       capture_output=True, text=True, preexec_fn=no_room)
+    # the limit is set in the child itself (no preexec_fn: this process runs JAX's threads)
+    limited = ("import resource, runpy, signal, sys; signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
+               "resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096)); sys.argv = sys.argv[1:]; "
+               "runpy.run_path(sys.argv[0], run_name='__main__')")
+    r = subprocess.run([sys.executable, "-c", limited, str(ROOT / "stages/ingest_drifters.py"), "--out", str(out)],
+                       cwd=tmp_path, capture_output=True, text=True)
     err = [ln for ln in r.stderr.splitlines() if "leeway ingest_drifters" in ln]
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr[-2000:]
     assert len(err) == 1 and "writing a netCDF file failed" in err[0] and "nothing of this run was kept" in err[0]
