@@ -152,12 +152,12 @@ def _available_memory() -> float:
 
 
 def _summary(res, paths) -> str:
-    from leeway.forecast.chart import _dm
+    from leeway.forecast.chart import deg_min
     from leeway.forecast.output import wrap_lon
 
     c = res.counts()
     lat0, lon0 = float(res.lat[0, 0]), float(wrap_lon(res.lon[0, 0]))
-    fix = f"last fix {lat0:.5f} N {lon0:.5f} E ({_dm(lat0, 'N', 'S')} {_dm(lon0, 'E', 'W')})"
+    fix = f"last fix {lat0:.5f} N {lon0:.5f} E ({deg_min(lat0, 'N', 'S')} {deg_min(lon0, 'E', 'W')})"
     return "\n".join([f"{fix}",
                       f"forcing: {res.forcing.wind.extent()}",
                       f"         {res.forcing.current.extent()}",
@@ -248,8 +248,10 @@ def _forecast(args) -> None:
     a90 = res.areas[-1][0.9][1]
     if info:
         print("law: " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in info.items()))
+    from leeway.forecast.output import KM2_PER_NM2
+
     print(f"{oid} ({cat.key}), {args.model}, {s.members} members, {FORCING_MODE}: +{args.hours:g} h 90 % area "
-          f"{a90:.3g} km2 ({a90 / 1.852 ** 2:.3g} NM2)")
+          f"{a90:.3g} km2 ({a90 / KM2_PER_NM2:.3g} NM2)")
     print(_summary(res, paths))
 
 

@@ -484,20 +484,23 @@ def test_a_catalogue_category_opendrift_does_not_know_is_refused_at_load(tmp_pat
         load_catalogue(tmp_path / "c.yaml")
 
 
+def _stage_params(tmp_path, raw, **drifters):
+    """params.yaml in ``tmp_path`` with the drifter stages pointed at ``raw`` (and ``drifters`` overrides)."""
+    import yaml
+    p = yaml.safe_load((ROOT / "params.yaml").read_text())
+    p["drifters"].update(raw_dir=str(raw), catalogue=str(ROOT / "data/ocean/catalogue.yaml"), **drifters)
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(p))
+
+
 @pytest.mark.parametrize("out", ["/sys/leeway-test/obs.nc", "/proc/leeway-test.nc"])
 def test_a_stage_that_cannot_write_its_output_says_so_in_one_line(out, tmp_path):
     """An unwritable place for the output (as a read-only or missing mount is): one line naming it, no
     traceback, and no word of DVC when the stage runs by hand."""
-    import yaml
     raw = tmp_path / "raw"
     raw.mkdir()
     for k in range(3):
         write_track(raw / f"t{k}.nc", *track_arrays(40, k, 0.03), "life_raft_nb")
-    p = yaml.safe_load((ROOT / "params.yaml").read_text())
-    p["drifters"]["raw_dir"] = str(raw)
-    p["drifters"]["catalogue"] = str(ROOT / "data/ocean/catalogue.yaml")
-    p["drifters"]["decoder_length"] = 12
-    (tmp_path / "params.yaml").write_text(yaml.safe_dump(p))
+    _stage_params(tmp_path, raw, decoder_length=12)
     env = {k: v for k, v in __import__("os").environ.items() if k != "DVC_STAGE"}
     r = subprocess.run([sys.executable, str(ROOT / "stages/ingest_drifters.py"), "--out", out], cwd=tmp_path,
                        capture_output=True, text=True, env=env)
@@ -509,16 +512,11 @@ def test_a_stage_that_cannot_write_its_output_says_so_in_one_line(out, tmp_path)
 def test_a_stage_that_runs_out_of_room_for_its_output_says_so_in_one_line(tmp_path):
     """No room for the output (a file-size limit stands in for a full disk: netCDF's HDF layer fails
     the same way): one line, no traceback, no output and no temporary left."""
-    import yaml
     raw = tmp_path / "raw"
     raw.mkdir()
     for k in range(3):
         write_track(raw / f"t{k}.nc", *track_arrays(60, k, 0.03), "life_raft_nb")
-    p = yaml.safe_load((ROOT / "params.yaml").read_text())
-    p["drifters"]["raw_dir"] = str(raw)
-    p["drifters"]["catalogue"] = str(ROOT / "data/ocean/catalogue.yaml")
-    p["drifters"]["decoder_length"] = 12
-    (tmp_path / "params.yaml").write_text(yaml.safe_dump(p))
+    _stage_params(tmp_path, raw, decoder_length=12)
     before = {f.name: f.read_bytes() for f in raw.iterdir()}
 
     out = tmp_path / "obs.nc"
@@ -533,3 +531,21 @@ def test_a_stage_that_runs_out_of_room_for_its_output_says_so_in_one_line(tmp_pa
     assert len(err) == 1 and "writing a netCDF file failed" in err[0] and "nothing of this run was kept" in err[0]
     assert not out.exists() and not list(tmp_path.glob(".obs.nc.*"))
     assert {f.name: f.read_bytes() for f in raw.iterdir()} == before
+
+
+def test_a_tracks_own_grid_is_set_by_its_first_fix_not_by_later_ones(tmp_path):
+    """grid_phase track: fixes after an origin that drift in time (here, from :32 to :50 past the
+    hour) leave the grid times, positions and forcing before it as they were."""
+    t, lat, lon, wind, cur = track_arrays(60, 5, 0.03, jitter=0.0, t_start=T0 + 32 * 60)
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    write_track(a / "t.nc", t, lat, lon, wind, cur, "type_0")
+    later = t.copy()
+    later[40:] += 18 * 60                                     # every fix after the 40th, 18 min later
+    write_track(b / "t.nc", later, lat, lon, wind, cur, "type_0")
+    ka = ingest(a, grid_phase="track", min_samples=10)
+    kb = ingest(b, grid_phase="track", min_samples=10)
+    n = 35                                                    # samples before the change, away from it
+    for v in ("time", "lat", "lon", "east_m", "north_m", "wind_east_mps", "current_east_mps"):
+        np.testing.assert_array_equal(ka[v].values[:n], kb[v].values[:n])

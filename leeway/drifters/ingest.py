@@ -104,10 +104,10 @@ def sample_fields(fields: list, what: str, tr: Track) -> np.ndarray:
 
 
 def track_phase(t: np.ndarray, dt: float) -> float:
-    """The phase (s after a multiple of ``dt``) of a track's fixes: their circular mean, so hourly
-    fixes at 32 min past the hour give 1920 s."""
-    a = 2 * np.pi * np.mod(t, dt) / dt
-    return float(np.mod(np.arctan2(np.sin(a).mean(), np.cos(a).mean()) / (2 * np.pi) * dt, dt))
+    """The phase (s after a multiple of ``dt``) of a track's grid: that of its first fix, so hourly
+    fixes at 32 min past the hour give 1920 s. Only the first fix decides (causal: no later fix
+    moves the grid times of earlier ones)."""
+    return float(np.mod(t[0], dt))
 
 
 @dataclass
@@ -198,7 +198,7 @@ def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: floa
     """Every ``*.nc`` of ``raw_dir`` -> the ragged observations dataset (CF DSG contiguous ragged).
 
     ``grid_phase``: ``utc`` puts every track on the multiples of ``dt`` (on the hour); ``track`` on
-    its own fixes' phase (:func:`track_phase`). Every track that loses fixes says how many and why
+    the phase of its first fix (:func:`track_phase`). Every track that loses fixes says how many and why
     (a log line), a summary line counts tracks and fixes kept and dropped, and the ingest fails
     when it would drop more than ``max_dropped_fraction`` of the fixes, naming the main cause."""
     raw_dir = Path(raw_dir)

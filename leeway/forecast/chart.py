@@ -14,7 +14,7 @@ NM_KM = 1.852
 STEPS_DEG = (1 / 60, 2 / 60, 5 / 60, 10 / 60, 15 / 60, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 30.0)
 
 
-def _dm(value: float, pos: str, neg: str) -> str:
+def deg_min(value: float, pos: str, neg: str) -> str:
     hemi = pos if value >= 0 else neg
     a = abs(value) + 1e-9
     d = int(a)
@@ -110,15 +110,15 @@ def plot_chart(res, land: bool = True):
                     (med_lon[i], med_lat[i]), xytext=(5, -3), textcoords="offset points", fontsize=7.5, zorder=6,
                     bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.7})
     ax.plot(res.lon[0, 0], res.lat[0, 0], marker="*", color="tab:blue", ms=15, mec="k", zorder=7, ls="none",
-            label=f"last fix {format_utc(res.time[0], 0)[:16]}Z  {_dm(res.lat[0, 0], 'N', 'S')} "
-                  f"{_dm(float(wrap_lon(res.lon[0, 0])), 'E', 'W')}")
+            label=f"last fix {format_utc(res.time[0], 0)[:16]}Z  {deg_min(res.lat[0, 0], 'N', 'S')} "
+                  f"{deg_min(float(wrap_lon(res.lon[0, 0])), 'E', 'W')}")
     ax.set_xlim(lo_lo, lo_hi)
     ax.set_ylim(la_lo, la_hi)
     ax.set_aspect(1 / k)
     ax.yaxis.set_major_locator(FixedLocator(_ticks(la_lo, la_hi)))
     ax.xaxis.set_major_locator(FixedLocator(_ticks(lo_lo, lo_hi)))
-    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: _dm(v, "N", "S")))
-    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: _dm(float(wrap_lon(v)), "E", "W")))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: deg_min(v, "N", "S")))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: deg_min(float(wrap_lon(v)), "E", "W")))
     ax.tick_params(labelsize=8.5)
     ax.grid(color="0.4", lw=0.4, alpha=0.5, zorder=1)
     _scale_bar(ax, la_lo, la_hi, lo_lo, lo_hi, k)

@@ -98,13 +98,10 @@ def status_grid(forcing, lat0: float, lon0: float, reach: float, land: bool = Tr
     for f in (forcing.wind, forcing.current):
         if not f.gridded:
             continue
+        # the lat/lon range is checked exactly against the box (not to a cell); the raster holds the rest
         box[0], box[1] = max(box[0], float(f.lat[0])), min(box[1], float(f.lat[-1]))
         if not f.global_lon:
             box[2], box[3] = max(box[2], float(f.lon[0])), min(box[3], float(f.lon[-1]))
-        out_lat = (lat < f.lat[0]) | (lat > f.lat[-1])
-        codes[out_lat, :] = OUTSIDE
-        if not f.global_lon:
-            codes[:, (lon < f.lon[0]) | (lon > f.lon[-1])] = OUTSIDE
         if f.inside is not None:
             i = np.clip(np.searchsorted(f.lat, lat), 0, len(f.lat) - 1)
             j = np.clip(np.searchsorted(f.lon, lon), 0, len(f.lon) - 1)

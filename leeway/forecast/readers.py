@@ -385,9 +385,8 @@ def _fractional_indices(gm_attrs, xc, yc, LO, LA, where):
                          f"pyproj reads ({str(exc)[:100]})") from None
     tr = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True)
     x, y = tr.transform(LO, LA)
-    scale = {"km": 1000.0}
-    xs = np.asarray(xc.values, float) * scale.get(str(xc.attrs.get("units", "m")).strip(), 1.0)
-    ys = np.asarray(yc.values, float) * scale.get(str(yc.attrs.get("units", "m")).strip(), 1.0)
+    xs = np.asarray(xc.values, float) * LENGTH_TO_M.get(str(xc.attrs.get("units", "m")).strip().lower(), 1.0)
+    ys = np.asarray(yc.values, float) * LENGTH_TO_M.get(str(yc.attrs.get("units", "m")).strip().lower(), 1.0)
     fj = np.interp(x, xs, np.arange(len(xs)), left=np.nan, right=np.nan) if xs[-1] > xs[0] else \
         np.interp(x, xs[::-1], np.arange(len(xs))[::-1], left=np.nan, right=np.nan)
     fi = np.interp(y, ys, np.arange(len(ys)), left=np.nan, right=np.nan) if ys[-1] > ys[0] else \
