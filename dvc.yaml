@@ -428,7 +428,6 @@ stages:
       --weights data/coefficients/lightweight_cnn.npz --out-dir data/drifters/windows
     deps:
       - stages/drifter_windows.py
-      - leeway/drifters/windows.py
       - leeway/drifters/catalogue.py
       - leeway/features.py
       - leeway/windows.py

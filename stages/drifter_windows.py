@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from leeway.drifters.catalogue import load_catalogue, type_coefficients
-from leeway.drifters.windows import build_drifter_windows
+from leeway.windows import windows_from_observations
 from leeway.embeddings import embed
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.params import load_params, params_hash
@@ -37,7 +37,7 @@ def main() -> None:
     phash = params_hash({"seed": p.seed, "drifters": d.model_dump(), "coefficients": coef.round(6).tolist()})
     with atomic_directory(args.out_dir) as out:
         for th, pr in d.combos():
-            ds = build_drifter_windows(obs, types, coef, emb, th, d.encoder_length, d.decoder_length, pr,
+            ds = windows_from_observations(obs, types, coef, emb, th, d.encoder_length, d.decoder_length, pr,
                                        d.augment_noise, p.seed, d.velocity_window_s, d.velocity_polyorder)
             ds.attrs["coefficient_source"] = "; ".join(f"{t.id}: {s}" for t, s in zip(types, source))
             write_dataset(ds, out / f"{pr}_th{th}.nc", provenance("drifter_windows", phash))

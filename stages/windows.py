@@ -8,7 +8,7 @@ from leeway.features import NUMERIC_FEATURES
 from leeway.io import provenance, read_dataset, write_dataset
 from leeway.params import ParamsError, load_params, params_hash
 from leeway.stage import run_stage
-from leeway.windows import build_windows
+from leeway.windows import windows_from_features
 
 FEATURES = Path("data/features/features.nc")
 EMBED = Path("data/features/text_embeddings.nc")
@@ -33,7 +33,7 @@ def main() -> None:
         "drift_east_m", "drift_north_m", "object_vel_east_mps", "object_vel_north_mps", "force_factor"],
         dims=["time", "object"])
     emb = read_dataset(args.embeddings, variables=["embedding"], dims=["object", "embedding_dim"])
-    ds = build_windows(feats, emb, args.t_h, w.encoder_length, w.decoder_length, args.protocol,
+    ds = windows_from_features(feats, emb, args.t_h, w.encoder_length, w.decoder_length, args.protocol,
                        w.train_fraction, w.augment_noise, p.seed, w.purge_block)
     out = args.out_dir / f"{args.protocol}_th{args.t_h}.nc"
     write_dataset(ds, out, provenance("windows", params_hash({"seed": p.seed, "windows": w.model_dump(),

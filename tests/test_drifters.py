@@ -15,7 +15,7 @@ from leeway.drifters.evaluate import liu_weisberg, path_length_km, separation_km
 from leeway.drifters.format import read_tracks
 from leeway.drifters.ingest import ingest_directory
 from leeway.drifters.simulate import leeway_velocity
-from leeway.drifters.windows import build_drifter_windows
+from leeway.windows import windows_from_observations
 from leeway.errors import LogError, ParamsError
 from leeway.geo import LocalFrame
 from leeway.windows import TEST, TRAIN
@@ -131,7 +131,7 @@ def test_a_directory_of_cf_files_runs_through_ingest_windows_a_model_and_evaluat
     assert np.allclose(t1.wind, ref[3], rtol=1e-6)
     emb = np.random.default_rng(0).normal(size=(3, 384)).astype(np.float32)
     coef = np.array([[1.0, 0.0], [1.0, 0.1], [1.0, 0.2]])
-    ds = build_drifter_windows(obs, types(), coef, emb, 3600, 6, 12)
+    ds = windows_from_observations(obs, types(), coef, emb, 3600, 6, 12)
     assert ds.sizes["fold"] == 3 and ds.lead.values[-1] == 12 * H
     for k in range(3):       # leave one type out: the held-out type only in the test, all others in training
         held = ds.window_object.values == k
@@ -188,7 +188,7 @@ def test_windows_see_nothing_after_the_origin(tmp_path):
         shutil_copy(other / "b.nc", d / "b.nc")
     emb = np.zeros((3, 384), np.float32)
     coef = np.ones((3, 2))
-    w1, w2 = (build_drifter_windows(ingest(d), types(), coef, emb, 3600, 6, 12) for d in (d1, d2))
+    w1, w2 = (windows_from_observations(ingest(d), types(), coef, emb, 3600, 6, 12) for d in (d1, d2))
     sel = (w1.window_object.values == 0) & (w1.origin_time_s.values <= t0)
     assert sel.sum() > 10 and np.array_equal(w1.origin_time_s.values, w2.origin_time_s.values)
     for v in ("x_enc", "track_enc", "origin", "origin_velocity"):
@@ -310,7 +310,7 @@ def test_tracks_without_forcing_take_it_from_gridded_fields(tmp_path):
                 "vo": ("time", -0.2 + 0 * tg, {"standard_name": "northward_sea_water_velocity", "units": "m s-1"})},
                coords={"time": ("time", tg, {"units": "seconds since 1970-01-01"})}).to_netcdf(tmp_path / "forcing" / "cur.nc")
     obs = ingest(tmp_path)
-    from leeway.drifters.windows import obs_seconds
+    from leeway.windows import obs_seconds
     tt = obs_seconds(obs)
     k = [int(np.argmin(np.abs(t - g))) for g in tt]        # each grid time's own fix: the field at the fix
     expect_u = 5 + 0.1 * (t[k] - T0) / H + 0.3 * lat[k] + 0.2 * lon[k]     # linear: interpolation is exact
@@ -337,7 +337,7 @@ def test_the_lake_is_one_case_of_the_drifter_contract(tmp_path, lake_observation
     from leeway.cli import main
     from leeway.features import build_features
     from leeway.objects import load_objects
-    from leeway.windows import build_windows
+    from leeway.windows import windows_from_features
 
     obs_path = tmp_path / "observations.nc"
     lake_observations.to_netcdf(obs_path)
@@ -348,13 +348,13 @@ def test_the_lake_is_one_case_of_the_drifter_contract(tmp_path, lake_observation
     assert ragged.sizes["trajectory"] == lake_observations.sizes["object"]
     coef = np.tile([[1.1, 0.05]], (len(types), 1))
     emb = np.zeros((len(types), 384), np.float32)
-    w_drift = build_drifter_windows(ragged, types, coef, emb, 3, 10, 10, velocity_window_s=30.0)
+    w_drift = windows_from_observations(ragged, types, coef, emb, 3, 10, 10, velocity_window_s=30.0)
     c = xr.Dataset({k: ("object", np.full(len(types), v)) for k, v in
                     (("cd_air", 1.1), ("cl_air", 0.05), ("cd_water", 1.1), ("cl_water", 0.05))},
                    coords={"object": [t.id for t in types]})
     feats = build_features(lake_observations, c, load_objects(ROOT / "data/objects.yaml"), 30.0)
     e = xr.Dataset({"embedding": (("object", "embedding_dim"), emb)}, coords={"object": [t.id for t in types]})
-    w_lake = build_windows(feats, e, 3, 10, 10, "forecast")
+    w_lake = windows_from_features(feats, e, 3, 10, 10, "forecast")
     assert w_drift.sizes["window"] == w_lake.sizes["window"]
     assert [str(o) for o in w_drift.object.values] == [str(o) for o in w_lake.object.values]
     for j in range(len(types)):

@@ -5,7 +5,7 @@ import pytest
 import xarray as xr
 
 from leeway.evaluation import metrics, native_leads, paper_table_iv, persistence, rank_marks, table_iv
-from leeway.windows import build_windows
+from leeway.windows import windows_from_features
 
 
 def test_metrics_on_hand_computed_arrays():
@@ -79,7 +79,7 @@ def test_lead_k_target_is_the_truth_k_t_h_seconds_after_the_origin(t_h):
     feats = xr.Dataset(data, coords={"time": time, "object": objs, "force_term": list("abcd")})
     emb = xr.Dataset({"embedding": (("object", "embedding_dim"), np.ones((2, 4)))}, coords={"object": objs})
     for protocol in ("paper", "forecast"):
-        ds = build_windows(feats, emb, t_h, 4, 3, protocol)
+        ds = windows_from_features(feats, emb, t_h, 4, 3, protocol)
         absolute = ds.y_out.values + (ds.origin.values[:, None] if protocol == "forecast" else 0)
         for w in (0, 7, ds.sizes["window"] - 1):
             j = int(ds.window_object[w])
@@ -111,7 +111,7 @@ def _windows_on_a_line(protocol="forecast", leeway=(0.03, 0.01, 0.02, -0.005), n
     data["force_factor"] = (("object", "force_term"), np.ones((2, 4)))
     feats = xr.Dataset(data, coords={"time": t, "object": objs, "force_term": list("abcd")})
     emb = xr.Dataset({"embedding": (("object", "embedding_dim"), np.ones((2, 4)))}, coords={"object": objs})
-    return build_windows(feats, emb, 1, 5, 4, protocol)
+    return windows_from_features(feats, emb, 1, 5, 4, protocol)
 
 
 @pytest.mark.parametrize("protocol,groups", [("paper", None), ("forecast", None), ("forecast", [0, 1])])

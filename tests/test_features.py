@@ -6,7 +6,7 @@ import xarray as xr
 
 from leeway.features import NUMERIC_FEATURES, build_features, causal_velocity
 from leeway.forces import RHO_AIR, RHO_WATER
-from leeway.windows import TEST, TRAIN, UNUSED, build_windows, cut
+from leeway.windows import TEST, TRAIN, UNUSED, cut, windows_from_features
 
 
 def tiny_obs(n=200, ids=("a", "b")):
@@ -138,7 +138,7 @@ def test_forecast_protocol_is_relative_and_causal():
 
 def test_folds_do_not_leak_and_stats_come_from_training():
     f = series_features()
-    w = build_windows(f, embeddings(), 1, 4, 3, "paper", 0.5, 0.05, seed=1)
+    w = windows_from_features(f, embeddings(), 1, 4, 3, "paper", 0.5, 0.05, seed=1)
     half = 20
     for k in range(w.sizes["fold"]):
         role = w.role.values[k]
@@ -156,19 +156,19 @@ def test_folds_do_not_leak_and_stats_come_from_training():
 
 def test_augmentation_leaves_embedding_and_targets_untouched():
     f = series_features()
-    w = build_windows(f, embeddings(), 1, 4, 3, "forecast", 0.5, 0.05, seed=1)
+    w = windows_from_features(f, embeddings(), 1, 4, 3, "forecast", 0.5, 0.05, seed=1)
     ratio = w.x_enc_aug.values / np.where(w.x_enc.values == 0, 1, w.x_enc.values)
     nz = w.x_enc.values != 0
     assert np.all(np.abs(ratio[nz] - 1) <= 0.05 + 1e-6) and np.abs(ratio[nz] - 1).max() > 0.02
     np.testing.assert_array_equal(w.embedding.values, embeddings().embedding.values)
     assert "x_enc_aug" in w and "y_out_aug" not in w  # one set of targets serves both copies
-    w2 = build_windows(f, embeddings(), 1, 4, 3, "forecast", 0.5, 0.05, seed=1)
+    w2 = windows_from_features(f, embeddings(), 1, 4, 3, "forecast", 0.5, 0.05, seed=1)
     np.testing.assert_array_equal(w.x_enc_aug.values, w2.x_enc_aug.values)
 
 
 def test_downsampling_by_t_h():
     f = series_features(n=60)
-    w = build_windows(f, embeddings(), 5, 3, 2, "paper")
+    w = windows_from_features(f, embeddings(), 5, 3, 2, "paper")
     assert w.sizes["window"] == 3 * (12 - 5 + 1)
     np.testing.assert_array_equal(w.lead.values, [5.0, 10.0])
     first = w.isel(window=0)
@@ -177,7 +177,7 @@ def test_downsampling_by_t_h():
 
 def test_forcing_modes_after_the_origin():
     f = series_features(n=40)
-    w = build_windows(f, embeddings(), 1, 4, 3, "paper")
+    w = windows_from_features(f, embeddings(), 1, 4, 3, "paper")
     i = 5                                                   # origin at sample 8 of object a
     wind = NUMERIC_FEATURES.index("wind_east_mps")
     hind, pers = w.forcing_lead.values[i]                   # (lead, 4) each
@@ -193,7 +193,7 @@ def test_forcing_modes_after_the_origin():
 @pytest.mark.parametrize("protocol", ["paper_random", "paper_purged"])
 def test_split_studies(protocol):
     f = series_features(n=400)
-    w = build_windows(f, embeddings(), 1, 4, 3, protocol, 0.5, 0.0, seed=2, purge_block=6)
+    w = windows_from_features(f, embeddings(), 1, 4, 3, protocol, 0.5, 0.0, seed=2, purge_block=6)
     st = w.window_start.values
     for k in range(3):
         own = w.window_object.values == k

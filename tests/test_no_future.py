@@ -14,7 +14,7 @@ from leeway.drift.checkpoint import init_stack
 from leeway.drift.data import load_fold_data
 from leeway.drift.inference import predict_folds
 from leeway.features import build_features, centred_velocity
-from leeway.windows import TEST, build_windows
+from leeway.windows import TEST, windows_from_features
 
 N, T_H, L_E, L_D = 240, 2, 4, 3
 IDS = ("a", "b", "c")
@@ -74,7 +74,7 @@ def perturb_after(obs, t0, what):
 def chain(obs, protocol, velocity=None, frozen=None):
     kw = {} if velocity is None else {"velocity": velocity}
     f = build_features(obs, coefficients(), OBJECTS, 10.0, **kw)
-    return build_windows(f, EMB, T_H, L_E, L_D, protocol, 0.5, 0.0, seed=3)
+    return windows_from_features(f, EMB, T_H, L_E, L_D, protocol, 0.5, 0.0, seed=3)
 
 
 def forecasts(ds, ref, w):
