@@ -64,9 +64,9 @@ def main() -> None:
     logging.getLogger("opendrift").setLevel(logging.ERROR)
     from leeway.drifters.catalogue import load_catalogue
     from leeway.drifters.ingest import ingest_directory
-    from leeway.windows import windows_from_observations
     from leeway.errors import LogError
     from leeway.opendrift_leeway import leeway_forecasts
+    from leeway.windows import windows_from_observations
 
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:

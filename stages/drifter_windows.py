@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 
 from leeway.drifters.catalogue import load_catalogue, type_coefficients
-from leeway.windows import windows_from_observations
 from leeway.embeddings import embed
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.params import load_params, params_hash
 from leeway.stage import run_stage
+from leeway.windows import windows_from_observations
 
 log = logging.getLogger("leeway.drifters")
 

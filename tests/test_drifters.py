@@ -15,10 +15,9 @@ from leeway.drifters.evaluate import liu_weisberg, path_length_km, separation_km
 from leeway.drifters.format import read_tracks
 from leeway.drifters.ingest import ingest_directory
 from leeway.drifters.simulate import leeway_velocity
-from leeway.windows import windows_from_observations
 from leeway.errors import LogError, ParamsError
 from leeway.geo import LocalFrame
-from leeway.windows import TEST, TRAIN
+from leeway.windows import TEST, TRAIN, windows_from_observations
 
 ROOT = Path(__file__).resolve().parents[1]
 REPO_DATA = ROOT / "data"
