@@ -11,6 +11,7 @@ stages:
       - leeway/forces.py
       - leeway/geo.py
       - leeway/wind.py
+      - leeway/data/catalogue.py
       - data/objects.yaml
     params:
       - seed
@@ -31,6 +32,7 @@ stages:
       - leeway/lake/formats.py
       - leeway/geo.py
       - leeway/wind.py
+      - leeway/data/catalogue.py
       - data/objects.yaml
       - ${ingest.raw_dir}
     params:
@@ -133,6 +135,7 @@ stages:
       - leeway/coefficients
       - data/cfd/geometries.nc
       - data/cfd/labels.nc
+      - leeway/data/catalogue.py
       - data/objects.yaml
     params:
       - seed
@@ -167,6 +170,7 @@ stages:
       - leeway/plots.py
       - data/interim/observations.nc
       - data/coefficients/object_coefficients.nc
+      - leeway/data/catalogue.py
       - data/objects.yaml
     params:
       - forces
@@ -182,6 +186,7 @@ stages:
     deps:
       - stages/embed.py
       - leeway/embeddings.py
+      - leeway/data/catalogue.py
       - data/objects.yaml
     outs:
       - data/features/text_embeddings.nc
@@ -242,6 +247,7 @@ stages:
       - leeway/windows.py
       - leeway/evaluation/predictions.py
       - data/windows
+      - leeway/data/catalogue.py
       - data/objects.yaml
     params:
       - seed
@@ -259,6 +265,7 @@ stages:
       - leeway/opendrift_leeway.py
       - leeway/evaluation/predictions.py
       - data/windows
+      - leeway/data/catalogue.py
       - data/objects.yaml
     params:
       - seed
@@ -282,6 +289,7 @@ stages:
       - leeway/windows.py
       - leeway/plots.py
       - data/windows
+      - leeway/data/catalogue.py
       - data/objects.yaml
     params:
       - seed
@@ -336,6 +344,7 @@ stages:
       - leeway/baselines.py
       - leeway/plots.py
       - data/predictions
+      - leeway/data/catalogue.py
       - data/objects.yaml
     params:
       - seed
@@ -375,7 +384,7 @@ stages:
     deps:
       - stages/simulate_ocean.py
       - leeway/drifters/simulate.py
-      - leeway/drifters/catalogue.py
+      - leeway/data/catalogue.py
       - leeway/drifters/plots.py
       - leeway/forces.py
       - leeway/geo.py
@@ -398,7 +407,7 @@ stages:
       - stages/ingest_drifters.py
       - leeway/drifters/ingest.py
       - leeway/drifters/format.py
-      - leeway/drifters/catalogue.py
+      - leeway/data/catalogue.py
       - leeway/forecast/forcing.py
       - leeway/forecast/readers.py
       - leeway/geo.py
@@ -428,7 +437,8 @@ stages:
       --weights data/coefficients/lightweight_cnn.npz --out-dir data/drifters/windows
     deps:
       - stages/drifter_windows.py
-      - leeway/drifters/catalogue.py
+      - leeway/data/catalogue.py
+      - leeway/coefficients
       - leeway/features.py
       - leeway/windows.py
       - leeway/embeddings.py
@@ -488,7 +498,7 @@ stages:
       - stages/drifter_baselines.py
       - leeway/baselines.py
       - leeway/opendrift_leeway.py
-      - leeway/drifters/catalogue.py
+      - leeway/data/catalogue.py
       - leeway/evaluation/predictions.py
       - leeway/windows.py
       - data/drifters/windows

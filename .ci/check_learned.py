@@ -12,15 +12,15 @@ import sys
 import numpy as np
 import xarray as xr
 
+from leeway.data.catalogue import load_catalogue
 from leeway.forecast.forcing import Field, Forcing
 from leeway.forecast.learned import learned_forecast
 from leeway.lake.formats import parse_utc
-from leeway.objects import load_objects
 from leeway.params import load_params
 
 
 def main(model: str) -> int:
-    p, objs = load_params(), load_objects()
+    p, objs = load_params(), load_catalogue()
     th = max(p.windows.t_h)
     # loaded and closed: the forecaster opens the predictions file itself (netCDF4 handles of one file
     # opened twice, one closed under the other, crash HDF5)

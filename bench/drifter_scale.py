@@ -62,7 +62,7 @@ def main() -> None:
     ap.add_argument("--json")
     a = ap.parse_args()
     logging.getLogger("opendrift").setLevel(logging.ERROR)
-    from leeway.drifters.catalogue import load_catalogue
+    from leeway.data.catalogue import load_catalogue
     from leeway.drifters.ingest import ingest_directory
     from leeway.errors import LogError
     from leeway.opendrift_leeway import leeway_forecasts

@@ -29,13 +29,13 @@ def _params_check(args) -> None:
 
 
 def _ingest(args) -> None:
+    from leeway.data.catalogue import load_catalogue
     from leeway.io import provenance, write_dataset
     from leeway.lake.ingest import ingest
-    from leeway.objects import load_objects
     from leeway.params import load_params, params_hash
 
     p = load_params(args.params)
-    objects = load_objects(args.objects)
+    objects = load_catalogue(args.objects)
     obs = ingest(args.raw_dir, objects, p.site, p.instruments, p.ingest)
     write_dataset(obs, args.out, provenance("leeway ingest", params_hash(p.ingest)))
     print(f"{args.out}: {obs.sizes['time']} samples x {obs.sizes['object']} objects")
@@ -228,13 +228,13 @@ def _forecast(args) -> None:
                              "coastline); is it latitude, longitude, and is it right?")
     forcing = read_forcing(*args.forcing)
     if cat is None:
+        from leeway.data.catalogue import load_catalogue
         from leeway.forecast import learned_ensemble
-        from leeway.objects import load_objects
         from leeway.params import load_params
 
         s = EnsembleSettings(args.members, 1.0, seed=args.seed)
         res = learned_ensemble(args.model, oid, fixes, forcing, args.hours * 3600.0, s, load_params(args.params),
-                               load_objects(args.objects), args.learned_th)
+                               load_catalogue(args.objects), args.learned_th)
         paths = write_all(res, out, stem)
         print(f"{oid} ({args.model}), {s.members} members, {FORCING_MODE}: +{res.time[-1] - res.time[0]:g} s "
               f"90 % area {res.areas[-1][0.9][1] * 1e6:.3g} m2")
@@ -264,14 +264,14 @@ def _predictions_lonlat(args) -> None:
 
 
 def _drifters_export_lake(args) -> None:
+    from leeway.data.catalogue import load_catalogue
     from leeway.drifters.lake import export_lake
     from leeway.io import read_dataset
-    from leeway.objects import load_objects
     from leeway.params import load_params
 
     od = load_params(args.params).opendrift
     obs = read_dataset(args.observations, variables=["lat", "lon", "time_utc", "wind_east_mps"], dims=["object"])
-    files = export_lake(obs, load_objects(args.objects), {"inflatable": od.inflatable, "rigid": od.rigid}, args.out)
+    files = export_lake(obs, load_catalogue(args.objects), {"inflatable": od.inflatable, "rigid": od.rigid}, args.out)
     print(f"wrote {len(files)} tracks and {args.out / 'catalogue.yaml'}: set drifters.raw_dir and drifters.catalogue "
           "to them, drifters.sample_interval_s to 1 and drifters.t_h to seconds")
 

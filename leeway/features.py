@@ -21,9 +21,9 @@ import xarray as xr
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy.signal import savgol_coeffs, savgol_filter
 
+from leeway.data.catalogue import CatalogueObject
 from leeway.errors import ArtifactError
 from leeway.forces import RHO_AIR, RHO_WATER
-from leeway.objects import LeewayObject
 
 # the 15 numeric inputs of Table I, in the order the windows use them
 NUMERIC_FEATURES = (
@@ -86,7 +86,7 @@ def centred_velocity(drift: np.ndarray, dt: float, window_s: float, polyorder: i
     return savgol_filter(drift, win, polyorder, deriv=1, delta=dt, axis=0, mode="interp")
 
 
-def build_features(obs: xr.Dataset, coef: xr.Dataset, objects: list[LeewayObject],
+def build_features(obs: xr.Dataset, coef: xr.Dataset, objects: list[CatalogueObject],
                    velocity_window_s: float, velocity_polyorder: int = 1, velocity=causal_velocity) -> xr.Dataset:
     """Table I features (time x object) with units; every value at time t uses observations <= t
     (with the default ``velocity`` estimator)."""

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from leeway.baselines import BASELINES, baseline_folds
+from leeway.data.catalogue import load_catalogue
 from leeway.evaluation.predictions import predictions_dataset
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
-from leeway.objects import load_objects
 from leeway.params import load_params, params_hash
 from leeway.stage import run_stage
 
@@ -28,7 +28,7 @@ def main() -> None:
     args = ap.parse_args()
     p = load_params()
     phash = params_hash({"seed": p.seed, "windows": p.windows.model_dump()})
-    kinds = {o.id: o.kind for o in load_objects()}
+    kinds = {o.id: o.kind for o in load_catalogue()}
     with ExitStack() as stack:
         opened = {name: stack.enter_context(atomic_directory(args.out / name)) for name in BASELINES}
         for th, pr in p.windows.combos():

@@ -8,9 +8,9 @@ import logging
 import numpy as np
 
 from leeway.calibration import calibrate, calibration_dataset, markdown
+from leeway.data.catalogue import load_catalogue
 from leeway.io import atomic_write_text, provenance, read_dataset, write_dataset
 from leeway.objectprop import category
-from leeway.objects import load_objects
 from leeway.params import ParamsError, load_params, params_hash
 from leeway.plots import plot_calibration, save_figure
 from leeway.progress import track
@@ -25,7 +25,7 @@ def main() -> None:
                     csv="reports/calibration.csv", figure="reports/figures/calibration.png")
     p = load_params()
     protocol = "forecast" if "forecast" in p.windows.protocols else p.windows.protocols[0]
-    kinds = {o.id: o.kind for o in load_objects()}
+    kinds = {o.id: o.kind for o in load_catalogue()}
     cats = {}
     for kind in sorted(set(kinds.values())):
         try:

@@ -8,10 +8,10 @@ import numpy as np
 import xarray as xr
 
 from leeway.coefficients.cnn import LABELS, PAPER_TABLE_III
-from leeway.coefficients.silhouettes import object_image
+from leeway.coefficients.predict import catalogue_coefficients
 from leeway.coefficients.train import TrainConfig, check_images, save_weights, split, train
+from leeway.data.catalogue import load_catalogue
 from leeway.io import atomic_write_text, provenance, read_dataset, write_dataset
-from leeway.objects import load_objects
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_cnn_curves, plot_cnn_scatter, plot_object_coefficients, save_figure
 from leeway.stage import run_stage, stage_paths
@@ -58,15 +58,15 @@ def main() -> None:
                      f"| {pm:.4f} | {pa:.4f} |")
     atomic_write_text(a.table, "\n".join(lines) + "\n")
 
-    objects = load_objects()
-    imgs = np.stack([object_image(o, c.object_size_lref, c.object_angle_deg, p.geometries.image_pixels,
-                                  p.geometries.image_extent) for o in objects])
-    pred = results["lightweight_cnn"].predict(check_images(imgs, p.geometries.image_pixels, "object silhouettes"))
+    objects = load_catalogue()
+    pred, source, imgs = catalogue_coefficients(objects, p, results["lightweight_cnn"].predict)
+    pred = pred.astype(np.float32)              # the CNN's precision, as the features read it
     attrs = lambda u, n: {"units": u, "long_name": n}
     ds = xr.Dataset(
         {
-            "cd": ("object", pred[:, 0], attrs("1", "drag coefficient C_D predicted by the lightweight CNN")),
-            "cl": ("object", pred[:, 1], attrs("1", "lift coefficient C_L predicted by the lightweight CNN")),
+            "cd": ("object", pred[:, 0], attrs("1", "drag coefficient C_D (given, or predicted by the lightweight CNN)")),
+            "cl": ("object", pred[:, 1], attrs("1", "lift coefficient C_L (given, or predicted by the lightweight CNN)")),
+            "source": ("object", np.array(source, dtype=object), attrs("1", "where the pair came from")),
             "cd_air": ("object", pred[:, 0], attrs("1", "C_D used for the air forces (= cd, as in the paper)")),
             "cl_air": ("object", pred[:, 1], attrs("1", "C_L used for the air forces (= cl, as in the paper)")),
             "cd_water": ("object", pred[:, 0], attrs("1", "C_D used for the water forces (= cd, as in the paper)")),

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from leeway.baselines import BASELINES, baseline_folds
-from leeway.drifters.catalogue import load_catalogue
+from leeway.data.catalogue import load_catalogue
 from leeway.evaluation.predictions import predictions_dataset
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.params import ParamsError, load_params, params_hash

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from leeway.drifters.catalogue import load_catalogue, type_coefficients
+from leeway.coefficients.predict import catalogue_coefficients, cnn_predictor
+from leeway.data.catalogue import load_catalogue
 from leeway.embeddings import embed
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.params import load_params, params_hash
@@ -29,8 +30,8 @@ def main() -> None:
     d = p.drifters
     obs = read_dataset(args.observations, variables=["east_m", "north_m", "wind_east_mps", "rowSize", "object_type",
                                                      "real_fix", "origin_lat", "origin_lon"], dims=["obs", "trajectory"])
-    types = load_catalogue(d.catalogue)
-    coef, source = type_coefficients(types, p, args.weights)
+    types = load_catalogue(d.catalogue, "drifters.catalogue")
+    coef, source, _ = catalogue_coefficients(types, p, cnn_predictor(args.weights, p, types))
     for t, c, s in zip(types, coef, source):
         log.info("%s: C_D %.3f, C_L %.3f (%s)", t.id, c[0], c[1], s)
     emb = embed([t.description for t in types])

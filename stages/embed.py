@@ -4,9 +4,9 @@ from pathlib import Path
 
 import xarray as xr
 
+from leeway.data.catalogue import load_catalogue
 from leeway.embeddings import DIMENSION, MODEL_NAME, EmbeddingModelError, embed, model_path
 from leeway.io import provenance, write_dataset
-from leeway.objects import load_objects
 from leeway.params import ParamsError, params_hash
 from leeway.stage import run_stage, stage_paths
 
@@ -15,7 +15,7 @@ OUT = Path("data/features/text_embeddings.nc")
 
 def main() -> None:
     a = stage_paths(out=OUT)
-    objects = load_objects()
+    objects = load_catalogue()
     texts = [o.description for o in objects]
     try:
         e = embed(texts, model_path())

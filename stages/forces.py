@@ -2,9 +2,9 @@
 
 from pathlib import Path
 
+from leeway.data.catalogue import load_catalogue
 from leeway.features import build_features
 from leeway.io import provenance, read_dataset, write_dataset
-from leeway.objects import load_objects
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_model_inputs, save_figure
 from leeway.stage import run_stage, stage_paths
@@ -22,7 +22,7 @@ def main() -> None:
                                        "current_north_mps", "drift_east_m", "drift_north_m"],
                        dims=["time", "object"])
     coef = read_dataset(a.coefficients, variables=["cd_air", "cl_air", "cd_water", "cl_water"], dims=["object"])
-    objects = load_objects()
+    objects = load_catalogue()
     ds = build_features(obs, coef, objects, p.forces.velocity_window_s, p.forces.velocity_polyorder)
     write_dataset(ds, a.out, provenance("forces", params_hash(p.forces)))
     save_figure(plot_model_inputs(ds, {o.id: o.name for o in objects}), a.figure)

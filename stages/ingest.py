@@ -2,9 +2,9 @@
 
 from pathlib import Path
 
+from leeway.data.catalogue import load_catalogue
 from leeway.io import provenance, write_dataset
 from leeway.lake.ingest import ingest
-from leeway.objects import load_objects
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_observations, save_figure
 from leeway.stage import run_stage, stage_paths
@@ -16,7 +16,7 @@ FIGURE = Path("reports/figures/observations.png")
 def main() -> None:
     a = stage_paths(out=OUT, figure=FIGURE)
     p = load_params()
-    objects = load_objects()
+    objects = load_catalogue()
     obs = ingest(p.ingest.raw_dir, objects, p.site, p.instruments, p.ingest)
     used = {"ingest": p.ingest.model_dump(), "site": p.site.model_dump(),
             "instruments": p.instruments.model_dump()}

@@ -6,7 +6,7 @@ import logging
 
 import numpy as np
 
-from leeway.drifters.catalogue import load_catalogue
+from leeway.data.catalogue import load_catalogue
 from leeway.drifters.ingest import ingest_directory
 from leeway.io import provenance, write_dataset
 from leeway.params import load_params, params_hash

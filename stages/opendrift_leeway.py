@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from leeway.data.catalogue import load_catalogue
 from leeway.evaluation.predictions import predictions_dataset
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
-from leeway.objects import load_objects
 from leeway.params import load_params, params_hash
 from leeway.stage import run_stage
 from leeway.windows import TEST
@@ -33,7 +33,7 @@ def main() -> None:
     args = ap.parse_args()
     p = load_params()
     od = p.opendrift
-    kinds = {o.id: o.kind for o in load_objects()}
+    objects = load_catalogue()
     known = category_names()
     cats = {"inflatable": od.inflatable, "rigid": od.rigid}
     for kind, cat in cats.items():
@@ -52,7 +52,8 @@ def main() -> None:
             idx = [np.flatnonzero(ds.role.values[k] == TEST) for k in range(ds.sizes["fold"])]
             every = np.concatenate(idx)
             ids = [str(o) for o in ds.object.values]
-            cat = [cats[kinds[ids[j]]] for j in ds.window_object.values[every]]
+            by_id = {o.id: o.category(cats) for o in objects}
+            cat = [by_id[ids[j]] for j in ds.window_object.values[every]]
             fc = leeway_forecasts(ds.origin.values[every].astype(float), ds.origin_time_s.values[every].astype(float),
                                   ds.forcing_lead.values[every].astype(float), cat, ds.lead.values.astype(float),
                                   float(th), members=od.members, seed=p.seed + th, progress=True)

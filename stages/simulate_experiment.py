@@ -2,10 +2,10 @@
 
 from pathlib import Path
 
+from leeway.data.catalogue import load_catalogue
 from leeway.io import atomic_directory, provenance, write_dataset
 from leeway.lake.instruments import write_raw_logs
 from leeway.lake.simulate import simulate, truth_dataset
-from leeway.objects import load_objects
 from leeway.params import load_params, params_hash
 from leeway.stage import run_stage, stage_paths
 
@@ -16,7 +16,7 @@ TRUTH = Path("data/truth/lake_truth.nc")
 def main() -> None:
     a = stage_paths(raw_dir=RAW_DIR, truth=TRUTH)
     p = load_params()
-    objects = load_objects()
+    objects = load_catalogue()
     run = simulate(p.experiment, p.instruments, objects, p.seed)
     used = {"seed": p.seed, "experiment": p.experiment.model_dump(), "site": p.site.model_dump(),
             "instruments": p.instruments.model_dump()}

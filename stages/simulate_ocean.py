@@ -10,7 +10,7 @@ import logging
 import numpy as np
 import xarray as xr
 
-from leeway.drifters.catalogue import load_catalogue
+from leeway.data.catalogue import load_catalogue
 from leeway.drifters.plots import plot_ocean_set
 from leeway.drifters.simulate import epoch_seconds, hidden_coefficients, simulate_track, track_file
 from leeway.io import atomic_directory, provenance, write_dataset

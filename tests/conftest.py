@@ -4,9 +4,9 @@ from pathlib import Path
 
 import pytest
 
+from leeway.data.catalogue import load_catalogue
 from leeway.lake.instruments import write_raw_logs
 from leeway.lake.simulate import simulate, truth_dataset
-from leeway.objects import load_objects
 from leeway.params import Params
 
 REPO = Path(__file__).resolve().parents[1]
@@ -14,7 +14,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="session")
 def objects():
-    return load_objects(REPO / "data" / "objects.yaml")
+    return load_catalogue(REPO / "data" / "objects.yaml")
 
 
 @pytest.fixture(scope="session")

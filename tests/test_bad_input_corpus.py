@@ -451,15 +451,15 @@ def test_bad_input_is_refused_clearly(case, tmp_path, capsys):
 
 
 def test_a_short_track_is_accepted_with_a_warning_when_asked(tmp_path, caplog):
+    from leeway.data.catalogue import load_catalogue
     from leeway.lake.ingest import ingest
-    from leeway.objects import load_objects
     from leeway.params import load_params
 
     _raw(tmp_path)
     gps = track_stops_early(tmp_path)
     p = load_params(PARAMS)
     p = p.model_copy(update={"ingest": p.ingest.model_copy(update={"on_short_record": "warn"})})
-    obs = ingest(tmp_path / "raw", load_objects(REPO / "data" / "objects.yaml"), p.site, p.instruments, p.ingest)
+    obs = ingest(tmp_path / "raw", load_catalogue(REPO / "data" / "objects.yaml"), p.site, p.instruments, p.ingest)
     assert obs.sizes["time"] < 130
     assert any(gps in r.getMessage() and "cut to" in r.getMessage() for r in caplog.records)
 

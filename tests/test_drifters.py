@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from leeway.drifters.catalogue import ObjectType, load_catalogue
+from leeway.data.catalogue import CatalogueObject, load_catalogue
 from leeway.drifters.evaluate import liu_weisberg, path_length_km, separation_km, track_bootstrap
 from leeway.drifters.format import read_tracks
 from leeway.drifters.ingest import ingest_directory
@@ -26,7 +26,7 @@ T0 = 1.7e9 - (1.7e9 % H)          # on the hour, 2023-11-14
 
 
 def types():
-    mk = lambda i, wf: ObjectType(id=f"type_{i}", name=f"Type {i}", kind="inflatable", mass_kg=10.0 * (i + 1),
+    mk = lambda i, wf: CatalogueObject(id=f"type_{i}", name=f"Type {i}", kind="inflatable", mass_kg=10.0 * (i + 1),
                                   description=f"A test object number {i} that floats and drifts.",
                                   air_area_m2=1.0 + i, water_area_fraction=wf, opendrift_category="PIW-1",
                                   cd=1.0, cl=0.1 * i)
@@ -249,11 +249,11 @@ def test_the_shipped_catalogue_and_a_bad_one(tmp_path):
     ts = load_catalogue(ROOT / "data/ocean/catalogue.yaml")
     assert len(ts) >= 4 and {t.kind for t in ts} >= {"inflatable", "rigid", "person"}
     bad = tmp_path / "c.yaml"
-    bad.write_text("types:\n  - {id: a, name: A, kind: inflatable, description: a long description, mass_kg: 1,\n"
+    bad.write_text("objects:\n  - {id: a, name: A, kind: inflatable, description: a long description, mass_kg: 1,\n"
                    "     air_area_m2: 1, water_area_fraction: 1, opendrift_category: PIW-1}\n"
                    "  - {id: b, name: B, kind: rigid, description: another description, mass_kg: 1, cd: 1,\n"
                    "     air_area_m2: 1, water_area_fraction: 1, opendrift_category: PIW-1}\n")
-    with pytest.raises(ParamsError, match=r"types.0: .*needs cd and cl, or a silhouette_m"):
+    with pytest.raises(ParamsError, match=r"objects.0: .*needs cd and cl, or a silhouette_m"):
         load_catalogue(bad)
 
 
@@ -334,8 +334,8 @@ def test_the_lake_is_one_case_of_the_drifter_contract(tmp_path, lake_observation
     """The lake's observations, written in the drifter format, go through the drifter ingest and
     windows to the lake's own Table I inputs and targets (forecast protocol)."""
     from leeway.cli import main
+    from leeway.data.catalogue import load_catalogue
     from leeway.features import build_features
-    from leeway.objects import load_objects
     from leeway.windows import windows_from_features
 
     obs_path = tmp_path / "observations.nc"
@@ -351,7 +351,7 @@ def test_the_lake_is_one_case_of_the_drifter_contract(tmp_path, lake_observation
     c = xr.Dataset({k: ("object", np.full(len(types), v)) for k, v in
                     (("cd_air", 1.1), ("cl_air", 0.05), ("cd_water", 1.1), ("cl_water", 0.05))},
                    coords={"object": [t.id for t in types]})
-    feats = build_features(lake_observations, c, load_objects(ROOT / "data/objects.yaml"), 30.0)
+    feats = build_features(lake_observations, c, load_catalogue(ROOT / "data/objects.yaml"), 30.0)
     e = xr.Dataset({"embedding": (("object", "embedding_dim"), emb)}, coords={"object": [t.id for t in types]})
     w_lake = windows_from_features(feats, e, 3, 10, 10, "forecast")
     assert w_drift.sizes["window"] == w_lake.sizes["window"]
@@ -372,7 +372,7 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
     import yaml
     work = tmp_path / "work"
     work.mkdir()
-    cat = {"types": [t.model_dump(exclude_none=True) for t in types()]}
+    cat = {"objects": [t.model_dump(exclude_none=True) for t in types()]}
     (work / "catalogue.yaml").write_text(yaml.safe_dump(cat))
     p = yaml.safe_load((ROOT / "params.yaml").read_text())
     p["drifters"].update(raw_dir=str(directory), catalogue="catalogue.yaml", models=["curve_fit"], text_ablation=False,

@@ -4,7 +4,7 @@
 #     coefficient CNN of the coefficients stage.
 #   opendrift_category: the OpenDrift Leeway OBJKEY the OpenDrift baseline uses for the type.
 #   The simulator moves the objects with its own hidden coefficients, not these.
-types:
+objects:
   - id: life_raft_nb
     name: Life raft, no ballast, no drogue
     kind: inflatable

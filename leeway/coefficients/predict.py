@@ -79,3 +79,49 @@ def predict_silhouette(src: str | Path, params, model_name: str = "lightweight_c
                           "the coefficients stage")
     cd, cl = predict(model, x, extra["mean"], extra["std"])[0]
     return float(cd), float(cl)
+
+
+def catalogue_coefficients(objects: list, params, predict_images) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """(O, 2) C_D, C_L of every catalogue object, where each pair came from, and the (O, H, W)
+    images the CNN saw (zeros for an object with given coefficients).  ``predict_images`` maps
+    checked images (n, H, W) to (n, 2): a trained CNN (:func:`cnn_predictor`)."""
+    from leeway.coefficients.silhouettes import object_image
+    from leeway.coefficients.train import check_images
+
+    g, c = params.geometries, params.coefficients
+    imgs = np.zeros((len(objects), g.image_pixels, g.image_pixels), np.uint8)
+    need = [i for i, o in enumerate(objects) if o.cd is None]
+    out, source = np.zeros((len(objects), 2)), []
+    if need:
+        for i in need:
+            imgs[i] = object_image(objects[i], c.object_size_lref, c.object_angle_deg, g.image_pixels, g.image_extent)
+        pred = np.asarray(predict_images(check_images(imgs[need], g.image_pixels, "catalogue silhouettes")))
+        out[need] = pred
+    for i, o in enumerate(objects):
+        if o.cd is not None:
+            out[i] = (o.cd, o.cl)
+            source.append("given")
+        else:
+            source.append("lightweight CNN on the silhouette")
+    return out, source, imgs
+
+
+def cnn_predictor(weights: str | Path, params, objects: list, model_name: str = "lightweight_cnn"):
+    """The predict function of trained weights saved by the coefficients stage (only loaded when
+    some object has no given coefficients)."""
+    from leeway.coefficients.cnn import build
+    from leeway.coefficients.train import load_weights, predict
+
+    need = [o.id for o in objects if o.cd is None]
+    weights = Path(weights)
+    if need and not weights.is_file():
+        raise ParamsError(f"{weights}: no trained coefficient CNN for the silhouettes of {need} "
+                          "(run `dvc repro coefficients`, or give cd and cl)")
+    state = {}
+
+    def run(x):
+        if not state:
+            state["model"] = build(model_name, 0, params.geometries.image_pixels)
+            state["extra"] = load_weights(state["model"], weights)
+        return predict(state["model"], x, state["extra"]["mean"], state["extra"]["std"])
+    return run

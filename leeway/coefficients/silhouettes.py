@@ -5,27 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 from leeway.cfd.geometry import polygon_centroid, rasterise
-from leeway.objects import LeewayObject
+from leeway.data.catalogue import CatalogueObject, check_polygon
 
 
 def characteristic_length(polygon: np.ndarray) -> float:
     """Longest chord of a polygon (its largest vertex-to-vertex distance)."""
     d = polygon[:, None, :] - polygon[None, :, :]
     return float(np.sqrt((d ** 2).sum(-1)).max())
-
-
-def check_polygon(pts: np.ndarray) -> None:
-    """A simple polygon (finite, no self-intersection, non-zero area), or ValueError saying why."""
-    from shapely.geometry import Polygon
-    from shapely.validation import explain_validity
-
-    if not np.all(np.isfinite(pts)):
-        raise ValueError("the polygon has non-finite coordinates")
-    poly = Polygon(pts)
-    if not poly.is_valid:
-        raise ValueError(f"not a simple polygon: {explain_validity(poly)}")
-    if poly.area <= 0:
-        raise ValueError("the polygon has zero area")
 
 
 def normalised_silhouette(polygon, size_lref: float = 1.0, angle_deg: float = 0.0) -> np.ndarray:
@@ -42,6 +28,6 @@ def normalised_silhouette(polygon, size_lref: float = 1.0, angle_deg: float = 0.
     return pts @ rot.T
 
 
-def object_image(obj: LeewayObject, size_lref: float = 1.0, angle_deg: float = 0.0,
+def object_image(obj: CatalogueObject, size_lref: float = 1.0, angle_deg: float = 0.0,
                  pixels: int = 128, extent: float = 2.5) -> np.ndarray:
     return rasterise(normalised_silhouette(obj.silhouette_m, size_lref, angle_deg), pixels, extent)

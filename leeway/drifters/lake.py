@@ -47,7 +47,7 @@ def export_lake(obs: xr.Dataset, objects: list, categories: dict[str, str], out_
         written.append(path)
     types = [{"id": o.id, "name": o.name, "kind": o.kind, "description": o.description, "mass_kg": o.mass_kg,
               "air_area_m2": o.air_area_m2, "water_area_fraction": o.water_area_fraction,
-              "opendrift_category": categories[o.kind], "silhouette_m": [list(p) for p in o.silhouette_m]}
+              "opendrift_category": o.category(categories), "silhouette_m": [list(p) for p in o.silhouette_m]}
              for o in (by_id[i] for i in map(str, obs.object.values))]
-    (out_dir / "catalogue.yaml").write_text(yaml.safe_dump({"types": types}, sort_keys=False))
+    (out_dir / "catalogue.yaml").write_text(yaml.safe_dump({"objects": types}, sort_keys=False))
     return written

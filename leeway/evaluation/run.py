@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from leeway.baselines import BASELINES, EXTERNAL_BASELINES
+from leeway.data.catalogue import load_catalogue
 from leeway.drift import MODELS
 from leeway.evaluation import paper_table_iv, table_iv
 from leeway.evaluation.drift import score, scorer_for, windows_key
@@ -28,7 +29,6 @@ from leeway.evaluation.tables import (
     verdict_summary,
 )
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
-from leeway.objects import load_objects
 from leeway.params import Params
 from leeway.plots import plot_lead_time, plot_trajectories, save_figure
 from leeway.windows import FORCING_MODES
@@ -51,7 +51,7 @@ def evaluate(p: Params, predictions: Path, reports: Path, profile: str) -> None:
     protocols, t_hs = list(p.windows.protocols), list(p.windows.t_h)
     names_for = lambda pr: names if pr in protocols else models + list(BASELINES)
     combos = p.windows.combos()
-    objects = {o.id: o.name for o in load_objects()}
+    objects = {o.id: o.name for o in load_catalogue()}
     modes = list(FORCING_MODES)
 
     scores = {}           # (split, th) -> {(mode, name): Score}

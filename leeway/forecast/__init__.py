@@ -132,15 +132,15 @@ def object_category(object_id: str | None, category_key: str | None, params_path
     """The leeway category of a catalogue object (by its kind) or a category given by key."""
     if category_key:
         return category_key, category(category_key)
-    from leeway.objects import load_objects
+    from leeway.data.catalogue import load_catalogue
     from leeway.params import load_params
 
-    objs = {o.id: o for o in load_objects(objects_path)}
+    objs = {o.id: o for o in load_catalogue(objects_path)}
     if object_id not in objs:
         raise UsageError(f"unknown object {object_id!r}; catalogue objects ({objects_path}): {sorted(objs)}; "
                          "or give --category (a leeway category)")
     od = load_params(params_path).opendrift
-    return object_id, category(getattr(od, objs[object_id].kind))
+    return object_id, category(objs[object_id].category({"inflatable": od.inflatable, "rigid": od.rigid}))
 
 
 def forecast(category_: LeewayCategory, fixes: tuple, forcing: Forcing, duration_s: float, output_s: float,

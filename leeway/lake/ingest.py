@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from leeway.data.catalogue import CatalogueObject
 from leeway.geo import LocalFrame, bearing_to_vector
 from leeway.lake.formats import FT_TO_M, PROBE_HEADER, WIND_HEADER, LogError, format_utc, read_csv_log, read_nmea_track
-from leeway.objects import LeewayObject
 from leeway.params import Ingest, Instruments, Site
 from leeway.wind import power_law
 
@@ -146,7 +146,7 @@ def _check_overlap(wind_path: Path, wt: np.ndarray, tracks: list, params: Ingest
         log.warning("%s: %s", path, what)
 
 
-def ingest(raw_dir: str | Path, objects: list[LeewayObject], site: Site, instruments: Instruments,
+def ingest(raw_dir: str | Path, objects: list[CatalogueObject], site: Site, instruments: Instruments,
            params: Ingest) -> xr.Dataset:
     """Parse every log in ``raw_dir`` into the observations dataset (time x object)."""
     raw_dir = Path(raw_dir)

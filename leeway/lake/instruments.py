@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
+from leeway.data.catalogue import CatalogueObject
 from leeway.geo import LocalFrame, vector_to_bearing
 from leeway.lake.formats import FT_TO_M, parse_utc, rmc_sentence, write_nmea, write_probe_csv, write_wind_csv
 from leeway.lake.simulate import LakeRun, _ou
-from leeway.objects import LeewayObject
 from leeway.params import Experiment, Instruments, Site
 
 
@@ -31,7 +31,7 @@ def quantise(volts: np.ndarray, full_scale: float, bits: int) -> np.ndarray:
     return np.round(np.clip(volts, 0, full_scale) / full_scale * levels) / levels * full_scale
 
 
-def write_raw_logs(run: LakeRun, objects: list[LeewayObject], site: Site, exp: Experiment,
+def write_raw_logs(run: LakeRun, objects: list[CatalogueObject], site: Site, exp: Experiment,
                    instruments: Instruments, seed: int, out_dir: Path) -> list[Path]:
     """Write ``wind.csv``, ``flow_probe.csv`` and ``gps_<id>.nmea`` into ``out_dir``."""
     rng = np.random.default_rng([seed, 2])  # stream 2: instrument noise

@@ -40,9 +40,9 @@ import numpy as np
 import xarray as xr
 from scipy.signal import lfilter
 
+from leeway.data.catalogue import CatalogueObject
 from leeway.forces import RHO_AIR, RHO_WATER, lift
 from leeway.geo import bearing_to_vector
-from leeway.objects import LeewayObject
 from leeway.params import Experiment, Instruments
 from leeway.wind import power_law
 
@@ -118,7 +118,7 @@ def draw_coefficients(exp: Experiment, n_objects: int, rng: np.random.Generator)
             "cd_water": rng.uniform(lo, hi, n_objects), "cl_water": rng.uniform(-1, 1, n_objects) * exp.cl_abs_max}
 
 
-def integrate_drift(env: Environment, objects: list[LeewayObject], coef: dict[str, np.ndarray],
+def integrate_drift(env: Environment, objects: list[CatalogueObject], coef: dict[str, np.ndarray],
                     exp: Experiment, instruments: Instruments,
                     rng: np.random.Generator) -> LakeRun:
     """Integrate every object's motion over ``env.t`` (semi-implicit drag, explicit lift)."""
@@ -184,7 +184,7 @@ def integrate_drift(env: Environment, objects: list[LeewayObject], coef: dict[st
                    np.rad2deg(alphas), owe, own)
 
 
-def simulate(exp: Experiment, instruments: Instruments, objects: list[LeewayObject],
+def simulate(exp: Experiment, instruments: Instruments, objects: list[CatalogueObject],
              seed: int) -> LakeRun:
     """The whole seeded experiment: forcing, hidden coefficients, true drift."""
     rng = np.random.default_rng([seed, 1])  # stream 1 of the master seed: the lake
@@ -206,7 +206,7 @@ def count_jibes(heading_rel_deg: np.ndarray) -> np.ndarray:
     return counts
 
 
-def truth_dataset(run: LakeRun, objects: list[LeewayObject], every_s: float = 1.0) -> xr.Dataset:
+def truth_dataset(run: LakeRun, objects: list[CatalogueObject], every_s: float = 1.0) -> xr.Dataset:
     """The simulation's truth at ``every_s`` (tests only; never read by downstream stages)."""
     dt = run.env.t[1] - run.env.t[0]
     step = max(1, int(round(every_s / dt)))
