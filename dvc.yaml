@@ -523,7 +523,8 @@ stages:
       --reports reports/drifters --figure reports/figures/drifters_lead_time.png
     deps:
       - stages/evaluate_drifters.py
-      - leeway/drifters/evaluate.py
+      - leeway/evaluation
+      - leeway/baselines.py
       - leeway/geo.py
       - leeway/plots.py
       - data/drifters/windows

@@ -36,6 +36,8 @@ BASELINES = {
 }
 # baselines computed by their own stage, on the main splits only (not the split studies)
 EXTERNAL_BASELINES = {"opendrift_leeway": "OpenDrift Leeway"}
+# the classic rule of thumb, no fit (the drifter sets' sanity baseline)
+RULE_BASELINES = {"wind_fraction": "Current + fixed wind fraction (no fit)"}
 
 
 def displacement(ds: xr.Dataset) -> np.ndarray:
@@ -120,3 +122,11 @@ def baseline_folds(name: str, ds: xr.Dataset, groups: np.ndarray | None = None
     idx = [np.flatnonzero(ds.role.values[k] == TEST) for k in range(ds.sizes["fold"])]
     n_modes = ds.sizes["mode"]
     return idx, [np.broadcast_to(p[i][None], (n_modes,) + p[i].shape).astype(np.float32) for i in idx], None
+
+
+def wind_fraction(ds: xr.Dataset, alpha: float) -> np.ndarray:
+    """(mode, W, l_d, 2) absolute forecasts of the rule of thumb: the origin + int current +
+    ``alpha`` int U10 (downwind), over each forcing mode's forcing after the origin."""
+    q = ds.forcing_integral.values                                   # (W, mode, L, 5, 2)
+    cur, wind = q[:, :, :, INTEGRANDS.index("current")], q[:, :, :, INTEGRANDS.index("wind")]
+    return np.moveaxis(ds.origin.values[:, None, None] + cur + alpha * wind, 1, 0)

@@ -11,26 +11,19 @@ from pathlib import Path
 
 import numpy as np
 
-from leeway.baselines import BASELINES, baseline_folds
+from leeway.baselines import BASELINES, RULE_BASELINES, baseline_folds, wind_fraction
 from leeway.data.catalogue import load_catalogue
 from leeway.evaluation.predictions import predictions_dataset
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.params import ParamsError, load_params, params_hash
 from leeway.stage import run_stage
-from leeway.windows import INTEGRANDS, TEST
+from leeway.windows import TEST
 
 log = logging.getLogger("leeway.drifters")
 VARS = ["y_out", "origin", "role", "window_object", "window_start", "origin_time_s", "track_enc",
         "forcing_integral", "forcing_lead"]
-EXTRA = {"wind_fraction": "Current + fixed wind fraction (no fit)", "opendrift_leeway": "OpenDrift Leeway"}
+EXTRA = RULE_BASELINES | {"opendrift_leeway": "OpenDrift Leeway"}
 OD_SPACING_DEG, OD_ROW = 2.0, 60     # virtual sites 2 deg apart: farther than anything drifts in a day
-
-
-def wind_fraction(ds, alpha):
-    """(mode, W, l_d, 2) absolute forecasts: the origin + int current + alpha int U10 (downwind)."""
-    q = ds.forcing_integral.values                                   # (W, mode, L, 5, 2)
-    cur, wind = q[:, :, :, INTEGRANDS.index("current")], q[:, :, :, INTEGRANDS.index("wind")]
-    return np.moveaxis(ds.origin.values[:, None, None] + cur + alpha * wind, 1, 0)
 
 
 def main() -> None:

@@ -11,11 +11,12 @@ import pytest
 import xarray as xr
 
 from leeway.data.catalogue import CatalogueObject, load_catalogue
-from leeway.drifters.evaluate import liu_weisberg, path_length_km, separation_km, track_bootstrap
 from leeway.drifters.format import read_tracks
 from leeway.drifters.ingest import ingest_directory
 from leeway.drifters.simulate import leeway_velocity
 from leeway.errors import LogError, ParamsError
+from leeway.evaluation.bootstrap import Bootstrap
+from leeway.evaluation.separation import liu_weisberg, path_length_km, separation_km
 from leeway.geo import LocalFrame
 from leeway.windows import TEST, TRAIN, windows_from_observations
 
@@ -268,8 +269,11 @@ def test_liu_weisberg_skill():
     s = separation_km(np.array([[[0.0, 1000.0]]]), np.zeros((1, 1, 2)), np.array([0]), np.array([50.0]),
                       np.array([-20.0]))
     assert abs(s[0, 0] - 1.0) < 1e-3
-    res = track_bootstrap(np.array(["a", "a", "b"]), 50, 0)
-    assert all(set(r.tolist()) <= {0, 1, 2} for r in res) and any(len(r) == 4 for r in res)  # tracks move together
+    boot = Bootstrap.over_tracks(np.array(["a", "a", "b"]), 50, 0.95, [0, 97])
+    assert boot.counts.shape == (50, 2) and np.all(boot.counts.sum(1) == 2)      # two tracks drawn per replicate
+    # tracks move together: a replicate's windows are whole tracks, so its mean is a mix of the track means
+    point, reps = boot.mean(np.array([1.0, 1.0, 4.0]))
+    assert point == 2.0 and set(np.round(reps, 9).tolist()) <= {1.0, 2.0, 4.0} and len(set(reps.tolist())) > 1
 
 
 def test_the_simulators_leeway_balances_the_drag_and_lift():

@@ -140,7 +140,7 @@ def test_least_squares_persistence_is_exact_on_a_line_and_averages_noise():
 
 
 def test_block_bootstrap_interval_covers_and_pairs():
-    from leeway.evaluation.bootstrap import Scorer, block_ids, resample_counts, significant_best
+    from leeway.evaluation.bootstrap import Bootstrap, block_ids, resample_counts, significant_best
 
     rng = np.random.default_rng(1)
     W = 600
@@ -152,7 +152,7 @@ def test_block_bootstrap_interval_covers_and_pairs():
     assert (counts.sum(1) == 30).all()
     per_object = np.stack([counts[:, np.unique(blocks[fold == f])].sum(1) for f in range(3)], 1)
     assert (per_object == 10).all()         # stratified: each object keeps its 10 blocks
-    sc = Scorer(blocks, counts, 0.95)
+    sc = Bootstrap(blocks, counts, 0.95)
     common = rng.normal(0, 1, W)
     a = (1.0 + 0.3 * common) ** 2          # errors of two forecasters that share most of their error
     b = (1.1 + 0.3 * common) ** 2

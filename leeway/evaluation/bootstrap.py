@@ -1,12 +1,14 @@
-"""Block-bootstrap intervals of RMSE, per lead, paired across forecasters.
+"""The one bootstrap of the evaluation: intervals per lead, paired across forecasters.
 
-Forecasts from neighbouring origins share most of their errors (overlapping windows, a GPS
-error correlated over ~90 s), so windows are not independent draws.  Each object's test
-windows are cut into blocks of consecutive origins ``block_s`` long; a replicate resamples, per
-object, as many blocks as it has, with replacement (stratified by object, so every held-out
-object keeps its weight).  The same resampled blocks serve every forecaster of one windows set,
-so differences between two forecasters are paired: a difference is *significant* when its
-interval excludes zero.
+Forecasts from neighbouring origins share most of their errors (overlapping windows, weather
+shared along a track), so windows are not independent draws.  A dataset's scoring names its
+**resampling unit**: ``blocks`` (the lake: each object's test windows cut into blocks of
+consecutive origins ``block_s`` long, resampled per object, as many as it has, with replacement:
+stratified, so every held-out object keeps its weight) or ``tracks`` (a drifter set: all
+forecasts of a resampled track go together).  :class:`Bootstrap` holds how often each unit is
+drawn in each replicate; the same draws serve every forecaster of one windows set, so
+differences between two forecasters are paired: a difference is *significant* when its interval
+excludes zero.  It gives RMSEs (:meth:`Bootstrap.replicates`) and means (:meth:`Bootstrap.mean`).
 """
 
 from __future__ import annotations
@@ -22,11 +24,19 @@ def block_ids(fold_index: np.ndarray, window_start: np.ndarray, t_h: float, bloc
     return ids.reshape(-1)
 
 
-def resample_counts(blocks: np.ndarray, fold_index: np.ndarray, n_samples: int, seed) -> np.ndarray:
-    """(R, n_blocks) how often each block is drawn in each replicate (stratified by object)."""
+def track_units(track: np.ndarray) -> np.ndarray:
+    """(W,) unit id of each window when whole tracks are resampled (ids in sorted track order)."""
+    _, ids = np.unique(np.asarray(track).astype(str), return_inverse=True)
+    return ids.reshape(-1)
+
+
+def resample_counts(blocks: np.ndarray, fold_index: np.ndarray | None, n_samples: int, seed) -> np.ndarray:
+    """(R, n_blocks) how often each block is drawn in each replicate (stratified by object;
+    ``fold_index`` None: one stratum, every unit drawn from all)."""
     n_blocks = int(blocks.max()) + 1
     block_fold = np.zeros(n_blocks, np.int64)
-    block_fold[blocks] = fold_index
+    if fold_index is not None:
+        block_fold[blocks] = fold_index
     rng = np.random.default_rng(seed)
     counts = np.zeros((n_samples, n_blocks), np.int32)
     for f in np.unique(block_fold):
@@ -36,12 +46,24 @@ def resample_counts(blocks: np.ndarray, fold_index: np.ndarray, n_samples: int, 
     return counts
 
 
-class Scorer:
-    """RMSE with paired bootstrap intervals for one set of test windows."""
+class Bootstrap:
+    """Paired bootstrap replicates for one set of test windows: ``blocks`` (W,) the unit of each
+    window, ``counts`` (R, units) how often each unit is drawn per replicate."""
 
     def __init__(self, blocks: np.ndarray, counts: np.ndarray, level: float):
         self.blocks, self.counts, self.level = blocks, counts, level
         self.n_blocks = counts.shape[1]
+
+    @classmethod
+    def over_blocks(cls, fold_index: np.ndarray, window_start: np.ndarray, t_h: float, block_s: float,
+                    n_samples: int, level: float, seed) -> Bootstrap:
+        blocks = block_ids(fold_index, window_start, t_h, block_s)
+        return cls(blocks, resample_counts(blocks, fold_index, n_samples, seed), level)
+
+    @classmethod
+    def over_tracks(cls, track: np.ndarray, n_samples: int, level: float, seed) -> Bootstrap:
+        units = track_units(track)
+        return cls(units, resample_counts(units, None, n_samples, seed), level)
 
     def _sums(self, sq: np.ndarray, select: np.ndarray | None):
         """Per-block sums of squared errors (nB, ...) and element counts (nB,)."""
@@ -58,6 +80,18 @@ class Scorer:
         num = np.tensordot(self.counts, sse, axes=(1, 0))
         den = (self.counts @ n).reshape((-1,) + (1,) * (sq.ndim - 1))
         return point, np.sqrt(num / np.maximum(den, 1e-12))
+
+    def mean(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(point mean (...), replicate means (R, ...)) of ``values`` (W, ...) over windows."""
+        sums, n = self._sums(values, None)
+        num = np.tensordot(self.counts, sums, axes=(1, 0))
+        den = (self.counts @ n).reshape((-1,) + (1,) * (values.ndim - 1))
+        return values.mean(axis=0), num / np.maximum(den, 1e-12)
+
+    def paired(self, diff: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Mean of per-window differences ``diff`` (W, ...) of two forecasters and its interval."""
+        point, reps = self.mean(diff)
+        return (point,) + self.interval(reps)
 
     def interval(self, reps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         a = (1 - self.level) / 2

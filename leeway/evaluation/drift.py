@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from leeway.evaluation import metrics, native_leads
-from leeway.evaluation.bootstrap import Scorer, block_ids, resample_counts, significant_best
+from leeway.evaluation.bootstrap import Bootstrap, significant_best
 
 
 @dataclass
@@ -38,12 +38,12 @@ def windows_key(ds) -> tuple:
     return tuple(ds.window_index.values.tolist())
 
 
-def scorer_for(ds, block_s: float, n_samples: int, level: float, seed) -> Scorer:
-    blocks = block_ids(ds.fold_index.values, ds.window_start.values, float(ds.attrs["t_h_s"]), block_s)
-    return Scorer(blocks, resample_counts(blocks, ds.fold_index.values, n_samples, seed), level)
+def scorer_for(ds, block_s: float, n_samples: int, level: float, seed) -> Bootstrap:
+    return Bootstrap.over_blocks(ds.fold_index.values, ds.window_start.values, float(ds.attrs["t_h_s"]), block_s,
+                                 n_samples, level, seed)
 
 
-def score(preds: dict, kinds: dict[str, str], scorer: Scorer, objects: list[str], mape_min_abs_m: float,
+def score(preds: dict, kinds: dict[str, str], scorer: Bootstrap, objects: list[str], mape_min_abs_m: float,
           modes: list[str]) -> dict[tuple[str, str], Score]:
     """{(mode, name): Score} for predictions ``preds[name]`` (one split and t_h, same windows)."""
     out = {}

@@ -8,8 +8,16 @@ import numpy as np
 from leeway.evaluation.bootstrap import significant_best
 from leeway.evaluation.drift import Score, best_of, paired_difference
 
-MODE_TEXT = {"hindcast": "hindcast forcing (the observed wind and current after the origin: a perfect forecast)",
-             "persistence": "persistence forcing (the wind and current observed at the origin, held)"}
+# the forcing-forecast modes, by what a dataset's forcing after the origin is: observed (the lake's
+# instruments) or a forcing product (a drifter set's)
+_PERSISTENCE = "persistence forcing (the wind and current observed at the origin, held)"
+FORCING_MODE_TEXT = {
+    "observed": {"hindcast": "hindcast forcing (the observed wind and current after the origin: a perfect forecast)",
+                 "persistence": _PERSISTENCE},
+    "product": {"hindcast": "hindcast forcing (the dataset's forcing product after the origin; the synthetic set: "
+                            "a model with stated errors)", "persistence": _PERSISTENCE},
+}
+MODE_TEXT = FORCING_MODE_TEXT["observed"]
 
 
 def ci(v: float, lo: float, hi: float, bold: bool = False) -> str:
@@ -43,25 +51,30 @@ def headline_rows(learned: dict[str, Score], baselines: dict[str, Score], level:
     return rows
 
 
-def headline_table(rows: list[dict], learned_names: dict[str, str]) -> list[str]:
-    lines = ["| Lead | Best learned model | RMSE (m) | Best baseline | RMSE (m) | learned - baseline (m) | Verdict |",
+def headline_table(rows: list[dict], learned_names: dict[str, str], metric: str = "RMSE (m)",
+                   lead_unit: tuple[str, float] = ("s", 1.0), digits: int = 3) -> list[str]:
+    """The headline's rows as Markdown: the best learned model and the best baseline per lead."""
+    unit = metric.split("(")[-1].rstrip(")") if "(" in metric else ""
+    lines = [f"| Lead | Best learned model | {metric} | Best baseline | {metric} | learned - baseline ({unit}) | Verdict |",
              "|---|---|---|---|---|---|---|"]
+    f = lambda v, lo, hi: f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
     for r in rows:
         j, bl, bb = r["j"], r["learned"], r["baseline"]
         d, dlo, dhi = r["diff"]
-        lines.append(f"| {r['lead_s']:g} s | {learned_names.get(bl.name, bl.label)} | {ci(bl.rmse[j], bl.lo[j], bl.hi[j])} "
-                     f"| {bb.label} | {ci(bb.rmse[j], bb.lo[j], bb.hi[j])} | {d:+.3f} [{dlo:+.3f}, {dhi:+.3f}] "
-                     f"| {r['verdict']} |")
+        lines.append(f"| {r['lead_s'] / lead_unit[1]:g} {lead_unit[0]} | {learned_names.get(bl.name, bl.label)} | "
+                     f"{f(bl.rmse[j], bl.lo[j], bl.hi[j])} | {bb.label} | {f(bb.rmse[j], bb.lo[j], bb.hi[j])} | "
+                     f"{d:+.{digits}f} [{dlo:+.{digits}f}, {dhi:+.{digits}f}] | {r['verdict']} |")
     return lines
 
 
-def verdict_summary(rows: list[dict]) -> str:
+def verdict_summary(rows: list[dict], lead_unit: tuple[str, float] = ("s", 1.0)) -> str:
+    """One sentence: at how many leads the learned model is better, the baseline better, neither."""
     n = len(rows)
     won = [r for r in rows if r["verdict"] == "learned better"]
     lost = [r for r in rows if r["verdict"] == "baseline better"]
-    lead = lambda rs: ", ".join(f"{r['lead_s']:g}" for r in rs)
-    parts = [f"a learned model beats the best baseline at {len(won)} of {n} leads" + (f" ({lead(won)} s)" if won else "")]
-    parts.append(f"the best baseline is better at {len(lost)}" + (f" ({lead(lost)} s)" if lost else ""))
+    lead = lambda rs: ", ".join(f"{r['lead_s'] / lead_unit[1]:g}" for r in rs) + f" {lead_unit[0]}"
+    parts = [f"a learned model beats the best baseline at {len(won)} of {n} leads" + (f" ({lead(won)})" if won else "")]
+    parts.append(f"the best baseline is better at {len(lost)}" + (f" ({lead(lost)})" if lost else ""))
     parts.append(f"no significant difference at {n - len(won) - len(lost)}")
     return "; ".join(parts)
 

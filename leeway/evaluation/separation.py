@@ -5,9 +5,8 @@
 * **Liu-Weisberg skill** (Liu & Weisberg 2011, JGR 116, C09013) at lead n: s = sum_{i<=n} d_i /
   sum_{i<=n} l_i, l_i the length of the observed track from the origin to lead i; skill
   ss = max(0, 1 - s / n_tol) with n_tol = 1, per forecast, averaged over forecasts;
-* **intervals**: a bootstrap over *tracks* (all forecasts of a resampled track go together: a
-  track's forecasts share its weather and are not independent), the same resamples for every
-  forecaster, so differences between two forecasters get paired intervals.
+* **intervals**: :class:`leeway.evaluation.bootstrap.Bootstrap` over *tracks* (all forecasts of a
+  resampled track go together: a track's forecasts share its weather and are not independent).
 """
 
 from __future__ import annotations
@@ -49,18 +48,3 @@ def liu_weisberg(sep_km: np.ndarray, path_km: np.ndarray, n_tol: float = 1.0) ->
     """(W, L) skill score per forecast and lead (1 perfect, 0 no skill)."""
     s = np.cumsum(sep_km, axis=1) / np.maximum(np.cumsum(path_km, axis=1), 1e-9)
     return np.maximum(0.0, 1.0 - s / n_tol)
-
-
-def track_bootstrap(track: np.ndarray, samples: int, seed: int) -> list[np.ndarray]:
-    """Window indices of each bootstrap resample of the tracks."""
-    rng = np.random.default_rng([seed, 97])
-    tracks = np.unique(track)
-    members = {t: np.flatnonzero(track == t) for t in tracks}
-    return [np.concatenate([members[t] for t in rng.choice(tracks, len(tracks))]) for _ in range(samples)]
-
-
-def mean_with_interval(values: np.ndarray, resamples: list[np.ndarray], confidence: float):
-    """(L,) mean over windows of (W, L) ``values``, and the percentile interval over the resamples."""
-    boot = np.stack([values[r].mean(axis=0) for r in resamples])
-    a = (1 - confidence) / 2
-    return values.mean(axis=0), np.quantile(boot, a, axis=0), np.quantile(boot, 1 - a, axis=0)

@@ -1,0 +1,182 @@
+"""The evaluation of a dataset scored in km along tracks (a drifter set): geodesic separation and
+the Liu-Weisberg skill per lead for every learned model (with and without the text embedding)
+and every baseline, intervals from :class:`~leeway.evaluation.bootstrap.Bootstrap` over whole
+tracks, the headline (the shared :func:`~leeway.evaluation.tables.headline_rows`: best learned
+vs best baseline per lead, paired intervals), the text ablation and the persistence-vs-physics
+sanity check -> ``lead_time.md/.csv``, ``headline.md``, ``text_ablation.md``, ``metrics.json``
+and a figure.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from leeway.baselines import BASELINES, RULE_BASELINES
+from leeway.drift import MODELS
+from leeway.evaluation.bootstrap import Bootstrap
+from leeway.evaluation.drift import Score
+from leeway.evaluation.separation import liu_weisberg, path_length_km, separation_km
+from leeway.evaluation.tables import FORCING_MODE_TEXT, headline_rows, headline_table, verdict_summary
+from leeway.io import atomic_write_text, read_dataset
+from leeway.plots import save_figure
+
+log = logging.getLogger("leeway.evaluate")
+# every baseline of a drifter set, in the order of its tables
+TRACK_BASELINES = dict(BASELINES) | dict(RULE_BASELINES) | {"opendrift_leeway": "OpenDrift Leeway (type's category)"}
+SHOW_H = [1, 2, 3, 6, 9, 12, 18, 24]
+HOURS = ("h", 3600.0)
+MODE_TEXT = FORCING_MODE_TEXT["product"]
+
+
+def forecasters(models: list[str], text_ablation: bool) -> dict[str, tuple[str, str, str]]:
+    """name -> (label, kind, windows protocol) of every forecaster a drifter set scores."""
+    names = {n: (lab, "baseline", "forecast") for n, lab in TRACK_BASELINES.items()}
+    for m in models:
+        names[m] = (MODELS[m].label, "learned", "forecast")
+        if MODELS[m].text and text_ablation:
+            names[f"{m}_notext"] = (MODELS[m].label + ", no text", "learned", "forecast_notext")
+    return names
+
+
+def load_separations(windows: Path, predictions: Path, th: int, names: dict) -> tuple[dict, dict, np.ndarray, np.ndarray]:
+    """({(mode, name): separation (W, L) km}, the same for the skill, lead (h), track of every window)."""
+    w = read_dataset(windows / f"forecast_th{th}.nc", variables=["window_segment", "segment_origin_lat",
+                                                                 "segment_origin_lon", "segment_track", "origin"])
+    seg = w.window_segment.values
+    lat0, lon0 = w.segment_origin_lat.values, w.segment_origin_lon.values
+    tracks = np.array([str(x) for x in w.segment_track.values])[seg]
+    sep, skill, lead_h = {}, {}, None
+    for n, (_, _, pr) in names.items():
+        src = n.removesuffix("_notext")
+        ds = read_dataset(predictions / src / f"{pr}_th{th}.nc", variables=["prediction", "truth", "window_index"])
+        wi = ds.window_index.values
+        order = np.argsort(wi)
+        if not np.array_equal(wi[order], np.arange(w.sizes["window"])):
+            raise ValueError(f"{src}/{pr}_th{th}.nc: does not forecast every window once")
+        truth = ds.truth.values[order]
+        lead_h = ds.lead.values / 3600
+        path = path_length_km(w.origin.values, truth, seg, lat0, lon0)
+        for k, mode in enumerate(ds.mode.values):
+            s = separation_km(ds.prediction.values[k][order], truth, seg, lat0, lon0)
+            sep[(str(mode), n)] = s
+            skill[(str(mode), n)] = liu_weisberg(s, path)
+    return sep, skill, lead_h, tracks
+
+
+def _score(name: str, label: str, kind: str, lead_s: np.ndarray, values: np.ndarray, boot: Bootstrap) -> Score:
+    point, reps = boot.mean(values)
+    lo, hi = boot.interval(reps)
+    all_p, all_r = boot.mean(values.mean(axis=1))
+    return Score(name, label, kind, lead_s, point, reps, lo, hi, float(all_p), all_r)
+
+
+def evaluate_tracks(windows: Path, predictions: Path, reports: Path, figure: Path, *, t_h: list[int],
+                    models: list[str], text_ablation: bool, wind_fraction: float, samples: int, confidence: float,
+                    seed: int, dataset: str, source: str) -> None:
+    """Score every forecaster of a drifter set and write its reports under ``reports``."""
+    reports.mkdir(parents=True, exist_ok=True)
+    rows = io.StringIO()
+    cw = csv.writer(rows, lineterminator="\n")
+    cw.writerow(["t_h_s", "mode", "forecaster", "kind", "lead_h", "sep_km", "sep_lo_km", "sep_hi_km",
+                 "skill", "skill_lo", "skill_hi", "n_forecasts"])
+    pct = f"{100 * confidence:g} %"
+    title = dataset[:1].upper() + dataset[1:]
+    lines = [f"# {title}: separation and skill vs lead (leave one type out)", "",
+             f"{source}. Every forecast from a real fix, at every window of the held-out type; mean geodesic "
+             f"separation (km) with {pct} intervals from a bootstrap over tracks ({samples} resamples), "
+             "Liu-Weisberg skill (n = 1). The `hindcast` forcing of a drifter set is its forcing product after the "
+             "origin (the synthetic set: a model with stated errors), not the truth.", ""]
+    head = [f"# {title} headline: the best learned model vs the best baseline", "",
+            f"At each lead: the learned model and the baseline of lowest mean separation, with {pct} track-bootstrap "
+            "intervals, and the paired interval of their difference (negative: the learned model is better).", ""]
+    abl = [f"# Text ablation on {dataset}", "",
+           "The multi-modal models trained again with the text embedding replaced by zeros (`forecast_notext`); "
+           "difference = with text - without (km; negative: the text helps), paired track-bootstrap intervals.", ""]
+    metrics, figs = {}, {}
+    names = forecasters(models, text_ablation)
+    for th in t_h:
+        sep, skill, lead_h, tracks = load_separations(windows, predictions, th, names)
+        boot = Bootstrap.over_tracks(tracks, samples, confidence, [seed, 97])
+        lead_s = lead_h * 3600
+        show = [i for i, L in enumerate(lead_h) if round(L) in SHOW_H] or list(range(len(lead_h)))
+        for mode in MODE_TEXT:
+            table = {}
+            for n, (lab, kind, _) in names.items():
+                s = _score(n, lab, kind, lead_s, sep[(mode, n)], boot)
+                k = _score(n, lab, kind, lead_s, skill[(mode, n)], boot)
+                table[n] = (s, k)
+                for i, L in enumerate(lead_h):
+                    cw.writerow([th, mode, n, kind, f"{L:g}", f"{s.rmse[i]:.4f}", f"{s.lo[i]:.4f}", f"{s.hi[i]:.4f}",
+                                 f"{k.rmse[i]:.4f}", f"{k.lo[i]:.4f}", f"{k.hi[i]:.4f}", sep[(mode, n)].shape[0]])
+                metrics[f"th{th}/{mode}/{n}"] = {"sep_km_6h": float(s.rmse[min(5, len(lead_h) - 1)]),
+                                                 "sep_km_last": float(s.rmse[-1]), "skill_last": float(k.rmse[-1])}
+            figs[(th, mode)] = (table, lead_h)
+            lines += [f"## t_h = {th / 3600:g} h, {MODE_TEXT[mode]}", "",
+                      "| forecaster | " + " | ".join(f"{lead_h[i]:g} h" for i in show) + f" | skill at {lead_h[-1]:g} h |",
+                      "|---|" + "---|" * (len(show) + 1)]
+            for s, k in sorted(table.values(), key=lambda v: v[0].rmse[-1]):
+                cells = [f"{s.rmse[i]:.2f} [{s.lo[i]:.2f}, {s.hi[i]:.2f}]" for i in show]
+                lines.append(f"| {s.label}{' (learned)' if s.kind == 'learned' else ''} | " + " | ".join(cells)
+                             + f" | {k.rmse[-1]:.2f} [{k.lo[-1]:.2f}, {k.hi[-1]:.2f}] |")
+            lines.append("")
+            learned = {n: table[n][0] for n in names if names[n][1] == "learned"}
+            base = {n: table[n][0] for n in TRACK_BASELINES}
+            hrows = headline_rows(learned, base, confidence)
+            summary = verdict_summary(hrows, HOURS)
+            head += [f"## t_h = {th / 3600:g} h, {MODE_TEXT[mode]}", "", summary[0].upper() + summary[1:] + ".", "",
+                     *headline_table([r for r in hrows if r["j"] in show], {}, "separation (km)", HOURS, 2), ""]
+            if mode != "hindcast":
+                continue
+            # the sanity pattern (with the forcing product): persistence first, physics later
+            pers = np.minimum(table["persistence_naive"][0].rmse, table["persistence_ls"][0].rmse)
+            phys = table["wind_fraction"][0].rmse
+            cross = [L for L, a_, b_ in zip(lead_h, pers, phys) if b_ < a_]
+            usual = pers[0] < phys[0] and bool(cross)
+            head += [f"Sanity check (persistence vs current + {100 * wind_fraction:g} % wind): persistence is "
+                     f"{'better' if pers[0] < phys[0] else 'worse'} at {lead_h[0]:g} h ({pers[0]:.2f} vs {phys[0]:.2f} km)"
+                     + (f", the physics better from {cross[0]:g} h ({pers[-1]:.2f} vs {phys[-1]:.2f} km at {lead_h[-1]:g} h)"
+                        if cross else ", and the physics never overtakes it") +
+                     f": {'the usual pattern' if usual else 'not the usual pattern'}.", ""]
+            for m in models:
+                if f"{m}_notext" not in names:
+                    continue
+                abl += [f"## {MODELS[m].label}, t_h = {th / 3600:g} h", "",
+                        "| lead | with text (km) | without (km) | difference |", "|---|---|---|---|"]
+                d, dlo, dhi = boot.paired(sep[(mode, m)] - sep[(mode, f"{m}_notext")])
+                for i in show:
+                    abl.append(f"| {lead_h[i]:g} h | {table[m][0].rmse[i]:.2f} | {table[m + '_notext'][0].rmse[i]:.2f} | "
+                               f"{d[i]:+.2f} [{dlo[i]:+.2f}, {dhi[i]:+.2f}] |")
+                abl.append("")
+        save_figure(_figure(figs, th), figure if len(t_h) == 1 else figure.with_stem(f"{figure.stem}_th{th}"))
+    atomic_write_text(reports / "lead_time.md", "\n".join(lines) + "\n")
+    atomic_write_text(reports / "lead_time.csv", rows.getvalue())
+    atomic_write_text(reports / "headline.md", "\n".join(head) + "\n")
+    atomic_write_text(reports / "text_ablation.md", "\n".join(abl) + "\n")
+    atomic_write_text(reports / "metrics.json", json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    log.info("\n%s", "\n".join(head))
+
+
+def _figure(figs, th):
+    from leeway.plots import subplots
+    fig, axes = subplots(2, 2, figsize=(14, 9))
+    for r, mode in enumerate(MODE_TEXT):
+        table, lead_h = figs[(th, mode)]
+        for i, (s, k) in enumerate(table.values()):
+            ls = "-" if s.kind == "learned" else "--"
+            for ax, sc in ((axes[r, 0], s), (axes[r, 1], k)):
+                ax.plot(lead_h, sc.rmse, ls=ls, color=f"C{i % 10}", lw=1.2, label=s.label)
+                ax.fill_between(lead_h, sc.lo, sc.hi, color=f"C{i % 10}", alpha=0.1, lw=0)
+        axes[r, 0].set(ylabel="mean separation (km)", title=f"forcing: {mode}")
+        axes[r, 1].set(ylabel="Liu-Weisberg skill", ylim=(0, 1), title=f"forcing: {mode}")
+    for ax in axes.ravel():
+        ax.set_xlabel("lead (h)")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=6, ncol=2, title="solid: learned, dashed: baselines", title_fontsize=7)
+    fig.tight_layout()
+    return fig
