@@ -5,10 +5,10 @@ stages:
     cmd: python stages/simulate_experiment.py --raw-dir data/raw/lake --truth data/truth/lake_truth.nc
     deps:
       - stages/simulate_experiment.py
-      - leeway/lake/simulate.py
-      - leeway/lake/instruments.py
-      - leeway/lake/formats.py
-      - leeway/forces.py
+      - leeway/data/lake/simulate.py
+      - leeway/data/lake/instruments.py
+      - leeway/data/lake/formats.py
+      - leeway/drag.py
       - leeway/geo.py
       - leeway/wind.py
       - leeway/data/catalogue.py
@@ -28,8 +28,8 @@ stages:
     deps:
       - stages/ingest.py
       - leeway/plots.py
-      - leeway/lake/ingest.py
-      - leeway/lake/formats.py
+      - leeway/data/lake/ingest.py
+      - leeway/data/lake/formats.py
       - leeway/geo.py
       - leeway/wind.py
       - leeway/data/catalogue.py
@@ -54,6 +54,8 @@ stages:
       - stages/geometries.py
       - leeway/cfd/geometry.py
       - leeway/cfd/mesh.py
+      - leeway/cfd/plots.py
+      - leeway/cfd/grid_study.py
       - leeway/plots.py
     params:
       - seed
@@ -132,7 +134,7 @@ stages:
     deps:
       - stages/coefficients.py
       - leeway/plots.py
-      - leeway/coefficients
+      - leeway/models/coefficients
       - data/cfd/geometries.nc
       - data/cfd/labels.nc
       - leeway/data/catalogue.py
@@ -157,23 +159,23 @@ stages:
       - reports/figures/object_coefficients.png:
           cache: false
 
-  forces:
-    # §II-C, Table I: relative velocities, air/water drag and lift, submersion rate
+  features:
+    # §II-C, Table I: relative velocities, air/water drag and lift, submersion rate -> features.nc
     cmd: >-
-      python stages/forces.py --observations data/interim/observations.nc
+      python stages/features.py --observations data/interim/observations.nc
       --coefficients data/coefficients/object_coefficients.nc --out data/features/features.nc
       --figure reports/figures/model_inputs.png
     deps:
-      - stages/forces.py
-      - leeway/features.py
-      - leeway/forces.py
+      - stages/features.py
+      - leeway/data/features.py
+      - leeway/drag.py
       - leeway/plots.py
       - data/interim/observations.nc
       - data/coefficients/object_coefficients.nc
       - leeway/data/catalogue.py
       - data/objects.yaml
     params:
-      - forces
+      - features
     outs:
       - data/features/features.nc
     plots:
@@ -185,7 +187,7 @@ stages:
     cmd: python stages/embed.py --out data/features/text_embeddings.nc
     deps:
       - stages/embed.py
-      - leeway/embeddings.py
+      - leeway/data/embeddings.py
       - leeway/data/catalogue.py
       - data/objects.yaml
     outs:
@@ -201,8 +203,8 @@ stages:
       --features data/features/features.nc --embeddings data/features/text_embeddings.nc --out-dir data/windows
     deps:
       - stages/windows.py
-      - leeway/windows.py
-      - leeway/features.py
+      - leeway/data/windows.py
+      - leeway/data/features.py
       - data/features/features.nc
       - data/features/text_embeddings.nc
     params:
@@ -224,8 +226,8 @@ stages:
       --features data/features/features.nc --embeddings data/features/text_embeddings.nc --out-dir data/windows
     deps:
       - stages/windows.py
-      - leeway/windows.py
-      - leeway/features.py
+      - leeway/data/windows.py
+      - leeway/data/features.py
       - data/features/features.nc
       - data/features/text_embeddings.nc
     params:
@@ -243,9 +245,9 @@ stages:
     cmd: python stages/baselines.py --windows data/windows --out data/predictions
     deps:
       - stages/baselines.py
-      - leeway/baselines.py
-      - leeway/windows.py
-      - leeway/evaluation/predictions.py
+      - leeway/models/baselines.py
+      - leeway/data/windows.py
+      - leeway/io/predictions.py
       - data/windows
       - leeway/data/catalogue.py
       - data/objects.yaml
@@ -262,8 +264,8 @@ stages:
     cmd: python stages/opendrift_leeway.py --windows data/windows --out data/predictions
     deps:
       - stages/opendrift_leeway.py
-      - leeway/opendrift_leeway.py
-      - leeway/evaluation/predictions.py
+      - leeway/models/opendrift_leeway.py
+      - leeway/io/predictions.py
       - data/windows
       - leeway/data/catalogue.py
       - data/objects.yaml
@@ -282,11 +284,11 @@ stages:
       --table reports/calibration.md --csv reports/calibration.csv --figure reports/figures/calibration.png
     deps:
       - stages/calibrate.py
-      - leeway/calibration.py
-      - leeway/areas.py
+      - leeway/evaluation/calibration.py
+      - leeway/containment.py
       - leeway/objectprop.py
-      - leeway/baselines.py
-      - leeway/windows.py
+      - leeway/models/baselines.py
+      - leeway/data/windows.py
       - leeway/plots.py
       - data/windows
       - leeway/data/catalogue.py
@@ -315,10 +317,10 @@ stages:
       --predictions data/predictions --figures reports/figures
     deps:
       - stages/train.py
-      - leeway/drift
-      - leeway/features.py
-      - leeway/windows.py
-      - leeway/evaluation/predictions.py
+      - leeway/models/drift
+      - leeway/data/features.py
+      - leeway/data/windows.py
+      - leeway/io/predictions.py
       - leeway/plots.py
       - data/windows
     params:
@@ -341,7 +343,7 @@ stages:
       - leeway/profiles.py
       - profiles/paper.yaml
       - leeway/evaluation
-      - leeway/baselines.py
+      - leeway/models/baselines.py
       - leeway/plots.py
       - data/predictions
       - leeway/data/catalogue.py
@@ -383,10 +385,10 @@ stages:
       --figure reports/figures/ocean_set.png
     deps:
       - stages/simulate_ocean.py
-      - leeway/drifters/simulate.py
+      - leeway/data/drifters/simulate.py
       - leeway/data/catalogue.py
-      - leeway/drifters/plots.py
-      - leeway/forces.py
+      - leeway/data/drifters/plots.py
+      - leeway/drag.py
       - leeway/geo.py
       - data/ocean/catalogue.yaml
     params:
@@ -405,11 +407,11 @@ stages:
     cmd: python stages/ingest_drifters.py --out data/interim/drifter_observations.nc
     deps:
       - stages/ingest_drifters.py
-      - leeway/drifters/ingest.py
-      - leeway/drifters/format.py
+      - leeway/data/drifters/ingest.py
+      - leeway/data/drifters/format.py
       - leeway/data/catalogue.py
-      - leeway/forecast/forcing.py
-      - leeway/forecast/readers.py
+      - leeway/data/forcing.py
+      - leeway/data/readers.py
       - leeway/geo.py
       - leeway/wind.py
       - ${drifters.raw_dir}
@@ -438,10 +440,10 @@ stages:
     deps:
       - stages/drifter_windows.py
       - leeway/data/catalogue.py
-      - leeway/coefficients
-      - leeway/features.py
-      - leeway/windows.py
-      - leeway/embeddings.py
+      - leeway/models/coefficients
+      - leeway/data/features.py
+      - leeway/data/windows.py
+      - leeway/data/embeddings.py
       - data/interim/drifter_observations.nc
       - data/coefficients
       - ${drifters.catalogue}
@@ -471,10 +473,10 @@ stages:
       --models data/drifters/models --predictions data/drifters/predictions --figures reports/figures/drifters
     deps:
       - stages/train.py
-      - leeway/drift
-      - leeway/features.py
-      - leeway/windows.py
-      - leeway/evaluation/predictions.py
+      - leeway/models/drift
+      - leeway/data/features.py
+      - leeway/data/windows.py
+      - leeway/io/predictions.py
       - leeway/plots.py
       - data/drifters/windows
     params:
@@ -496,11 +498,11 @@ stages:
     cmd: python stages/drifter_baselines.py --windows data/drifters/windows --out data/drifters/predictions
     deps:
       - stages/drifter_baselines.py
-      - leeway/baselines.py
-      - leeway/opendrift_leeway.py
+      - leeway/models/baselines.py
+      - leeway/models/opendrift_leeway.py
       - leeway/data/catalogue.py
-      - leeway/evaluation/predictions.py
-      - leeway/windows.py
+      - leeway/io/predictions.py
+      - leeway/data/windows.py
       - data/drifters/windows
       - ${drifters.catalogue}
     params:
@@ -524,7 +526,7 @@ stages:
     deps:
       - stages/evaluate_drifters.py
       - leeway/evaluation
-      - leeway/baselines.py
+      - leeway/models/baselines.py
       - leeway/geo.py
       - leeway/plots.py
       - data/drifters/windows

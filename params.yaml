@@ -131,7 +131,7 @@ coefficients:                  # coefficient CNNs, Table III, the objects' Cd/Cl
   object_size_lref: 1.0
   object_angle_deg: 0.0
 
-forces:                        # Table I features (stage forces)
+features:                      # Table I features (stage features)
   velocity_window_s: 30.0     # causal: a line through the fixes of the last 30 s
   velocity_polyorder: 1
 

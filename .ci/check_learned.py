@@ -13,10 +13,10 @@ import numpy as np
 import xarray as xr
 
 from leeway.data.catalogue import load_catalogue
-from leeway.forecast.forcing import Field, Forcing
+from leeway.data.forcing import Field, Forcing
 from leeway.forecast.learned import learned_forecast
-from leeway.lake.formats import parse_utc
 from leeway.params import load_params
+from leeway.utc import parse_utc
 
 
 def main(model: str) -> int:

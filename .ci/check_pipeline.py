@@ -91,7 +91,7 @@ def main() -> int:
     finally:
         params.write_text(original)
     upstream = {"simulate_experiment", "ingest", "geometries", "cfd_validate", "cfd_label",
-                "coefficients", "forces", "embed"}
+                "coefficients", "features", "embed"}
     windows = [s for s in status if s.startswith("windows")]
     if not windows or upstream & set(status):
         problems.append(f"changing windows.encoder_length changed stages {sorted(status)}; expected the "
@@ -128,9 +128,9 @@ def main() -> int:
     # predictions for every model and baseline x t_h x protocol (split studies included) x fold x mode
     import xarray as xr
 
-    from leeway.baselines import BASELINES, EXTERNAL_BASELINES
+    from leeway.data.windows import FORCING_MODES
+    from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES
     from leeway.params import load_params
-    from leeway.windows import FORCING_MODES
     pv = load_params()
     main = {(t, q) for q in pv.windows.protocols for t in pv.windows.t_h}
     for m in list(pv.train.common.models) + list(BASELINES) + list(EXTERNAL_BASELINES):
@@ -158,7 +158,7 @@ def main() -> int:
                     problems.append(f"reports/drift_metrics.csv: no rows for {m}, {pr}, {mode} forcing")
 
     # the drifter set: every model (and its text ablation) and baseline x t_h x fold x mode
-    from leeway.drift import MODELS
+    from leeway.models.drift import MODELS
     drifter_baselines = ["persistence_naive", "persistence_ls", "leeway_fit", "wind_fraction", "opendrift_leeway"]
     for m in list(pv.drifters.models) + drifter_baselines:
         for th, pr in pv.drifters.combos():
@@ -208,7 +208,7 @@ def main() -> int:
                 if not math.isfinite(float(row[k] or "nan")):
                     problems.append(f"reports/drift_metrics.csv:{n}: {k} = {row[k]!r}")
     # the search-area calibration: every t_h, ensemble, mode, level and lead scored, coverage in [0, 1]
-    from leeway.calibration import ENSEMBLES, LEVELS
+    from leeway.evaluation.calibration import ENSEMBLES, LEVELS
     with open("reports/calibration.csv") as f:
         rows = list(csv.DictReader(f))
     want = len(pv.windows.t_h) * len(ENSEMBLES) * len(FORCING_MODES) * len(LEVELS) * pv.windows.decoder_length

@@ -1,7 +1,7 @@
 """Benchmark: training throughput of the coefficient CNNs (stage coefficients) on this machine.
 
 Trains each variant for a few epochs on random 128x128 images (the pipeline's shape and batch
-size) with the trainer the stage uses (`leeway.coefficients.train.train`: XLA's convolution
+size) with the trainer the stage uses (`leeway.models.coefficients.train.train`: XLA's convolution
 compiled without YNNPACK fusions, a one-pass pooling gradient, steps dispatched back to back,
 training metrics from the steps' own predictions) and, in the same run, with the reference
 trainer (`fast=False`, the trainer of the day issue 17 was filed: Flax's convolution and pooling
@@ -58,9 +58,9 @@ def main() -> None:
 
     import jax.numpy as jnp
 
-    from leeway.coefficients import VARIANTS
-    from leeway.coefficients.cnn import build
-    from leeway.coefficients.train import TrainConfig, train
+    from leeway.models.coefficients import VARIANTS
+    from leeway.models.coefficients.cnn import build
+    from leeway.models.coefficients.train import TrainConfig, train
 
     rng = np.random.default_rng(1)
     x = (rng.random((a.images, 128, 128, 1)) > 0.7).astype(np.float32)

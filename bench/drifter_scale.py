@@ -35,7 +35,7 @@ CATALOGUE = """types:
 
 
 def write_tracks(folder: Path, n: int, hours: int, seed: int = 0) -> None:
-    from leeway.drifters.simulate import epoch_seconds, track_file
+    from leeway.data.drifters.simulate import epoch_seconds, track_file
 
     rng = np.random.default_rng(seed)
     t0 = epoch_seconds("2024-01-01T00:32:00Z")
@@ -63,10 +63,10 @@ def main() -> None:
     a = ap.parse_args()
     logging.getLogger("opendrift").setLevel(logging.ERROR)
     from leeway.data.catalogue import load_catalogue
-    from leeway.drifters.ingest import ingest_directory
+    from leeway.data.drifters.ingest import ingest_directory
+    from leeway.data.windows import windows_from_observations
     from leeway.errors import LogError
-    from leeway.opendrift_leeway import leeway_forecasts
-    from leeway.windows import windows_from_observations
+    from leeway.models.opendrift_leeway import leeway_forecasts
 
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:

@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
+from leeway.data.forcing import read_forcing
 from leeway.forecast import read_fixes
 from leeway.forecast.ensemble import EARTH_RADIUS_M, EnsembleSettings, leeway_ensemble
-from leeway.forecast.forcing import read_forcing
 from leeway.objectprop import category
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "data" / "examples"

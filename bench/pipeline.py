@@ -25,7 +25,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 STAGE_IMPORTS = {            # what each kind of stage process imports before it does any work
     "bare python": "pass",
-    "drift training (train@*)": "import jax, flax.nnx, optax, xarray; import leeway.drift.run, leeway.drift.train",
+    "drift training (train@*)": "import jax, flax.nnx, optax, xarray; import leeway.models.drift.run, leeway.models.drift.train",
     "CFD (cfd_label, cfd_validate)": "import jax, xarray, scipy.sparse.linalg, gmsh; import leeway.cfd.sweep, "
                                      "leeway.cfd.implicit",
     "evaluate": "import xarray, matplotlib; import leeway.evaluation.run",

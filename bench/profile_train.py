@@ -29,8 +29,8 @@ import time
 import xarray as xr
 from train import BATCH  # bench/train.py's batch sizes (the default profile's)
 
-from leeway.drift.data import load_fold_data
-from leeway.drift.train import TrainConfig, train_folds
+from leeway.models.drift.data import load_fold_data
+from leeway.models.drift.train import TrainConfig, train_folds
 
 
 def op_kind(name: str) -> str:

@@ -18,9 +18,9 @@ import time
 
 import xarray as xr
 
-from leeway.drift import MODELS
-from leeway.drift.data import load_fold_data
-from leeway.drift.train import TrainConfig, train_folds
+from leeway.models.drift import MODELS
+from leeway.models.drift.data import load_fold_data
+from leeway.models.drift.train import TrainConfig, train_folds
 
 BATCH = {"rnn": 64, "tcn": 64, "sts_lstm": 32, "mm_attention_sts_lstm": 32, "mm_sts_transformer": 32}
 

@@ -30,8 +30,8 @@ def _params_check(args) -> None:
 
 def _ingest(args) -> None:
     from leeway.data.catalogue import load_catalogue
+    from leeway.data.lake.ingest import ingest
     from leeway.io import provenance, write_dataset
-    from leeway.lake.ingest import ingest
     from leeway.params import load_params, params_hash
 
     p = load_params(args.params)
@@ -100,7 +100,7 @@ def _cfd_run(args) -> None:
 
 
 def _coef_predict(args) -> None:
-    from leeway.coefficients.predict import predict_silhouette
+    from leeway.models.coefficients.predict import predict_silhouette
     from leeway.params import load_params
 
     cd, cl = predict_silhouette(args.shape, load_params(args.params), args.model, args.weights, args.size, args.angle)
@@ -167,9 +167,9 @@ def _summary(res, paths) -> str:
 
 
 def _forecast(args) -> None:
+    from leeway.data.forcing import read_forcing
     from leeway.forecast import FORCING_MODE, forecast, object_category, read_fixes
     from leeway.forecast.ensemble import EnsembleSettings
-    from leeway.forecast.forcing import read_forcing
     from leeway.forecast.output import check_writable, output_paths, write_all
     from leeway.objectprop import load_categories
 
@@ -265,7 +265,7 @@ def _predictions_lonlat(args) -> None:
 
 def _drifters_export_lake(args) -> None:
     from leeway.data.catalogue import load_catalogue
-    from leeway.drifters.lake import export_lake
+    from leeway.data.drifters.lake import export_lake
     from leeway.io import read_dataset
     from leeway.params import load_params
 

@@ -14,6 +14,8 @@ from functools import cached_property
 import numpy as np
 from pyproj import Transformer
 
+EARTH_RADIUS_M = 6371000.0          # mean Earth radius (the ensembles' local metric frame)
+
 
 @dataclass(frozen=True)
 class LocalFrame:

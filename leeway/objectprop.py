@@ -55,7 +55,7 @@ class LeewayCategory:
 
 
 def fitted_category(key: str, description: str, coef, sigma) -> LeewayCategory:
-    """A law fitted to observed drift (:func:`leeway.baselines.fit_leeway`: ``coef`` = a_d, b_d (m/s),
+    """A law fitted to observed drift (:func:`leeway.models.baselines.fit_leeway`: ``coef`` = a_d, b_d (m/s),
     a_c, b_c (m/s) with the crosswind to the *right* of downwind; residual spread ``sigma`` =
     (downwind, crosswind) m/s) as a category: one crosswind side (the fit's), so jibing is moot."""
     a_d, b_d, a_c, b_c = (float(x) for x in coef)

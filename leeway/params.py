@@ -17,9 +17,8 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from leeway.coefficients import VARIANTS
-from leeway.drift import MODELS
 from leeway.errors import ParamsError
+from leeway.registry import MODELS, VARIANTS
 
 DEFAULT_PATH = Path("params.yaml")
 
@@ -316,8 +315,8 @@ class Coefficients(_Section):
         return self
 
 
-class Forces(_Section):
-    """Table I features (stage forces)."""
+class Features(_Section):
+    """Table I features (stage features)."""
 
     velocity_window_s: float = knob(30.0, "past window of the causal least-squares drift derivative", "s",
                                     gt=2, le=600)
@@ -361,7 +360,7 @@ class Windows(_Section):
             [(t, a) for a in self.ablations for t in self.ablation_t_h]
 
 
-DRIFT_MODELS = list(MODELS)   # the registry in leeway.drift (names, labels, kinds); params derive from it
+DRIFT_MODELS = list(MODELS)   # the registry (leeway.registry) (names, labels, kinds); params derive from it
 
 
 class TrainCommon(_Section):
@@ -567,7 +566,7 @@ class Params(_Section):
     cfd_label: CfdLabel = CfdLabel()
     cfd_validate: CfdValidate = CfdValidate()
     coefficients: Coefficients = Coefficients()
-    forces: Forces = Forces()
+    features: Features = Features()
     windows: Windows = Windows()
     train: Train = Train()
     evaluate: Evaluate = Evaluate()

@@ -9,14 +9,14 @@ from pathlib import Path
 
 import numpy as np
 
-from leeway.baselines import BASELINES, baseline_folds
 from leeway.data.catalogue import load_catalogue
-from leeway.evaluation.predictions import predictions_dataset
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
+from leeway.io.predictions import predictions_dataset
+from leeway.models.baselines import BASELINES, baseline_folds
 from leeway.params import load_params, params_hash
 from leeway.stage import run_stage
 
-log = logging.getLogger("leeway.baselines")
+log = logging.getLogger("leeway.models.baselines")
 VARS = ["y_out", "origin", "role", "window_object", "window_start", "origin_time_s", "track_enc",
         "forcing_integral"]
 

@@ -1,14 +1,14 @@
 """Stage calibrate: leeway ensembles at every test window of the forecast protocol -> the coverage
 of their 50 % and 90 % search areas per lead (reports/calibration.md, .csv, figure) and the fitted
 leeway laws with their spread (data/calibration/leeway_fit.nc, read by `leeway forecast --model
-leeway-fit`). See :mod:`leeway.calibration`."""
+leeway-fit`). See :mod:`leeway.evaluation.calibration`."""
 
 import logging
 
 import numpy as np
 
-from leeway.calibration import calibrate, calibration_dataset, markdown
 from leeway.data.catalogue import load_catalogue
+from leeway.evaluation.calibration import calibrate, calibration_dataset, markdown
 from leeway.io import atomic_write_text, provenance, read_dataset, write_dataset
 from leeway.objectprop import category
 from leeway.params import ParamsError, load_params, params_hash

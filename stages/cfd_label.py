@@ -6,11 +6,12 @@ from pathlib import Path
 import numpy as np
 
 from leeway.cfd.geometry import Shape
+from leeway.cfd.plots import plot_labels
 from leeway.cfd.store import CaseStore
 from leeway.cfd.sweep import Task, run_sweep
 from leeway.io import provenance, read_dataset, write_dataset
 from leeway.params import load_params, params_hash
-from leeway.plots import plot_labels, save_figure
+from leeway.plots import save_figure
 from leeway.stage import run_stage, stage_paths
 
 GEOMETRIES = Path("data/cfd/geometries.nc")

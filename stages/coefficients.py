@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from leeway.coefficients.cnn import LABELS, PAPER_TABLE_III
-from leeway.coefficients.predict import catalogue_coefficients
-from leeway.coefficients.train import TrainConfig, check_images, save_weights, split, train
 from leeway.data.catalogue import load_catalogue
 from leeway.io import atomic_write_text, provenance, read_dataset, write_dataset
+from leeway.models.coefficients.cnn import LABELS, PAPER_TABLE_III
+from leeway.models.coefficients.predict import catalogue_coefficients
+from leeway.models.coefficients.train import TrainConfig, check_images, save_weights, split, train
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_cnn_curves, plot_cnn_scatter, plot_object_coefficients, save_figure
 from leeway.stage import run_stage, stage_paths
@@ -23,7 +23,7 @@ OUT = Path("data/coefficients/object_coefficients.nc")
 TABLE = Path("reports/table_iii.md")
 METRICS = Path("reports/coefficients.json")
 FIG = Path("reports/figures")
-log = logging.getLogger("leeway.coefficients")
+log = logging.getLogger("leeway.models.coefficients")
 
 
 def main() -> None:

@@ -11,15 +11,15 @@ from pathlib import Path
 
 import numpy as np
 
-from leeway.baselines import BASELINES, RULE_BASELINES, baseline_folds, wind_fraction
 from leeway.data.catalogue import load_catalogue
-from leeway.evaluation.predictions import predictions_dataset
+from leeway.data.windows import TEST
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
+from leeway.io.predictions import predictions_dataset
+from leeway.models.baselines import BASELINES, RULE_BASELINES, baseline_folds, wind_fraction
 from leeway.params import ParamsError, load_params, params_hash
 from leeway.stage import run_stage
-from leeway.windows import TEST
 
-log = logging.getLogger("leeway.drifters")
+log = logging.getLogger("leeway.data.drifters")
 VARS = ["y_out", "origin", "role", "window_object", "window_start", "origin_time_s", "track_enc",
         "forcing_integral", "forcing_lead"]
 EXTRA = RULE_BASELINES | {"opendrift_leeway": "OpenDrift Leeway"}
@@ -34,7 +34,7 @@ def main() -> None:
     p = load_params()
     d = p.drifters
     types = load_catalogue(d.catalogue)
-    from leeway.opendrift_leeway import category_names, leeway_forecasts
+    from leeway.models.opendrift_leeway import category_names, leeway_forecasts
     known = category_names()
     for t in types:
         if t.opendrift_category not in known:

@@ -9,15 +9,15 @@ from pathlib import Path
 
 import numpy as np
 
-from leeway.coefficients.predict import catalogue_coefficients, cnn_predictor
 from leeway.data.catalogue import load_catalogue
-from leeway.embeddings import embed
+from leeway.data.embeddings import embed
+from leeway.data.windows import windows_from_observations
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
+from leeway.models.coefficients.predict import catalogue_coefficients, cnn_predictor
 from leeway.params import load_params, params_hash
 from leeway.stage import run_stage
-from leeway.windows import windows_from_observations
 
-log = logging.getLogger("leeway.drifters")
+log = logging.getLogger("leeway.data.drifters")
 
 
 def main() -> None:

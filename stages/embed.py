@@ -5,7 +5,7 @@ from pathlib import Path
 import xarray as xr
 
 from leeway.data.catalogue import load_catalogue
-from leeway.embeddings import DIMENSION, MODEL_NAME, EmbeddingModelError, embed, model_path
+from leeway.data.embeddings import DIMENSION, MODEL_NAME, EmbeddingModelError, embed, model_path
 from leeway.io import provenance, write_dataset
 from leeway.params import ParamsError, params_hash
 from leeway.stage import run_stage, stage_paths

@@ -69,7 +69,8 @@ def main() -> None:
     used = {"seed": p.seed, "geometries": g.model_dump(), "mesh": p.cfd.mesh.model_dump()}
     write_dataset(ds, a.out, provenance("geometries", params_hash(used)))
     from leeway.cfd.geometry import Shape
-    from leeway.plots import plot_geometry_montage, plot_mesh_domain, save_figure
+    from leeway.cfd.plots import plot_geometry_montage, plot_mesh_domain
+    from leeway.plots import save_figure
 
     save_figure(plot_geometry_montage(ds), a.montage)
     with tempfile.TemporaryDirectory() as d:   # the domain and its mesh, around the unit circle

@@ -3,8 +3,8 @@
 from pathlib import Path
 
 from leeway.data.catalogue import load_catalogue
+from leeway.data.lake.ingest import ingest
 from leeway.io import provenance, write_dataset
-from leeway.lake.ingest import ingest
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_observations, save_figure
 from leeway.stage import run_stage, stage_paths

@@ -7,12 +7,12 @@ import logging
 import numpy as np
 
 from leeway.data.catalogue import load_catalogue
-from leeway.drifters.ingest import ingest_directory
+from leeway.data.drifters.ingest import ingest_directory
 from leeway.io import provenance, write_dataset
 from leeway.params import load_params, params_hash
 from leeway.stage import run_stage, stage_paths
 
-log = logging.getLogger("leeway.drifters")
+log = logging.getLogger("leeway.data.drifters")
 
 
 def main() -> None:

@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from leeway.data.catalogue import load_catalogue
-from leeway.evaluation.predictions import predictions_dataset
+from leeway.data.windows import TEST
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
+from leeway.io.predictions import predictions_dataset
 from leeway.params import load_params, params_hash
 from leeway.stage import run_stage
-from leeway.windows import TEST
 
 log = logging.getLogger("leeway.opendrift")
 NAME, LABEL = "opendrift_leeway", "OpenDrift Leeway"
@@ -25,7 +25,7 @@ VARS = ["y_out", "origin", "role", "window_object", "window_start", "origin_time
 
 
 def main() -> None:
-    from leeway.opendrift_leeway import category_names, leeway_forecasts
+    from leeway.models.opendrift_leeway import category_names, leeway_forecasts
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--windows", type=Path, default=Path("data/windows"))

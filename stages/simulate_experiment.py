@@ -3,9 +3,9 @@
 from pathlib import Path
 
 from leeway.data.catalogue import load_catalogue
+from leeway.data.lake.instruments import write_raw_logs
+from leeway.data.lake.simulate import simulate, truth_dataset
 from leeway.io import atomic_directory, provenance, write_dataset
-from leeway.lake.instruments import write_raw_logs
-from leeway.lake.simulate import simulate, truth_dataset
 from leeway.params import load_params, params_hash
 from leeway.stage import run_stage, stage_paths
 

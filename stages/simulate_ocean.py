@@ -11,8 +11,8 @@ import numpy as np
 import xarray as xr
 
 from leeway.data.catalogue import load_catalogue
-from leeway.drifters.plots import plot_ocean_set
-from leeway.drifters.simulate import epoch_seconds, hidden_coefficients, simulate_track, track_file
+from leeway.data.drifters.plots import plot_ocean_set
+from leeway.data.drifters.simulate import epoch_seconds, hidden_coefficients, simulate_track, track_file
 from leeway.io import atomic_directory, provenance, write_dataset
 from leeway.params import load_params, params_hash
 from leeway.plots import save_figure

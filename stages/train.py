@@ -1,10 +1,10 @@
 """Stage train (one per model): fit the drift model on every t_h x protocol x fold; test
-predictions, weights, curves and the training figure (leeway.drift.run.train_model)."""
+predictions, weights, curves and the training figure (leeway.models.drift.run.train_model)."""
 
 import argparse
 from pathlib import Path
 
-from leeway.drift.run import train_model
+from leeway.models.drift.run import train_model
 from leeway.params import load_params
 from leeway.stage import run_stage
 

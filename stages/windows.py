@@ -4,15 +4,15 @@ import argparse
 import logging
 from pathlib import Path
 
-from leeway.features import NUMERIC_FEATURES
+from leeway.data.features import NUMERIC_FEATURES
+from leeway.data.windows import windows_from_features
 from leeway.io import provenance, read_dataset, write_dataset
 from leeway.params import ParamsError, load_params, params_hash
 from leeway.stage import run_stage
-from leeway.windows import windows_from_features
 
 FEATURES = Path("data/features/features.nc")
 EMBED = Path("data/features/text_embeddings.nc")
-log = logging.getLogger("leeway.windows")
+log = logging.getLogger("leeway.data.windows")
 
 
 def main() -> None:

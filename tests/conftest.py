@@ -5,8 +5,8 @@ from pathlib import Path
 import pytest
 
 from leeway.data.catalogue import load_catalogue
-from leeway.lake.instruments import write_raw_logs
-from leeway.lake.simulate import simulate, truth_dataset
+from leeway.data.lake.instruments import write_raw_logs
+from leeway.data.lake.simulate import simulate, truth_dataset
 from leeway.params import Params
 
 REPO = Path(__file__).resolve().parents[1]

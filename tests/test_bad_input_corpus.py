@@ -20,7 +20,7 @@ import pytest
 from conftest import REPO
 
 from leeway.cli import main
-from leeway.lake.formats import nmea_checksum
+from leeway.data.lake.formats import nmea_checksum
 
 PARAMS = REPO / "params.yaml"
 OUT = "out"
@@ -452,7 +452,7 @@ def test_bad_input_is_refused_clearly(case, tmp_path, capsys):
 
 def test_a_short_track_is_accepted_with_a_warning_when_asked(tmp_path, caplog):
     from leeway.data.catalogue import load_catalogue
-    from leeway.lake.ingest import ingest
+    from leeway.data.lake.ingest import ingest
     from leeway.params import load_params
 
     _raw(tmp_path)

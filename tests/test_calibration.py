@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from leeway.areas import area_m2, ellipses, inside, outline
-from leeway.baselines import leeway_folds
-from leeway.calibration import ENSEMBLES, LEVELS, calibrate, draw, members, residual_spread
+from leeway.containment import area_m2, ellipses, inside, outline
+from leeway.data.windows import FORCING_MODES, INTEGRANDS, TEST, TRAIN, integrands
+from leeway.evaluation.calibration import ENSEMBLES, LEVELS, calibrate, draw, members, residual_spread
+from leeway.models.baselines import leeway_folds
 from leeway.objectprop import category, fitted_category
-from leeway.windows import FORCING_MODES, INTEGRANDS, TEST, TRAIN, integrands
 
 TRUE = dict(coef=np.array([0.03, 0.02, 0.01, -0.005]), fix=0.3, sigma=(0.02, 0.015))
 

@@ -35,8 +35,8 @@ def test_coefficients_predict_image_and_polygon(tmp_path, capsys):
     from PIL import Image
 
     from leeway.cfd.geometry import Shape, outline, rasterise
-    from leeway.coefficients.cnn import build
-    from leeway.coefficients.train import save_weights
+    from leeway.models.coefficients.cnn import build
+    from leeway.models.coefficients.train import save_weights
 
     model = build("lightweight_cnn", 0, 128)
     w = tmp_path / "w.npz"

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from leeway.cfd.geometry import Shape, outline, rasterise
-from leeway.coefficients.cnn import build
-from leeway.coefficients.silhouettes import characteristic_length, normalised_silhouette, object_image
-from leeway.coefficients.train import ImageError, TrainConfig, check_images, load_weights, save_weights, train
+from leeway.models.coefficients.cnn import build
+from leeway.models.coefficients.silhouettes import characteristic_length, normalised_silhouette, object_image
+from leeway.models.coefficients.train import ImageError, TrainConfig, check_images, load_weights, save_weights, train
 
 SMALL = 32  # the architecture is size-agnostic; small images keep the suite fast
 
@@ -30,7 +30,7 @@ def test_output_shapes(variant):
 
 
 def test_paper_sized_feature_map():
-    from leeway.coefficients.cnn import feature_shape
+    from leeway.models.coefficients.cnn import feature_shape
     assert feature_shape(128) == (14, 14, 32)
     assert build("lightweight_cnn", 0, 128)(np.zeros((1, 128, 128, 1), np.float32)).shape == (1, 2)
 
@@ -60,8 +60,8 @@ def test_fast_trainer_equals_the_reference_trainer():
     round trip per batch, the partial last batch included) does the same optimisation as the
     reference loop; its training metrics are over each batch's predictions before its update
     (Keras's), so the first epoch's equal the untrained model's on the training images."""
-    from leeway.coefficients.cnn import build
-    from leeway.coefficients.train import predict
+    from leeway.models.coefficients.cnn import build
+    from leeway.models.coefficients.train import predict
 
     x, y = shapes_dataset(9)
     cfg = TrainConfig(max_epochs=4, patience=10, batch_size=4, seed=1)

@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from leeway.drift import MODELS, build
-from leeway.drift.checkpoint import flat as _flat
-from leeway.drift.checkpoint import load_stack, save_stack
-from leeway.drift.curve_fit import fit_folds, regressors
-from leeway.drift.data import FoldData, validation_split
-from leeway.drift.inference import decode
-from leeway.drift.train import TrainConfig, train_folds
+from leeway.data.windows import TRAIN
 from leeway.errors import DivergenceError
-from leeway.windows import TRAIN
+from leeway.models.drift import MODELS, build
+from leeway.models.drift.checkpoint import flat as _flat
+from leeway.models.drift.checkpoint import load_stack, save_stack
+from leeway.models.drift.curve_fit import fit_folds, regressors
+from leeway.models.drift.data import FoldData, validation_split
+from leeway.models.drift.inference import decode
+from leeway.models.drift.train import TrainConfig, train_folds
 
 NEURAL = [m for m, s in MODELS.items() if s.neural]
 SEQ2SEQ = [m for m, s in MODELS.items() if s.seq2seq]
@@ -209,7 +209,7 @@ def test_one_prediction_compile_serves_every_t_h_and_uses_each_files_own():
     second t_h adds no compilation and predicts exactly what a fresh compilation does."""
     import dataclasses
 
-    from leeway.drift import inference
+    from leeway.models.drift import inference
 
     d1 = tiny_data(protocol="forecast")
     res = train_folds("rnn", d1, TrainConfig(batch_size=4, max_epochs=1))

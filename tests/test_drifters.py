@@ -11,14 +11,14 @@ import pytest
 import xarray as xr
 
 from leeway.data.catalogue import CatalogueObject, load_catalogue
-from leeway.drifters.format import read_tracks
-from leeway.drifters.ingest import ingest_directory
-from leeway.drifters.simulate import leeway_velocity
+from leeway.data.drifters.format import read_tracks
+from leeway.data.drifters.ingest import ingest_directory
+from leeway.data.drifters.simulate import leeway_velocity
+from leeway.data.windows import TEST, TRAIN, windows_from_observations
 from leeway.errors import LogError, ParamsError
 from leeway.evaluation.bootstrap import Bootstrap
 from leeway.evaluation.separation import liu_weisberg, path_length_km, separation_km
 from leeway.geo import LocalFrame
-from leeway.windows import TEST, TRAIN, windows_from_observations
 
 ROOT = Path(__file__).resolve().parents[1]
 REPO_DATA = ROOT / "data"
@@ -117,9 +117,9 @@ def ingest(d, **kw):
 
 
 def test_a_directory_of_cf_files_runs_through_ingest_windows_a_model_and_evaluate(directory):
-    from leeway.baselines import baseline_folds
-    from leeway.drift.data import load_fold_data
-    from leeway.drift.train import TrainConfig, train_folds
+    from leeway.models.baselines import baseline_folds
+    from leeway.models.drift.data import load_fold_data
+    from leeway.models.drift.train import TrainConfig, train_folds
 
     obs = ingest(directory)
     assert obs.attrs["featureType"] == "trajectory" and obs.sizes["trajectory"] == 8
@@ -162,7 +162,7 @@ def test_a_long_gap_splits_a_track_and_short_segments_are_dropped(tmp_path, capl
     first = np.concatenate([[0], np.cumsum(obs.rowSize.values)[:-1]])
     assert np.allclose(obs.east_m.values[first], 0, atol=1e-6) and np.allclose(obs.north_m.values[first], 0, atol=1e-6)
     assert np.allclose(obs.lat.values[first], obs.origin_lat.values)
-    caplog.set_level("INFO", logger="leeway.drifters")
+    caplog.set_level("INFO", logger="leeway.data.drifters")
     obs = ingest(tmp_path, min_samples=42)
     assert list(obs.rowSize.values) == [45] and "dropped" in caplog.text
 
@@ -313,7 +313,7 @@ def test_tracks_without_forcing_take_it_from_gridded_fields(tmp_path):
                 "vo": ("time", -0.2 + 0 * tg, {"standard_name": "northward_sea_water_velocity", "units": "m s-1"})},
                coords={"time": ("time", tg, {"units": "seconds since 1970-01-01"})}).to_netcdf(tmp_path / "forcing" / "cur.nc")
     obs = ingest(tmp_path)
-    from leeway.windows import obs_seconds
+    from leeway.data.windows import obs_seconds
     tt = obs_seconds(obs)
     k = [int(np.argmin(np.abs(t - g))) for g in tt]        # each grid time's own fix: the field at the fix
     expect_u = 5 + 0.1 * (t[k] - T0) / H + 0.3 * lat[k] + 0.2 * lon[k]     # linear: interpolation is exact
@@ -329,7 +329,7 @@ def test_tracks_without_forcing_take_it_from_gridded_fields(tmp_path):
 
 @pytest.fixture
 def lake_observations(lake, short_params, objects):
-    from leeway.lake.ingest import ingest as lake_ingest
+    from leeway.data.lake.ingest import ingest as lake_ingest
     p = short_params
     return lake_ingest(lake[0], objects, p.site, p.instruments, p.ingest)
 
@@ -339,8 +339,8 @@ def test_the_lake_is_one_case_of_the_drifter_contract(tmp_path, lake_observation
     windows to the lake's own Table I inputs and targets (forecast protocol)."""
     from leeway.cli import main
     from leeway.data.catalogue import load_catalogue
-    from leeway.features import build_features
-    from leeway.windows import windows_from_features
+    from leeway.data.features import build_features
+    from leeway.data.windows import windows_from_features
 
     obs_path = tmp_path / "observations.nc"
     lake_observations.to_netcdf(obs_path)
@@ -417,7 +417,7 @@ def test_hourly_tracks_off_the_hour_are_refused_on_the_utc_grid_and_ingested_who
         write_track(d / f"t{k}.nc", *track_arrays(50, k, 0.03, jitter=0.0, t_start=T0 + 32 * 60), f"type_{k}")
     with pytest.raises(LogError, match=r"drop 150 of 150 fixes .*most off the grid.*set drifters.grid_phase: track"):
         ingest(d, grid_phase="utc", max_dropped_fraction=0.25)
-    with caplog.at_level(logging.INFO, logger="leeway.drifters"):
+    with caplog.at_level(logging.INFO, logger="leeway.data.drifters"):
         obs = ingest(d, grid_phase="track", max_dropped_fraction=0.25)
     assert obs.attrs["fixes_kept"] == obs.attrs["fixes_read"] == 150 and obs.attrs["tracks_kept"] == 3
     assert obs.sizes["obs"] == 150 and np.all(np.abs(obs.fix_offset_s.values) < 1e-6)
@@ -425,7 +425,7 @@ def test_hourly_tracks_off_the_hour_are_refused_on_the_utc_grid_and_ingested_who
                for r in caplog.records)
     # with the loss allowed, every dropped track is logged with its count and the fix
     caplog.clear()
-    with caplog.at_level(logging.INFO, logger="leeway.drifters"), pytest.raises(LogError, match="no track holds"):
+    with caplog.at_level(logging.INFO, logger="leeway.data.drifters"), pytest.raises(LogError, match="no track holds"):
         ingest(d, grid_phase="utc", max_dropped_fraction=1.0)
     lost = [r.getMessage() for r in caplog.records if ".nc: track " in r.getMessage()]
     assert sum("0 of 50 fixes kept, 50 dropped" in m and "32 min after the grid times" in m
@@ -439,7 +439,7 @@ def test_a_drop_past_the_limit_fails_and_below_it_is_counted(tmp_path, caplog):
     d.mkdir()
     write_track(d / "long.nc", *track_arrays(80, 1, 0.03), "type_0")
     write_track(d / "short.nc", *track_arrays(20, 2, 0.03), "type_1")      # under min_samples: dropped
-    with caplog.at_level(logging.INFO, logger="leeway.drifters"):
+    with caplog.at_level(logging.INFO, logger="leeway.data.drifters"):
         obs = ingest(d, max_dropped_fraction=0.25)
     assert obs.attrs["fixes_dropped_short_segments"] == 20 and obs.attrs["tracks_kept"] == 1
     assert any("short.nc: track short: 0 of 20 fixes kept, 20 dropped (20 in segments too short)" in r.getMessage()

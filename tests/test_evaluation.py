@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from leeway.evaluation import metrics, native_leads, paper_table_iv, persistence, rank_marks, table_iv
-from leeway.windows import windows_from_features
+from leeway.data.windows import windows_from_features
+from leeway.evaluation import metrics, native_leads, paper_table_iv, rank_marks, table_iv
+from leeway.models.baselines import two_fix_persistence as persistence
 
 
 def test_metrics_on_hand_computed_arrays():
@@ -64,7 +65,7 @@ def test_paper_table_iv_is_complete():
 @pytest.mark.parametrize("t_h", [1, 3])
 def test_lead_k_target_is_the_truth_k_t_h_seconds_after_the_origin(t_h):
     """Step k of a window's targets (and so of a forecast compared with them) is the drift k t_h s later."""
-    from leeway.features import NUMERIC_FEATURES
+    from leeway.data.features import NUMERIC_FEATURES
 
     n, objs = 120, ["a", "b"]
     time = np.arange(n, dtype=float)
@@ -90,8 +91,8 @@ def test_lead_k_target_is_the_truth_k_t_h_seconds_after_the_origin(t_h):
 
 def _windows_on_a_line(protocol="forecast", leeway=(0.03, 0.01, 0.02, -0.005), n=200):
     """Windows of objects that drift exactly as a leeway model in a steady, turning wind."""
-    from leeway.features import NUMERIC_FEATURES
-    from leeway.windows import integrands
+    from leeway.data.features import NUMERIC_FEATURES
+    from leeway.data.windows import integrands
 
     objs = ["a", "b"]
     t = np.arange(n, dtype=float)
@@ -116,7 +117,7 @@ def _windows_on_a_line(protocol="forecast", leeway=(0.03, 0.01, 0.02, -0.005), n
 
 @pytest.mark.parametrize("protocol,groups", [("paper", None), ("forecast", None), ("forecast", [0, 1])])
 def test_leeway_baseline_recovers_its_coefficients_and_forecasts_exactly_in_hindcast(protocol, groups):
-    from leeway.baselines import baseline_folds, displacement
+    from leeway.models.baselines import baseline_folds, displacement
 
     ds = _windows_on_a_line(protocol)
     idx, preds, coef = baseline_folds("leeway_fit", ds, None if groups is None else np.array(groups))
@@ -127,7 +128,7 @@ def test_leeway_baseline_recovers_its_coefficients_and_forecasts_exactly_in_hind
 
 
 def test_least_squares_persistence_is_exact_on_a_line_and_averages_noise():
-    from leeway.baselines import ls_velocity
+    from leeway.models.baselines import ls_velocity
 
     t = np.arange(10.0)
     track = np.stack([3 + 0.4 * t, -1 - 0.25 * t], 1)[None]

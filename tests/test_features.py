@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from leeway.features import NUMERIC_FEATURES, build_features, causal_velocity
-from leeway.forces import RHO_AIR, RHO_WATER
-from leeway.windows import TEST, TRAIN, UNUSED, cut, windows_from_features
+from leeway.data.features import NUMERIC_FEATURES, build_features, causal_velocity
+from leeway.data.windows import TEST, TRAIN, UNUSED, cut, windows_from_features
+from leeway.drag import RHO_AIR, RHO_WATER
 
 
 def tiny_obs(n=200, ids=("a", "b")):
@@ -77,7 +77,7 @@ def test_velocity_is_causal_and_exact_on_a_line():
 
 
 def test_embedding_of_the_paper_example_is_unit_384_and_repeatable():
-    from leeway.embeddings import embed
+    from leeway.data.embeddings import embed
     text = "Inflatable orange raft with rounded front and flat rear. Constructed of lightweight PVC with no canopy."
     a = embed([text, "A long yellow banana boat."])
     b = embed([text])
@@ -88,7 +88,7 @@ def test_embedding_of_the_paper_example_is_unit_384_and_repeatable():
 
 
 def test_missing_model_files_give_a_clear_error(tmp_path):
-    from leeway.embeddings import EmbeddingModelError, embed
+    from leeway.data.embeddings import EmbeddingModelError, embed
     with pytest.raises(EmbeddingModelError, match="model files are missing"):
         embed(["x"], tmp_path)
 

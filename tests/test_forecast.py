@@ -10,10 +10,10 @@ import xarray as xr
 from conftest import REPO
 
 from leeway.cli import main
+from leeway.data.forcing import Field, Forcing, read_forcing
 from leeway.errors import UsageError
 from leeway.forecast import forecast, read_fixes
 from leeway.forecast.ensemble import EARTH_RADIUS_M, EnsembleSettings
-from leeway.forecast.forcing import Field, Forcing, read_forcing
 from leeway.objectprop import LeewayCategory, category, load_categories
 
 EX = REPO / "data" / "examples"
@@ -173,7 +173,7 @@ def test_fixes_must_be_time_lat_lon(tmp_path):
 
 
 def _calibration_file(path, folds=("orange_inflatable", "banana_boat")):
-    from leeway.calibration import ENSEMBLES, LEVELS, calibration_dataset
+    from leeway.evaluation.calibration import ENSEMBLES, LEVELS, calibration_dataset
 
     n_f, shape = len(folds), (len(ENSEMBLES), 2, len(LEVELS), 3)
     coef = np.array([[0.03, 0.01, 0.004, -0.002], [0.05, 0.0, -0.01, 0.01]])[:n_f]
@@ -218,15 +218,15 @@ def test_opendrift_model_drifts_as_our_table_ensemble():
 
 
 def _untrained_weights(path):
-    from leeway.coefficients.cnn import build
-    from leeway.coefficients.train import save_weights
+    from leeway.models.coefficients.cnn import build
+    from leeway.models.coefficients.train import save_weights
 
     save_weights(build("lightweight_cnn", 0, 128), path, {"mean": np.array([1.0, 0.0], np.float32),
                                                           "std": np.array([0.5, 0.2], np.float32)})
 
 
 def test_a_new_object_gets_downwind_leeway_from_the_drag_balance_and_the_rest_from_its_nearest_category(tmp_path):
-    from leeway.forces import RHO_AIR, RHO_WATER
+    from leeway.drag import RHO_AIR, RHO_WATER
     from leeway.forecast.models import new_object_law
     from leeway.params import load_params
 

@@ -16,12 +16,12 @@ import xarray as xr
 from conftest import REPO
 
 from leeway.cli import main
+from leeway.data.forcing import read_forcing
 from leeway.errors import UsageError
 from leeway.forecast import forecast
 from leeway.forecast.ensemble import EARTH_RADIUS_M, EnsembleSettings
-from leeway.forecast.forcing import read_forcing
-from leeway.lake.formats import parse_utc
 from leeway.objectprop import category
+from leeway.utc import parse_utc
 
 T0 = parse_utc("2024-06-15T12:00:00Z")
 HOURS = 12
@@ -305,7 +305,7 @@ def global_wind(path, lat_band=(-60.0, 0.0)):
 
 def point_series(path, lat, wind=True):
     t = T0 + np.arange(-1, HOURS + 3) * 3600.0
-    from leeway.lake.formats import format_utc
+    from leeway.utc import format_utc
 
     if not wind:
         rows = ["time,current_east_mps,current_north_mps"] + [f"{format_utc(x, 0)},0.6,0.0" for x in t]

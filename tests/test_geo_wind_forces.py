@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from pyproj import Geod
 
-from leeway.forces import drag, lift, submersion_rate
+from leeway.drag import drag, lift, submersion_rate
 from leeway.geo import LocalFrame, bearing_to_vector, vector_to_bearing
 from leeway.wind import power_law
 

@@ -20,7 +20,7 @@ def state():
             "pyplot": "matplotlib.pyplot" in sys.modules,
             "env": {k: os.environ.get(k) for k in ("XLA_FLAGS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}}
 before = state()
-import leeway.cfd.solver, leeway.cfd.sweep, leeway.cfd.case, leeway.plots, leeway.drift.train, leeway.coefficients.train
+import leeway.cfd.solver, leeway.cfd.sweep, leeway.cfd.case, leeway.plots, leeway.models.drift.train, leeway.models.coefficients.train
 import leeway.cli, leeway.stage
 print(json.dumps({"before": before, "after": state()}))
 """
@@ -60,9 +60,9 @@ def test_the_error_module_is_a_leaf():
 
 
 def test_every_user_error_is_one_family():
+    from leeway.data.lake.formats import LogError
     from leeway.errors import USER_ERRORS, LeewayError
     from leeway.io import ArtifactError
-    from leeway.lake.formats import LogError
     from leeway.params import ParamsError
 
     assert USER_ERRORS == (LeewayError,)
@@ -102,3 +102,31 @@ def test_progress_logs_a_heartbeat_when_there_is_no_terminal(caplog):
     with Progress(4, "quiet", enabled=False, tty=False) as p:
         p.update()
     assert not caplog.records
+
+
+# the library's layers, bottom to top; a package may import only packages below it (entry points:
+# the CLI and the stage harness, above everything)
+LAYERS = {"core": 0, "io": 1, "plots": 2, "data": 3, "cfd": 3, "models": 4, "evaluation": 5, "forecast": 5}
+
+
+def _layer(module: str) -> str | None:
+    parts = module.split(".")
+    if parts[0] != "leeway" or len(parts) < 2 or parts[1] in ("cli", "stage", "__main__"):
+        return None
+    return parts[1] if parts[1] in LAYERS else "core"
+
+
+def test_the_import_graph_is_layered_so_it_has_no_circle():
+    """data (sources, catalogue, features, windows) imports no model, no evaluation and no forecast;
+    models import no evaluation; nothing imports the CLI: every edge points down a layer."""
+    offenders = []
+    for f in sorted((ROOT / "leeway").rglob("*.py")):
+        mod = ".".join(f.relative_to(ROOT).with_suffix("").parts)
+        src = _layer(mod)
+        if src is None:
+            continue
+        for name in _imports(f):
+            tgt = _layer(name)
+            if tgt is not None and tgt != src and LAYERS[tgt] >= LAYERS[src]:
+                offenders.append(f"{f.relative_to(ROOT)} ({src}) imports {name} ({tgt})")
+    assert not offenders, "\n".join(offenders)

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from leeway.lake.formats import FT_TO_M, parse_utc, read_nmea_track, rmc_sentence
-from leeway.lake.ingest import ingest
-from leeway.lake.instruments import write_raw_logs
-from leeway.lake.simulate import simulate
+from leeway.data.lake.formats import FT_TO_M, parse_utc, read_nmea_track, rmc_sentence
+from leeway.data.lake.ingest import ingest
+from leeway.data.lake.instruments import write_raw_logs
+from leeway.data.lake.simulate import simulate
 
 
 @pytest.fixture(scope="module")

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from leeway.baselines import leeway_forecast, persistence
-from leeway.drift import MODELS, curve_fit
-from leeway.drift.checkpoint import init_stack
-from leeway.drift.data import load_fold_data
-from leeway.drift.inference import predict_folds
-from leeway.features import build_features, centred_velocity
-from leeway.windows import TEST, windows_from_features
+from leeway.data.features import build_features, centred_velocity
+from leeway.data.windows import TEST, windows_from_features
+from leeway.models.baselines import leeway_forecast, persistence
+from leeway.models.drift import MODELS, curve_fit
+from leeway.models.drift.checkpoint import init_stack
+from leeway.models.drift.data import load_fold_data
+from leeway.models.drift.inference import predict_folds
 
 N, T_H, L_E, L_D = 240, 2, 4, 3
 IDS = ("a", "b", "c")
@@ -150,7 +150,7 @@ def test_the_check_fails_on_the_old_centred_velocity():
 
 
 def test_ingest_holds_the_last_reading_and_never_interpolates_towards_the_next():
-    from leeway.lake.ingest import hold_last
+    from leeway.data.lake.ingest import hold_last
 
     times = np.array([0.0, 300.0, 600.0])
     vals = np.array([0.1, 0.5, 0.2])

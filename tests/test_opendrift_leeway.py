@@ -7,7 +7,7 @@ pytest.importorskip("opendrift")
 
 
 def test_each_window_drifts_downwind_with_its_own_forcing_and_the_modes_differ():
-    from leeway.opendrift_leeway import category_names, leeway_forecasts
+    from leeway.models.opendrift_leeway import category_names, leeway_forecasts
 
     assert "LIFE-RAFT-NB-2" in category_names()
     W, L = 3, 5
@@ -35,7 +35,7 @@ def test_a_dataset_of_more_windows_than_sites_on_the_globe_runs_with_sites_reuse
     """6,000 windows at the drifter set's 2-degree spacing (2,400 sites fit on the globe): each run
     reuses the sites, windows of another phase on the t_h grid (fixes at :32) run apart, and every
     window still drifts with its own current."""
-    from leeway.opendrift_leeway import leeway_forecasts
+    from leeway.models.opendrift_leeway import leeway_forecasts
 
     W, L, t_h = 6000, 2, 3600.0
     i = np.arange(W)

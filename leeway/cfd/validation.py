@@ -107,11 +107,12 @@ def run_validation(p: Params, out: Path, table: Path, metrics_json: Path, figure
     on the sweep's mesh), compare them with the published bands and write the dataset, the table,
     the metrics and the figure (stage ``cfd_validate``)."""
     from leeway.cfd.geometry import Shape
+    from leeway.cfd.plots import plot_cylinder_validation
     from leeway.cfd.store import CaseStore
     from leeway.cfd.sweep import Task, run_sweep
     from leeway.io import atomic_write_text, provenance, write_dataset
     from leeway.params import params_hash
-    from leeway.plots import plot_cylinder_validation, save_figure
+    from leeway.plots import save_figure
 
     v = p.cfd_validate
     fine = p.cfd.model_copy(update={
@@ -187,10 +188,10 @@ def run_validation(p: Params, out: Path, table: Path, metrics_json: Path, figure
         metrics.update(gmetrics)
         checks.update(gchecks)
         atomic_write_text(grid_table, "\n".join(glines) + "\n")
-        from leeway.plots import plot_grid_study
+        from leeway.cfd.plots import plot_grid_study
         save_figure(plot_grid_study(grid_runs, p.cfd_validate, LITERATURE), grid_figure)
     if cdcl:
-        from leeway.plots import plot_cdcl_histories
+        from leeway.cfd.plots import plot_cdcl_histories
         save_figure(plot_cdcl_histories({f"{t}, Re {v.cdcl_reynolds:g}": ds for t, ds in cdcl_runs.items()}),
                     cdcl_figure)
     metrics["checks"] = checks

@@ -7,7 +7,7 @@ Each entry: ``id`` (file names; what a track's ``object_type`` names), ``name``,
 optionally ``opendrift_category`` (its OpenDrift Leeway OBJKEY; without one the ``opendrift``
 params map its kind), and the coefficients: ``cd`` and ``cl`` given directly, or ``silhouette_m``
 (plan-view polygon, metres, counter-clockwise) for the coefficient CNN
-(:func:`leeway.coefficients.predict.catalogue_coefficients`, the one place a silhouette becomes
+(:func:`leeway.models.coefficients.predict.catalogue_coefficients`, the one place a silhouette becomes
 C_D / C_L).  As in the paper, one C_D / C_L pair serves the air and the water forces.
 """
 

@@ -38,16 +38,6 @@ def metrics(pred: np.ndarray, truth: np.ndarray, mape_min_abs_m: float = MAPE_MI
             "mape_pct": mape, "mape_excluded": float(1 - keep.mean())}
 
 
-def persistence(track_prev: np.ndarray, origin: np.ndarray, n_leads: int) -> np.ndarray:
-    """Constant-velocity forecast from the last two observed positions.
-
-    ``track_prev`` (W, 2) the position one step before the origin, ``origin`` (W, 2) the position at
-    the origin; returns (W, n_leads, 2): origin + k (origin - previous), k = 1 .. n_leads.
-    """
-    v = origin - track_prev
-    return origin[:, None, :] + np.arange(1, n_leads + 1)[None, :, None] * v[:, None, :]
-
-
 def native_leads(seq2seq: bool, n_leads: int) -> slice:
     return slice(0, n_leads) if seq2seq else slice(0, 1)
 

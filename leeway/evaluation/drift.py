@@ -1,7 +1,7 @@
 """Scoring of every forecaster (learned models and baselines) per split, t_h, forcing mode and lead.
 
 ``score(preds, ...)`` takes the predictions artifacts of one split and t_h
-(:mod:`leeway.evaluation.predictions`) and returns, for each forecaster and forcing mode, the
+(:mod:`leeway.io.predictions`) and returns, for each forecaster and forcing mode, the
 RMSE per lead with block-bootstrap replicates (:mod:`leeway.evaluation.bootstrap`), the RMSE over
 all leads, and Table IV's per-object metrics over the forecaster's native leads.
 """

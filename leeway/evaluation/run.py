@@ -13,9 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from leeway.baselines import BASELINES, EXTERNAL_BASELINES
 from leeway.data.catalogue import load_catalogue
-from leeway.drift import MODELS
+from leeway.data.windows import FORCING_MODES
 from leeway.evaluation import paper_table_iv, table_iv
 from leeway.evaluation.drift import score, scorer_for, windows_key
 from leeway.evaluation.report import write_reports_readme
@@ -29,9 +28,10 @@ from leeway.evaluation.tables import (
     verdict_summary,
 )
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
+from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES
+from leeway.models.drift import MODELS
 from leeway.params import Params
 from leeway.plots import plot_lead_time, plot_trajectories, save_figure
-from leeway.windows import FORCING_MODES
 
 log = logging.getLogger("leeway.evaluate")
 TRAJECTORY_MODELS = ("mm_attention_sts_lstm", "mm_sts_transformer")

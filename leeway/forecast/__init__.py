@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from leeway.data.forcing import Forcing, read_forcing
 from leeway.errors import UsageError
 from leeway.forecast.areas import containment
 from leeway.forecast.ensemble import EnsembleSettings, leeway_ensemble
-from leeway.forecast.forcing import Forcing, read_forcing
 from leeway.objectprop import LeewayCategory, category
 
 __all__ = ["FORCING_MODE", "ForecastResult", "forecast", "object_category", "read_fixes", "read_forcing"]
@@ -63,7 +63,7 @@ def read_fixes(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     CF trajectory netCDF; the last row is the last known position. Positions must be latitudes in
     -90..90 and longitudes in -180..360, times must increase, and no fix may lack a position: a
     refusal names the row (CSV line or netCDF index)."""
-    from leeway.lake.formats import parse_utc
+    from leeway.utc import parse_utc
 
     path = Path(path)
     if not path.is_file():

@@ -1,12 +1,12 @@
 """Search areas from an ensemble: per output time, the polygon (lon/lat) of the ensemble's
-containment ellipse for a given fraction (:mod:`leeway.areas`)."""
+containment ellipse for a given fraction (:mod:`leeway.containment`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from leeway.areas import area_m2, ellipses, outline
-from leeway.forecast.ensemble import EARTH_RADIUS_M
+from leeway.containment import area_m2, ellipses, outline
+from leeway.geo import EARTH_RADIUS_M
 
 
 def _local(lat, lon, lat0, lon0):
@@ -24,7 +24,7 @@ def _geodetic(e, n, lat0, lon0):
 
 def containment(lat: np.ndarray, lon: np.ndarray, fraction: float):
     """(polygon in lon/lat as a shapely Polygon, its area in km2) holding ``fraction`` of the members
-    (M,): the ensemble's Mahalanobis ellipse of :func:`leeway.areas.ellipses` (at least 1 m across)."""
+    (M,): the ensemble's Mahalanobis ellipse of :func:`leeway.containment.ellipses` (at least 1 m across)."""
     from shapely.geometry import Polygon
     from shapely.geometry.polygon import orient
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from leeway.lake.formats import format_utc
+from leeway.utc import format_utc
 
 KM_PER_DEG = 111.195
 NM_KM = 1.852

@@ -28,10 +28,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from leeway.forecast.forcing import Field, Forcing
+from leeway.data.forcing import Field, Forcing
+from leeway.geo import EARTH_RADIUS_M  # noqa: E402,F401  (re-exported)
 from leeway.objectprop import LeewayCategory
-
-EARTH_RADIUS_M = 6371000.0
 
 
 @dataclass(frozen=True)

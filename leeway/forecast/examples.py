@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from leeway.lake.formats import format_utc, parse_utc
+from leeway.utc import format_utc, parse_utc
 
 LAT, LON = 59.95, 4.30
 START = "2024-06-15T12:00:00Z"

@@ -83,7 +83,7 @@ def status_grid(forcing, lat0: float, lon0: float, reach: float, land: bool = Tr
                 max_cells: int = MAX_CELLS) -> StatusGrid:
     """The status raster about (lat0, lon0) out to ``reach`` metres (see the module docstring);
     ``forcing`` centred on ``lon0``."""
-    from leeway.forecast.ensemble import EARTH_RADIUS_M
+    from leeway.geo import EARTH_RADIUS_M
 
     half_lat = np.rad2deg(reach / EARTH_RADIUS_M)
     la_lo, la_hi = max(lat0 - half_lat, -89.99), min(lat0 + half_lat, 89.99)

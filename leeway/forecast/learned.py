@@ -9,10 +9,10 @@ is one of their windows built around the new track exactly as the pipeline build
    one), in metres about the last fix; the forcing file gives the wind and current on that grid
    (the past: the analysis) and after the last fix (the forecast, forcing mode ``forcing-forecast``;
    the one-step models roll forward on it, the sequence-to-sequence models see only the encoder);
-2. the Table I features (:func:`leeway.features.build_features`, the object's CNN coefficients from
-   the pipeline) and the encoder window ending at the last fix (:func:`leeway.windows.cut`), with the
+2. the Table I features (:func:`leeway.data.features.build_features`, the object's CNN coefficients from
+   the pipeline) and the encoder window ending at the last fix (:func:`leeway.data.windows.cut`), with the
    standardisation of the fold that held this object out;
-3. that fold's weights predict the displacement at each lead (:func:`leeway.drift.inference.predict_folds`):
+3. that fold's weights predict the displacement at each lead (:func:`leeway.models.drift.inference.predict_folds`):
    the object's own drift never entered them.
 
 The ensemble: the prediction plus whole residual trajectories (truth - prediction at every lead)
@@ -62,14 +62,14 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
                      predictions_dir=PREDICTIONS, coefficients=COEFFICIENTS):
     """(times (K,), lat (K, M), lon (K, M), the point forecast (l_d, 2) in metres east/north of the
     last fix, info): the fix and every lead up to ``duration_s``."""
-    from leeway.drift import MODELS
-    from leeway.drift.checkpoint import load_stack
-    from leeway.drift.data import FoldData
-    from leeway.drift.inference import predict_folds
-    from leeway.features import NUMERIC_FEATURES, build_features
+    from leeway.data.features import NUMERIC_FEATURES, build_features
+    from leeway.data.lake.ingest import hold_last
+    from leeway.data.windows import cut, forcing_after_origin
     from leeway.geo import LocalFrame
-    from leeway.lake.ingest import hold_last
-    from leeway.windows import cut, forcing_after_origin
+    from leeway.models.drift import MODELS
+    from leeway.models.drift.checkpoint import load_stack
+    from leeway.models.drift.data import FoldData
+    from leeway.models.drift.inference import predict_folds
 
     if model not in MODELS or not MODELS[model].neural:
         raise UsageError(f"--model {model!r}: not a neural drift model of the pipeline ({[m for m in MODELS if MODELS[m].neural]})")
@@ -89,10 +89,10 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
         raise UsageError(f"--model {model}: forecasts leads of {t_h} s up to {max_s} s (its training); "
                          f"--hours {duration_s / 3600:g} must be a multiple of {t_h} s up to {max_s / 3600:.4g} h")
     t, lat, lon = (np.asarray(a, float) for a in fixes)
-    need = (l_e - 1) * t_h + params.forces.velocity_window_s
+    need = (l_e - 1) * t_h + params.features.velocity_window_s
     if len(t) < 2 or t[-1] - t[0] < need:
         raise UsageError(f"--model {model}: needs a track of at least {need:g} s before the last fix "
-                         f"(encoder {l_e} x {t_h} s and the {params.forces.velocity_window_s:g} s velocity window); "
+                         f"(encoder {l_e} x {t_h} s and the {params.features.velocity_window_s:g} s velocity window); "
                          f"--fix spans {t[-1] - t[0]:g} s")
     weights = _need(Path(models_dir) / model / f"forecast_th{t_h}.npz", f"train@{model}")
     win = _need(Path(windows_dir) / f"forecast_th{t_h}.nc", f"windows@{t_h}-forecast")
@@ -131,7 +131,7 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
                       "drift_east_m": (("time", "object"), de[:, None], A), "drift_north_m": (("time", "object"), dn[:, None], A)},
                      coords={"time": tau, "object": [object_id]})
     with xr.open_dataset(coef_path) as coef:
-        feats = build_features(obs, coef.load(), objects, params.forces.velocity_window_s, params.forces.velocity_polyorder)
+        feats = build_features(obs, coef.load(), objects, params.features.velocity_window_s, params.features.velocity_polyorder)
     f = feats.sel(object=object_id)
     stride = int(round(t_h / dt))
     n_past = int(np.flatnonzero(past)[-1])                       # the last fix's grid index

@@ -74,7 +74,7 @@ def category_text(description: str) -> str:
 def nearest_category(description: str) -> tuple[LeewayCategory, float]:
     """The table category whose description (abbreviations spelled out) is nearest (cosine
     similarity of sentence embeddings) to ``description``."""
-    from leeway.embeddings import embed
+    from leeway.data.embeddings import embed
 
     cats = list(load_categories().values())
     vec = embed([description] + [category_text(c.description) for c in cats])
@@ -87,8 +87,8 @@ def nearest_category(description: str) -> tuple[LeewayCategory, float]:
 def new_object_law(silhouette: str | Path, description: str, air_area: float, water_area: float, params,
                    weights: str | Path | None = None, model_name: str = "lightweight_cnn") -> tuple[LeewayCategory, dict]:
     """The leeway law of a new object (see the module docstring) and what it came from."""
-    from leeway.coefficients.predict import predict_silhouette
-    from leeway.forces import RHO_AIR, RHO_WATER
+    from leeway.drag import RHO_AIR, RHO_WATER
+    from leeway.models.coefficients.predict import predict_silhouette
 
     if not description or not description.strip():
         raise UsageError("--description: the object's description text is empty")
@@ -109,7 +109,7 @@ def _opendrift_axes(f, lat0: float, lon0: float):
     """(lat, lon, u, v) of a field as OpenDrift's CF reader takes it: a point series as a uniform
     3 x 3 grid about the fix; longitudes in one convention without a seam inside the grid
     (-180..180, or 0..360 for a grid across the antimeridian), no wrap columns."""
-    from leeway.forecast.readers import normalise_lon
+    from leeway.data.readers import normalise_lon
 
     if not f.gridded:
         lat, lon = lat0 + np.array([-0.2, 0.0, 0.2]), lon0 + np.array([-0.4, 0.0, 0.4])

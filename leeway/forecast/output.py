@@ -28,7 +28,7 @@ import xarray as xr
 
 from leeway import __version__
 from leeway.errors import UsageError
-from leeway.lake.formats import format_utc
+from leeway.utc import format_utc
 
 EPOCH = "seconds since 1970-01-01 00:00:00"
 EXTENSIONS = (".nc", ".geojson", ".kml", ".gpx", ".png")

@@ -16,7 +16,7 @@ def predictions_lonlat(pred: xr.Dataset, observations: xr.Dataset) -> xr.Dataset
     """``pred`` (prediction (mode, window, lead, xy), truth, origin, origin_time_s) in lat/lon; the
     frame (origin, height) and the epoch (``start_utc``) are the observations' attributes."""
     from leeway.geo import LocalFrame
-    from leeway.lake.formats import parse_utc
+    from leeway.utc import parse_utc
 
     for k in ("origin_lat_deg", "origin_lon_deg", "origin_height_m", "start_utc"):
         if k not in observations.attrs:

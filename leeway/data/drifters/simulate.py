@@ -1,0 +1,181 @@
+"""The synthetic ocean drifter set: a seeded simulation written in the documented drifter format.
+
+Per track (``ocean.tracks_per_type`` of every catalogue type, each in its own patch of ocean):
+
+* **true wind**: a weather-scale 10 m wind (mean speed and direction of the track, two synoptic
+  oscillations of ~``synoptic_period_h``) plus gusts (Ornstein-Uhlenbeck, ``gust_sigma_mps``,
+  ``gust_time_h``);
+* **true current**: a mean current, an M2 tidal ellipse (12.42 h), inertial oscillations at the
+  local Coriolis frequency (clockwise in the north), a wind-driven (Ekman) part
+  ``ekman_factor`` x U10 45 deg to the right of the wind, and unresolved motion (OU);
+* **the object**: moves with the current plus its leeway, the velocity at which air drag and lift
+  balance water drag and lift, ``k_a |r_a| (1 + c_a R) r_a = k_w |u| (1 + c_w R) u`` (u the leeway,
+  r_a the wind relative to the object, k = 1/2 rho C_D A, c = C_L / C_D, R a 90 deg rotation) --
+  with each type's *hidden* true coefficients (drawn from ``cd_range`` / ``cl_abs_max`` and spread
+  per track by ``coefficient_spread``), not the catalogue's; the lift changes side when the object
+  jibes (a telegraph process, mean time ``jibe_time_h``);
+* **the fixes**: hourly, with time jitter, GPS noise, dropped fixes and outages (gaps);
+* **the forcing handed to the forecaster** (what the files carry): a *model* of the truth -- wind
+  with a speed bias, a direction bias, a timing error and noise; current with an error in the
+  mean, the tide's phase and amplitude wrong, only part of the inertial oscillation, the Ekman
+  part from the model's own wind, and noise.  The errors are params (``ocean.model_*``) and are
+  stated in the README.
+
+The truth (true forcing and positions every ``dt_s``) goes to a separate file for figures only.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+import numpy as np
+import xarray as xr
+
+from leeway.drag import RHO_AIR, RHO_WATER
+from leeway.geo import LocalFrame
+
+M2_H = 12.4206
+OMEGA = 7.2921e-5
+
+
+def ou(rng, n, dt, sigma, tau, dims=2):
+    """An Ornstein-Uhlenbeck series (n, dims) with stationary std ``sigma`` and time scale ``tau`` (s)."""
+    a = np.exp(-dt / tau)
+    x = np.zeros((n, dims))
+    x[0] = rng.normal(0, sigma, dims)
+    e = rng.normal(0, sigma * np.sqrt(1 - a * a), (n, dims))
+    for i in range(1, n):
+        x[i] = a * x[i - 1] + e[i]
+    return x
+
+
+def rot(v, deg):
+    c, s = np.cos(np.deg2rad(deg)), np.sin(np.deg2rad(deg))
+    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
+
+
+def leeway_velocity(wind, ka, kw, ca, cw, iters=30):
+    """(N, 2) leeway u (object velocity relative to the water) balancing air and water drag + lift."""
+    R = np.array([[0.0, -1.0], [1.0, 0.0]])
+    Ma, Mw = np.eye(2) + ca[:, None, None] * R, np.eye(2) + cw[:, None, None] * R
+    u = np.sqrt(ka / kw)[:, None] * wind
+    for _ in range(iters):
+        ra = wind - u
+        na = np.maximum(np.linalg.norm(ra, axis=1), 1e-9)[:, None]
+        nu = np.maximum(np.linalg.norm(u, axis=1), 1e-9)[:, None]
+        F = ka[:, None] * na * np.einsum("nij,nj->ni", Ma, ra) - kw[:, None] * nu * np.einsum("nij,nj->ni", Mw, u)
+        Ja = na[:, :, None] * np.eye(2) + ra[:, :, None] * ra[:, None, :] / na[:, :, None]
+        Ju = nu[:, :, None] * np.eye(2) + u[:, :, None] * u[:, None, :] / nu[:, :, None]
+        J = -ka[:, None, None] * Ma @ Ja - kw[:, None, None] * Mw @ Ju
+        u = u - np.linalg.solve(J, F[:, :, None])[:, :, 0]
+    return u
+
+
+def hidden_coefficients(types, oc, seed):
+    """Per type the simulator's own true C_D (air, water) and |C_L| (hidden from the forecaster)."""
+    rng = np.random.default_rng([seed, 31])
+    return {t.id: (rng.uniform(*oc.cd_range), rng.uniform(*oc.cd_range), rng.uniform(0, oc.cl_abs_max))
+            for t in types}
+
+
+def simulate_track(rng, otype, coef, oc, epoch_s):
+    """One track: truth every dt_s and the file's fixes with modelled forcing (dicts of arrays)."""
+    dt, n = oc.dt_s, int(round(oc.duration_h * 3600 / oc.dt_s)) + 1
+    t = np.arange(n) * dt
+    lat0 = rng.uniform(*oc.lat_range)
+    lon0 = rng.uniform(*oc.lon_range)
+    f = 2 * OMEGA * np.sin(np.deg2rad(lat0))
+    # true wind: mean + two synoptic oscillations + gusts
+    U = rng.uniform(*oc.wind_speed_range)
+    wdir = rng.uniform(0, 360)
+    mean_w = U * np.array([np.sin(np.deg2rad(wdir)), np.cos(np.deg2rad(wdir))])
+
+    def synoptic(tt):
+        out = np.zeros((len(tt), 2))
+        for k in range(2):
+            P = oc.synoptic_period_h * 3600 * rng_syn[k, 0]
+            out += oc.synoptic_amp_mps * np.stack([np.cos(2 * np.pi * tt / P + rng_syn[k, 1]),
+                                                    np.sin(2 * np.pi * tt / P + rng_syn[k, 2])], 1) / np.sqrt(2)
+        return out
+    rng_syn = np.column_stack([rng.uniform(0.7, 1.3, 2), rng.uniform(0, 2 * np.pi, 2), rng.uniform(0, 2 * np.pi, 2)])
+    gust = ou(rng, n, dt, oc.gust_sigma_mps, oc.gust_time_h * 3600)
+    wind = mean_w + synoptic(t) + gust
+    # true current: mean + M2 ellipse + inertial + Ekman + unresolved
+    cs, cdir = rng.uniform(*oc.current_speed_range), rng.uniform(0, 360)
+    mean_c = cs * np.array([np.sin(np.deg2rad(cdir)), np.cos(np.deg2rad(cdir))])
+    A_t = rng.uniform(*oc.tide_amp_range)
+    minor, orient, ph_t = rng.uniform(-0.5, 0.5), rng.uniform(0, 180), rng.uniform(0, 2 * np.pi)
+    w_t = 2 * np.pi / (M2_H * 3600)
+
+    def tide(tt, phase_err=0.0, amp=1.0):
+        ph = w_t * (tt - phase_err) + ph_t
+        return amp * rot(np.stack([A_t * np.cos(ph), A_t * minor * np.sin(ph)], 1), orient)
+    A_i, ph_i = rng.uniform(*oc.inertial_amp_range), rng.uniform(0, 2 * np.pi)
+
+    def inertial(tt, frac=1.0, phase=0.0):
+        ph = -f * tt + ph_i + phase                       # clockwise in the northern hemisphere
+        return frac * A_i * np.stack([np.cos(ph), np.sin(ph)], 1)
+    ekman = lambda w: oc.ekman_factor * rot(w, -45.0)
+    unresolved = ou(rng, n, dt, oc.unresolved_sigma_mps, oc.unresolved_time_h * 3600)
+    current = mean_c + tide(t) + inertial(t) + ekman(wind) + unresolved
+    # the object: current + leeway from the hidden coefficients, lift side switched by jibes
+    cda, cdw, cl = coef
+    spread = lambda: 1 + oc.coefficient_spread * rng.uniform(-1, 1)
+    ka = 0.5 * RHO_AIR * cda * spread() * otype.air_area_m2
+    kw = 0.5 * RHO_WATER * cdw * spread() * otype.water_area_m2
+    side = np.where(rng.random() < 0.5, 1.0, -1.0) * np.ones(n)
+    flips = rng.random(n) < dt / (oc.jibe_time_h * 3600)
+    side = side * np.cumprod(np.where(flips, -1.0, 1.0))
+    c_l = cl * side
+    u = leeway_velocity(wind - current, np.full(n, ka), np.full(n, kw), c_l / cda, c_l / cdw)
+    vel = current + u
+    pos = np.concatenate([np.zeros((1, 2)), np.cumsum(0.5 * (vel[1:] + vel[:-1]) * dt, axis=0)])
+    # fixes: hourly with jitter, dropouts and outages, GPS noise
+    nominal = np.arange(0, oc.duration_h * 3600 + 1e-6, 3600.0)
+    tf = nominal + np.clip(rng.normal(0, oc.fix_jitter_s, len(nominal)), -3 * oc.fix_jitter_s, 3 * oc.fix_jitter_s)
+    tf = np.clip(tf, 0, t[-1])
+    keep = rng.random(len(tf)) >= oc.fix_dropout
+    if rng.random() < oc.outage_probability:
+        a = rng.uniform(0.2, 0.8) * oc.duration_h
+        keep &= ~((nominal >= a * 3600) & (nominal < (a + rng.uniform(*oc.outage_h)) * 3600))
+    keep[0] = True
+    tf = tf[keep]
+    at = lambda x: np.stack([np.interp(tf, t, x[:, j]) for j in range(x.shape[1])], 1)
+    fix = at(pos) + rng.normal(0, oc.gps_sigma_m, (len(tf), 2))
+    frame = LocalFrame(lat0, lon0)
+    flat, flon, _ = frame.to_geodetic(fix[:, 0], fix[:, 1])
+    # the forecaster's forcing: a model of the truth with the stated errors
+    wind_model = rot(mean_w + synoptic(tf - oc.model_wind_timing_error_h * 3600), oc.model_wind_dir_bias_deg)
+    wind_model = (1 + oc.model_wind_speed_bias) * wind_model + ou(rng, len(tf), 3600.0, oc.model_wind_noise_mps,
+                                                                    oc.model_wind_noise_time_h * 3600)
+    err_dir = rng.uniform(0, 2 * np.pi)
+    cur_model = (mean_c + oc.model_mean_current_error_mps * np.array([np.cos(err_dir), np.sin(err_dir)])
+                 + tide(tf, oc.model_tide_phase_error_h * 3600, 1 + oc.model_tide_amp_error)
+                 + inertial(tf, oc.model_inertial_fraction, rng.uniform(-1, 1) * oc.model_inertial_phase_error_deg
+                            * np.pi / 180) + ekman(wind_model)
+                 + ou(rng, len(tf), 3600.0, oc.model_current_noise_mps, oc.model_current_noise_time_h * 3600))
+    truth = {"t": epoch_s + t, "wind": wind, "current": current, "velocity": vel, "pos": pos,
+             "leeway": u, "lat0": lat0, "lon0": lon0}
+    fixes = {"t": epoch_s + tf, "lat": flat, "lon": flon, "wind": wind_model, "current": cur_model}
+    return truth, fixes
+
+
+def track_file(fixes: dict, otype: str, tid: str) -> xr.Dataset:
+    """One track in the documented drifter format (CF trajectory, one file per track)."""
+    A = lambda sn, u, n, **kw: {"standard_name": sn, "units": u, "long_name": n, **kw}
+    return xr.Dataset(
+        {"lat": ("time", fixes["lat"], A("latitude", "degrees_north", "latitude of the fix")),
+         "lon": ("time", fixes["lon"], A("longitude", "degrees_east", "longitude of the fix")),
+         "u10": ("time", fixes["wind"][:, 0], A("eastward_wind", "m s-1", "model 10 m wind, east", height="10 m")),
+         "v10": ("time", fixes["wind"][:, 1], A("northward_wind", "m s-1", "model 10 m wind, north", height="10 m")),
+         "uo": ("time", fixes["current"][:, 0], A("eastward_sea_water_velocity", "m s-1", "model surface current, east")),
+         "vo": ("time", fixes["current"][:, 1], A("northward_sea_water_velocity", "m s-1", "model surface current, north")),
+         "trajectory": ((), tid, {"cf_role": "trajectory_id", "long_name": "track identifier", "units": "1"})},
+        coords={"time": ("time", fixes["t"], {"standard_name": "time", "units": "seconds since 1970-01-01T00:00:00Z",
+                                             "calendar": "standard", "long_name": "time of the fix"})},
+        attrs={"Conventions": "CF-1.11", "featureType": "trajectory", "object_type": otype, "trajectory_id": tid,
+               "source": "leeway synthetic ocean set (stage simulate_ocean); forcing is a model with stated errors"})
+
+
+def epoch_seconds(iso: str) -> float:
+    return datetime.fromisoformat(iso.replace("Z", "+00:00")).timestamp()

@@ -1,0 +1,226 @@
+"""Raw instrument logs -> ``observations.nc`` (paper §II-A).
+
+* wind: volts -> speed at the anemometer height -> 10 m speed by the power law of Eq. (1);
+  direction (blowing *from*) rotated from magnetic to true north by the declination
+  (``ingest.magnetic_declination_deg``, east positive: true = magnetic + declination)
+  when ``ingest.wind_direction_reference`` is ``magnetic``; then east/north components
+  of the velocity (pointing where the wind blows *to*).
+* current: ft/s -> m/s, bearing of travel (magnetic) -> true -> east/north, and on the
+  common grid the *last reading logged by then held* (a reading is known only once it is
+  taken: interpolating towards the next one, up to 5 minutes ahead, would leak the future
+  into every forecast).
+* drift: GPS fixes -> local east/north metres about the site origin (geodetic -> ECEF ->
+  topocentric, :class:`leeway.geo.LocalFrame`); at each grid time the last fix at or before
+  it (a void fix is replaced by the previous one, never by an interpolation to the next).
+
+The common grid runs at ``sample_interval_s`` over the span every record covers (the flow
+probe's first reading included).  Every value at grid time t is known at t: observations are
+causal by construction (the forecast contract, README).
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from leeway.data.catalogue import CatalogueObject
+from leeway.data.lake.formats import FT_TO_M, PROBE_HEADER, WIND_HEADER, LogError, format_utc, read_csv_log, read_nmea_track
+from leeway.geo import LocalFrame, bearing_to_vector
+from leeway.params import Ingest, Instruments, Site
+from leeway.wind import power_law
+
+log = logging.getLogger("leeway.ingest")
+
+
+def _check_gaps(path, times: np.ndarray, lines: np.ndarray, max_gap: float, what: str) -> None:
+    gaps = np.diff(times)
+    bad = np.flatnonzero(gaps > max_gap)
+    if bad.size:
+        i = bad[0]
+        raise LogError(path, int(lines[i + 1]),
+                       f"gap of {gaps[i]:.1f} s in the {what} before this line "
+                       f"(longer than ingest.max_gap {max_gap} s)")
+
+
+def _check_range(log, column: str, lo: float, hi: float, units: str) -> None:
+    vals = log.columns[column]
+    bad = np.flatnonzero((vals < lo) | (vals > hi))
+    if bad.size:
+        i = bad[0]
+        raise LogError(log.path, int(log.lines[i]),
+                       f"{column} = {vals[i]} outside the instrument range [{lo}, {hi}] {units}")
+
+
+def _check_speed(path, lines: np.ndarray, speed: np.ndarray, limit: float, what: str, param: str) -> None:
+    bad = np.flatnonzero(~(speed <= limit))
+    if bad.size:
+        i = bad[0]
+        raise LogError(path, int(lines[i]), f"{what} {speed[i]:.3g} m/s is implausible (above ingest.{param} = "
+                       f"{limit:g} m/s)")
+
+
+def check_track(tr, e: np.ndarray, n: np.ndarray, params: Ingest) -> None:
+    """GPS fixes a drifting object could have logged: near the site, no jumps (a flipped hemisphere
+    letter or a mistyped degree passes the checksum, and would put the object kilometres away)."""
+    dist = np.hypot(e, n)
+    far = np.flatnonzero(~(dist <= params.max_distance_from_site_m))
+    if far.size:
+        i = far[0]
+        raise LogError(tr.path, int(tr.lines[i]), f"fix {dist[i]:.4g} m from the site origin (farther than "
+                       f"ingest.max_distance_from_site_m = {params.max_distance_from_site_m:g} m)")
+    if len(e) > 1:
+        speed = np.hypot(np.diff(e), np.diff(n)) / np.diff(tr.time)
+        fast = np.flatnonzero(speed > params.max_object_speed_mps)
+        if fast.size:
+            i = fast[0]
+            raise LogError(tr.path, int(tr.lines[i + 1]),
+                           f"fix {np.hypot(e[i + 1] - e[i], n[i + 1] - n[i]):.4g} m from the previous one "
+                           f"(line {int(tr.lines[i])}) in {tr.time[i + 1] - tr.time[i]:g} s: {speed[i]:.3g} m/s, "
+                           f"faster than ingest.max_object_speed_mps = {params.max_object_speed_mps:g} m/s")
+
+
+def read_wind(path: Path, instruments: Instruments, params: Ingest):
+    """Wind monitor log -> (POSIX time, 10 m wind east, north [m/s], from-bearing true [deg])."""
+    log = read_csv_log(path, WIND_HEADER)
+    fs = instruments.voltage_full_scale_v
+    for col in ("speed_v", "direction_v"):
+        _check_range(log, col, 0.0, fs, "V")
+    _check_gaps(path, log.time, log.lines, params.max_gap_s, "wind record")
+    speed_ref = log.columns["speed_v"] / fs * instruments.wind_speed_full_scale_mps
+    bearing_from = log.columns["direction_v"] / fs * instruments.wind_direction_full_scale_deg
+    if params.wind_direction_reference == "magnetic":
+        bearing_from = bearing_from + params.magnetic_declination_deg
+    speed10 = power_law(speed_ref, instruments.anemometer_height_m, params.wind_height_m,
+                        params.power_law_beta)
+    _check_speed(path, log.lines, speed10, params.max_wind_mps, "10 m wind speed", "max_wind_mps")
+    east, north = bearing_to_vector(speed10, bearing_from + 180.0)
+    return log.time, east, north, np.mod(bearing_from, 360.0)
+
+
+def read_current(path: Path, params: Ingest):
+    """Flow-probe log -> (POSIX time, current east, north [m/s])."""
+    log = read_csv_log(path, PROBE_HEADER)
+    _check_range(log, "speed_ftps", 0.0, 25.0, "ft/s")  # FP111 range 0.3-19.9 ft/s, with margin
+    _check_range(log, "direction_deg_magnetic", 0.0, 360.0, "deg")
+    _check_gaps(path, log.time, log.lines, params.max_probe_gap_s, "flow-probe readings")
+    speed = log.columns["speed_ftps"] * FT_TO_M
+    _check_speed(path, log.lines, speed, params.max_current_mps, "current speed", "max_current_mps")
+    east, north = bearing_to_vector(speed, log.columns["direction_deg_magnetic"]
+                                    + params.magnetic_declination_deg)
+    return log.time, east, north
+
+
+def hold_last(grid: np.ndarray, times: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The last value logged at or before each grid time (zero-order hold; causal).
+
+    ``times`` increasing; every grid time must be at or after ``times[0]``.
+    """
+    i = np.searchsorted(times, grid + 1e-6, side="right") - 1
+    if (i < 0).any():
+        raise ValueError(f"grid starts at {grid[0]} before the first record time {times[0]}")
+    return np.asarray(values)[i]
+
+
+def _check_overlap(wind_path: Path, wt: np.ndarray, tracks: list, params: Ingest) -> None:
+    """Every record covers (nearly) the same span: one that starts late or stops early would
+    silently cut every other record to its span."""
+    spans = [(wind_path, wt[0], wt[-1])] + [(tr.path, tr.time[0], tr.time[-1]) for tr, _, _ in tracks]
+    earliest, latest = min(s for _, s, _ in spans), max(e for _, _, e in spans)
+    first, last = max(s for _, s, _ in spans), min(e for _, _, e in spans)
+    tol = params.max_record_mismatch_s
+    for path, s, e in spans:
+        cut = []
+        if s - earliest > tol:
+            cut.append(f"starts {s - earliest:.0f} s after the earliest record")
+        if latest - e > tol:
+            cut.append(f"ends {latest - e:.0f} s before the latest record")
+        if not cut:
+            continue
+        what = (f"this record {' and '.join(cut)} (more than ingest.max_record_mismatch_s = {tol:g} s): every "
+                f"record would be cut to {format_utc(first)} .. {format_utc(last)} ({max(last - first, 0):.0f} s)")
+        if params.on_short_record == "error":
+            raise LogError(path, None, what + "; set ingest.on_short_record: warn to accept the cut")
+        log.warning("%s: %s", path, what)
+
+
+def ingest(raw_dir: str | Path, objects: list[CatalogueObject], site: Site, instruments: Instruments,
+           params: Ingest) -> xr.Dataset:
+    """Parse every log in ``raw_dir`` into the observations dataset (time x object)."""
+    raw_dir = Path(raw_dir)
+    if not raw_dir.is_dir():
+        raise LogError(raw_dir, None, "raw log directory not found (param ingest.raw_dir)")
+    wt, we, wn, wfrom = read_wind(raw_dir / "wind.csv", instruments, params)
+    ct, ce, cn = read_current(raw_dir / "flow_probe.csv", params)
+    frame = LocalFrame(site.origin_lat_deg, site.origin_lon_deg, site.lake_height_m)
+    tracks = []
+    for obj in objects:
+        tr = read_nmea_track(raw_dir / f"gps_{obj.id}.nmea")
+        _check_gaps(tr.path, tr.time, tr.lines, params.max_gap_s, "GPS fixes")
+        e, n, _ = frame.to_enu(tr.lat_deg, tr.lon_deg)
+        check_track(tr, e, n, params)
+        tracks.append((tr, e, n))
+    _check_overlap(raw_dir / "wind.csv", wt, tracks, params)
+
+    start = max([wt[0], ct[0]] + [tr.time[0] for tr, _, _ in tracks])
+    end = min([wt[-1]] + [tr.time[-1] for tr, _, _ in tracks])
+    start = np.ceil(start)
+    if end - start < 10 * params.sample_interval_s:
+        raise LogError(raw_dir, None, f"the records overlap for only {max(end - start, 0):.0f} s "
+                       f"({format_utc(start)} to {format_utc(end)})")
+    if end - ct[ct <= end][-1] > params.max_probe_gap_s:
+        raise LogError(raw_dir / "flow_probe.csv", None,
+                       f"the last flow-probe reading is more than ingest.max_probe_gap_s = "
+                       f"{params.max_probe_gap_s:g} s before the record end ({format_utc(end)})")
+    grid = np.arange(start, end + 1e-9, params.sample_interval_s)
+    tau = grid - start
+
+    def attrs(units, long_name):
+        return {"units": units, "long_name": long_name}
+
+    drift_e = np.stack([hold_last(grid, tr.time, e) for tr, e, _ in tracks], axis=1)
+    drift_n = np.stack([hold_last(grid, tr.time, n) for tr, _, n in tracks], axis=1)
+    wind_e, wind_n = hold_last(grid, wt, we), hold_last(grid, wt, wn)
+    cur_e, cur_n = hold_last(grid, ct, ce), hold_last(grid, ct, cn)
+    lat = np.stack([hold_last(grid, tr.time, tr.lat_deg) for tr, _, _ in tracks], axis=1)
+    lon = np.stack([hold_last(grid, tr.time, tr.lon_deg) for tr, _, _ in tracks], axis=1)
+    epoch = format_utc(start, 0)
+
+    def cf(units, long_name, standard_name):
+        return {"units": units, "long_name": long_name, "standard_name": standard_name}
+
+    ds = xr.Dataset(
+        {
+            "wind_east_mps": ("time", wind_e, cf("m s-1", "10 m wind velocity, east component (Eq. 1)", "eastward_wind")),
+            "wind_north_mps": ("time", wind_n, cf("m s-1", "10 m wind velocity, north component (Eq. 1)",
+                                                  "northward_wind")),
+            "wind_speed_mps": ("time", np.hypot(wind_e, wind_n), attrs("m s-1", "10 m wind speed")),
+            "current_east_mps": ("time", cur_e, cf("m s-1", "water current, east component "
+                                                     "(last flow-probe reading held)", "eastward_sea_water_velocity")),
+            "current_north_mps": ("time", cur_n, cf("m s-1", "water current, north component "
+                                                      "(last flow-probe reading held)", "northward_sea_water_velocity")),
+            "drift_east_m": (("time", "object"), drift_e, attrs("m", "drift d^x, east of the site origin")),
+            "drift_north_m": (("time", "object"), drift_n, attrs("m", "drift d^y, north of the site origin")),
+            "lat": (("time", "object"), lat, cf("degrees_north", "latitude of the last GPS fix (WGS84)", "latitude")),
+            "lon": (("time", "object"), lon, cf("degrees_east", "longitude of the last GPS fix (WGS84)", "longitude")),
+            "time_utc": ("time", tau, cf(f"seconds since {epoch.replace('T', ' ').rstrip('Z')}",
+                                         "UTC time of the sample (CF epoch)", "time")),
+        },
+        coords={
+            "time": ("time", tau, attrs("s", "time since the start of the common record")),
+            "object": ("object", [o.id for o in objects], attrs("1", "object identifier")),
+        },
+        attrs={
+            "start_utc": epoch,
+            "Conventions": "CF-1.11",
+            "origin_lat_deg": site.origin_lat_deg,
+            "origin_lon_deg": site.origin_lon_deg,
+            "origin_height_m": site.lake_height_m,
+            "frame": "local tangent plane (ENU) about the origin, WGS84; x = east, y = north",
+            "magnetic_declination_deg": params.magnetic_declination_deg,
+            "raw_dir": str(raw_dir),
+        },
+    )
+    return ds

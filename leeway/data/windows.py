@@ -1,0 +1,449 @@
+"""Encoder/decoder windows and leave-one-object-out folds (paper §III-A, Algorithm 2, §IV-B).
+
+Per object the numeric features are down-sampled by ``[::t_h]`` and cut into windows
+(Eqs. inseq, outseq, tf):
+
+    X^e_i   = X[i : i + l_e]                          encoder inputs
+    Y^out_i = Y[i + l_e : i + l_e + l_d]               decoder targets
+    Y^d_i   = [0; Y[i + l_e : i + l_e + l_d - 1]]      teacher forcing, zero start token
+
+giving N' - (l_e + l_d) + 1 windows for a down-sampled series of N' samples.  The forecast
+origin t0 of a window is its last encoder step; the encoder sees nothing after t0 (the features
+are causal, :mod:`leeway.data.features`).
+
+Splits (``protocol``):
+
+* ``paper`` -- exactly Algorithm 2: the 15 Table I inputs (+ the 384-d embedding), absolute
+  drift targets, a zero start token.  Such a model never sees where the object is.
+* ``forecast`` -- what a search planner has: the same inputs plus the observed track up to
+  the forecast origin (positions relative to the position at the origin), and targets that are
+  displacements from that position, so the zero start token means "here, now".
+* ``paper_random`` (ablation) -- the ``paper`` inputs, but the held-out object's windows split
+  by a seeded coin flip instead of in time: overlapping neighbours (9 of 10 target steps shared)
+  land on both sides.  A study of how the paper's Table IV numbers can arise, never our result.
+* ``paper_purged`` (ablation) -- the same, with the held-out object's windows cut into
+  ``purge_block`` equal blocks of consecutive windows, half of them (at random) training, and
+  every test window closer than l_e + l_d steps to a training window dropped: a random split
+  without shared samples.
+
+One builder serves every dataset (:func:`build_windows`): a source gives its **tracks** (the
+lake's object records, a drifter set's track segments, :class:`Track`), its catalogue's
+embeddings and force factors, and a :class:`WindowSpec` naming the inputs and the **fold rule**
+(:data:`FOLD_RULES`).  Fold k holds out object k; under ``own_history`` it trains on the other
+objects and on part of object k (the windows that end within its first ``train_fraction``; test:
+those that start after; windows straddling the boundary are used by neither); ``random`` and
+``purged`` split object k's own windows as above; ``leave_type_out`` tests on every window of
+type k and trains on the other types alone.  A track's origins are observed fixes only (a sample
+filled across a gap is never an origin), and ``window_start`` counts on one axis per object with
+a gap of l_e + l_d between its tracks, so the trainers' validation slice never shares a sample
+with a training window.  Standardisation statistics come from each fold's training windows only.
+Augmentation: one copy of every window's numeric inputs with +-``augment`` uniform
+multiplicative noise (the embedding and the targets untouched), which doubles any fold's
+training set.
+
+Forcing after the origin (for the rollouts of one-step models and the baselines) is stored per
+**forcing-forecast mode** (``FORCING_MODES``): ``hindcast`` (the observed forcing: a perfect
+forecast, always labelled so) and ``persistence`` (the wind and current observed at t0 held).
+Nothing else after t0 is stored among the inputs; the rollouts rebuild the forces of their
+lead times from the forcing mode and their own predicted motion.
+
+The embedding is stored once per object (``embedding``) rather than repeated in every window
+step: p = 399 (paper) = 15 numeric + 384 embedding is assembled at batch time.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from leeway.data.features import FORCE_FACTORS, NUMERIC_FEATURES, causal_velocity, force_factors, table_i_rows
+from leeway.errors import ArtifactError, ParamsError
+
+log = logging.getLogger("leeway.data.windows")
+
+PROTOCOLS = ("paper", "forecast")
+ABLATIONS = ("paper_random", "paper_purged")
+INPUTS = {"paper": "paper", "forecast": "forecast", "paper_random": "paper", "paper_purged": "paper"}
+FORCING_MODES = ("hindcast", "persistence")
+FORCING = ("wind_east_mps", "wind_north_mps", "current_east_mps", "current_north_mps")
+# quantities whose integrals after the origin the physics baselines and the curve fit use
+INTEGRANDS = ("current", "wind", "wind_unit", "wind_cross", "wind_unit_cross")
+TRACK_FEATURES = ("track_east_rel_m", "track_north_rel_m")
+UNUSED, TRAIN, TEST = 0, 1, 2
+
+
+def integrands(wind: np.ndarray, current: np.ndarray) -> np.ndarray:
+    """(..., 5, 2): current, wind, the downwind unit vector, and both rotated 90 deg clockwise
+    (crosswind to the right of downwind) -- the terms of a leeway model."""
+    speed = np.hypot(wind[..., 0], wind[..., 1])[..., None]
+    unit = np.where(speed > 1e-9, wind / np.maximum(speed, 1e-9), 0.0)
+    right = lambda v: np.stack([v[..., 1], -v[..., 0]], axis=-1)
+    return np.stack([current, wind, unit, right(wind), right(unit)], axis=-2)
+
+
+FOLD_RULES = ("own_history", "random", "purged", "leave_type_out")
+# protocol -> (inputs, fold rule): the lake's protocols and the drifter sets' are input choices and
+# fold rules of one builder, not two code paths
+PROTOCOL_RULES = {"paper": ("paper", "own_history"), "forecast": ("forecast", "own_history"),
+                  "paper_random": ("paper", "random"), "paper_purged": ("paper", "purged")}
+
+
+def own_roles(starts: np.ndarray, n: int, l_e: int, l_d: int, rule: str, train_fraction: float,
+              rng: np.random.Generator, purge_block: int) -> np.ndarray:
+    """Roles (UNUSED / TRAIN / TEST) of the held-out object's own windows under a fold rule.
+
+    ``own_history``: the windows ending within the first ``train_fraction`` of the series train,
+    those starting after test; ``random``: a seeded coin flip; ``purged``: ``purge_block`` blocks,
+    half training at random, test windows closer than l_e + l_d to a training window dropped;
+    ``leave_type_out``: every own window tests (the fold trains on the other objects alone).
+    """
+    span = l_e + l_d
+    if rule == "leave_type_out":
+        return np.full(len(starts), TEST, np.int8)
+    if rule == "own_history":
+        half = int(np.floor(train_fraction * n))
+        return np.where(starts + span <= half, TRAIN, np.where(starts >= half, TEST, UNUSED))
+    if rule == "random":
+        return np.where(rng.random(len(starts)) < train_fraction, TRAIN, TEST)
+    if rule == "purged":
+        block = np.arange(len(starts)) * purge_block // len(starts)
+        n_train = int(round(train_fraction * purge_block))
+        if not 0 < n_train < purge_block:
+            raise ParamsError(f"windows.purge_block = {purge_block} blocks cannot be split {train_fraction:g} "
+                             "train / test with both sides non-empty; expected >= 2")
+        train_block = np.isin(np.arange(purge_block), rng.permutation(purge_block)[:n_train])
+        role = np.where(train_block[block], TRAIN, TEST)
+        tr = starts[role == TRAIN]
+        if len(tr):
+            near = np.abs(starts[:, None] - tr[None, :]).min(axis=1) < span
+            role = np.where((role == TEST) & near, UNUSED, role)
+        return role
+    raise ValueError(f"unknown fold rule {rule!r}; expected one of {FOLD_RULES}")
+
+
+def window_indices(n: int, l_e: int, l_d: int) -> np.ndarray:
+    """Start indices of every full window in a series of ``n`` samples."""
+    return np.arange(max(0, n - (l_e + l_d) + 1))
+
+
+def cut(x: np.ndarray, y: np.ndarray, l_e: int, l_d: int, protocol: str):
+    """Windows of one down-sampled series: start indices, numeric encoder inputs, decoder inputs,
+    targets and the position at the origin.  Nothing after the origin enters the inputs."""
+    inputs = INPUTS.get(protocol)
+    if inputs is None:
+        raise ValueError(f"unknown protocol {protocol!r}; expected one of {PROTOCOLS + ABLATIONS}")
+    starts = window_indices(len(x), l_e, l_d)
+    enc_idx = starts[:, None] + np.arange(l_e)
+    out_idx = starts[:, None] + l_e + np.arange(l_d)
+    x_enc = x[enc_idx]                                   # (W, l_e, F)
+    y_out = y[out_idx]                                   # (W, l_d, 2)
+    origin = y[starts + l_e - 1]                         # position at the forecast origin
+    if inputs == "forecast":
+        track = y[enc_idx] - origin[:, None, :]          # observed track, relative to the origin
+        x_enc = np.concatenate([x_enc, track], axis=2)
+        y_out = y_out - origin[:, None, :]
+    y_dec = np.concatenate([np.zeros_like(y_out[:, :1]), y_out[:, :-1]], axis=1)
+    return starts, x_enc, y_dec, y_out, origin
+
+
+def forcing_after_origin(wind: np.ndarray, current: np.ndarray, t: np.ndarray, origin_idx: np.ndarray,
+                         lead_idx: np.ndarray):
+    """Forcing at the lead times and its integrals since the origin, per forcing-forecast mode.
+
+    Full-rate series ``wind``, ``current`` (N, 2) at times ``t`` (N,); ``origin_idx`` (W,) and
+    ``lead_idx`` (W, L) full-rate indices.  Returns ``forcing`` (W, mode, L, 4) and ``integral``
+    (W, mode, L, 5, 2) [m]: ``hindcast`` from the observed series (trapezoidal), ``persistence``
+    from the values at the origin held.
+    """
+    q = integrands(wind, current)                                     # (N, 5, 2)
+    inc = 0.5 * (q[1:] + q[:-1]) * np.diff(t)[:, None, None]
+    cum = np.concatenate([np.zeros_like(q[:1]), np.cumsum(inc, axis=0)])
+    tau = t[lead_idx] - t[origin_idx][:, None]                        # (W, L)
+    hind_int = cum[lead_idx] - cum[origin_idx][:, None]
+    pers_int = q[origin_idx][:, None] * tau[:, :, None, None]
+    f = np.concatenate([wind, current], axis=1)                       # (N, 4)
+    hind_f = f[lead_idx]
+    pers_f = np.broadcast_to(f[origin_idx][:, None], hind_f.shape)
+    return np.stack([hind_f, pers_f], axis=1), np.stack([hind_int, pers_int], axis=1)
+
+
+@dataclass(frozen=True)
+class Track:
+    """One trajectory on its sampling grid, the unit the windows are cut from: the lake's object
+    record, or one segment of a drifter track.  Everything at the full sampling rate."""
+
+    obj: int                       # index of its object in the catalogue order
+    t: np.ndarray                  # (N,) s
+    x: np.ndarray                  # (N, 15) Table I numeric inputs
+    y: np.ndarray                  # (N, 2) position in the track's east/north frame (m)
+    wind: np.ndarray               # (N, 2) m/s
+    current: np.ndarray            # (N, 2) m/s
+    velocity: np.ndarray           # (N, 2) causal velocity estimate (m/s)
+    real: np.ndarray | None = None  # (N,) True at an observed fix; origins are real fixes only
+
+
+@dataclass(frozen=True)
+class WindowSpec:
+    """What a windows set is: t_h, l_e, l_d, the inputs (``paper`` / ``forecast``), the fold rule
+    (:data:`FOLD_RULES`) and its knobs, the augmentation, and the random streams of the dataset."""
+
+    protocol: str                  # the windows set's name (file name, fold-rule stream)
+    t_h: int
+    encoder_length: int
+    decoder_length: int
+    inputs: str = "forecast"
+    folds: str = "own_history"
+    train_fraction: float = 0.5
+    purge_block: int = 40
+    augment: float = 0.05
+    seed: int = 0
+    stream: int = 5                # the dataset's augmentation stream
+    text: bool = True              # False: the embedding replaced by zeros (the text ablation)
+    short_track: str = "error"     # a track too short for one window: error, or skip (logged)
+
+    def __post_init__(self):
+        if self.t_h < 1 or self.encoder_length < 1 or self.decoder_length < 1:
+            raise ParamsError(f"windows: t_h, l_e and l_d must be >= 1, got {self.t_h}, {self.encoder_length}, "
+                              f"{self.decoder_length}")
+        if self.inputs not in PROTOCOLS:
+            raise ValueError(f"windows inputs {self.inputs!r}; expected one of {PROTOCOLS}")
+        if self.folds not in FOLD_RULES:
+            raise ValueError(f"unknown fold rule {self.folds!r}; expected one of {FOLD_RULES}")
+
+
+def _cut_track(tr: Track, stride: int, spec: WindowSpec, j_stream: int) -> dict | None:
+    l_e, l_d = spec.encoder_length, spec.decoder_length
+    x, y = tr.x[::stride], tr.y[::stride]
+    starts, x_enc, y_dec, y_out, origin = cut(x, y, l_e, l_d, spec.inputs)
+    o_full = (starts + l_e - 1) * stride                                  # origin, full-rate index
+    if tr.real is not None:
+        keep = tr.real[o_full]
+        starts, x_enc, y_dec, y_out, origin, o_full = (a[keep] for a in (starts, x_enc, y_dec, y_out, origin, o_full))
+    if len(starts) == 0:
+        return None
+    lead_full = o_full[:, None] + np.arange(1, l_d + 1) * stride
+    forcing, integral = forcing_after_origin(tr.wind, tr.current, tr.t, o_full, lead_full)
+    # int_{first sample}^{t0} of current and wind (the paper-protocol curve fit's regressors)
+    q = integrands(tr.wind, tr.current)[:, :2]
+    cum = np.concatenate([np.zeros_like(q[:1]), np.cumsum(0.5 * (q[1:] + q[:-1]) * np.diff(tr.t)[:, None, None], 0)])
+    rng = np.random.default_rng([spec.seed, 11, spec.t_h, j_stream, _protocol_stream(spec.protocol)])
+    own = own_roles(starts, len(x), l_e, l_d, spec.folds, spec.train_fraction, rng, spec.purge_block)
+    enc_idx = starts[:, None] + np.arange(l_e)
+    return {"obj": np.full(len(starts), tr.obj), "start": starts, "x_enc": x_enc, "y_dec": y_dec, "y_out": y_out,
+            "origin": origin, "own": own, "forcing": forcing, "integral": integral, "integral_origin": cum[o_full],
+            "elapsed_origin": tr.t[o_full] - tr.t[0], "track": y[enc_idx], "v0": tr.velocity[o_full],
+            "t0": tr.t[o_full], "n": len(x)}
+
+
+def _protocol_stream(protocol: str) -> int:
+    return list(INPUTS).index(protocol) if protocol in INPUTS else len(INPUTS)
+
+
+def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, force_factor: np.ndarray,
+                  spec: WindowSpec, dt: float, extra: dict | None = None, extra_coords: dict | None = None,
+                  name: str = "windows") -> xr.Dataset:
+    """All windows of every track, their fold roles and per-fold standardisation statistics.
+
+    ``ids`` and ``embedding`` (O, 384), ``force_factor`` (O, 4) are the catalogue's, in its order;
+    ``dt`` the tracks' sampling interval; ``extra`` variables (and coordinates) a source adds (the
+    drifter sets' segment frames).  Fold k holds out object k under ``spec.folds``; statistics come
+    from each fold's training windows only.
+    """
+    l_e, l_d, t_h = spec.encoder_length, spec.decoder_length, spec.t_h
+    stride = int(round(t_h / dt))
+    if stride < 1 or abs(stride * dt - t_h) > 1e-6:
+        raise ParamsError(f"{name}.t_h = {t_h} s is not a whole number of the observations' {dt:g} s samples")
+    parts, offset, short = [], {}, 0
+    for s_i, tr in enumerate(tracks):
+        part = _cut_track(tr, stride, spec, tr.obj)
+        if part is None:
+            if spec.short_track == "error":
+                raise ParamsError(f"object {ids[tr.obj]}: {len(tr.x[::stride])} samples at {name}.t_h = {t_h} s hold "
+                                  f"no window of {name}.encoder_length + decoder_length = {l_e + l_d} steps")
+            short += 1
+            continue
+        part["seg"] = np.full(len(part["start"]), s_i)
+        part["start"] = part["start"] + offset.get(tr.obj, 0)   # one axis per object, gaps of l_e + l_d between tracks
+        offset[tr.obj] = offset.get(tr.obj, 0) + part["n"] + l_e + l_d
+        parts.append(part)
+    if short:
+        log.info("%s t_h=%d: %d of %d tracks hold no window of %d steps (with an observed fix at the origin); skipped",
+                 name, t_h, short, len(tracks), l_e + l_d)
+    if not parts:
+        raise ParamsError(f"no track holds a window of {name}.encoder_length + decoder_length = {l_e + l_d} "
+                          f"steps at t_h = {t_h} s")
+    cat = lambda k, dtype=None: np.concatenate([p[k] for p in parts]).astype(dtype or np.float64)
+    obj, start, own = cat("obj", np.int32), cat("start", np.int64), cat("own", np.int8)
+    x_enc, y_dec, y_out = cat("x_enc", np.float32), cat("y_dec", np.float32), cat("y_out", np.float32)
+    if spec.folds == "leave_type_out" and len(set(obj.tolist())) < 2:
+        raise ParamsError(f"windows of only {len(set(obj.tolist()))} object type(s): leave-one-type-out needs two or more")
+    role = np.where(obj[None, :] == np.arange(len(ids))[:, None], own[None, :], TRAIN).astype(np.int8)
+
+    rng = np.random.default_rng([spec.seed, spec.stream, t_h])
+    x_aug = (x_enc * (1.0 + rng.uniform(-spec.augment, spec.augment, x_enc.shape))).astype(np.float32)
+    n_feat = x_enc.shape[2]
+    x_mean, x_std = np.zeros((len(ids), n_feat), np.float32), np.ones((len(ids), n_feat), np.float32)
+    y_mean, y_std = np.zeros((len(ids), 2), np.float32), np.ones((len(ids), 2), np.float32)
+    for k in range(len(ids)):
+        tr = role[k] == TRAIN
+        xs = x_enc[tr].reshape(-1, n_feat)
+        x_mean[k], sd = xs.mean(axis=0), xs.std(axis=0)
+        x_std[k] = np.where(sd > 1e-12, sd, 1.0)      # constant features (mass, gamma of one object)
+        ys = y_out[tr].reshape(-1, 2)
+        y_mean[k], y_std[k] = ys.mean(axis=0), np.maximum(ys.std(axis=0), 1e-6)
+
+    feats = list(NUMERIC_FEATURES) + (list(TRACK_FEATURES) if spec.inputs == "forecast" else [])
+    emb = np.asarray(embedding, np.float32) if spec.text else np.zeros_like(np.asarray(embedding, np.float32))
+    first = np.zeros((len(ids), 2), np.float32)
+    for tr in reversed(tracks):
+        first[tr.obj] = tr.y[0]
+    A = lambda u, n: {"units": u, "long_name": n}
+    target = "position in the track frame" if spec.inputs == "paper" else "displacement from the position at the forecast origin"
+    fold_text = {"own_history": f"hold out object k; train on the others and on the first {spec.train_fraction:g} "
+                                "of its own history", "random": "hold out object k; its own windows split at random",
+                 "purged": f"hold out object k; its own windows in {spec.purge_block} blocks, half training, purged",
+                 "leave_type_out": "hold out object type k entirely"}[spec.folds]
+    ds = xr.Dataset(
+        {
+            "x_enc": (("window", "step", "feature"), x_enc, A("various", "encoder inputs X^e (numeric part)")),
+            "x_enc_aug": (("window", "step", "feature"), x_aug,
+                          A("various", f"X^e with +-{100 * spec.augment:g} % uniform multiplicative noise")),
+            "y_dec": (("window", "lead", "xy"), y_dec, A("m", f"teacher-forcing decoder input Y^d ({target})")),
+            "y_out": (("window", "lead", "xy"), y_out, A("m", f"decoder target Y^out ({target})")),
+            "y_next": (("window", "xy"), y_out[:, 0], A("m", f"one-step-ahead target ({target})")),
+            "forcing_lead": (("window", "mode", "lead", "forcing"), cat("forcing", np.float32),
+                             A("m s-1", "wind and current at the lead times, per forcing-forecast mode")),
+            "forcing_integral": (("window", "mode", "lead", "integrand", "xy"), cat("integral"),
+                                 A("m", "integral since the origin of current, wind, downwind unit vector and "
+                                        "their crosswind rotations, per forcing-forecast mode")),
+            "integral_origin": (("window", "term", "xy"), cat("integral_origin"),
+                                A("m", "int v dtau of current and wind from the track's first sample to the origin")),
+            "elapsed_origin_s": ("window", cat("elapsed_origin"), A("s", "time since the track's first sample at the origin")),
+            "track_enc": (("window", "step", "xy"), cat("track", np.float32),
+                          A("m", "observed position at the encoder steps (fixes <= origin)")),
+            "origin_velocity": (("window", "xy"), cat("v0", np.float32),
+                                A("m s-1", "causal velocity estimate at the origin")),
+            "origin": (("window", "xy"), cat("origin", np.float32), A("m", "position at the forecast origin (track frame)")),
+            "window_object": ("window", obj, A("1", "index of the window's object")),
+            "window_segment": ("window", cat("seg", np.int32), A("1", "index of the window's track")),
+            "window_start": ("window", start.astype(np.int32),
+                             A("1", "first encoder sample, on one axis per object across its tracks")),
+            "origin_time_s": ("window", cat("t0"), A("s", "time of the forecast origin (the observations' clock)")),
+            "role": (("fold", "window"), role, A("1", "0 unused (straddles the split), 1 train, 2 test")),
+            "x_mean": (("fold", "feature"), x_mean, A("various", "encoder input mean of the fold's training windows")),
+            "x_std": (("fold", "feature"), x_std, A("various", "encoder input std of the fold's training windows")),
+            "y_mean": (("fold", "xy"), y_mean, A("m", "target mean of the fold's training windows")),
+            "y_std": (("fold", "xy"), y_std, A("m", "target std of the fold's training windows")),
+            "embedding": (("object", "embedding_dim"), emb,
+                          A("1", "sentence-transformer embedding of the description"
+                                 + ("" if spec.text else " (zeros: the text ablation)"))),
+            "force_factor": (("object", "force_term"), np.asarray(force_factor, np.float32),
+                             A("N s2 m-2", "1/2 rho C A of air drag, water drag, air lift, water lift")),
+            "object_start": (("object", "xy"), first, A("m", "position at the object's first sample")),
+            **(extra or {}),
+        },
+        coords={
+            "object": ("object", list(ids), A("1", "object identifier")),
+            "fold": ("fold", list(ids), A("1", "held-out object of the fold")),
+            "feature": ("feature", feats, A("1", "numeric input name")),
+            "mode": ("mode", list(FORCING_MODES), A("1", "forcing-forecast mode after the origin")),
+            "forcing": ("forcing", list(FORCING), A("1", "forcing component")),
+            "integrand": ("integrand", list(INTEGRANDS), A("1", "integrated quantity")),
+            "term": ("term", ["current", "wind"], A("1", "curve-fit regressor: water current or wind")),
+            "force_term": ("force_term", list(FORCE_FACTORS), A("1", "force factor")),
+            "xy": ("xy", ["east", "north"], A("1", "component")),
+            "lead": ("lead", np.arange(1, l_d + 1) * float(t_h), A("s", "lead time after the forecast origin")),
+            "step": ("step", np.arange(-l_e + 1, 1) * float(t_h), A("s", "encoder step time relative to the origin")),
+            **(extra_coords or {}),
+        },
+        attrs={"protocol": spec.protocol, "inputs": spec.inputs, "t_h_s": t_h, "encoder_length": l_e,
+               "decoder_length": l_d, "augment": spec.augment, "fold_rule": spec.folds, "folds": fold_text,
+               "p": n_feat + emb.shape[1],
+               **({"train_fraction": spec.train_fraction} if spec.folds != "leave_type_out" else {}),
+               **({"purge_block": spec.purge_block} if spec.folds == "purged" else {})},
+    )
+    return ds
+
+
+def windows_from_features(features: xr.Dataset, embeddings: xr.Dataset, t_h: int, l_e: int, l_d: int,
+                          protocol: str, train_fraction: float = 0.5, augment: float = 0.05,
+                          seed: int = 0, purge_block: int = 40) -> xr.Dataset:
+    """The lake's windows: one track per object of a dense (time x object) features dataset, the
+    protocol's inputs and fold rule (:data:`PROTOCOL_RULES`)."""
+    if protocol not in PROTOCOL_RULES:
+        raise ValueError(f"unknown protocol {protocol!r}; expected one of {PROTOCOLS + ABLATIONS}")
+    inputs, rule = PROTOCOL_RULES[protocol]
+    spec = WindowSpec(protocol, t_h, l_e, l_d, inputs, rule, train_fraction, purge_block, augment, seed, stream=5)
+    ids = [str(o) for o in features.object.values]
+    emb_ids = [str(o) for o in embeddings.object.values]
+    if set(ids) - set(emb_ids):
+        raise ArtifactError(f"no text embedding for objects {sorted(set(ids) - set(emb_ids))}")
+    t = features.time.values.astype(float)
+    vec = lambda f, a, b: np.stack([f[a].values, f[b].values], axis=1)
+    tracks = []
+    for j, oid in enumerate(ids):
+        f = features.sel(object=oid)
+        tracks.append(Track(j, t, np.stack([f[n].values for n in NUMERIC_FEATURES], axis=1),
+                            vec(f, "drift_east_m", "drift_north_m"), vec(f, "wind_east_mps", "wind_north_mps"),
+                            vec(f, "current_east_mps", "current_north_mps"),
+                            vec(f, "object_vel_east_mps", "object_vel_north_mps")))
+    dt = float(np.median(np.diff(features.time.values)))
+    emb = embeddings.sel(object=ids).embedding.values
+    return build_windows(tracks, ids, emb, features.force_factor.sel(object=ids).values, spec, dt)
+
+
+def segment_rows(obs: xr.Dataset) -> list[slice]:
+    """The rows of every trajectory of a ragged (``rowSize``) observations dataset."""
+    edges = np.concatenate([[0], np.cumsum(obs.rowSize.values)])
+    return [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
+
+
+def obs_seconds(obs: xr.Dataset) -> np.ndarray:
+    """The observations' times as seconds since 1970-01-01T00:00:00Z (or as given when numeric)."""
+    t = obs.time.values
+    if np.issubdtype(t.dtype, np.datetime64):
+        return (t.astype("datetime64[ns]") - np.datetime64("1970-01-01T00:00:00", "ns")) / np.timedelta64(1, "s")
+    return np.asarray(t, float)
+
+
+def windows_from_observations(obs: xr.Dataset, objects: list, coef: np.ndarray, emb: np.ndarray, t_h: int,
+                              l_e: int, l_d: int, protocol: str = "forecast", augment: float = 0.05, seed: int = 0,
+                              velocity_window_s: float = 10800.0, velocity_polyorder: int = 1) -> xr.Dataset:
+    """Windows of a ragged CF trajectory observations dataset (one track per trajectory): Table I
+    features per track on its own clock with its object's force factors, ``forecast`` inputs,
+    folds leaving one object type out; ``forecast_notext`` is the text ablation."""
+    if protocol not in ("forecast", "forecast_notext"):
+        raise ValueError(f"drifter windows: protocol {protocol!r}; expected forecast or forecast_notext")
+    spec = WindowSpec(protocol, t_h, l_e, l_d, "forecast", "leave_type_out", augment=augment, seed=seed, stream=13,
+                      text=protocol == "forecast", short_track="skip")
+    ids = [o.id for o in objects]
+    dt = float(obs.attrs["sample_interval_s"])
+    k = force_factors(coef[:, 0], coef[:, 0], coef[:, 1], coef[:, 1], np.array([o.air_area_m2 for o in objects]),
+                      np.array([o.water_area_m2 for o in objects]))
+    t_all = obs_seconds(obs)
+    otype = [str(x) for x in obs.object_type.values]
+    tracks = []
+    for s_i, rows in enumerate(segment_rows(obs)):
+        j = ids.index(otype[s_i])
+        t = t_all[rows]
+        y = np.stack([obs.east_m.values[rows], obs.north_m.values[rows]], 1)
+        wind = np.stack([obs.wind_east_mps.values[rows], obs.wind_north_mps.values[rows]], 1)
+        cur = np.stack([obs.current_east_mps.values[rows], obs.current_north_mps.values[rows]], 1)
+        vel = np.stack([causal_velocity(y[:, c], dt, velocity_window_s, velocity_polyorder) for c in range(2)], 1)
+        x = table_i_rows(wind, cur, vel, k[j][None], t - t[0], objects[j].mass_kg, objects[j].submersion_rate)
+        tracks.append(Track(j, t, x, y, wind, cur, vel, obs.real_fix.values[rows] == 1))
+    A = lambda u, n: {"units": u, "long_name": n}
+    extra = {
+        "type_cd": ("object", coef[:, 0], A("1", "C_D of the type (given or the CNN's)")),
+        "type_cl": ("object", coef[:, 1], A("1", "C_L of the type (given or the CNN's)")),
+        "segment_origin_lat": ("segment", obs.origin_lat.values, A("degrees_north", "latitude of the track frame's origin")),
+        "segment_origin_lon": ("segment", obs.origin_lon.values, A("degrees_east", "longitude of the track frame's origin")),
+        "segment_track": ("segment", np.array([str(x) for x in obs.track_id.values], dtype=object), A("1", "track of the segment")),
+    }
+    coords = {"segment": ("segment", [str(x) for x in obs.trajectory_id.values], A("1", "segment identifier"))}
+    ds = build_windows(tracks, ids, emb, k, spec, dt, extra, coords, name="drifters")
+    ds.attrs["origin_time"] = "seconds since 1970-01-01T00:00:00Z"
+    return ds

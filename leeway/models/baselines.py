@@ -1,0 +1,142 @@
+"""Baselines every learned drift model is reported beside, at the same windows and leads.
+
+All of them follow the forecast contract: they see the observed track up to the origin t0, and
+the forcing after t0 only through a forcing-forecast mode (``hindcast`` / ``persistence``).
+
+* ``persistence_naive`` -- constant velocity from the last two fixes (t_h apart).  GPS noise of
+  ~0.3 m on fixes 1 s apart makes this a weak baseline; it is kept, labelled naive.
+* ``persistence_ls`` -- constant velocity of a least-squares line through the l_e encoder fixes,
+  extrapolated from the last fix.
+* ``opendrift_leeway`` -- OpenDrift's own Leeway model (:mod:`leeway.models.opendrift_leeway`, its own
+  stage).
+* ``leeway_fit`` -- a leeway model in the USCG / OpenDrift form: the object moves with the
+  current plus a downwind and a crosswind leeway, each linear in the 10 m wind speed U10,
+
+      v = v_w + (a_d U10 + b_d) e_d + (a_c U10 + b_c) e_c,
+
+  e_d the downwind unit vector, e_c = e_d rotated 90 deg clockwise (crosswind, to the right).
+  (a_d, b_d, a_c, b_c) are fitted per fold by least squares on the fold's training windows of the
+  held-out object's category (inflatable or rigid: a planner's leeway table is per category;
+  displacements at every lead, hindcast forcing: the past, where the forcing was observed); the
+  forecast integrates the same law over the mode's forcing from the last fix.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from leeway.data.windows import FORCING_MODES, INTEGRANDS, TEST, TRAIN
+
+
+def two_fix_persistence(track_prev: np.ndarray, origin: np.ndarray, n_leads: int) -> np.ndarray:
+    """Constant-velocity forecast from the last two observed positions.
+
+    ``track_prev`` (W, 2) the position one step before the origin, ``origin`` (W, 2) the position at
+    the origin; returns (W, n_leads, 2): origin + k (origin - previous), k = 1 .. n_leads.
+    """
+    v = origin - track_prev
+    return origin[:, None, :] + np.arange(1, n_leads + 1)[None, :, None] * v[:, None, :]
+
+
+BASELINES = {
+    "persistence_naive": "Persistence, last 2 fixes (naive)",
+    "persistence_ls": "Persistence, least-squares velocity",
+    "leeway_fit": "Leeway model (current + a U10 + b), fitted per category",
+}
+# baselines computed by their own stage, on the main splits only (not the split studies)
+EXTERNAL_BASELINES = {"opendrift_leeway": "OpenDrift Leeway"}
+# the classic rule of thumb, no fit (the drifter sets' sanity baseline)
+RULE_BASELINES = {"wind_fraction": "Current + fixed wind fraction (no fit)"}
+
+
+def displacement(ds: xr.Dataset) -> np.ndarray:
+    """(W, l_d, 2) observed displacement from the position at the origin (m)."""
+    return ds.y_out.values - (ds.origin.values[:, None] if ds.attrs["inputs"] == "paper" else 0.0)
+
+
+def ls_velocity(track: np.ndarray, dt: float) -> np.ndarray:
+    """(W, 2) slope of the least-squares line through each window's fixes (W, L, 2) spaced ``dt``."""
+    t = np.arange(track.shape[1]) * dt
+    tc = t - t.mean()
+    return np.einsum("l,wlx->wx", tc, track - track.mean(axis=1, keepdims=True)) / np.sum(tc ** 2)
+
+
+def persistence(ds: xr.Dataset, least_squares: bool) -> np.ndarray:
+    """(W, l_d, 2) constant-velocity forecasts in absolute metres (mode-independent)."""
+    track = ds.track_enc.values.astype(float)
+    if not least_squares:
+        return two_fix_persistence(track[:, -2], track[:, -1], ds.sizes["lead"])
+    v = ls_velocity(track, float(ds.attrs["t_h_s"]))
+    return track[:, -1][:, None] + ds.lead.values[None, :, None] * v[:, None]
+
+
+def leeway_regressors(ds: xr.Dataset, mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """(current integral (W, l_d, 2), regressors (W, l_d, 4 terms, 2)) since the origin."""
+    m = list(ds.mode.values).index(mode)
+    q = ds.forcing_integral.values[:, m]                       # (W, L, 5, 2)
+    terms = [INTEGRANDS.index(n) for n in ("wind", "wind_unit", "wind_cross", "wind_unit_cross")]
+    return q[:, :, INTEGRANDS.index("current")], q[:, :, terms]
+
+
+def fit_leeway(reg: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """(a_d, b_d, a_c, b_c) minimising |reg . c - target|^2 over every window, lead and component."""
+    A = np.moveaxis(reg, -2, -1).reshape(-1, reg.shape[-2])
+    c, *_ = np.linalg.lstsq(A, target.reshape(-1), rcond=None)
+    return c
+
+
+def leeway_forecast(ds: xr.Dataset, c: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """(mode, n, l_d, 2) absolute forecasts of windows ``idx`` with leeway coefficients ``c``."""
+    out = []
+    for mode in FORCING_MODES:
+        cur, reg = leeway_regressors(ds, mode)
+        out.append(ds.origin.values[idx][:, None] + cur[idx] + np.einsum("wltx,t->wlx", reg[idx], c))
+    return np.stack(out)
+
+
+def leeway_folds(ds: xr.Dataset, groups: np.ndarray | None = None) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
+    """Per fold: (a_d, b_d, a_c, b_c), test indices, predictions (mode, n, l_d, 2) absolute m.
+
+    ``groups`` (object,): the object category each object belongs to (the catalogue's kind); the
+    coefficients of a fold are then fitted on the training windows of the held-out object's
+    category only (its other objects and its own training windows), as a SAR planner picks the
+    leeway table of the object's category.  None: one fit over every training window.
+    """
+    disp = displacement(ds)
+    cur_h, reg_h = leeway_regressors(ds, "hindcast")
+    obj = ds.window_object.values
+    coefs, idx, preds = [], [], []
+    for k in range(ds.sizes["fold"]):
+        tr = ds.role.values[k] == TRAIN
+        if groups is not None:
+            tr &= np.asarray(groups)[obj] == np.asarray(groups)[k]
+        tr = np.flatnonzero(tr)
+        te = np.flatnonzero(ds.role.values[k] == TEST)
+        c = fit_leeway(reg_h[tr], disp[tr] - cur_h[tr])
+        coefs.append(c)
+        idx.append(te)
+        preds.append(leeway_forecast(ds, c, te).astype(np.float32))
+    return np.stack(coefs), idx, preds
+
+
+def baseline_folds(name: str, ds: xr.Dataset, groups: np.ndarray | None = None
+                   ) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray | None]:
+    """(test indices, predictions (mode, n, l_d, 2), fitted coefficients or None) per fold."""
+    if name == "leeway_fit":
+        c, idx, preds = leeway_folds(ds, groups)
+        return idx, preds, c
+    if name not in BASELINES:
+        raise ValueError(f"unknown baseline {name!r}; expected one of {list(BASELINES)}")
+    p = persistence(ds, least_squares=name == "persistence_ls")
+    idx = [np.flatnonzero(ds.role.values[k] == TEST) for k in range(ds.sizes["fold"])]
+    n_modes = ds.sizes["mode"]
+    return idx, [np.broadcast_to(p[i][None], (n_modes,) + p[i].shape).astype(np.float32) for i in idx], None
+
+
+def wind_fraction(ds: xr.Dataset, alpha: float) -> np.ndarray:
+    """(mode, W, l_d, 2) absolute forecasts of the rule of thumb: the origin + int current +
+    ``alpha`` int U10 (downwind), over each forcing mode's forcing after the origin."""
+    q = ds.forcing_integral.values                                   # (W, mode, L, 5, 2)
+    cur, wind = q[:, :, :, INTEGRANDS.index("current")], q[:, :, :, INTEGRANDS.index("wind")]
+    return np.moveaxis(ds.origin.values[:, None, None] + cur + alpha * wind, 1, 0)

@@ -1,0 +1,40 @@
+"""Drift models of the paper (§III-B, §III-C, §IV-B) and their fold-batched trainer.
+
+Every neural model is a Flax NNX module with the same call::
+
+    model(x, y_dec, emb=None, train=False) -> (batch, n_out, 2)
+
+``x`` (batch, l_e, F) are the standardised numeric encoder inputs, ``emb`` (batch, 384) the
+object's text embedding for the multi-modal models, appended to every step (the paper's
+p = F + 384 inputs, [x_t ; e]); ``y_dec`` (batch, l_d, 2) the standardised teacher-forcing
+decoder inputs (zero start token).  One-step models (RNN, TCN) ignore ``y_dec`` and return one
+step; sequence-to-sequence models return ``l_d`` steps and are causal in ``y_dec``.
+The curve fit (:mod:`leeway.models.drift.curve_fit`) is a least-squares physics model, not a module.
+"""
+
+from __future__ import annotations
+
+from leeway.registry import MODELS, ModelSpec  # noqa: F401  (the registry, re-exported)
+
+
+def build(name: str, n_inputs: int, l_d: int, seed: int, n_text: int = 384):
+    """A freshly initialised neural model (``n_inputs`` numeric features; ``n_text`` embedding size)."""
+    from flax import nnx
+
+    rngs = nnx.Rngs(seed)
+    if name == "rnn":
+        from leeway.models.drift.rnn import RNN
+        return RNN(n_inputs, rngs=rngs)
+    if name == "tcn":
+        from leeway.models.drift.tcn import TCN
+        return TCN(n_inputs, rngs=rngs)
+    if name == "sts_lstm":
+        from leeway.models.drift.sts_lstm import STSLSTM
+        return STSLSTM(n_inputs, rngs=rngs)
+    if name == "mm_attention_sts_lstm":
+        from leeway.models.drift.mm_attention_sts_lstm import MMAttentionSTSLSTM
+        return MMAttentionSTSLSTM(n_inputs, n_text, rngs=rngs)
+    if name == "mm_sts_transformer":
+        from leeway.models.drift.mm_sts_transformer import MMSTSTransformer
+        return MMSTSTransformer(n_inputs, n_text, max_len=max(64, 2 * l_d), rngs=rngs)
+    raise ValueError(f"unknown drift model {name!r}; expected one of {[m for m in MODELS if MODELS[m].neural]}")

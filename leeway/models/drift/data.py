@@ -1,0 +1,123 @@
+"""Fold data of one windows file (one t_h and protocol) for the drift trainers.
+
+Each fold k holds out object k.  Its training pool is the fold's training windows and their
+augmented copies (the ``x_enc_aug`` of the windows stage: index ``i + W`` is the noisy copy of
+window ``i``); its validation slice, for early stopping, is the last ``val_fraction`` of every
+training object's training windows in time, and the training windows that overlap a validation
+window (they share samples) are dropped, so validation never sees a training sample.  Test
+windows are the held-out object's windows after its split.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from leeway.data.windows import TEST, TRAIN
+
+
+@dataclass
+class FoldData:
+    protocol: str                    # the inputs: "paper" or "forecast" (the ablation splits use "paper")
+    t_h: float
+    folds: list[str]                 # held-out object of each fold
+    x: np.ndarray                    # (2W, l_e, F) raw encoder inputs: originals then augmented copies
+    forcing: np.ndarray              # (W, mode, l_d, 4) wind and current at the lead times per forcing mode
+    y_out: np.ndarray                # (W, l_d, 2) targets (m)
+    origin: np.ndarray               # (W, 2) absolute drift at the forecast origin (m)
+    obj: np.ndarray                  # (W,) object index
+    emb: np.ndarray                  # (O, E) text embeddings
+    x_mean: np.ndarray               # (K, F)
+    x_std: np.ndarray
+    y_mean: np.ndarray               # (K, 2)
+    y_std: np.ndarray
+    train_idx: list[np.ndarray]      # per fold, into the 2W pool
+    val_idx: list[np.ndarray]        # per fold, into W
+    test_idx: list[np.ndarray]       # per fold, into W
+    force_factor: np.ndarray | None = None   # (O, 4) 1/2 rho C A per object (rollout forces)
+    origin_velocity: np.ndarray | None = None  # (W, 2) causal velocity at the origin (m/s)
+    ds: xr.Dataset | None = None
+
+    def __post_init__(self):
+        if self.force_factor is None:
+            self.force_factor = np.zeros((len(self.emb), 4), np.float32)
+        if self.origin_velocity is None:
+            self.origin_velocity = np.zeros((len(self.y_out), 2), np.float32)
+
+    @property
+    def n_modes(self) -> int:
+        return self.forcing.shape[1]
+
+    @property
+    def n_windows(self) -> int:
+        return len(self.y_out)
+
+    @property
+    def l_d(self) -> int:
+        return self.y_out.shape[1]
+
+    def absolute(self, pred: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """Model-space metres -> absolute east/north drift (m) for windows ``idx``."""
+        return pred + self.origin[idx][:, None, :] if self.protocol == "forecast" else pred
+
+    def subset(self, folds: list[int]) -> FoldData:
+        """The same data restricted to some folds (the one-fold-at-a-time trainer)."""
+        pick = lambda a: a[folds]
+        return FoldData(self.protocol, self.t_h, [self.folds[k] for k in folds], self.x, self.forcing,
+                        self.y_out, self.origin, self.obj, self.emb, pick(self.x_mean), pick(self.x_std),
+                        pick(self.y_mean), pick(self.y_std), [self.train_idx[k] for k in folds],
+                        [self.val_idx[k] for k in folds], [self.test_idx[k] for k in folds],
+                        self.force_factor, self.origin_velocity, self.ds)
+
+
+def validation_split(role_k: np.ndarray, obj: np.ndarray, start: np.ndarray, val_fraction: float,
+                     span: int) -> tuple[np.ndarray, np.ndarray]:
+    """(train, validation) window indices of one fold: the last ``val_fraction`` of each training
+    object's training windows, and the training windows that do not overlap them."""
+    train, val = [], []
+    for o in np.unique(obj):
+        w = np.flatnonzero((role_k == TRAIN) & (obj == o))
+        if len(w) == 0:
+            continue
+        w = w[np.argsort(start[w])]
+        n_val = int(round(val_fraction * len(w)))
+        if n_val == 0:
+            train.append(w)
+            continue
+        v = w[-n_val:]
+        first = start[v[0]]
+        train.append(w[start[w] <= first - span])
+        val.append(v)
+    cat = lambda a: np.sort(np.concatenate(a)) if a else np.zeros(0, np.int64)
+    return cat(train), cat(val)
+
+
+def load_fold_data(ds: xr.Dataset, val_fraction: float) -> FoldData:
+    """Fold data from a windows dataset (as written by the windows stage)."""
+    w = ds.sizes["window"]
+    role = ds.role.values
+    obj = ds.window_object.values
+    start = ds.window_start.values
+    span = int(ds.attrs["encoder_length"]) + int(ds.attrs["decoder_length"])
+    train_idx, val_idx, test_idx = [], [], []
+    folds = [str(f) for f in ds.fold.values]
+    for k, fold in enumerate(folds):
+        tr, va = validation_split(role[k], obj, start, val_fraction, span)
+        te = np.flatnonzero(role[k] == TEST)
+        for what, idx in (("training", tr), ("test", te)):
+            if len(idx) == 0:
+                raise ValueError(f"fold {fold}: no {what} windows (t_h = {ds.attrs['t_h_s']} s)")
+        train_idx.append(np.concatenate([tr, tr + w]))
+        val_idx.append(va if len(va) else tr)
+        test_idx.append(te)
+    return FoldData(
+        protocol=str(ds.attrs["inputs"]), t_h=float(ds.attrs["t_h_s"]), folds=folds,
+        x=np.concatenate([ds.x_enc.values, ds.x_enc_aug.values]).astype(np.float32),
+        forcing=ds.forcing_lead.values.astype(np.float32), y_out=ds.y_out.values.astype(np.float32),
+        origin=ds.origin.values.astype(np.float32), obj=obj.astype(np.int32),
+        emb=ds.embedding.values.astype(np.float32), x_mean=ds.x_mean.values, x_std=ds.x_std.values,
+        y_mean=ds.y_mean.values, y_std=ds.y_std.values, train_idx=train_idx, val_idx=val_idx,
+        test_idx=test_idx, force_factor=ds.force_factor.values.astype(np.float32),
+        origin_velocity=ds.origin_velocity.values.astype(np.float32), ds=ds)

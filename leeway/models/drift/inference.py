@@ -1,0 +1,193 @@
+"""Inference of the neural drift models: batches, autoregressive decoding, causal rollouts, test
+predictions.  Needs no optimiser state.
+
+The forecast contract (README): a forecast issued at origin t0 uses the encoder window (inputs
+at or before t0), the object's metadata, and forcing after t0 only through a forcing-forecast
+mode (``hindcast``: the observed forcing, a perfect forecast; ``persistence``: the forcing at
+t0 held).  Sequence-to-sequence models decode from the encoder alone, so their forecast is the
+same in every mode.  One-step models are rolled forward: the inputs of each lead time are
+rebuilt with :func:`leeway.data.features.table_i_rows` from the mode's wind and current and the
+model's *own* predicted motion (velocity = its last predicted step), never from positions
+observed after t0.
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import nnx
+
+from leeway.data.features import NUMERIC_FEATURES, table_i_rows
+from leeway.models.drift import MODELS
+from leeway.models.drift.data import FoldData
+
+MAX_SPEED = 3.0      # m/s: a predicted step (forecast inputs) and the velocity its forces use are clipped to this
+I_TIME, I_MASS, I_GAMMA = (NUMERIC_FEATURES.index(n) for n in ("time_s", "mass_kg", "submersion_rate"))
+
+
+def decode(model, x, emb, l_d: int, feed=None):
+    """Autoregressive decoding from the zero start token: step u's output becomes step u+1's input.
+
+    With ``feed`` (B, l_d, 2) the fed-back values are ``feed`` instead of the predictions (for the
+    test that autoregressive decoding equals teacher forcing when the truth is fed back).
+    """
+    y_dec = jnp.zeros((x.shape[0], l_d, 2), x.dtype)
+    out = None
+    for u in range(l_d):
+        out = model(x, y_dec, emb=emb, train=False)
+        if u + 1 < l_d:
+            nxt = out[:, u] if feed is None else feed[:, u]
+            y_dec = y_dec.at[:, u + 1].set(nxt)
+    return out
+
+
+class Batcher:
+    """Gathers and standardises batches on the device from the fold data's arrays."""
+
+    def __init__(self, data: FoldData, spec, capacity: int | None = None):
+        self.spec = spec
+        self.protocol = data.protocol
+        self.t_h = float(data.t_h)
+        self.n = data.n_windows
+        self.W = max(capacity or 0, self.n)      # arrays padded to W windows: shapes independent of t_h
+        self.l_d = data.l_d
+        pad = lambda a: np.concatenate([a, np.zeros((self.W - len(a),) + a.shape[1:], a.dtype)])
+        n = self.n
+        self.arrays = {
+            "x": jnp.asarray(np.concatenate([pad(data.x[:n]), pad(data.x[n:])])),
+            "fl": jnp.asarray(pad(data.forcing)), "y": jnp.asarray(pad(data.y_out)),
+            "v0": jnp.asarray(pad(data.origin_velocity)), "kf": jnp.asarray(data.force_factor),
+            "obj": jnp.asarray(pad(data.obj)), "emb": jnp.asarray(data.emb),
+            "xm": jnp.asarray(data.x_mean, jnp.float32), "xs": jnp.asarray(data.x_std, jnp.float32),
+            "ym": jnp.asarray(data.y_mean, jnp.float32), "ys": jnp.asarray(data.y_std, jnp.float32),
+            "dt": jnp.asarray(self.t_h, jnp.float32),     # an argument, not a constant: one compile for all t_h
+        }
+
+    def pool(self, idx: np.ndarray) -> np.ndarray:
+        """Host pool indices (augmented copies at i + n) -> indices into the padded arrays."""
+        return np.where(idx >= self.n, idx - self.n + self.W, idx).astype(np.int32)
+
+    def inputs(self, a, k_stats, x_raw, obj):
+        """Standardised numeric inputs of raw encoder windows (B, L, F) and their text embeddings."""
+        xz = (x_raw - k_stats["xm"]) / k_stats["xs"]
+        return xz, (a["emb"][obj] if self.spec.text else None)
+
+    def batch(self, a, k_stats, idx):
+        """(inputs, embeddings, decoder inputs, targets) in standardised units for pool indices ``idx``."""
+        w = idx % self.W
+        xz, e = self.inputs(a, k_stats, a["x"][idx], a["obj"][w])
+        yz = (a["y"][w] - k_stats["ym"]) / k_stats["ys"]
+        y_dec = jnp.concatenate([jnp.zeros_like(yz[:, :1]), yz[:, :-1]], axis=1)
+        return xz, e, y_dec, (yz if self.spec.seq2seq else yz[:, :1])
+
+
+def stats(a):
+    return {key: a[key] for key in ("xm", "xs", "ym", "ys")}
+
+
+def roll(model, batcher: Batcher, a, st, idx, obj, mode):
+    """A one-step model rolled forward l_d steps (m, model space: drift, or displacement from the origin).
+
+    Step k's encoder window is the last l_e steps of the observed window followed by k rebuilt
+    rows: wind and current of forcing mode ``mode`` at each lead time, the forces of Table I on
+    the model's own predicted motion (``forecast`` inputs: the slope of a least-squares line
+    through the last l_e positions -- observed fixes, then its own predictions -- clipped to
+    +-``MAX_SPEED``; ``paper`` inputs, whose outputs are absolute drifts and carry no motion
+    estimate from step to step: the causal velocity observed at the origin, held), time, mass
+    and submersion rate.  In the ``forecast`` inputs the track steps are the predicted positions,
+    relative to the latest predicted position (the window's new origin).
+    """
+    x = a["x"][idx]
+    forecast = batcher.protocol == "forecast"
+    n_track = 2 if forecast else 0
+    numeric = x[..., : x.shape[-1] - n_track]
+    track = x[..., x.shape[-1] - n_track:]
+    fl = a["fl"][idx, mode]                               # (B, l_d, 4)
+    kf = a["kf"][obj]
+    last = numeric[:, -1]
+    t0, mass, gamma = last[:, I_TIME], last[:, I_MASS], last[:, I_GAMMA]
+    dt = a["dt"]
+    tc = (jnp.arange(x.shape[1]) - (x.shape[1] - 1) / 2) * dt        # centred times of the l_e positions
+    cur = jnp.zeros((x.shape[0], 2), x.dtype)
+    preds = []
+    for k in range(batcher.l_d):
+        if k > 0:
+            if n_track:
+                # the last l_e positions: observed fixes, then the model's own predictions; the
+                # velocity is a least-squares line through them (a causal estimate, like the
+                # features' own, instead of one noisy predicted step)
+                track = jnp.concatenate([track[:, 1:], cur[:, None]], axis=1)
+                slope = jnp.einsum("l,blx->bx", tc, track - track.mean(axis=1, keepdims=True)) / jnp.sum(tc ** 2)
+                vel = jnp.clip(slope, -MAX_SPEED, MAX_SPEED)
+            else:
+                # paper inputs predict absolute drift tens of metres off, whose step-to-step
+                # differences are no motion estimate: the causal velocity observed at t0, held
+                vel = a["v0"][idx]
+            row = table_i_rows(fl[:, k - 1, :2], fl[:, k - 1, 2:], vel, kf, t0 + k * dt, mass, gamma, xp=jnp)
+            numeric = jnp.concatenate([numeric[:, 1:], row[:, None].astype(x.dtype)], axis=1)
+        feats = jnp.concatenate([numeric, track - cur[:, None]], axis=-1) if n_track else numeric
+        xz, e = batcher.inputs(a, st, feats, obj)
+        d = model(xz, None, emb=e, train=False)[:, 0] * st["ys"] + st["ym"]
+        if n_track:   # a step faster than MAX_SPEED is no drift (far outside the training inputs): clipped
+            d = jnp.clip(d, -MAX_SPEED * dt, MAX_SPEED * dt)
+        cur = cur + d if n_track else d
+        preds.append(cur)
+    return jnp.stack(preds, axis=1)
+
+
+def make_predict(graphdef, batcher: Batcher):
+    """Jitted predict(params, rest, a, idx (K, N), mode) -> (K, N, l_d, 2) in model-space metres."""
+    spec = batcher.spec
+
+    @jax.jit
+    def predict(params, rest, a, idx, mode):
+        def one(p, r, st, i):
+            m = nnx.merge(graphdef, p, r)
+            obj = a["obj"][i]
+            if spec.seq2seq:
+                out = decode(m, *batcher.inputs(a, st, a["x"][i], obj), batcher.l_d)
+                return out * st["ys"] + st["ym"]
+            return roll(m, batcher, a, st, i, obj, mode)
+        return jax.vmap(one, in_axes=(0, 0, 0, 0))(params, rest, stats(a), idx)
+
+    return predict
+
+
+_PREDICT: dict = {}
+
+
+def pad_indices(idx_list: list[np.ndarray], n: int | None = None):
+    n = n or max(1, max(len(i) for i in idx_list))
+    idx = np.zeros((len(idx_list), n), np.int32)
+    mask = np.zeros((len(idx_list), n), np.float32)
+    for k, i in enumerate(idx_list):
+        idx[k, : len(i)], mask[k, : len(i)] = i, 1.0
+    return idx, mask
+
+
+def predict_folds(model: str, graphdef, state, data: FoldData, chunk: int = 512,
+                  capacity: int | None = None, idx_list: list[np.ndarray] | None = None) -> list[np.ndarray]:
+    """Predictions per fold in absolute metres, (mode, n, l_d, 2) each, for the test windows (or
+    ``idx_list``); fixed-size chunks, so one compilation serves every windows file of one shape."""
+    spec = MODELS[model]
+    batcher = Batcher(data, spec, capacity)
+    key = (graphdef, model, batcher.protocol == "forecast", batcher.W, batcher.l_d)   # t_h is an argument
+    if key not in _PREDICT:
+        _PREDICT[key] = make_predict(graphdef, batcher)
+    predict = _PREDICT[key]
+    params, rest = state
+    idx_list = data.test_idx if idx_list is None else idx_list
+    n = max(len(i) for i in idx_list)
+    idx, _ = pad_indices(idx_list, chunk * math.ceil(n / chunk))
+    modes = [0] if spec.seq2seq else list(range(data.n_modes))   # seq2seq: no forcing after t0
+    per_mode = []
+    for m in modes:
+        outs = [np.asarray(predict(params, rest, batcher.arrays, jnp.asarray(idx[:, c:c + chunk]), jnp.int32(m)))
+                for c in range(0, idx.shape[1], chunk)]
+        per_mode.append(np.concatenate(outs, axis=1))
+    pred = np.stack(per_mode * (data.n_modes if spec.seq2seq else 1))     # (M, K, N, l_d, 2)
+    return [np.stack([data.absolute(pred[m, k, : len(i)], i) for m in range(len(pred))])
+            for k, i in enumerate(idx_list)]

@@ -1,0 +1,113 @@
+"""The train step (one per model): fit a drift model on every t_h x protocol x fold and write its
+weights, training curves, test predictions and figure (stage ``train@<model>``).
+
+Writes ``<models>/<model>/`` (weights per protocol and t_h, training curves) and
+``<predictions>/<model>/<protocol>_th<t_h>.nc`` (test predictions in absolute east/north metres for
+every fold's held-out windows, with the truth), and ``<figures>/train_<model>.png``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
+from leeway.io.predictions import predictions_dataset
+from leeway.models.drift import MODELS
+from leeway.params import Params, ParamsError, params_hash
+from leeway.plots import plot_curve_fit_coefficients, plot_training_curves, save_figure
+
+log = logging.getLogger("leeway.train")
+
+WINDOW_VARS = ["x_enc", "x_enc_aug", "forcing_lead", "forcing_integral", "y_out", "origin", "role",
+               "window_object", "window_start", "origin_time_s", "x_mean", "x_std", "y_mean", "y_std", "embedding",
+               "integral_origin", "elapsed_origin_s", "origin_velocity", "force_factor", "object_start"]
+
+
+def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, predictions_dir: Path,
+                figures_dir: Path, dataset: str = "lake") -> None:
+    """Train ``model`` on every windows file of the params' combos and write its artifacts.
+
+    ``dataset``: ``lake`` (``windows``: t_h x protocols and the split studies) or ``drifters``
+    (``drifters``: its t_h x forecast / forecast_notext, leave-one-type-out folds)."""
+    tc = p.train.common
+    if dataset == "drifters":
+        if model not in p.drifters.models:
+            raise ParamsError(f"--model {model}: not in drifters.models {p.drifters.models}")
+        combos = [(pr, th) for th, pr in p.drifters.combos()]
+        windows_params = p.drifters.model_dump()
+    elif dataset == "lake":
+        if model not in tc.models:
+            raise ParamsError(f"--model {model}: not in train.common.models {tc.models}")
+        combos = [(pr, th) for th, pr in p.windows.combos()]
+        windows_params = p.windows.model_dump()
+    else:
+        raise ParamsError(f"--dataset {dataset!r}: expected lake or drifters")
+    spec = MODELS[model]
+    if dataset == "drifters" and not spec.text:      # the text ablation only differs for models that read text
+        combos = [c for c in combos if c[0] != "forecast_notext"]
+    files = {c: Path(windows_dir) / f"{c[0]}_th{c[1]}.nc" for c in combos}
+    windows = {c: read_dataset(f, variables=WINDOW_VARS, dims=["window", "fold", "lead"]) for c, f in files.items()}
+    section = getattr(p.train, model)
+    phash = params_hash({"seed": p.seed, "common": tc.model_dump(), model: section.model_dump(),
+                         "windows": windows_params})
+    curves = io.StringIO()
+    cw = csv.writer(curves, lineterminator="\n")
+    cw.writerow(["protocol", "t_h_s", "fold", "epoch", "train_loss", "val_loss"])
+    with atomic_directory(Path(models_dir) / model) as mdir, atomic_directory(Path(predictions_dir) / model) as pdir:
+        if not spec.neural:
+            from leeway.models.drift.curve_fit import fit_folds
+            fitted = {}
+            for (pr, th), ds in windows.items():
+                coef, idx, preds = fit_folds(ds, section.terms)
+                fitted[(pr, th)] = coef
+                terms = list(section.terms)
+                np.savez(mdir / f"{pr}_th{th}.npz", coefficients=coef, terms=np.array(terms))
+                out = predictions_dataset(model, spec.label, ds, idx, preds, {
+                    "coefficient": (("fold", "term", "xy"), coef, "1", "curve-fit coefficients c_1..c_3 "
+                                    "(current, wind: -; time: m/s)")}, seq2seq=False, uses_forcing=True)
+                out = out.assign_coords(term=("term", terms, {"units": "1", "long_name": "regressor"}))
+                write_dataset(out, pdir / f"{pr}_th{th}.nc", provenance("train", phash))
+                log.info("%s %s t_h=%d: c (fold 1) = %s", model, pr, th, np.round(coef[0], 4).tolist())
+            save_figure(plot_curve_fit_coefficients(fitted, list(section.terms)), Path(figures_dir) / f"train_{model}.png")
+        else:
+            from leeway.models.drift.checkpoint import save_stack
+            from leeway.models.drift.data import load_fold_data
+            from leeway.models.drift.train import TrainConfig, train_folds
+            data = {c: load_fold_data(ds, tc.val_fraction) for c, ds in windows.items()}
+            # every windows file padded to the same capacity: one compilation of the training and
+            # prediction functions per input shape (paper inputs, forecast inputs), not per file
+            cap = max(d.n_windows for d in data.values())
+            vcap = max(len(v) for d in data.values() for v in d.val_idx)
+            for pr in dict.fromkeys(c[0] for c in combos):
+                group = {c: d for c, d in data.items() if c[0] == pr}
+                for (_, th), d in group.items():
+                    cfg = TrainConfig.from_params(p, model, cap, vcap)
+                    res = train_folds(model, d, cfg, progress=True, desc=f"{model} {pr} t_h={th}")
+                    preds = res.predict(d, capacity=cap)
+                    save_stack(res.state, mdir / f"{pr}_th{th}.npz",
+                               {"x_mean": d.x_mean, "x_std": d.x_std, "y_mean": d.y_mean, "y_std": d.y_std})
+                    for k, fold in enumerate(d.folds):
+                        for e in range(res.epochs_run):
+                            tl, vl = res.history["train_loss"][e, k], res.history["val_loss"][e, k]
+                            if np.isfinite(tl):
+                                cw.writerow([pr, th, fold, e + 1, f"{tl:.6g}", f"{vl:.6g}"])
+                    out = predictions_dataset(model, spec.label, d.ds, d.test_idx, preds, {
+                        "best_epoch": ("fold", res.best_epoch.astype(np.int32), "1", "epoch of the restored weights"),
+                        "epochs_run": ("fold", np.array([int(np.isfinite(res.history["train_loss"][:, k]).sum())
+                                                         for k in range(len(d.folds))], np.int32),
+                                       "1", "epochs trained before early stopping")},
+                                              seq2seq=spec.seq2seq, uses_forcing=not spec.seq2seq)
+                    write_dataset(out, pdir / f"{pr}_th{th}.nc", provenance("train", phash))
+                    rmse = float(np.sqrt(np.mean((out.prediction.values[-1] - out.truth.values) ** 2)))
+                    log.info("%s %s t_h=%d: %d epochs (best %s), %.1f s (first epoch incl. compile %.1f s), "
+                             "%.0f windows/s, test RMSE over all leads (persistence forcing) %.3f m", model, pr, th, res.epochs_run,
+                             res.best_epoch.tolist(), res.seconds, res.compile_seconds,
+                             res.windows_seen / max(res.seconds, 1e-9), rmse)
+            (mdir / "curves.csv").write_text(curves.getvalue())
+            save_figure(plot_training_curves(curves.getvalue(), spec.label), Path(figures_dir) / f"train_{model}.png")
+
