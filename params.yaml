@@ -131,20 +131,6 @@ coefficients:                  # coefficient CNNs, Table III, the objects' Cd/Cl
   object_size_lref: 1.0
   object_angle_deg: 0.0
 
-features:                      # Table I features (stage features)
-  velocity_window_s: 30.0     # causal: a line through the fixes of the last 30 s
-  velocity_polyorder: 1
-
-windows:                       # Algorithm 2 windows and leave-one-object-out folds (stage windows)
-  t_h: [1, 3, 5, 10]
-  protocols: [paper, forecast]
-  encoder_length: 10
-  decoder_length: 10
-  train_fraction: 0.5
-  augment_noise: 0.05
-  ablations: [paper_random, paper_purged]   # split studies of the paper's Table IV (labelled so)
-  ablation_t_h: [1]
-  purge_block: 4               # blocks per object in paper_purged, half of them train
 train:                         # §IV-B, Table V: drift models, one train stage per model (stage train)
   common:
     models: [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm, mm_sts_transformer]
@@ -159,15 +145,9 @@ train:                         # §IV-B, Table V: drift models, one train stage 
   sts_lstm: {learning_rate: 0.001, batch_size: 32}
   mm_attention_sts_lstm: {learning_rate: 0.001, batch_size: 32}   # Table V: 32, 16
   mm_sts_transformer: {learning_rate: 0.001, batch_size: 32}
-evaluate:                      # §IV-B: Table IV, lead-time errors, persistence baseline (stage evaluate)
-  mape_min_abs_m: 1.0
-  bootstrap_samples: 1000
-  bootstrap_block_s: 60.0
-  confidence: 0.95
-opendrift:                     # OpenDrift's Leeway as a baseline (stage opendrift_leeway)
+opendrift:                     # OpenDrift Leeway categories by kind (objects without their own opendrift_category)
   inflatable: LIFE-RAFT-NB-2   # life-raft, no ballast, no canopy, no drogue
   rigid: SKIFF-2               # skiff, V-hull
-  members: 10
 calibration:                   # 50/90 % search areas of leeway ensembles on the hold-out (stage calibrate)
   members: 100
 ocean:                         # the synthetic ocean drifter set (stage simulate_ocean)
@@ -209,25 +189,71 @@ ocean:                         # the synthetic ocean drifter set (stage simulate
   model_inertial_phase_error_deg: 45.0
   model_current_noise_mps: 0.04
   model_current_noise_time_h: 12.0
-drifters:                      # any drifter dataset: CF trajectory files (README: the drifter format)
-  raw_dir: data/raw/ocean      # point this at a directory of your own files
-  catalogue: data/ocean/catalogue.yaml
-  sample_interval_s: 3600.0
-  snap_tolerance_s: 600.0
-  max_gap_s: 7200.0            # one missing hourly fix is filled; longer gaps split a track
-  max_speed_mps: 5.0
-  grid_phase: utc              # utc: grid times on the hour; track: each track's own phase (fixes at :32 past)
-  max_dropped_fraction: 0.25   # the ingest fails when it would drop more of the fixes than this
-  wind_power_law_beta: 0.11
-  velocity_window_s: 10800.0
-  velocity_polyorder: 1
-  t_h: [3600]
-  encoder_length: 6
-  decoder_length: 24
-  augment_noise: 0.05
-  text_ablation: true
-  models: [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm, mm_sts_transformer]
-  wind_fraction: 0.03
-  opendrift_members: 10
-  bootstrap_samples: 1000
-  confidence: 0.95
+datasets:                      # every dataset the windows, train, baselines and evaluate stages run on (one each)
+  lake:                        # the (simulated) lake experiment of the paper
+    source: {kind: lake}       # its instrument logs: stages simulate_experiment, ingest (knobs: ingest)
+    catalogue: data/objects.yaml
+    windows:                   # Algorithm 2
+      t_h: [1, 3, 5, 10]
+      encoder_length: 10
+      decoder_length: 10
+      augment_noise: 0.05
+      velocity_window_s: 30.0  # causal: a line through the fixes of the last 30 s
+      velocity_polyorder: 1
+    folds:                     # leave one object out
+      rule: own_history        # ... trained on the other objects and the first half of its own record
+      protocols: [paper, forecast]
+      train_fraction: 0.5
+      ablations: [paper_random, paper_purged]   # split studies of the paper's Table IV (labelled so)
+      ablation_t_h: [1]
+      purge_block: 4           # blocks per object in paper_purged, half of them train
+      text_ablation: false
+    scoring:                   # Table IV: RMSE/MAE/MAPE in metres, block-bootstrap intervals
+      metric: rmse_m
+      resampling: blocks
+      bootstrap_samples: 1000
+      bootstrap_block_s: 60.0
+      confidence: 0.95
+      mape_min_abs_m: 1.0
+    baselines:
+      leeway_fit_by: kind      # a planner's leeway table per category
+      wind_fraction: null
+      opendrift_members: 10
+  ocean:                       # any drifter dataset: CF trajectory files (README: the drifter format)
+    source:
+      kind: trajectories
+      raw_dir: data/raw/ocean  # point this at a directory of your own files
+      sample_interval_s: 3600.0
+      snap_tolerance_s: 600.0
+      max_gap_s: 7200.0        # one missing hourly fix is filled; longer gaps split a track
+      max_speed_mps: 5.0
+      grid_phase: utc          # utc: grid times on the hour; track: each track's own phase (fixes at :32 past)
+      max_dropped_fraction: 0.25   # the ingest fails when it would drop more of the fixes than this
+      wind_power_law_beta: 0.11
+    catalogue: data/ocean/catalogue.yaml
+    windows:
+      t_h: [3600]
+      encoder_length: 6
+      decoder_length: 24
+      augment_noise: 0.05
+      velocity_window_s: 10800.0
+      velocity_polyorder: 1
+    folds:
+      rule: leave_type_out
+      protocols: [forecast]
+      train_fraction: 0.5
+      ablations: []
+      ablation_t_h: []
+      purge_block: 4
+      text_ablation: true      # also train the text models with the embedding removed
+    scoring:                   # geodesic separation (km) and Liu-Weisberg skill, whole-track bootstrap
+      metric: separation_km
+      resampling: tracks
+      bootstrap_samples: 1000
+      bootstrap_block_s: 60.0
+      confidence: 0.95
+      mape_min_abs_m: 1.0
+    baselines:
+      leeway_fit_by: all
+      wind_fraction: 0.03
+      opendrift_members: 10

@@ -16,30 +16,30 @@ from leeway.data.catalogue import load_catalogue
 from leeway.data.forcing import Field, Forcing
 from leeway.forecast.learned import learned_forecast
 from leeway.params import load_params
-from leeway.utc import parse_utc
 
 
 def main(model: str) -> int:
     p, objs = load_params(), load_catalogue()
-    th = max(p.windows.t_h)
+    lake = p.dataset("lake")
+    th = max(lake.windows.t_h)
     # loaded and closed: the forecaster opens the predictions file itself (netCDF4 handles of one file
     # opened twice, one closed under the other, crash HDF5)
-    with xr.open_dataset("data/interim/observations.nc", decode_times=False) as f:
+    with xr.open_dataset("data/lake/observations.nc", decode_times=False) as f:
         obs = f.load()
-    with xr.open_dataset(f"data/predictions/{model}/forecast_th{th}.nc") as f:
+    with xr.open_dataset(f"data/lake/predictions/{model}/forecast_th{th}.nc") as f:
         pr = f.load()
-    t0 = parse_utc(obs.attrs["start_utc"])
-    tt = t0 + obs.time.values
-    field = lambda u, v, what: Field(what, "observations", tt, np.zeros(1), np.zeros(1), u[:, None, None], v[:, None, None])
-    forcing = Forcing(field(obs.wind_east_mps.values, obs.wind_north_mps.values, "wind"),
-                      field(obs.current_east_mps.values, obs.current_north_mps.values, "current"))
     k = 2
     oid = str(pr.fold.values[k])
+    rows = np.flatnonzero(np.repeat(obs.object_type.values.astype(str), obs.rowSize.values) == oid)
+    tt = obs.time.values[rows].astype(float)                 # seconds since 1970 (the contract's CF time)
+    field = lambda u, v, what: Field(what, "observations", tt, np.zeros(1), np.zeros(1), u[:, None, None], v[:, None, None])
+    forcing = Forcing(field(obs.wind_east_mps.values[rows], obs.wind_north_mps.values[rows], "wind"),
+                      field(obs.current_east_mps.values[rows], obs.current_north_mps.values[rows], "current"))
     w = np.flatnonzero(pr.fold_index.values == k)[10]
     origin_t = float(pr.origin_time_s.values[w])
-    past = obs.time.values <= origin_t
-    fixes = (tt[past], obs.lat.sel(object=oid).values[past], obs.lon.sel(object=oid).values[past])
-    *_, point, info = learned_forecast(model, oid, fixes, forcing, p.windows.decoder_length * th, 20, 0, p, objs)
+    past = tt <= origin_t
+    fixes = (tt[past], obs.lat.values[rows][past], obs.lon.values[rows][past])
+    *_, point, info = learned_forecast(model, oid, fixes, forcing, lake.windows.decoder_length * th, 20, 0, p, objs)
     pipeline = pr.prediction.values[0, w] - pr.origin.values[w]
     gap = float(np.abs(point - pipeline).max())
     print(f"learned forecaster {model} ({oid}, origin {origin_t:g} s, t_h {th} s): max |tool - pipeline| = {gap:.4f} m "

@@ -86,16 +86,14 @@ def main() -> int:
                         "(and its dependents) but not simulate_experiment")
     # changing the encoder length must invalidate the windows (and later) stages only
     try:
-        params.write_text(original.replace("  encoder_length: 10", "  encoder_length: 12"))
+        params.write_text(original.replace("      encoder_length: 10", "      encoder_length: 12"))
         status = json.loads(dvc("status", "--json") or "{}")
     finally:
         params.write_text(original)
-    upstream = {"simulate_experiment", "ingest", "geometries", "cfd_validate", "cfd_label",
-                "coefficients", "features", "embed"}
-    windows = [s for s in status if s.startswith("windows")]
-    if not windows or upstream & set(status):
-        problems.append(f"changing windows.encoder_length changed stages {sorted(status)}; expected the "
-                        "windows stages (and later) only")
+    upstream = {"simulate_experiment", "ingest", "geometries", "cfd_validate", "cfd_label", "coefficients"}
+    if "windows@lake" not in status or upstream & set(status) or any(s.endswith("ocean") for s in status):
+        problems.append(f"changing datasets.lake.windows.encoder_length changed stages {sorted(status)}; expected "
+                        "the lake's windows stage (and later) only")
 
     # one model's params invalidate that model's train stage only (evaluate follows once its
     # predictions change; `dvc status` lists the stages whose own deps changed)
@@ -104,18 +102,18 @@ def main() -> int:
         status = json.loads(dvc("status", "--json") or "{}")
     finally:
         params.write_text(original)
-    if sorted(status) != ["train@rnn", "train_drifters@rnn"]:
+    if sorted(status) != ["train@lake-rnn", "train@ocean-rnn"]:
         problems.append(f"changing train.rnn.learning_rate changed stages {sorted(status)}; expected "
-                        "train@rnn and train_drifters@rnn only")
-    # a drifter param: its stage and later, never the lake's stages
+                        "train@lake-rnn and train@ocean-rnn only")
+    # one dataset's param: its stages only, never another dataset's
     try:
-        params.write_text(original.replace("  wind_fraction: 0.03", "  wind_fraction: 0.035"))
+        params.write_text(original.replace("      wind_fraction: 0.03", "      wind_fraction: 0.035"))
         status = json.loads(dvc("status", "--json") or "{}")
     finally:
         params.write_text(original)
-    if sorted(status) != ["drifter_baselines", "evaluate_drifters"]:
-        problems.append(f"changing drifters.wind_fraction changed stages {sorted(status)}; expected "
-                        "drifter_baselines and evaluate_drifters only")
+    if sorted(status) != ["baselines@ocean", "evaluate@ocean"]:
+        problems.append(f"changing datasets.ocean.baselines.wind_fraction changed stages {sorted(status)}; expected "
+                        "baselines@ocean and evaluate@ocean only")
 
     try:
         params.write_text(original.replace("\n  members: 100\n", "\n  members: 120\n"))
@@ -132,12 +130,14 @@ def main() -> int:
     from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES
     from leeway.params import load_params
     pv = load_params()
-    main = {(t, q) for q in pv.windows.protocols for t in pv.windows.t_h}
+    lake = pv.dataset("lake")
+    main = {(t, q) for q in lake.folds.protocols for t in lake.windows.t_h}
     for m in list(pv.train.common.models) + list(BASELINES) + list(EXTERNAL_BASELINES):
-        for th, pr in pv.windows.combos():
+        for th, pr in lake.combos():
             if m in EXTERNAL_BASELINES and (th, pr) not in main:
                 continue
-            f = Path(f"data/predictions/{m}/{pr}_th{th}.nc")
+            f = Path(f"data/lake/{'baselines' if m in BASELINES or m in EXTERNAL_BASELINES else 'predictions'}/{m}/"
+                     f"{pr}_th{th}.nc")
             if not f.exists():
                 problems.append(f"{f} missing")
                 continue
@@ -147,24 +147,28 @@ def main() -> int:
                     problems.append(f"{f}: predictions for folds {sorted(folds)} only")
                 if list(ds.mode.values) != list(FORCING_MODES):
                     problems.append(f"{f}: forcing modes {list(ds.mode.values)}, expected {list(FORCING_MODES)}")
-    with open("reports/drift_metrics.csv") as f:
+    with open("reports/lake/drift_metrics.csv") as f:
         seen = {(r["protocol"], r["mode"], r["model"]) for r in csv.DictReader(f)}
     for m in list(pv.train.common.models) + list(BASELINES) + list(EXTERNAL_BASELINES):
-        for th, pr in pv.windows.combos():
+        for th, pr in lake.combos():
             if m in EXTERNAL_BASELINES and (th, pr) not in main:
                 continue
             for mode in FORCING_MODES:
                 if (pr, mode, m) not in seen:
-                    problems.append(f"reports/drift_metrics.csv: no rows for {m}, {pr}, {mode} forcing")
+                    problems.append(f"reports/lake/drift_metrics.csv: no rows for {m}, {pr}, {mode} forcing")
 
     # the drifter set: every model (and its text ablation) and baseline x t_h x fold x mode
+    from leeway.models.baseline_run import baseline_names
     from leeway.models.drift import MODELS
-    drifter_baselines = ["persistence_naive", "persistence_ls", "leeway_fit", "wind_fraction", "opendrift_leeway"]
-    for m in list(pv.drifters.models) + drifter_baselines:
-        for th, pr in pv.drifters.combos():
+    ocean = pv.dataset("ocean")
+    drifter_baselines = baseline_names(pv, "ocean")
+    for m in list(pv.train.common.models) + drifter_baselines:
+        for th, pr in ocean.combos():
             if pr == "forecast_notext" and (m not in MODELS or not MODELS[m].text):
                 continue
-            f = Path(f"data/drifters/predictions/{m}/{pr}_th{th}.nc")
+            if pr.endswith("_notext") and m in drifter_baselines:
+                continue
+            f = Path(f"data/ocean/{'baselines' if m in drifter_baselines else 'predictions'}/{m}/{pr}_th{th}.nc")
             if not f.exists():
                 problems.append(f"{f} missing")
                 continue
@@ -173,20 +177,20 @@ def main() -> int:
                     problems.append(f"{f}: predictions for some folds only")
                 if not np.isfinite(ds.prediction.values).all():
                     problems.append(f"{f}: non-finite predictions")
-    with open("reports/drifters/lead_time.csv") as f:
+    with open("reports/ocean/lead_time.csv") as f:
         rows = list(csv.DictReader(f))
     seen = {(r["mode"], r["forecaster"]) for r in rows}
-    for m in list(pv.drifters.models) + drifter_baselines:
+    for m in list(pv.train.common.models) + drifter_baselines:
         for mode in FORCING_MODES:
             if (mode, m) not in seen:
-                problems.append(f"reports/drifters/lead_time.csv: no rows for {m}, {mode} forcing")
+                problems.append(f"reports/ocean/lead_time.csv: no rows for {m}, {mode} forcing")
     for n, row in enumerate(rows, 2):
         sep, lo, hi = (float(row[k]) for k in ("sep_km", "sep_lo_km", "sep_hi_km"))
         if not (math.isfinite(sep) and 0 <= float(row["skill"]) <= 1 and lo - 1e-6 <= sep <= hi + 1e-6):
-            problems.append(f"reports/drifters/lead_time.csv:{n}: {row}")
+            problems.append(f"reports/ocean/lead_time.csv:{n}: {row}")
 
     # every number of the reports is there and finite
-    for path in sorted(Path("reports").glob("*.json")) + sorted(Path("reports/drifters").glob("*.json")):
+    for path in sorted(Path("reports").glob("*.json")) + sorted(Path("reports").glob("*/*.json")):
         def walk(node, where):
             if isinstance(node, dict):
                 for k, v in node.items():
@@ -194,7 +198,7 @@ def main() -> int:
             elif isinstance(node, float) and not math.isfinite(node):
                 problems.append(f"{where} is {node}")
         walk(json.loads(path.read_text()), path.name)
-    for path in sorted(Path("reports").glob("*.md")) + sorted(Path("reports/drifters").glob("*.md")):
+    for path in sorted(Path("reports").glob("*.md")) + sorted(Path("reports").glob("*/*.md")):
         for n, line in enumerate(path.read_text().splitlines(), 1):
             if not line.startswith("|") or set(line) <= set("|-: "):
                 continue
@@ -202,16 +206,16 @@ def main() -> int:
             bad = [c for c in cells if c in ("nan", "inf", "-inf", "n/a") or "nan" == c]
             if bad or (path.name == "table_iv.md" and "" in cells[1:]):
                 problems.append(f"{path}:{n}: missing or non-finite table cell: {line}")
-    with open("reports/drift_metrics.csv") as f:
+    with open("reports/lake/drift_metrics.csv") as f:
         for n, row in enumerate(csv.DictReader(f), 2):
             for k in ("rmse_m", "mae_m"):
                 if not math.isfinite(float(row[k] or "nan")):
-                    problems.append(f"reports/drift_metrics.csv:{n}: {k} = {row[k]!r}")
+                    problems.append(f"reports/lake/drift_metrics.csv:{n}: {k} = {row[k]!r}")
     # the search-area calibration: every t_h, ensemble, mode, level and lead scored, coverage in [0, 1]
     from leeway.evaluation.calibration import ENSEMBLES, LEVELS
     with open("reports/calibration.csv") as f:
         rows = list(csv.DictReader(f))
-    want = len(pv.windows.t_h) * len(ENSEMBLES) * len(FORCING_MODES) * len(LEVELS) * pv.windows.decoder_length
+    want = len(lake.windows.t_h) * len(ENSEMBLES) * len(FORCING_MODES) * len(LEVELS) * lake.windows.decoder_length
     if len(rows) != want:
         problems.append(f"reports/calibration.csv: {len(rows)} rows, expected {want}")
     for n, row in enumerate(rows, 2):

@@ -1,7 +1,7 @@
 """Benchmark: one drift-model stage run twice on an empty JAX persistent compilation cache (the
 stage harness's ``.jax_cache/``): the second run loads the compiled XLA programs instead of
 compiling them.  Prints both wall times and their ratio (same machine, same run), and checks the
-two runs wrote the same predictions.  Needs the drifter windows (``dvc repro drifter_windows``).
+two runs wrote the same predictions.  Needs the drifter windows (``dvc repro windows@ocean``).
 
     python bench/compile_cache.py [--model sts_lstm]
 """
@@ -28,14 +28,15 @@ def main() -> None:
         walls, files = [], []
         for run in ("cold", "warm"):
             out = Path(tmp) / run
-            cmd = [sys.executable, "stages/train.py", "--model", args.model, "--dataset", "drifters", "--windows",
-                   "data/drifters/windows", "--models", str(out / "m"), "--predictions", str(out / "p"),
-                   "--figures", str(out)]
+            code = ("import sys; from pathlib import Path; from leeway.models.drift.run import train_model; "
+                    "from leeway.params import load_params; o = Path(sys.argv[2]); "
+                    "train_model(load_params(), sys.argv[1], Path('data/ocean/windows'), o / 'm', o / 'p', o, 'ocean')")
+            cmd = [sys.executable, "-c", code, args.model, str(out)]
             t = time.perf_counter()
             subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True)
             walls.append(time.perf_counter() - t)
             files.append(sorted((out / "p" / args.model).glob("*.nc")))
-            print(f"{run}: {walls[-1]:.1f} s (train_drifters@{args.model})", flush=True)
+            print(f"{run}: {walls[-1]:.1f} s (train@ocean-{args.model})", flush=True)
         import xarray as xr
         same = all(xr.open_dataset(a).prediction.equals(xr.open_dataset(b).prediction) for a, b in zip(*files))
         size = sum(f.stat().st_size for f in (Path(tmp) / "cache").rglob("*") if f.is_file()) / 2 ** 20

@@ -64,7 +64,7 @@ def main() -> None:
     logging.getLogger("opendrift").setLevel(logging.ERROR)
     from leeway.data.catalogue import load_catalogue
     from leeway.data.drifters.ingest import ingest_directory
-    from leeway.data.windows import windows_from_observations
+    from leeway.data.windows import protocol_spec, windows_from_observations
     from leeway.errors import LogError
     from leeway.models.opendrift_leeway import leeway_forecasts
 
@@ -90,7 +90,8 @@ def main() -> None:
               f"{obs.sizes['trajectory']} segments, {rows['ingest_s']:.1f} s")
         coef = np.array([[t.cd, t.cl] for t in types])
         t = time.perf_counter()
-        win = windows_from_observations(obs, types, coef, np.zeros((len(types), 384), np.float32), 3600, l_e, l_d)
+        win = windows_from_observations(obs, types, coef, np.zeros((len(types), 384), np.float32),
+                                        protocol_spec("forecast", "leave_type_out", 3600, l_e, l_d))
         rows["windows_s"] = time.perf_counter() - t
         n = win.sizes["window"]
         rows["windows"] = n

@@ -12,7 +12,7 @@ no Python tracer), whose Perfetto trace is read back and summed.  Prints, per mo
   handed to YNNPACK; ``dot``: XLA's own; ``copy``/``transpose`` fusions: layout changes;
   elementwise fusions; ``while``: loop control), with their shares.
 
-    python bench/profile_train.py [--windows data/windows/forecast_th10.nc] [--epochs 3] [--json FILE]
+    python bench/profile_train.py [--windows data/lake/windows/forecast_th10.nc] [--epochs 3] [--json FILE]
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ def main() -> None:
     import jax
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--windows", default="data/windows/forecast_th10.nc")
+    ap.add_argument("--windows", default="data/lake/windows/forecast_th10.nc")
     ap.add_argument("--epochs", type=int, default=3)
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--models", default=",".join(BATCH))

@@ -6,7 +6,7 @@ and the same trainer on one fold at a time, the folds one after another -- and p
 windows per second (all folds' windows; validation passes included in both) and the ratio.
 Compilation is excluded: each configuration runs once untimed first (the compiled step is reused).
 
-    python bench/train.py [--windows data/windows/forecast_th10.nc] [--epochs 3] [--json FILE]
+    python bench/train.py [--windows data/lake/windows/forecast_th10.nc] [--epochs 3] [--json FILE]
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def timed(name, data, cfg):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--windows", default="data/windows/forecast_th10.nc")
+    ap.add_argument("--windows", default="data/lake/windows/forecast_th10.nc")
     ap.add_argument("--epochs", type=int, default=3)
     ap.add_argument("--steps", type=int, default=20, help="optimiser steps per epoch")
     ap.add_argument("--models", default=",".join(BATCH))

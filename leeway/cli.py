@@ -263,19 +263,6 @@ def _predictions_lonlat(args) -> None:
     print(f"wrote {write_predictions_lonlat(args.predictions, args.observations, args.out)}")
 
 
-def _drifters_export_lake(args) -> None:
-    from leeway.data.catalogue import load_catalogue
-    from leeway.data.drifters.lake import export_lake
-    from leeway.io import read_dataset
-    from leeway.params import load_params
-
-    od = load_params(args.params).opendrift
-    obs = read_dataset(args.observations, variables=["lat", "lon", "time_utc", "wind_east_mps"], dims=["object"])
-    files = export_lake(obs, load_catalogue(args.objects), {"inflatable": od.inflatable, "rigid": od.rigid}, args.out)
-    print(f"wrote {len(files)} tracks and {args.out / 'catalogue.yaml'}: set drifters.raw_dir and drifters.catalogue "
-          "to them, drifters.sample_interval_s to 1 and drifters.t_h to seconds")
-
-
 def _profile(args) -> None:
     import yaml
 
@@ -394,21 +381,12 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("predictions", help="pipeline predictions for use elsewhere")
     plsub = pl.add_subparsers(dest="action", required=True)
     pll = plsub.add_parser("lonlat", help="a predictions file's positions as latitude/longitude with CF times")
-    pll.add_argument("predictions", type=Path, help="data/predictions/<model>/<protocol>_th<t_h>.nc")
-    pll.add_argument("--observations", type=Path, default=Path("data/interim/observations.nc"),
-                     help="the observations (their site origin and start time)")
+    pll.add_argument("predictions", type=Path, help="data/<dataset>/predictions/<model>/<protocol>_th<t_h>.nc")
+    pll.add_argument("--observations", type=Path, default=Path("data/lake/observations.nc"),
+                     help="the dataset's observations (the frame of each trajectory)")
     pll.add_argument("--out", type=Path, required=True)
     pll.add_argument("--force", action="store_true")
     pll.set_defaults(fn=_predictions_lonlat)
-
-    pd = sub.add_parser("drifters", help="drifter datasets")
-    pdsub = pd.add_subparsers(dest="action", required=True)
-    pde = pdsub.add_parser("export-lake", help="the lake observations as CF trajectory files + a type catalogue")
-    pde.add_argument("--observations", type=Path, default=Path("data/interim/observations.nc"))
-    pde.add_argument("--objects", type=Path, default=Path("data/objects.yaml"))
-    pde.add_argument("--params", type=Path, default=Path("params.yaml"))
-    pde.add_argument("--out", type=Path, required=True)
-    pde.set_defaults(fn=_drifters_export_lake)
 
     pt = sub.add_parser("times", help="the latest wall time of every pipeline stage on this machine")
     pt.add_argument("--log", default="logs/stage_times.json")

@@ -315,49 +315,160 @@ class Coefficients(_Section):
         return self
 
 
-class Features(_Section):
-    """Table I features (stage features)."""
 
-    velocity_window_s: float = knob(30.0, "past window of the causal least-squares drift derivative", "s",
-                                    gt=2, le=600)
+DATASET_NAME = r"^[a-z][a-z0-9_]*$"
+
+
+class WindowSpecParams(_Section):
+    """A dataset's windows (Algorithm 2): horizons, lengths, the augmented copy, the causal velocity."""
+
+    t_h: list[int] = knob([1, 3, 5, 10], "time horizons t_h (down-sampling steps)", "s")
+    encoder_length: int = knob(10, "encoder window l_e", "steps", ge=2, le=1000)
+    decoder_length: int = knob(10, "decoder window l_d (leads t_h .. l_d t_h)", "steps", ge=1, le=1000)
+    augment_noise: float = knob(0.05, "uniform multiplicative noise of the augmented copy", "-", ge=0, le=0.5)
+    velocity_window_s: float = knob(30.0, "past window of the causal least-squares track velocity", "s", gt=0)
     velocity_polyorder: int = knob(1, "degree of the polynomial fitted to the past fixes (1: a line)", "-",
                                    ge=1, le=3)
 
+    @field_validator("t_h")
+    @classmethod
+    def _positive(cls, v):
+        if not v or min(v) < 1 or len(set(v)) != len(v):
+            raise ValueError(f"distinct whole seconds >= 1, got {v}")
+        return v
 
-class Windows(_Section):
-    """Encoder/decoder windows and folds (stage windows, Algorithm 2)."""
 
-    t_h: list[int] = knob([1, 3, 5, 10], "time horizons t_h (down-sampling steps)", "s")
-    protocols: list[str] = knob(["paper", "forecast"], "protocols: paper (Algorithm 2) and forecast")
-    encoder_length: int = knob(10, "encoder window l_e", "steps", ge=1, le=1000)
-    decoder_length: int = knob(10, "decoder window l_d", "steps", ge=1, le=1000)
-    train_fraction: float = knob(0.5, "fraction of the held-out object's series used for training", "-",
-                                 gt=0, lt=1)
-    augment_noise: float = knob(0.05, "uniform multiplicative noise of the augmented copy", "-", ge=0, le=0.5)
-    ablations: list[str] = knob(["paper_random", "paper_purged"],
-                                "split studies of the paper's Table IV: paper_random, paper_purged")
-    ablation_t_h: list[int] = knob([1], "time horizons of the split studies", "s")
+class Folds(_Section):
+    """A dataset's folds: fold k holds out object k under the rule; the windows sets it writes."""
+
+    rule: Literal["own_history", "leave_type_out"] = knob(
+        "own_history", "own_history: train on the other objects and the first train_fraction of the held-out "
+        "object's record; leave_type_out: train on the other object types alone")
+    protocols: list[Literal["paper", "forecast"]] = knob(["paper", "forecast"],
+                                                        "inputs: paper (Algorithm 2) and forecast (with the track)")
+    train_fraction: float = knob(0.5, "own_history: fraction of the held-out object's record used for training",
+                                 "-", gt=0, lt=1)
+    ablations: list[Literal["paper_random", "paper_purged"]] = knob(
+        [], "own_history: split studies of the paper's Table IV: paper_random, paper_purged")
+    ablation_t_h: list[int] = knob([], "time horizons of the split studies", "s")
     purge_block: int = knob(4, "blocks per object of the paper_purged split (half train, half test, at random)",
                             "blocks", ge=2, le=1000)
+    text_ablation: bool = knob(False, "also train every text model with the embedding removed (forecast_notext)")
 
     @model_validator(mode="after")
-    def _lists(self) -> Windows:
-        for name in ("t_h", "ablation_t_h"):
-            v = getattr(self, name)
-            if (name == "t_h" and not v) or (v and min(v) < 1) or len(set(v)) != len(v):
-                raise ValueError(f"{name} must be distinct whole seconds >= 1, got {v}")
-        bad = [p for p in self.protocols if p not in ("paper", "forecast")]
-        if bad or not self.protocols:
-            raise ValueError(f"protocols must be a non-empty subset of [paper, forecast], got {self.protocols}")
-        bad = [p for p in self.ablations if p not in ("paper_random", "paper_purged")]
-        if bad or len(set(self.ablations)) != len(self.ablations):
-            raise ValueError(f"ablations must be distinct names from [paper_random, paper_purged], got {self.ablations}")
+    def _consistent(self) -> Folds:
+        if not self.protocols or len(set(self.protocols)) != len(self.protocols):
+            raise ValueError(f"protocols must be distinct names from [paper, forecast], got {self.protocols}")
+        if len(set(self.ablations)) != len(self.ablations):
+            raise ValueError(f"ablations must be distinct, got {self.ablations}")
+        if self.ablations and self.rule != "own_history":
+            raise ValueError("ablations split the held-out object's own windows: they need rule own_history")
+        v = self.ablation_t_h
+        if (v and min(v) < 1) or len(set(v)) != len(v):
+            raise ValueError(f"ablation_t_h must be distinct whole seconds >= 1, got {v}")
+        if self.text_ablation and "forecast" not in self.protocols:
+            raise ValueError("text_ablation removes the text from the forecast windows: protocols must include forecast")
         return self
 
+
+class Scoring(_Section):
+    """How a dataset's forecasts are scored: the metric and the resampling unit of the intervals."""
+
+    metric: Literal["rmse_m", "separation_km"] = knob(
+        "rmse_m", "rmse_m: RMSE/MAE/MAPE in metres (Table IV); separation_km: geodesic separation and "
+        "Liu-Weisberg skill")
+    resampling: Literal["blocks", "tracks"] = knob(
+        "blocks", "bootstrap unit: blocks of consecutive origins per object, or whole tracks")
+    bootstrap_samples: int = knob(1000, "bootstrap resamples of the intervals", "-", ge=10, le=100000)
+    bootstrap_block_s: float = knob(60.0, "blocks: length of the blocks of consecutive forecast origins", "s", gt=0)
+    confidence: float = knob(0.95, "level of the bootstrap intervals", "-", gt=0.5, lt=1)
+    mape_min_abs_m: float = knob(1.0, "rmse_m: MAPE leaves out components whose true |drift| is below this", "m", gt=0)
+
+    @model_validator(mode="after")
+    def _pairs(self) -> Scoring:
+        if (self.metric, self.resampling) not in (("rmse_m", "blocks"), ("separation_km", "tracks")):
+            raise ValueError(f"metric {self.metric} with resampling {self.resampling}: expected rmse_m with blocks "
+                             "or separation_km with tracks")
+        return self
+
+
+class DatasetBaselines(_Section):
+    """The baselines every learned model of the dataset is reported beside (besides persistence)."""
+
+    leeway_fit_by: Literal["kind", "all"] = knob(
+        "all", "fit the leeway law per object kind (a planner's category table) or over every training window")
+    wind_fraction: float | None = knob(None, "current + this fraction of U10 downwind (the rule of thumb); null: off",
+                                       "-", ge=0, le=0.2)
+    opendrift_members: int = knob(10, "OpenDrift Leeway elements per forecast (even: half each side of downwind)",
+                                  "-", ge=2, le=1000)
+
+
+class LakeSource(_Section):
+    """The lake experiment's instrument logs (stages simulate_experiment, ingest; knobs: ``ingest``)."""
+
+    kind: Literal["lake"] = knob("lake", "a lake experiment's raw instrument logs (ingest.raw_dir)")
+
+
+class TrajectorySource(_Section):
+    """A directory of CF trajectory files put on a regular grid (stage ingest_trajectories)."""
+
+    kind: Literal["trajectories"] = knob("trajectories", "CF trajectory files (README: the drifter format)")
+    raw_dir: str = knob("data/raw/ocean", "directory of CF trajectory files", min_length=1)
+    sample_interval_s: float = knob(3600.0, "grid the tracks are put on", "s", ge=60, le=86400)
+    snap_tolerance_s: float = knob(600.0, "a fix this close to a grid time stands for it (else a gap)", "s", ge=0)
+    max_gap_s: float = knob(7200.0, "grid times between fixes at most this far apart are filled; a longer gap "
+                            "splits the track", "s", ge=0)
+    max_speed_mps: float = knob(5.0, "plausibility: a fix implying more from its predecessor is refused", "m/s", gt=0)
+    grid_phase: Literal["utc", "track"] = knob("utc", "utc: grid times are multiples of sample_interval_s (on the "
+                                               "hour); track: each track's grid follows its own first fix's phase")
+    max_dropped_fraction: float = knob(0.25, "the ingest fails when it would drop more than this share of the fixes "
+                                       "(off the grid, in too-short segments, without a position)", "-", ge=0, le=1)
+    wind_power_law_beta: float = knob(0.11, "power-law exponent for winds not at 10 m (height attribute)", "-",
+                                      ge=0, le=0.5)
+
+
+class Dataset(_Section):
+    """One dataset of the pipeline: its source, catalogue, windows, folds, scoring and baselines
+    (stages windows@, train@, baselines@, evaluate@ run once per dataset)."""
+
+    source: LakeSource | TrajectorySource = Field(LakeSource(), discriminator="kind",
+                                                  description="where the observations come from")
+    catalogue: str = knob("data/objects.yaml", "the object catalogue (ids the tracks' object_type names)", min_length=1)
+    windows: WindowSpecParams = WindowSpecParams()
+    folds: Folds = Folds()
+    scoring: Scoring = Scoring()
+    baselines: DatasetBaselines = DatasetBaselines()
+
+    @model_validator(mode="after")
+    def _scoring_fits_the_source(self) -> Dataset:
+        if self.scoring.metric == "separation_km" and self.source.kind != "trajectories":
+            raise ValueError("scoring.metric separation_km scores tracks of a trajectories source")
+        return self
+
+    def protocols(self) -> list[str]:
+        """The main windows sets: the folds' inputs, and forecast_notext with the text ablation."""
+        return list(self.folds.protocols) + (["forecast_notext"] if self.folds.text_ablation else [])
+
     def combos(self) -> list[tuple[int, str]]:
-        """Every (t_h, protocol) the windows stages write: the main grid, then the split studies."""
-        return [(t, p) for p in self.protocols for t in self.t_h] + \
-            [(t, a) for a in self.ablations for t in self.ablation_t_h]
+        """Every (t_h, protocol) the windows stage writes: the main grid, then the split studies."""
+        return [(t, p) for p in self.protocols() for t in self.windows.t_h] + \
+            [(t, a) for a in self.folds.ablations for t in self.folds.ablation_t_h]
+
+
+def _default_datasets() -> dict[str, Dataset]:
+    lake = Dataset(
+        source=LakeSource(), catalogue="data/objects.yaml",
+        windows=WindowSpecParams(),
+        folds=Folds(rule="own_history", protocols=["paper", "forecast"], ablations=["paper_random", "paper_purged"],
+                    ablation_t_h=[1]),
+        scoring=Scoring(), baselines=DatasetBaselines(leeway_fit_by="kind"))
+    ocean = Dataset(
+        source=TrajectorySource(), catalogue="data/ocean/catalogue.yaml",
+        windows=WindowSpecParams(t_h=[3600], encoder_length=6, decoder_length=24, velocity_window_s=10800.0),
+        folds=Folds(rule="leave_type_out", protocols=["forecast"], text_ablation=True),
+        scoring=Scoring(metric="separation_km", resampling="tracks"),
+        baselines=DatasetBaselines(wind_fraction=0.03))
+    return {"lake": lake, "ocean": ocean}
 
 
 DRIFT_MODELS = list(MODELS)   # the registry (leeway.registry) (names, labels, kinds); params derive from it
@@ -414,24 +525,12 @@ class Train(_Section):
     mm_sts_transformer: ModelTraining = ModelTraining(batch_size=32)
 
 
-class Evaluate(_Section):
-    """Evaluation of the drift forecasts (stage evaluate)."""
-
-    mape_min_abs_m: float = knob(1.0, "MAPE leaves out components whose true |drift| is below this", "m", gt=0)
-    bootstrap_samples: int = knob(1000, "block-bootstrap resamples of the RMSE intervals", "-", ge=10, le=100000)
-    bootstrap_block_s: float = knob(60.0, "length of the blocks of consecutive forecast origins resampled "
-                                    "together (per object)", "s", gt=0)
-    confidence: float = knob(0.95, "level of the bootstrap intervals", "-", gt=0.5, lt=1)
-
-
 class OpenDrift(_Section):
-    """OpenDrift's Leeway model as a baseline (stage opendrift_leeway)."""
+    """OpenDrift Leeway categories of catalogue objects without their own ``opendrift_category``, by kind."""
 
     inflatable: str = knob("LIFE-RAFT-NB-2", "OpenDrift Leeway category of the catalogue's inflatables "
                            "(OBJKEY in opendrift/models/OBJECTPROP.DAT)", min_length=1)
     rigid: str = knob("SKIFF-2", "OpenDrift Leeway category of the catalogue's rigid boats", min_length=1)
-    members: int = knob(10, "elements per forecast (even: half drift left, half right of downwind)", "-",
-                        ge=2, le=1000)
 
 
 class Calibration(_Section):
@@ -499,59 +598,6 @@ class Ocean(_Section):
         return self
 
 
-class Drifters(_Section):
-    """Drifter datasets (stages ingest_drifters .. evaluate_drifters): ingest, windows, folds, scoring."""
-
-    raw_dir: str = knob("data/raw/ocean", "directory of CF trajectory files (README: the drifter format)", min_length=1)
-    catalogue: str = knob("data/ocean/catalogue.yaml", "the object-type catalogue of those files", min_length=1)
-    sample_interval_s: float = knob(3600.0, "grid the tracks are put on", "s", ge=60, le=86400)
-    snap_tolerance_s: float = knob(600.0, "a fix this close to a grid time stands for it (else a gap)", "s", ge=0)
-    max_gap_s: float = knob(7200.0, "grid times between fixes at most this far apart are filled; a longer gap "
-                            "splits the track", "s", ge=0)
-    max_speed_mps: float = knob(5.0, "plausibility: a fix implying more from its predecessor is refused", "m/s", gt=0)
-    grid_phase: Literal["utc", "track"] = knob("utc", "utc: grid times are multiples of sample_interval_s (on the "
-                                               "hour); track: each track's grid follows its own fixes' phase")
-    max_dropped_fraction: float = knob(0.25, "the ingest fails when it would drop more than this share of the fixes "
-                                       "(off the grid, in too-short segments, without a position)", "-", ge=0, le=1)
-    wind_power_law_beta: float = knob(0.11, "power-law exponent for winds not at 10 m (height attribute)", "-",
-                                      ge=0, le=0.5)
-    velocity_window_s: float = knob(10800.0, "past window of the causal least-squares track velocity", "s", gt=0)
-    velocity_polyorder: int = knob(1, "degree of that polynomial", "-", ge=1, le=3)
-    t_h: list[int] = knob([3600], "time horizons t_h (steps of the windows)", "s")
-    encoder_length: int = knob(6, "encoder window l_e", "steps", ge=2, le=1000)
-    decoder_length: int = knob(24, "decoder window l_d (leads t_h .. l_d t_h)", "steps", ge=1, le=1000)
-    augment_noise: float = knob(0.05, "uniform multiplicative noise of the augmented copy", "-", ge=0, le=0.5)
-    text_ablation: bool = knob(True, "also train every model with the text embedding removed (zeros)")
-    models: list[str] = knob(list(DRIFT_MODELS), "drift models trained on the drifter set (train.<model> settings)")
-    wind_fraction: float = knob(0.03, "the 'current + fixed wind fraction' sanity baseline (downwind)", "-",
-                                ge=0, le=0.2)
-    opendrift_members: int = knob(10, "OpenDrift Leeway elements per forecast (even)", "-", ge=2, le=1000)
-    bootstrap_samples: int = knob(1000, "track-bootstrap resamples of the intervals", "-", ge=10, le=100000)
-    confidence: float = knob(0.95, "level of the intervals", "-", gt=0.5, lt=1)
-
-    @field_validator("models")
-    @classmethod
-    def _known(cls, v):
-        bad = [m for m in v if m not in DRIFT_MODELS]
-        if bad or len(set(v)) != len(v):
-            raise ValueError(f"distinct names from {DRIFT_MODELS}, got {v}")
-        return v
-
-    @field_validator("t_h")
-    @classmethod
-    def _positive(cls, v):
-        if not v or min(v) < 1 or len(set(v)) != len(v):
-            raise ValueError(f"distinct positive seconds, got {v}")
-        return v
-
-    def protocols(self) -> list[str]:
-        """The windows files of the drifter set: ``forecast`` and, with the ablation, ``forecast_notext``."""
-        return ["forecast"] + (["forecast_notext"] if self.text_ablation else [])
-
-    def combos(self) -> list[tuple[int, str]]:
-        return [(t, p) for p in self.protocols() for t in self.t_h]
-
-
 class Params(_Section):
     """The whole ``params.yaml``."""
 
@@ -566,58 +612,71 @@ class Params(_Section):
     cfd_label: CfdLabel = CfdLabel()
     cfd_validate: CfdValidate = CfdValidate()
     coefficients: Coefficients = Coefficients()
-    features: Features = Features()
-    windows: Windows = Windows()
     train: Train = Train()
-    evaluate: Evaluate = Evaluate()
     opendrift: OpenDrift = OpenDrift()
     calibration: Calibration = Calibration()
     ocean: Ocean = Ocean()
-    drifters: Drifters = Drifters()
+    datasets: dict[Annotated[str, Field(pattern=DATASET_NAME)], Dataset] = Field(
+        default_factory=_default_datasets, description="every dataset windows/train/baselines/evaluate run on")
 
     @model_validator(mode="after")
     def _grids_agree(self) -> Params:
         """Cross-key rules the stages would otherwise refuse later: every t_h a whole number of its
-        dataset's sample interval, the drifter snap tolerance under half that interval."""
-        ing, d = self.ingest.sample_interval_s, self.drifters
-        for name, t_hs in (("windows.t_h", self.windows.t_h), ("windows.ablation_t_h", self.windows.ablation_t_h)):
-            bad = [t for t in t_hs if abs(t / ing - round(t / ing)) > 1e-9]
-            if bad:
-                raise ValueError(f"{name} = {bad}: each must be a whole number of ingest.sample_interval_s = {ing:g} s")
-        bad = [t for t in d.t_h if abs(t / d.sample_interval_s - round(t / d.sample_interval_s)) > 1e-9]
-        if bad:
-            raise ValueError(f"drifters.t_h = {bad}: each must be a whole number of drifters.sample_interval_s = "
-                             f"{d.sample_interval_s:g} s")
-        if not d.snap_tolerance_s < d.sample_interval_s / 2:
-            raise ValueError(f"drifters.snap_tolerance_s = {d.snap_tolerance_s:g} s: must be under half of "
-                             f"drifters.sample_interval_s = {d.sample_interval_s:g} s (else one fix stands for two grid times)")
+        dataset's sample interval, a trajectory source's snap tolerance under half that interval."""
+        if not self.datasets:
+            raise ValueError("datasets: expected at least one dataset")
+        for name, d in self.datasets.items():
+            src, key = d.source, f"datasets.{name}"
+            dt, where = ((self.ingest.sample_interval_s, "ingest.sample_interval_s") if src.kind == "lake" else
+                         (src.sample_interval_s, f"{key}.source.sample_interval_s"))
+            for k, t_hs in (("windows.t_h", d.windows.t_h), ("folds.ablation_t_h", d.folds.ablation_t_h)):
+                bad = [t for t in t_hs if abs(t / dt - round(t / dt)) > 1e-9]
+                if bad:
+                    raise ValueError(f"{key}.{k} = {bad}: each must be a whole number of {where} = {dt:g} s")
+            if src.kind == "trajectories" and not src.snap_tolerance_s < src.sample_interval_s / 2:
+                raise ValueError(f"{key}.source.snap_tolerance_s = {src.snap_tolerance_s:g} s: must be under half of "
+                                 f"{where} = {dt:g} s (else one fix stands for two grid times)")
         return self
 
     @model_validator(mode="after")
     def _windows_fit_the_experiment(self) -> Params:
-        """Each object's record (experiment.duration_s), split into its training and test parts (and
-        the purged split's blocks), must hold at least one window of l_e + l_d steps at every t_h."""
-        w, dur = self.windows, self.experiment.duration_s
-        need = w.encoder_length + w.decoder_length
-        part = min(w.train_fraction, 1 - w.train_fraction)
-        for name, t_hs in (("t_h", w.t_h), ("ablation_t_h", w.ablation_t_h if w.ablations else [])):
-            for t in t_hs:
-                pieces = [("each object's smaller split part", part * dur / t)]
-                if name == "ablation_t_h" and "paper_purged" in w.ablations:
-                    pieces.append((f"one of windows.purge_block = {w.purge_block} blocks", dur / w.purge_block / t))
-                for what, steps in pieces:
-                    if steps < need:
-                        raise ValueError(
-                            f"windows.{name} = {t} s: {what} holds {steps:.0f} steps of the "
-                            f"{dur:g} s experiment, fewer than windows.encoder_length + decoder_length = {need}; "
-                            "lower t_h or the window lengths, or lengthen experiment.duration_s")
+        """A lake dataset: each object's record (experiment.duration_s), split into its training and
+        test parts (and the purged split's blocks), must hold at least one window of l_e + l_d steps
+        at every t_h."""
+        dur = self.experiment.duration_s
+        for name, d in self.datasets.items():
+            if d.source.kind != "lake":
+                continue
+            w, f = d.windows, d.folds
+            need = w.encoder_length + w.decoder_length
+            part = min(f.train_fraction, 1 - f.train_fraction) if f.rule == "own_history" else 1.0
+            for k, t_hs in (("windows.t_h", w.t_h), ("folds.ablation_t_h", f.ablation_t_h if f.ablations else [])):
+                for t in t_hs:
+                    pieces = [("each object's smaller split part", part * dur / t)]
+                    if k == "folds.ablation_t_h" and "paper_purged" in f.ablations:
+                        pieces.append((f"one of folds.purge_block = {f.purge_block} blocks", dur / f.purge_block / t))
+                    for what, steps in pieces:
+                        if steps < need:
+                            raise ValueError(
+                                f"datasets.{name}.{k} = {t} s: {what} holds {steps:.0f} steps of the "
+                                f"{dur:g} s experiment, fewer than windows.encoder_length + decoder_length = {need}; "
+                                "lower t_h or the window lengths, or lengthen experiment.duration_s")
         return self
+
+    def dataset(self, name: str) -> Dataset:
+        """The dataset ``name``, or a ParamsError naming the ones there are."""
+        if name not in self.datasets:
+            raise ParamsError(f"--dataset {name}: not in params.yaml datasets ({', '.join(self.datasets)})")
+        return self.datasets[name]
 
 
 def format_errors(path: Path, err: ValidationError) -> str:
     lines = [f"{path}: invalid parameters"]
     for e in err.errors():
-        key = ".".join(str(p) for p in e["loc"])
+        loc = [str(p) for p in e["loc"]]
+        # a union's tag (datasets.<name>.source.<kind>.x) is not a key of the file
+        loc = [q for i, q in enumerate(loc) if not (i and loc[i - 1] == "source" and q in ("lake", "trajectories"))]
+        key = ".".join(loc)
         if not key:   # a check across sections: its message names the keys
             lines.append(f"  {e['msg'].removeprefix('Value error, ')}")
             continue
@@ -630,30 +689,67 @@ def format_errors(path: Path, err: ValidationError) -> str:
     return "\n".join(lines)
 
 
+def _field_model(ann: Any) -> Any:
+    """The section model behind a field annotation: the model itself, a dict's value model (the
+    datasets), or the first model of a union (a dataset's source)."""
+    import typing
+
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return ann
+    args = typing.get_args(ann)
+    if typing.get_origin(ann) is dict and len(args) == 2:
+        return _DictOf(args[1])
+    models = [a for a in args if isinstance(a, type) and issubclass(a, BaseModel)]
+    return _UnionOf(models) if models else None
+
+
+class _UnionOf:
+    """A union of sections (a dataset's ``source``): the fields of all of them."""
+
+    def __init__(self, models):
+        self.model_fields = {k: f for m in models for k, f in m.model_fields.items()}
+
+
+class _DictOf:
+    """A dict of sections (``datasets``): any key, then the section's fields."""
+
+    def __init__(self, value):
+        self.value = value
+
+
+def _walk(parts: list[str]) -> tuple[Any, Any]:
+    """(the model holding the last part, its field or None) of a dotted key."""
+    model: Any = Params
+    field = None
+    for i, part in enumerate(parts):
+        if isinstance(model, _DictOf):
+            model = _field_model(model.value) if not isinstance(model.value, type) else model.value
+            continue
+        fields = getattr(model, "model_fields", {})
+        if part not in fields:
+            return model, None
+        field = fields[part]
+        if i < len(parts) - 1:
+            model = _field_model(field.annotation)
+            if model is None:
+                return None, None
+    return model, field
+
+
 def _nearest_key(dotted: str) -> str:
-    """`` (did you mean drifters.max_gap_s?)`` for an unknown key, from the keys of its section."""
+    """`` (did you mean datasets.ocean.source.max_gap_s?)`` for an unknown key, from its section's keys."""
     import difflib
 
     parts = dotted.split(".")
-    model: Any = Params
-    for part in parts[:-1]:
-        field = model.model_fields.get(part) if hasattr(model, "model_fields") else None
-        if field is None or not hasattr(field.annotation, "model_fields"):
-            return ""
-        model = field.annotation
+    model, _ = _walk(parts[:-1] + ["\0"])
+    if model is None or isinstance(model, _DictOf) or not hasattr(model, "model_fields"):
+        return ""
     near = difflib.get_close_matches(parts[-1], list(model.model_fields), n=1, cutoff=0.5)
     return f" (did you mean {'.'.join(parts[:-1] + near[:1])}?)" if near else ""
 
 
 def _units_of(dotted: str) -> str:
-    model: Any = Params
-    field = None
-    for part in dotted.split("."):
-        fields = getattr(model, "model_fields", {})
-        if part not in fields:
-            return ""
-        field = fields[part]
-        model = field.annotation
+    _, field = _walk(dotted.split("."))
     extra = (field.json_schema_extra or {}) if field is not None else {}
     units = extra.get("units", "-") if isinstance(extra, dict) else "-"
     return f" [{units}]" if units != "-" else ""
@@ -729,8 +825,12 @@ def check_paths(p: Params, path: str | Path = DEFAULT_PATH, dvc_yaml: str | Path
         for stage in (yaml.safe_load(spec.read_text()) or {}).get("stages", {}).values():
             for out in stage.get("outs", []) or []:
                 made.add(str(next(iter(out)) if isinstance(out, dict) else out).rstrip("/"))
-    for key, value in (("ingest.raw_dir", p.ingest.raw_dir), ("drifters.raw_dir", p.drifters.raw_dir),
-                       ("drifters.catalogue", p.drifters.catalogue)):
+    paths = [("ingest.raw_dir", p.ingest.raw_dir)]
+    for name, d in p.datasets.items():
+        paths.append((f"datasets.{name}.catalogue", d.catalogue))
+        if d.source.kind == "trajectories":
+            paths.append((f"datasets.{name}.source.raw_dir", d.source.raw_dir))
+    for key, value in paths:
         if value.rstrip("/") in made or not (spec.is_file() or Path(value).is_absolute()):
             continue
         if not Path(value).exists():
@@ -744,15 +844,22 @@ def params_hash(section: BaseModel | dict) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def describe(model: type[BaseModel] = Params, prefix: str = "") -> list[tuple[str, str, str, str]]:
-    """Rows (key, default, units, help) for every knob, for ``leeway params show``."""
+def describe(model: type[BaseModel] = Params, prefix: str = "", instance: BaseModel | None = None
+             ) -> list[tuple[str, str, str, str]]:
+    """Rows (key, default, units, help) for every knob, for ``leeway params show`` (the datasets:
+    every default dataset's knobs, under its name)."""
+    instance = instance if instance is not None else model()
     rows = []
     for name, field in model.model_fields.items():
         key = f"{prefix}{name}"
-        ann = field.annotation
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
-            rows.extend(describe(ann, key + "."))
+        value = getattr(instance, name)
+        if isinstance(value, BaseModel):
+            rows.extend(describe(type(value), key + ".", value))
+            continue
+        if isinstance(value, dict) and value and all(isinstance(v, BaseModel) for v in value.values()):
+            for k, v in value.items():
+                rows.extend(describe(type(v), f"{key}.{k}.", v))
             continue
         extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
-        rows.append((key, repr(field.default), str(extra.get("units", "-")), field.description or ""))
+        rows.append((key, repr(value), str(extra.get("units", "-")), field.description or ""))
     return rows

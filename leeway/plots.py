@@ -26,24 +26,31 @@ def subplots(nrows: int = 1, ncols: int = 1, figsize=None, **kw):
     return fig, fig.subplots(nrows, ncols, **kw)
 
 
-def plot_observations(obs: xr.Dataset):
-    """Drift tracks in the local frame, and the 10 m wind and current they drifted in."""
+def plot_observations(obs: xr.Dataset, max_tracks: int = 12):
+    """Tracks of an observations dataset (the contract: CF trajectories) in their frames, and the
+    10 m wind and current along the first one."""
     fig, axes = subplots(1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [1.1, 1]})
     ax = axes[0]
-    for obj in obs.object.values:
-        e, n = obs.drift_east_m.sel(object=obj), obs.drift_north_m.sel(object=obj)
-        ax.plot(e, n, lw=1.2, label=str(obj))
+    edges = np.concatenate([[0], np.cumsum(obs.rowSize.values)])
+    rows = [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
+    for i, r in enumerate(rows[:max_tracks]):
+        e, n = obs.east_m.values[r], obs.north_m.values[r]
+        ax.plot(e, n, lw=1.2, label=str(obs.trajectory_id.values[i]))
         ax.plot(e[0], n[0], "k.", ms=5)
-    ax.set(xlabel="east (m)", ylabel="north (m)", title="observed drift (dots: release)", aspect="equal")
+    more = f" (first {max_tracks} of {len(rows)})" if len(rows) > max_tracks else ""
+    ax.set(xlabel="east (m)", ylabel="north (m)", title=f"observed tracks{more} (dots: first fix)", aspect="equal")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     ax2 = axes[1]
-    t = obs.time.values
-    ax2.plot(t, obs.wind_east_mps, lw=0.6, label="wind 10 m east")
-    ax2.plot(t, obs.wind_north_mps, lw=0.6, label="wind 10 m north")
-    ax2.plot(t, 10 * obs.current_east_mps, lw=1.2, label="current east x10")
-    ax2.plot(t, 10 * obs.current_north_mps, lw=1.2, label="current north x10")
-    ax2.set(xlabel="time (s)", ylabel="velocity (m/s)", title="forcing")
+    r = rows[0]
+    t = (obs.time.values[r] - obs.time.values[r][0]) / np.timedelta64(1, "s") \
+        if np.issubdtype(obs.time.dtype, np.datetime64) else obs.time.values[r] - obs.time.values[r][0]
+    ax2.plot(t, obs.wind_east_mps.values[r], lw=0.6, label="wind 10 m east")
+    ax2.plot(t, obs.wind_north_mps.values[r], lw=0.6, label="wind 10 m north")
+    ax2.plot(t, 10 * obs.current_east_mps.values[r], lw=1.2, label="current east x10")
+    ax2.plot(t, 10 * obs.current_north_mps.values[r], lw=1.2, label="current north x10")
+    ax2.set(xlabel=f"time since the first sample of {obs.trajectory_id.values[0]} (s)", ylabel="velocity (m/s)",
+            title="forcing")
     ax2.legend(fontsize=7)
     ax2.grid(alpha=0.3)
     fig.tight_layout()
@@ -195,31 +202,31 @@ def plot_trajectories(tracks: dict, t_h: float, labels: dict[str, str], names: d
     return fig
 
 
-def plot_model_inputs(features: xr.Dataset, names: dict[str, str] | None = None):
-    """The models' numeric inputs against time (the paper's figure of the inputs): 10 m wind,
-    current, and the magnitudes of Table I's air and water drag and lift per object."""
-    names = names or {}
-    t = features.time.values
+def plot_model_inputs(tracks: list, names: list[str], max_tracks: int = 8):
+    """The models' numeric inputs against time (the paper's figure of the inputs): 10 m wind and
+    current along the first track, and the magnitudes of Table I's air and water drag and lift
+    per track (``tracks``: :class:`leeway.data.windows.Track`; ``names`` per object)."""
     fig, axes = subplots(4, 1, figsize=(10, 9.5), sharex=True)
-    w = features.isel(object=0)
-    axes[0].plot(t, w.wind_east_mps, lw=0.7, label="east")
-    axes[0].plot(t, w.wind_north_mps, lw=0.7, label="north")
+    w = tracks[0]
+    t0 = w.t - w.t[0]
+    axes[0].plot(t0, w.x[:, 0], lw=0.7, label="east")
+    axes[0].plot(t0, w.x[:, 1], lw=0.7, label="north")
     axes[0].set(ylabel="10 m wind (m/s)", title="forcing, and the Table I forces it exerts on each object")
-    axes[1].plot(t, w.current_east_mps, lw=1.0, label="east")
-    axes[1].plot(t, w.current_north_mps, lw=1.0, label="north")
+    axes[1].plot(t0, w.x[:, 2], lw=1.0, label="east")
+    axes[1].plot(t0, w.x[:, 3], lw=1.0, label="north")
     axes[1].set(ylabel="current (m/s)")
-    for i, oid in enumerate(map(str, features.object.values)):
-        f = features.sel(object=oid)
-        air = np.hypot(f.drag_air_east_n + f.lift_air_east_n, f.drag_air_north_n + f.lift_air_north_n)
-        water = np.hypot(f.drag_water_east_n + f.lift_water_east_n, f.drag_water_north_n + f.lift_water_north_n)
-        axes[2].plot(t, air, lw=0.7, color=f"C{i}", label=names.get(oid, oid))
-        axes[3].plot(t, water, lw=0.7, color=f"C{i}", label=names.get(oid, oid))
-    for ax in axes[2:]:   # the causal velocity of the first seconds rests on 1-2 fixes: clip its spikes
+    for i, tr in enumerate(tracks[:max_tracks]):
+        t = tr.t - tr.t[0]
+        air = np.hypot(tr.x[:, 4] + tr.x[:, 8], tr.x[:, 5] + tr.x[:, 9])
+        water = np.hypot(tr.x[:, 6] + tr.x[:, 10], tr.x[:, 7] + tr.x[:, 11])
+        axes[2].plot(t, air, lw=0.7, color=f"C{i}", label=names[tr.obj])
+        axes[3].plot(t, water, lw=0.7, color=f"C{i}", label=names[tr.obj])
+    for ax in axes[2:]:   # the causal velocity of the first samples rests on 1-2 fixes: clip its spikes
         top = max(float(np.percentile(np.concatenate([ln.get_ydata() for ln in ax.get_lines()]), 99.5)), 1e-6)
         ax.set_ylim(0, 1.15 * top)
     axes[2].set(ylabel="|air drag + lift| (N)")
-    axes[3].set(ylabel="|water drag + lift| (N)", xlabel="time since the first sample (s); force axes clipped at "
-                "the 99.5th percentile (the first seconds' velocity rests on 1-2 GPS fixes)")
+    axes[3].set(ylabel="|water drag + lift| (N)", xlabel="time since the track's first sample (s); force axes clipped "
+                "at the 99.5th percentile (the first samples' velocity rests on 1-2 fixes)")
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, loc="upper right")

@@ -21,11 +21,12 @@ VARS = ["y_out", "origin", "role", "window_object", "forcing_integral"]
 
 
 def main() -> None:
-    a = stage_paths(windows="data/windows", out="data/calibration/leeway_fit.nc", table="reports/calibration.md",
+    a = stage_paths(windows="data/lake/windows", out="data/calibration/leeway_fit.nc", table="reports/calibration.md",
                     csv="reports/calibration.csv", figure="reports/figures/calibration.png")
     p = load_params()
-    protocol = "forecast" if "forecast" in p.windows.protocols else p.windows.protocols[0]
-    kinds = {o.id: o.kind for o in load_catalogue()}
+    lake = p.dataset("lake")
+    protocol = "forecast" if "forecast" in lake.folds.protocols else lake.folds.protocols[0]
+    kinds = {o.id: o.kind for o in load_catalogue(lake.catalogue, "datasets.lake.catalogue")}
     cats = {}
     for kind in sorted(set(kinds.values())):
         try:
@@ -33,7 +34,7 @@ def main() -> None:
         except Exception as exc:
             raise ParamsError(f"params.yaml: opendrift.{kind}: {exc}") from None
     results, leads, folds = {}, {}, None
-    for th in track(p.windows.t_h, "calibrate", unit="t_h"):
+    for th in track(lake.windows.t_h, "calibrate", unit="t_h"):
         ds = read_dataset(a.windows / f"{protocol}_th{th}.nc", variables=VARS, dims=["window", "fold", "mode"])
         folds = [str(o) for o in ds.object.values]
         order = sorted(set(kinds.values()))
@@ -44,7 +45,8 @@ def main() -> None:
         log.info("t_h=%d s: fitted ensemble, hindcast, 90 %% area coverage per lead %s", th, np.round(fit90, 2).tolist())
     out = calibration_dataset(results, leads, folds)
     out.attrs.update({"protocol": protocol, "members": p.calibration.members})
-    phash = params_hash({"seed": p.seed, "windows": p.windows.model_dump(), "opendrift": p.opendrift.model_dump(),
+    phash = params_hash({"seed": p.seed, "windows": lake.windows.model_dump(), "folds": lake.folds.model_dump(),
+                         "opendrift": p.opendrift.model_dump(),
                          "calibration": p.calibration.model_dump()})
     write_dataset(out, a.out, provenance("calibrate", phash))
     atomic_write_text(a.table, markdown(out, p.calibration.members))

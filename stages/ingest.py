@@ -1,22 +1,24 @@
-"""Stage ingest: raw instrument logs (ingest.raw_dir) -> data/interim/observations.nc."""
+"""Stage ingest: the lake's raw instrument logs (ingest.raw_dir) -> the observations contract (one CF
+trajectory per object) at ``data/lake/observations.nc``."""
 
 from pathlib import Path
 
 from leeway.data.catalogue import load_catalogue
+from leeway.data.datasets import DatasetPaths
 from leeway.data.lake.ingest import ingest
 from leeway.io import provenance, write_dataset
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_observations, save_figure
 from leeway.stage import run_stage, stage_paths
 
-OUT = Path("data/interim/observations.nc")
 FIGURE = Path("reports/figures/observations.png")
 
 
 def main() -> None:
-    a = stage_paths(out=OUT, figure=FIGURE)
+    a = stage_paths(out=DatasetPaths("lake").observations, figure=FIGURE)
     p = load_params()
-    objects = load_catalogue()
+    d = p.dataset("lake")
+    objects = load_catalogue(d.catalogue, "datasets.lake.catalogue")
     obs = ingest(p.ingest.raw_dir, objects, p.site, p.instruments, p.ingest)
     used = {"ingest": p.ingest.model_dump(), "site": p.site.model_dump(),
             "instruments": p.instruments.model_dump()}

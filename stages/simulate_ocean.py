@@ -26,7 +26,7 @@ def main() -> None:
     a = stage_paths(raw_dir="data/raw/ocean", truth="data/truth/ocean_truth.nc", figure="reports/figures/ocean_set.png")
     p = load_params()
     oc = p.ocean
-    types = load_catalogue(p.drifters.catalogue)
+    types = load_catalogue(p.dataset("ocean").catalogue, "datasets.ocean.catalogue")
     hidden = hidden_coefficients(types, oc, p.seed)
     epoch = epoch_seconds(oc.start_utc)
     phash = params_hash({"seed": p.seed, "ocean": oc.model_dump()})

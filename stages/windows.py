@@ -1,46 +1,55 @@
-"""Stage windows (one per t_h and protocol): features + embeddings -> windows and folds (Algorithm 2)."""
+"""Stage windows@<dataset>: the dataset's observations (the CF trajectory contract) + its catalogue
+-> Table I features per track, the objects' C_D/C_L (given, or the coefficient CNN on their
+silhouettes), the all-MiniLM-L6-v2 embeddings of their descriptions, and the windows of every
+(t_h, protocol) under the dataset's fold rule (Algorithm 2) -> ``data/<dataset>/windows/``."""
 
 import argparse
 import logging
-from pathlib import Path
 
-from leeway.data.features import NUMERIC_FEATURES
-from leeway.data.windows import windows_from_features
-from leeway.io import provenance, read_dataset, write_dataset
-from leeway.params import ParamsError, load_params, params_hash
+import numpy as np
+
+from leeway.data.catalogue import load_catalogue
+from leeway.data.datasets import DatasetPaths
+from leeway.data.embeddings import embed
+from leeway.data.windows import observation_tracks, protocol_spec, windows_from_observations
+from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
+from leeway.models.coefficients.predict import catalogue_coefficients, cnn_predictor
+from leeway.params import load_params, params_hash
+from leeway.plots import plot_model_inputs, save_figure
 from leeway.stage import run_stage
 
-FEATURES = Path("data/features/features.nc")
-EMBED = Path("data/features/text_embeddings.nc")
-log = logging.getLogger("leeway.data.windows")
+log = logging.getLogger("leeway.windows")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--t-h", type=int, required=True)
-    ap.add_argument("--protocol", required=True)
-    ap.add_argument("--features", type=Path, default=FEATURES)
-    ap.add_argument("--embeddings", type=Path, default=EMBED)
-    ap.add_argument("--out-dir", type=Path, default=Path("data/windows"))
+    ap.add_argument("--dataset", required=True)
+    ap.add_argument("--weights", default="data/coefficients/lightweight_cnn.npz")
     args = ap.parse_args()
     p = load_params()
-    w = p.windows
-    if (args.t_h, args.protocol) not in w.combos():
-        raise ParamsError(f"--t-h {args.t_h} --protocol {args.protocol}: not in windows.t_h {w.t_h} x "
-                          f"windows.protocols {w.protocols} nor windows.ablation_t_h {w.ablation_t_h} x "
-                          f"windows.ablations {w.ablations}")
-    feats = read_dataset(args.features, variables=list(NUMERIC_FEATURES) + [
-        "drift_east_m", "drift_north_m", "object_vel_east_mps", "object_vel_north_mps", "force_factor"],
-        dims=["time", "object"])
-    emb = read_dataset(args.embeddings, variables=["embedding"], dims=["object", "embedding_dim"])
-    ds = windows_from_features(feats, emb, args.t_h, w.encoder_length, w.decoder_length, args.protocol,
-                       w.train_fraction, w.augment_noise, p.seed, w.purge_block)
-    out = args.out_dir / f"{args.protocol}_th{args.t_h}.nc"
-    write_dataset(ds, out, provenance("windows", params_hash({"seed": p.seed, "windows": w.model_dump(),
-                                                             "t_h": args.t_h, "protocol": args.protocol})))
-    mem = sum(v.nbytes for v in ds.data_vars.values()) / 2 ** 20
-    log.info("%s: %d windows x %d steps x %d features, %.1f MiB in memory, %.1f MiB on disk",
-             out, ds.sizes["window"], ds.sizes["step"], ds.sizes["feature"], mem, out.stat().st_size / 2 ** 20)
+    d, at = p.dataset(args.dataset), DatasetPaths(args.dataset)
+    obs = read_dataset(at.observations, variables=["east_m", "north_m", "wind_east_mps", "rowSize", "object_type",
+                                                   "real_fix", "origin_lat", "origin_lon"], dims=["obs", "trajectory"])
+    objects = load_catalogue(d.catalogue, f"datasets.{args.dataset}.catalogue")
+    coef, source, _ = catalogue_coefficients(objects, p, cnn_predictor(args.weights, p, objects))
+    for o, c, s in zip(objects, coef, source):
+        log.info("%s: C_D %.3f, C_L %.3f (%s)", o.id, c[0], c[1], s)
+    emb = embed([o.description for o in objects])
+    w, f = d.windows, d.folds
+    phash = params_hash({"seed": p.seed, "dataset": d.model_dump(), "coefficients": coef.round(6).tolist()})
+    with atomic_directory(at.windows) as out:
+        for th, pr in d.combos():
+            spec = protocol_spec(pr, f.rule, th, w.encoder_length, w.decoder_length, w.augment_noise, p.seed,
+                                 f.train_fraction, f.purge_block)
+            ds = windows_from_observations(obs, objects, coef, emb, spec, w.velocity_window_s, w.velocity_polyorder,
+                                           name=f"datasets.{args.dataset}.windows")
+            ds.attrs["coefficient_source"] = "; ".join(f"{o.id}: {s}" for o, s in zip(objects, source))
+            write_dataset(ds, out / f"{pr}_th{th}.nc", provenance("windows", phash))
+            per = {o.id: int((ds.window_object.values == j).sum()) for j, o in enumerate(objects)}
+            log.info("%s_th%d: %d windows (%s) of %d tracks, leads %g-%g s", pr, th, ds.sizes["window"], per,
+                     len(np.unique(ds.window_segment.values)), ds.lead.values[0], ds.lead.values[-1])
+    tracks, _ = observation_tracks(obs, objects, coef, w.velocity_window_s, w.velocity_polyorder)
+    save_figure(plot_model_inputs(tracks, [o.name for o in objects]), at.figures / "model_inputs.png")
 
 
 if __name__ == "__main__":

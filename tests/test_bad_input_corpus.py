@@ -406,15 +406,15 @@ CASES = [
     ("coef-angle-nan", coef_opt_case("--angle", "nan"), ["--angle nan"]),
     # params check = what the stages accept (issue 27)
     ("params-drifters-t_h-not-a-multiple", params_case(lambda t: t.replace("  t_h: [3600]", "  t_h: [5400]")),
-     ["drifters.t_h = [5400]", "whole number of drifters.sample_interval_s"]),
+     ["datasets.ocean.windows.t_h = [5400]", "whole number of datasets.ocean.source.sample_interval_s"]),
     ("params-lake-t_h-against-the-grid", params_case(lambda t: t.replace("  sample_interval_s: 1.0", "  sample_interval_s: 2.0")),
      ["windows.t_h = [1, 3, 5]", "ingest.sample_interval_s = 2 s"]),
     ("params-snap-tolerance-half-the-grid", params_case(lambda t: t.replace("  snap_tolerance_s: 600.0", "  snap_tolerance_s: 1800.0")),
-     ["drifters.snap_tolerance_s = 1800 s"]),
+     ["datasets.ocean.source.snap_tolerance_s = 1800 s"]),
     ("params-raw-dir-missing", params_case(lambda t: t.replace("  raw_dir: data/raw/ocean", "  raw_dir: /nonexistent/drifters")),
-     ["drifters.raw_dir = '/nonexistent/drifters'", "no such file or folder"]),
+     ["datasets.ocean.source.raw_dir = '/nonexistent/drifters'", "no such file or folder"]),
     ("params-unknown-key-nearest", params_case(lambda t: t.replace("  max_gap_s: 7200.0", "  max_gap_h: 7200.0")),
-     ["drifters.max_gap_h: unknown key", "did you mean drifters.max_gap_s?"]),
+     ["datasets.ocean.source.max_gap_h: unknown key", "did you mean datasets.ocean.source.max_gap_s?"]),
 ]
 
 
@@ -460,7 +460,7 @@ def test_a_short_track_is_accepted_with_a_warning_when_asked(tmp_path, caplog):
     p = load_params(PARAMS)
     p = p.model_copy(update={"ingest": p.ingest.model_copy(update={"on_short_record": "warn"})})
     obs = ingest(tmp_path / "raw", load_catalogue(REPO / "data" / "objects.yaml"), p.site, p.instruments, p.ingest)
-    assert obs.sizes["time"] < 130
+    assert (obs.rowSize.values < 130).all()
     assert any(gps in r.getMessage() and "cut to" in r.getMessage() for r in caplog.records)
 
 

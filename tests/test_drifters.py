@@ -14,11 +14,13 @@ from leeway.data.catalogue import CatalogueObject, load_catalogue
 from leeway.data.drifters.format import read_tracks
 from leeway.data.drifters.ingest import ingest_directory
 from leeway.data.drifters.simulate import leeway_velocity
-from leeway.data.windows import TEST, TRAIN, windows_from_observations
+from leeway.data.windows import TEST, TRAIN, protocol_spec, windows_from_observations
 from leeway.errors import LogError, ParamsError
 from leeway.evaluation.bootstrap import Bootstrap
 from leeway.evaluation.separation import liu_weisberg, path_length_km, separation_km
 from leeway.geo import LocalFrame
+
+LTO = protocol_spec("forecast", "leave_type_out", 3600, 6, 12)      # a drifter set's windows
 
 ROOT = Path(__file__).resolve().parents[1]
 REPO_DATA = ROOT / "data"
@@ -131,7 +133,7 @@ def test_a_directory_of_cf_files_runs_through_ingest_windows_a_model_and_evaluat
     assert np.allclose(t1.wind, ref[3], rtol=1e-6)
     emb = np.random.default_rng(0).normal(size=(3, 384)).astype(np.float32)
     coef = np.array([[1.0, 0.0], [1.0, 0.1], [1.0, 0.2]])
-    ds = windows_from_observations(obs, types(), coef, emb, 3600, 6, 12)
+    ds = windows_from_observations(obs, types(), coef, emb, LTO)
     assert ds.sizes["fold"] == 3 and ds.lead.values[-1] == 12 * H
     for k in range(3):       # leave one type out: the held-out type only in the test, all others in training
         held = ds.window_object.values == k
@@ -188,7 +190,7 @@ def test_windows_see_nothing_after_the_origin(tmp_path):
         shutil_copy(other / "b.nc", d / "b.nc")
     emb = np.zeros((3, 384), np.float32)
     coef = np.ones((3, 2))
-    w1, w2 = (windows_from_observations(ingest(d), types(), coef, emb, 3600, 6, 12) for d in (d1, d2))
+    w1, w2 = (windows_from_observations(ingest(d), types(), coef, emb, LTO) for d in (d1, d2))
     sel = (w1.window_object.values == 0) & (w1.origin_time_s.values <= t0)
     assert sel.sum() > 10 and np.array_equal(w1.origin_time_s.values, w2.origin_time_s.values)
     for v in ("x_enc", "track_enc", "origin", "origin_velocity"):
@@ -234,11 +236,11 @@ def test_the_ingest_stage_writes_nothing_on_a_bad_file_and_leaves_inputs_alone(t
     write_track(raw / "bad.nc", *track_arrays(40, 8, 0.03), otype="no_such_type")
     before = {f.name: f.read_bytes() for f in raw.iterdir()}
     p = yaml.safe_load((ROOT / "params.yaml").read_text())
-    p["drifters"]["raw_dir"] = str(raw)
-    p["drifters"]["catalogue"] = str(ROOT / "data/ocean/catalogue.yaml")
+    p["datasets"]["ocean"]["source"]["raw_dir"] = str(raw)
+    p["datasets"]["ocean"]["catalogue"] = str(ROOT / "data/ocean/catalogue.yaml")
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(p))
     out = tmp_path / "obs.nc"
-    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest_drifters.py"), "--out", str(out)], cwd=tmp_path,
+    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest_trajectories.py"), "--out", str(out)], cwd=tmp_path,
                        capture_output=True, text=True)
     assert r.returncode == 1
     assert "bad.nc: track bad: object type 'no_such_type' not in the catalogue" in r.stderr
@@ -334,43 +336,49 @@ def lake_observations(lake, short_params, objects):
     return lake_ingest(lake[0], objects, p.site, p.instruments, p.ingest)
 
 
-def test_the_lake_is_one_case_of_the_drifter_contract(tmp_path, lake_observations):
-    """The lake's observations, written in the drifter format, go through the drifter ingest and
-    windows to the lake's own Table I inputs and targets (forecast protocol)."""
-    from leeway.cli import main
+def test_the_lake_ingest_writes_the_observations_contract_and_one_builder_serves_it(lake_observations):
+    """The lake's observations are the contract (CF trajectories, one per object, ``rowSize``), and
+    its windows through the one builder are the lake's Table I windows of the dense features."""
     from leeway.data.catalogue import load_catalogue
     from leeway.data.features import build_features
-    from leeway.data.windows import windows_from_features
+    from leeway.data.windows import obs_seconds, protocol_spec, segment_rows, windows_from_features
 
-    obs_path = tmp_path / "observations.nc"
-    lake_observations.to_netcdf(obs_path)
-    assert main(["drifters", "export-lake", "--observations", str(obs_path), "--out", str(tmp_path / "cf"),
-                 "--params", str(ROOT / "params.yaml"), "--objects", str(ROOT / "data/objects.yaml")]) == 0
-    types = load_catalogue(tmp_path / "cf" / "catalogue.yaml")
-    ragged = ingest_directory(tmp_path / "cf", [t.id for t in types], 1.0, 0.0, 20, 5.0, 0.11, 2.0)
-    assert ragged.sizes["trajectory"] == lake_observations.sizes["object"]
-    coef = np.tile([[1.1, 0.05]], (len(types), 1))
-    emb = np.zeros((len(types), 384), np.float32)
-    w_drift = windows_from_observations(ragged, types, coef, emb, 3, 10, 10, velocity_window_s=30.0)
-    c = xr.Dataset({k: ("object", np.full(len(types), v)) for k, v in
+    obs = lake_observations
+    objects = load_catalogue(ROOT / "data/objects.yaml")
+    assert obs.attrs["featureType"] == "trajectory" and obs.rowSize.attrs["sample_dimension"] == "obs"
+    assert [str(x) for x in obs.object_type.values] == [o.id for o in objects]
+    assert int(obs.rowSize.sum()) == obs.sizes["obs"] and obs.trajectory_id.attrs["cf_role"] == "trajectory_id"
+    coef = np.tile([[1.1, 0.05]], (len(objects), 1))
+    emb = np.zeros((len(objects), 384), np.float32)
+    obs = obs.assign(real_fix=("obs", np.ones(obs.sizes["obs"], np.int8)))     # the dense path has no held fixes
+    w_new = windows_from_observations(obs, objects, coef, emb, protocol_spec("forecast", "own_history", 3, 10, 10),
+                                      velocity_window_s=30.0)
+    rows = segment_rows(obs)
+    t = obs_seconds(obs)[rows[0]]
+    col = lambda v: np.stack([obs[v].values[r] for r in rows], axis=1)
+    dense = xr.Dataset({"wind_east_mps": ("time", obs.wind_east_mps.values[rows[0]]),
+                        "wind_north_mps": ("time", obs.wind_north_mps.values[rows[0]]),
+                        "current_east_mps": ("time", obs.current_east_mps.values[rows[0]]),
+                        "current_north_mps": ("time", obs.current_north_mps.values[rows[0]]),
+                        "drift_east_m": (("time", "object"), col("east_m")),
+                        "drift_north_m": (("time", "object"), col("north_m"))},
+                       coords={"time": t - t[0], "object": [o.id for o in objects]})
+    c = xr.Dataset({k: ("object", np.full(len(objects), v)) for k, v in
                     (("cd_air", 1.1), ("cl_air", 0.05), ("cd_water", 1.1), ("cl_water", 0.05))},
-                   coords={"object": [t.id for t in types]})
-    feats = build_features(lake_observations, c, load_catalogue(ROOT / "data/objects.yaml"), 30.0)
-    e = xr.Dataset({"embedding": (("object", "embedding_dim"), emb)}, coords={"object": [t.id for t in types]})
-    w_lake = windows_from_features(feats, e, 3, 10, 10, "forecast")
-    assert w_drift.sizes["window"] == w_lake.sizes["window"]
-    assert [str(o) for o in w_drift.object.values] == [str(o) for o in w_lake.object.values]
-    for j in range(len(types)):
-        a, b = w_drift.window_object.values == j, w_lake.window_object.values == j
-        assert a.sum() == b.sum() > 0
-        # the same inputs and targets: positions differ only by each track's own frame (a constant shift)
-        for v, tol in (("x_enc", 1e-3), ("y_out", 1e-3), ("forcing_integral", 1e-6), ("origin_velocity", 1e-5)):
-            assert np.allclose(w_drift[v].values[a], w_lake[v].values[b], rtol=1e-4, atol=tol), (types[j].id, v)
+                   coords={"object": [o.id for o in objects]})
+    feats = build_features(dense, c, objects, 30.0)
+    e = xr.Dataset({"embedding": (("object", "embedding_dim"), emb)}, coords={"object": [o.id for o in objects]})
+    w_old = windows_from_features(feats, e, 3, 10, 10, "forecast")
+    assert w_new.sizes["window"] == w_old.sizes["window"] > 0
+    for v in ("x_enc", "x_enc_aug", "y_out", "forcing_integral", "origin_velocity", "role", "x_mean", "y_std"):
+        assert np.allclose(w_new[v].values, w_old[v].values, rtol=1e-5, atol=1e-6), v
+    assert np.array_equal(w_new.origin_time_s.values - w_new.elapsed_origin_s.values, np.full(w_new.sizes["window"], t[0]))
 
 
 def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_path):
-    """The stage scripts themselves, on the directory written above: ingest_drifters ->
-    drifter_windows -> train (curve fit) -> drifter_baselines (OpenDrift included) -> evaluate_drifters."""
+    """The stage scripts themselves, on the directory written above, as dvc.yaml runs them for a
+    dataset: ingest_trajectories -> windows -> train (curve fit) -> baselines (OpenDrift included)
+    -> evaluate, every artifact in the dataset's own place (data/ocean/..., reports/ocean/)."""
     import csv
 
     import yaml
@@ -379,21 +387,23 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
     cat = {"objects": [t.model_dump(exclude_none=True) for t in types()]}
     (work / "catalogue.yaml").write_text(yaml.safe_dump(cat))
     p = yaml.safe_load((ROOT / "params.yaml").read_text())
-    p["drifters"].update(raw_dir=str(directory), catalogue="catalogue.yaml", models=["curve_fit"], text_ablation=False,
-                         decoder_length=12, bootstrap_samples=50, opendrift_members=2)
+    d = p["datasets"]["ocean"]
+    d["source"]["raw_dir"] = str(directory)
+    d["catalogue"] = "catalogue.yaml"
+    d["windows"]["decoder_length"] = 12
+    d["folds"]["text_ablation"] = False
+    d["scoring"]["bootstrap_samples"] = 50
+    d["baselines"]["opendrift_members"] = 2
+    p["train"]["common"]["models"] = ["curve_fit"]
     (work / "params.yaml").write_text(yaml.safe_dump(p))
     run = lambda *a: subprocess.run([sys.executable, str(ROOT / "stages" / a[0]), *a[1:]], cwd=work,
                                     capture_output=True, text=True, timeout=600)
-    for cmd in (["ingest_drifters.py", "--out", "obs.nc"],
-                ["drifter_windows.py", "--observations", "obs.nc", "--out-dir", "win"],
-                ["train.py", "--model", "curve_fit", "--dataset", "drifters", "--windows", "win", "--models", "models",
-                 "--predictions", "pred", "--figures", "figs"],
-                ["drifter_baselines.py", "--windows", "win", "--out", "pred"],
-                ["evaluate_drifters.py", "--windows", "win", "--predictions", "pred", "--reports", "rep",
-                 "--figure", "rep/lead.png"]):
+    for cmd in (["ingest_trajectories.py", "--dataset", "ocean"], ["windows.py", "--dataset", "ocean"],
+                ["train.py", "--dataset", "ocean", "--model", "curve_fit"], ["baselines.py", "--dataset", "ocean"],
+                ["evaluate.py", "--dataset", "ocean"]):
         r = run(*cmd)
         assert r.returncode == 0, f"{cmd[0]}: {r.stderr[-2000:]}"
-    rows = list(csv.DictReader((work / "rep" / "lead_time.csv").open()))
+    rows = list(csv.DictReader((work / "reports" / "ocean" / "lead_time.csv").open()))
     names = {r["forecaster"] for r in rows}
     assert names == {"curve_fit", "persistence_naive", "persistence_ls", "leeway_fit", "wind_fraction",
                      "opendrift_leeway"}
@@ -401,9 +411,10 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
     for r in rows:
         assert float(r["sep_lo_km"]) <= float(r["sep_km"]) <= float(r["sep_hi_km"])
         assert 0 <= float(r["skill"]) <= 1
-    head = (work / "rep" / "headline.md").read_text()
+    head = (work / "reports" / "ocean" / "headline.md").read_text()
     assert "A learned model beats the best baseline" in head and "Sanity check" in head
-    assert (work / "rep" / "lead.png").stat().st_size > 10_000
+    assert (work / "reports" / "figures" / "ocean" / "evaluation" / "lead_time_th3600.png").stat().st_size > 10_000
+    assert (work / "reports" / "figures" / "ocean" / "model_inputs.png").is_file()
 
 
 def test_hourly_tracks_off_the_hour_are_refused_on_the_utc_grid_and_ingested_whole_on_their_own(tmp_path, caplog):
@@ -415,7 +426,7 @@ def test_hourly_tracks_off_the_hour_are_refused_on_the_utc_grid_and_ingested_who
     d.mkdir()
     for k in range(3):
         write_track(d / f"t{k}.nc", *track_arrays(50, k, 0.03, jitter=0.0, t_start=T0 + 32 * 60), f"type_{k}")
-    with pytest.raises(LogError, match=r"drop 150 of 150 fixes .*most off the grid.*set drifters.grid_phase: track"):
+    with pytest.raises(LogError, match=r"drop 150 of 150 fixes .*most off the grid.*set datasets.<name>.source.grid_phase: track"):
         ingest(d, grid_phase="utc", max_dropped_fraction=0.25)
     with caplog.at_level(logging.INFO, logger="leeway.data.drifters"):
         obs = ingest(d, grid_phase="track", max_dropped_fraction=0.25)
@@ -487,11 +498,14 @@ def test_a_catalogue_category_opendrift_does_not_know_is_refused_at_load(tmp_pat
         load_catalogue(tmp_path / "c.yaml")
 
 
-def _stage_params(tmp_path, raw, **drifters):
-    """params.yaml in ``tmp_path`` with the drifter stages pointed at ``raw`` (and ``drifters`` overrides)."""
+def _stage_params(tmp_path, raw, **windows):
+    """params.yaml in ``tmp_path`` with the ocean dataset pointed at ``raw`` (and ``windows`` overrides)."""
     import yaml
     p = yaml.safe_load((ROOT / "params.yaml").read_text())
-    p["drifters"].update(raw_dir=str(raw), catalogue=str(ROOT / "data/ocean/catalogue.yaml"), **drifters)
+    d = p["datasets"]["ocean"]
+    d["source"]["raw_dir"] = str(raw)
+    d["catalogue"] = str(ROOT / "data/ocean/catalogue.yaml")
+    d["windows"].update(windows)
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(p))
 
 
@@ -505,9 +519,9 @@ def test_a_stage_that_cannot_write_its_output_says_so_in_one_line(out, tmp_path)
         write_track(raw / f"t{k}.nc", *track_arrays(40, k, 0.03), "life_raft_nb")
     _stage_params(tmp_path, raw, decoder_length=12)
     env = {k: v for k, v in __import__("os").environ.items() if k != "DVC_STAGE"}
-    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest_drifters.py"), "--out", out], cwd=tmp_path,
+    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest_trajectories.py"), "--out", out], cwd=tmp_path,
                        capture_output=True, text=True, env=env)
-    err = [ln for ln in r.stderr.splitlines() if "leeway ingest_drifters" in ln]
+    err = [ln for ln in r.stderr.splitlines() if "leeway ingest_trajectories" in ln]
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr[-2000:]
     assert len(err) == 1 and "nothing of this run was kept" in err[0] and "DVC" not in r.stderr, r.stderr[-1000:]
 
@@ -527,9 +541,9 @@ def test_a_stage_that_runs_out_of_room_for_its_output_says_so_in_one_line(tmp_pa
     limited = ("import resource, runpy, signal, sys; signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
                "resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096)); sys.argv = sys.argv[1:]; "
                "runpy.run_path(sys.argv[0], run_name='__main__')")
-    r = subprocess.run([sys.executable, "-c", limited, str(ROOT / "stages/ingest_drifters.py"), "--out", str(out)],
+    r = subprocess.run([sys.executable, "-c", limited, str(ROOT / "stages/ingest_trajectories.py"), "--out", str(out)],
                        cwd=tmp_path, capture_output=True, text=True)
-    err = [ln for ln in r.stderr.splitlines() if "leeway ingest_drifters" in ln]
+    err = [ln for ln in r.stderr.splitlines() if "leeway ingest_trajectories" in ln]
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr[-2000:]
     assert len(err) == 1 and "writing a netCDF file failed" in err[0] and "nothing of this run was kept" in err[0]
     assert not out.exists() and not list(tmp_path.glob(".obs.nc.*"))

@@ -32,7 +32,7 @@ def expect(raw, params, objects, file, line, pattern):
 
 def test_clean_logs_ingest(raw_copy, short_params, objects):
     obs = run_ingest(raw_copy, short_params, objects)
-    assert obs.sizes["object"] == len(objects)
+    assert obs.sizes["trajectory"] == len(objects) and obs.attrs["featureType"] == "trajectory"
 
 
 def test_malformed_line(raw_copy, short_params, objects):

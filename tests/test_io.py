@@ -109,12 +109,13 @@ def test_predictions_in_lonlat_round_trip_to_the_local_frame(tmp_path):
 
     from leeway.cli import main
     from leeway.geo import LocalFrame
+    from leeway.utc import parse_utc
 
     rng = np.random.default_rng(0)
     xy = rng.normal(0, 300, (2, 4, 3, 2))
     pred = xr.Dataset({"prediction": (("mode", "window", "lead", "xy"), xy),
                        "truth": (("window", "lead", "xy"), xy[0] + 1.0), "origin": (("window", "xy"), xy[0, :, 0]),
-                       "origin_time_s": ("window", np.array([10.0, 20.0, 30.0, 40.0]))},
+                       "origin_time_s": ("window", parse_utc("2024-06-15T16:00:03Z") + np.array([10.0, 20.0, 30.0, 40.0]))},
                       coords={"mode": ["hindcast", "persistence"], "lead": [1.0, 2.0, 3.0], "xy": ["east", "north"]},
                       attrs={"model": "x"})
     obs = xr.Dataset(attrs={"origin_lat_deg": 33.1, "origin_lon_deg": -97.0, "origin_height_m": 159.0,

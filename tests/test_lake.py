@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import xarray as xr
 
 from leeway.data.lake.formats import FT_TO_M, parse_utc, read_nmea_track, rmc_sentence
 from leeway.data.lake.ingest import ingest
@@ -11,24 +12,40 @@ from leeway.data.lake.simulate import simulate
 
 @pytest.fixture(scope="module")
 def recovered(lake, short_params, objects):
+    """(the ingest's observations contract, the same as a time x object view, the truth at its times)."""
     raw, truth = lake
     p = short_params
     obs = ingest(raw, objects, p.site, p.instruments, p.ingest)
+    edges = np.concatenate([[0], np.cumsum(obs.rowSize.values)])
+    rows = [slice(a, b) for a, b in zip(edges[:-1], edges[1:])]
+    t = obs.time.values[rows[0]]
+    col = lambda v: (("time", "object"), np.stack([obs[v].values[r] for r in rows], axis=1))
+    view = xr.Dataset({"wind_east_mps": ("time", obs.wind_east_mps.values[rows[0]]),
+                       "wind_north_mps": ("time", obs.wind_north_mps.values[rows[0]]),
+                       "current_east_mps": ("time", obs.current_east_mps.values[rows[0]]),
+                       "current_north_mps": ("time", obs.current_north_mps.values[rows[0]]),
+                       "drift_east_m": col("east_m"), "drift_north_m": col("north_m")},
+                      coords={"time": t - t[0], "object": [str(x) for x in obs.object_type.values]})
     offset = parse_utc(obs.attrs["start_utc"]) - parse_utc(p.experiment.start_utc)
-    return obs, truth.sel(time=obs.time.values + offset)
+    return obs, view, truth.sel(time=view.time.values + offset)
 
 
 def test_observations_layout(recovered, objects):
-    obs, _ = recovered
-    assert list(obs.object.values) == [o.id for o in objects]
-    assert obs.drift_east_m.dims == ("time", "object")
-    assert np.all(np.diff(obs.time.values) == 1.0)
+    """The contract: CF trajectories (one per object, all on one grid here), rowSize, CF time."""
+    obs, view, _ = recovered
+    assert obs.attrs["featureType"] == "trajectory" and obs.attrs["Conventions"] == "CF-1.11"
+    assert list(obs.object_type.values) == [o.id for o in objects] == list(obs.trajectory_id.values)
+    assert obs.rowSize.attrs["sample_dimension"] == "obs" and int(obs.rowSize.sum()) == obs.sizes["obs"]
+    assert len(set(obs.rowSize.values.tolist())) == 1 and np.all(np.diff(view.time.values) == 1.0)
+    assert obs.time.attrs["units"] == "seconds since 1970-01-01T00:00:00Z"
+    assert np.allclose(obs.origin_lat.values, obs.attrs["origin_lat_deg"])
+    assert set(np.unique(obs.real_fix.values)) <= {0, 1} and obs.real_fix.values.mean() > 0.99
     for name in obs.variables:
         assert {"units", "long_name"} <= set(obs[name].attrs), name
 
 
 def test_wind_recovered_within_adc_resolution(recovered, short_params):
-    obs, truth = recovered
+    _, obs, truth = recovered
     p = short_params
     lsb_speed = p.instruments.wind_speed_full_scale_mps / (2 ** p.experiment.adc_bits - 1)
     tol = 0.5 * lsb_speed * (10 / 2.0066) ** 0.1 + 0.01  # half an ADC step at 10 m, + direction step
@@ -39,7 +56,7 @@ def test_wind_recovered_within_adc_resolution(recovered, short_params):
 
 
 def test_current_recovered_within_probe_noise(recovered, short_params):
-    obs, truth = recovered
+    _, obs, truth = recovered
     p = short_params.experiment
     speed_tol = 0.5 * p.probe_speed_resolution_ftps * FT_TO_M
     dir_tol = np.deg2rad(4 * p.probe_direction_sigma_deg) * p.current_speed_max_mps
@@ -50,7 +67,7 @@ def test_current_recovered_within_probe_noise(recovered, short_params):
 
 
 def test_positions_recovered_within_gps_noise(recovered, short_params):
-    obs, truth = recovered
+    _, obs, truth = recovered
     e = short_params.experiment
     sigma = np.hypot(e.gps_sigma_m, e.gps_white_sigma_m)
     for comp in ("east", "north"):

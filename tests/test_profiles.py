@@ -40,10 +40,13 @@ def test_set_args_writes_json_values_shell_quoted():
 
 def test_apply_merges_and_validates_naming_the_key():
     base = read_params_yaml(ROOT / "params.yaml")
-    merged = apply_profile(base, {"windows": {"encoder_length": 12}})
-    assert merged["windows"]["encoder_length"] == 12 and base["windows"]["encoder_length"] != 12
-    with pytest.raises(ParamsError, match="windows.encoder_length"):
-        apply_profile(base, {"windows": {"encoder_length": -1}}, "bad.yaml")
+    lake = lambda v: {"datasets": {"lake": {"windows": {"encoder_length": v}}}}
+    merged = apply_profile(base, lake(12))
+    assert merged["datasets"]["lake"]["windows"]["encoder_length"] == 12
+    assert base["datasets"]["lake"]["windows"]["encoder_length"] != 12
+    assert merged["datasets"]["ocean"] == base["datasets"]["ocean"]            # the other dataset untouched
+    with pytest.raises(ParamsError, match="datasets.lake.windows.encoder_length"):
+        apply_profile(base, lake(-1), "bad.yaml")
     assert dict(flatten({"a": {"b": 1}})) == {"a.b": 1}
     assert merge({"a": 1}, {"a": {"b": 2}}) == {"a": {"b": 2}}
 
@@ -62,11 +65,11 @@ def test_profile_apply_rewrites_params_validated(tmp_path, capsys):
     params = tmp_path / "params.yaml"
     shutil.copy(ROOT / "params.yaml", params)
     prof = tmp_path / "prof.yaml"
-    prof.write_text(yaml.safe_dump({"windows": {"encoder_length": 12}}))
+    prof.write_text(yaml.safe_dump({"datasets": {"lake": {"windows": {"encoder_length": 12}}}}))
     assert main(["profile", "apply", str(prof), "--params", str(params)]) == 0
-    assert load_params(params).windows.encoder_length == 12
+    assert load_params(params).dataset("lake").windows.encoder_length == 12
     before = params.read_bytes()
-    prof.write_text(yaml.safe_dump({"windows": {"encoder_length": "x"}}))
+    prof.write_text(yaml.safe_dump({"datasets": {"lake": {"windows": {"encoder_length": "x"}}}}))
     assert main(["profile", "apply", str(prof), "--params", str(params)]) == 1
-    assert "windows.encoder_length" in capsys.readouterr().err
+    assert "datasets.lake.windows.encoder_length" in capsys.readouterr().err
     assert params.read_bytes() == before

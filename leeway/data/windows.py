@@ -409,17 +409,36 @@ def obs_seconds(obs: xr.Dataset) -> np.ndarray:
     return np.asarray(t, float)
 
 
-def windows_from_observations(obs: xr.Dataset, objects: list, coef: np.ndarray, emb: np.ndarray, t_h: int,
-                              l_e: int, l_d: int, protocol: str = "forecast", augment: float = 0.05, seed: int = 0,
-                              velocity_window_s: float = 10800.0, velocity_polyorder: int = 1) -> xr.Dataset:
-    """Windows of a ragged CF trajectory observations dataset (one track per trajectory): Table I
-    features per track on its own clock with its object's force factors, ``forecast`` inputs,
-    folds leaving one object type out; ``forecast_notext`` is the text ablation."""
-    if protocol not in ("forecast", "forecast_notext"):
-        raise ValueError(f"drifter windows: protocol {protocol!r}; expected forecast or forecast_notext")
-    spec = WindowSpec(protocol, t_h, l_e, l_d, "forecast", "leave_type_out", augment=augment, seed=seed, stream=13,
-                      text=protocol == "forecast", short_track="skip")
+def protocol_spec(protocol: str, folds: str, t_h: int, l_e: int, l_d: int, augment: float = 0.05, seed: int = 0,
+                  train_fraction: float = 0.5, purge_block: int = 40) -> WindowSpec:
+    """The :class:`WindowSpec` of a windows set named ``protocol`` under a dataset's fold rule
+    ``folds``: ``paper`` / ``forecast`` (the inputs), ``forecast_notext`` (the text ablation),
+    ``paper_random`` / ``paper_purged`` (split studies of the held-out object's own windows)."""
+    base = protocol.removesuffix("_notext")
+    if base not in PROTOCOL_RULES:
+        raise ValueError(f"unknown protocol {protocol!r}; expected one of {PROTOCOLS + ABLATIONS} (or <inputs>_notext)")
+    inputs, rule = PROTOCOL_RULES[base]
+    if rule != "own_history":                     # the split studies split the held-out object's own windows
+        if folds != "own_history":
+            raise ParamsError(f"protocol {protocol}: a split of the held-out object's own windows needs the "
+                              f"own_history fold rule, not {folds}")
+    else:
+        rule = folds
+    # the random streams and the short-track rule of the two builders this one replaced (results unchanged)
+    stream, short = (5, "error") if folds == "own_history" else (13, "skip")
+    return WindowSpec(protocol, t_h, l_e, l_d, inputs, rule, train_fraction, purge_block, augment, seed, stream=stream,
+                      text=not protocol.endswith("_notext"), short_track=short)
+
+
+def observation_tracks(obs: xr.Dataset, objects: list, coef: np.ndarray, velocity_window_s: float,
+                       velocity_polyorder: int = 1) -> tuple[list[Track], np.ndarray]:
+    """The tracks of a ragged CF trajectory observations dataset (:mod:`leeway.data.observations`):
+    Table I features per trajectory on its own clock with its object's force factors; and the
+    (O, 4) force factors."""
     ids = [o.id for o in objects]
+    missing = sorted({str(x) for x in obs.object_type.values} - set(ids))
+    if missing:
+        raise ArtifactError(f"observations: object types {missing} are not in the catalogue ({ids})")
     dt = float(obs.attrs["sample_interval_s"])
     k = force_factors(coef[:, 0], coef[:, 0], coef[:, 1], coef[:, 1], np.array([o.air_area_m2 for o in objects]),
                       np.array([o.water_area_m2 for o in objects]))
@@ -435,15 +454,26 @@ def windows_from_observations(obs: xr.Dataset, objects: list, coef: np.ndarray, 
         vel = np.stack([causal_velocity(y[:, c], dt, velocity_window_s, velocity_polyorder) for c in range(2)], 1)
         x = table_i_rows(wind, cur, vel, k[j][None], t - t[0], objects[j].mass_kg, objects[j].submersion_rate)
         tracks.append(Track(j, t, x, y, wind, cur, vel, obs.real_fix.values[rows] == 1))
+    return tracks, k
+
+
+def windows_from_observations(obs: xr.Dataset, objects: list, coef: np.ndarray, emb: np.ndarray, spec: WindowSpec,
+                              velocity_window_s: float = 10800.0, velocity_polyorder: int = 1,
+                              name: str = "windows") -> xr.Dataset:
+    """Windows of a ragged CF trajectory observations dataset, one track per trajectory, under
+    ``spec`` (:func:`protocol_spec`); ``coef`` (O, 2) the catalogue's C_D, C_L, ``emb`` (O, 384)
+    its embeddings, both in catalogue order."""
+    tracks, k = observation_tracks(obs, objects, coef, velocity_window_s, velocity_polyorder)
     A = lambda u, n: {"units": u, "long_name": n}
     extra = {
-        "type_cd": ("object", coef[:, 0], A("1", "C_D of the type (given or the CNN's)")),
-        "type_cl": ("object", coef[:, 1], A("1", "C_L of the type (given or the CNN's)")),
+        "type_cd": ("object", np.asarray(coef[:, 0], float), A("1", "C_D of the object (given or the CNN's)")),
+        "type_cl": ("object", np.asarray(coef[:, 1], float), A("1", "C_L of the object (given or the CNN's)")),
         "segment_origin_lat": ("segment", obs.origin_lat.values, A("degrees_north", "latitude of the track frame's origin")),
         "segment_origin_lon": ("segment", obs.origin_lon.values, A("degrees_east", "longitude of the track frame's origin")),
         "segment_track": ("segment", np.array([str(x) for x in obs.track_id.values], dtype=object), A("1", "track of the segment")),
     }
     coords = {"segment": ("segment", [str(x) for x in obs.trajectory_id.values], A("1", "segment identifier"))}
-    ds = build_windows(tracks, ids, emb, k, spec, dt, extra, coords, name="drifters")
+    ds = build_windows(tracks, [o.id for o in objects], emb, k, spec, float(obs.attrs["sample_interval_s"]), extra,
+                       coords, name=name)
     ds.attrs["origin_time"] = "seconds since 1970-01-01T00:00:00Z"
     return ds

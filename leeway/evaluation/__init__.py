@@ -21,9 +21,9 @@ from importlib.resources import files
 
 import numpy as np
 
-from leeway.params import Evaluate
+from leeway.params import Scoring
 
-MAPE_MIN_ABS_M = Evaluate.model_fields["mape_min_abs_m"].default   # one home: params.yaml's evaluate section
+MAPE_MIN_ABS_M = Scoring.model_fields["mape_min_abs_m"].default   # one home: a dataset's scoring section
 
 
 def metrics(pred: np.ndarray, truth: np.ndarray, mape_min_abs_m: float = MAPE_MIN_ABS_M) -> dict[str, float]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from leeway.io import atomic_write_text
@@ -32,7 +33,7 @@ TABLES = {
 }
 
 
-def write_reports_readme(p, reports: Path, scores: dict, summary: dict, learned_names: dict, protocols: list,
+def write_reports_readme(p, reports: Path, figures: Path, scores: dict, summary: dict, learned_names: dict, protocols: list,
                          t_hs: list, modes: list, profile: str) -> None:
     from leeway.evaluation.tables import MODE_TEXT, headline_table
 
@@ -54,12 +55,15 @@ def write_reports_readme(p, reports: Path, scores: dict, summary: dict, learned_
                     *headline_table(summary[(mode, th)][0], learned_names), ""]
     out += ["## Tables", ""]
     for name, what in TABLES.items():
-        if (reports / name).exists():
-            out.append(f"- [{name}]({name}): {what}")
+        for where in (reports / name, reports.parent / name):     # the dataset's, then the shared ones
+            if where.exists():
+                rel = os.path.relpath(where, reports)
+                out.append(f"- [{rel}]({rel}): {what}")
+                break
     out += ["", "## Figures", ""]
-    figs = sorted((reports / "figures").rglob("*.png"))
+    figs = sorted(figures.rglob("*.png")) + sorted((reports.parent / "figures").glob("*.png"))
     for f in figs:
-        rel = f.relative_to(reports)
+        rel = os.path.relpath(f, reports)
         what = FIGURES.get(f.name)
         if what is None and f.name.startswith("train_"):
             what = f"training curves of {f.stem[6:]} (mean over folds per t_h; curve fit: fitted coefficients)"

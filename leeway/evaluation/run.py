@@ -1,6 +1,6 @@
 """The evaluate step: every learned model beside every baseline, per split, t_h, forcing mode and
 lead, with block-bootstrap intervals -> Table IV, lead-time tables, the headline, the split
-studies, metrics, figures and reports/README.md (stage ``evaluate``)."""
+studies, metrics, figures and the reports' README.md (stage ``evaluate@<dataset>``)."""
 
 from __future__ import annotations
 
@@ -38,27 +38,30 @@ TRAJECTORY_MODELS = ("mm_attention_sts_lstm", "mm_sts_transformer")
 PRED_VARS = ["prediction", "truth", "window_index", "window_start", "fold_index", "origin_time_s"]
 
 
-def evaluate(p: Params, predictions: Path, reports: Path, profile: str) -> None:
-    """Score every forecaster's predictions under ``predictions`` and write the reports under
-    ``reports``; ``profile`` names the params profile in force (for reports/README.md)."""
-    ev = p.evaluate
+def evaluate(p: Params, dataset: str, predictions: Path, baselines: Path, reports: Path, profile: str) -> None:
+    """Score every forecaster of a dataset scored in metres (the learned models' predictions under
+    ``predictions``, the baselines' under ``baselines``) and write the reports under ``reports``;
+    ``profile`` names the params profile in force (for the reports' README)."""
+    d = p.dataset(dataset)
+    ev = d.scoring
     models = list(p.train.common.models)
     names = models + list(BASELINES) + list(EXTERNAL_BASELINES)
     all_baselines = list(BASELINES) + list(EXTERNAL_BASELINES)
     kinds = {m: "learned" if m != "curve_fit" else "physics fit (paper)" for m in models} | \
             {b: "baseline" for b in all_baselines}
     labels = {m: MODELS[m].label for m in models} | dict(BASELINES) | dict(EXTERNAL_BASELINES)
-    protocols, t_hs = list(p.windows.protocols), list(p.windows.t_h)
+    protocols, t_hs = list(d.folds.protocols), list(d.windows.t_h)
     names_for = lambda pr: names if pr in protocols else models + list(BASELINES)
-    combos = p.windows.combos()
-    objects = {o.id: o.name for o in load_catalogue()}
+    combos = [(t, pr) for t, pr in d.combos() if not pr.endswith("_notext")]
+    source = lambda n: (baselines if n in all_baselines else predictions) / n
+    objects = {o.id: o.name for o in load_catalogue(d.catalogue, f"datasets.{dataset}.catalogue")}
     modes = list(FORCING_MODES)
 
     scores = {}           # (split, th) -> {(mode, name): Score}
     preds_traj = {}
     for th in sorted(set(t for t, _ in combos)):
         splits = [pr for t, pr in combos if t == th]
-        loaded = {pr: {n: read_dataset(predictions / n / f"{pr}_th{th}.nc", variables=PRED_VARS,
+        loaded = {pr: {n: read_dataset(source(n) / f"{pr}_th{th}.nc", variables=PRED_VARS,
                                        dims=["mode", "window", "lead"]) for n in names_for(pr)} for pr in splits}
         # one bootstrap draw for the splits that share their test windows (paper, forecast): paired
         scorers = {}
@@ -157,8 +160,8 @@ def evaluate(p: Params, predictions: Path, reports: Path, profile: str) -> None:
     atomic_write_text(R / "headline.md", "\n".join(hl))
 
     # split studies of the paper's Table IV
-    abl_splits = ["paper"] + list(p.windows.ablations)
-    abl_t = [t for t in p.windows.ablation_t_h]
+    abl_splits = ["paper"] + list(d.folds.ablations)
+    abl_t = [t for t in d.folds.ablation_t_h]
     abl = {(sp, t, n): scores[(sp, t)][("persistence", n)] for sp in abl_splits for t in abl_t if (sp, t) in scores
            for n in models + list(BASELINES)}
     ab = ["# How Table IV's numbers can arise: the split, not the model (a study, not our result)", "",
@@ -166,7 +169,7 @@ def evaluate(p: Params, predictions: Path, reports: Path, profile: str) -> None:
           "held-out object's second half in time is the test set (chronological, our reading of the paper). "
           "`paper_random`: its windows split by a seeded coin flip, so overlapping neighbours (sharing 9 of 10 "
           "target steps) sit on both sides. `paper_purged`: the held-out object's windows in "
-          f"{p.windows.purge_block} blocks, half of them training at random, and every test window closer than "
+          f"{d.folds.purge_block} blocks, half of them training at random, and every test window closer than "
           "l_e + l_d steps to a training window dropped.", "",
           *ablation_table(abl, [s for s in abl_splits if any((s, t) in scores for t in abl_t)],
                           [(n, labels[n]) for n in models + list(BASELINES)], abl_t), ""]
@@ -193,7 +196,8 @@ def evaluate(p: Params, predictions: Path, reports: Path, profile: str) -> None:
                 (pdir / f"{pr}_th{th}.csv").write_text(buf.getvalue())
 
     # figures
-    with atomic_directory(R / "figures" / "evaluation") as figdir:
+    figures = R.parent / "figures" / R.name      # reports/figures/<dataset> (leeway.data.datasets)
+    with atomic_directory(figures / "evaluation") as figdir:
         for th in t_hs:
             panels = {(pr, mode): [scores[(pr, th)][(mode, n)] for n in names] for pr in protocols for mode in modes}
             save_figure(plot_lead_time(panels, th), figdir / f"lead_time_th{th}.png")
@@ -210,6 +214,6 @@ def evaluate(p: Params, predictions: Path, reports: Path, profile: str) -> None:
                 tracks[oid] = tr
             lead = float(loaded[names[0]].lead.values[-1])
             save_figure(plot_trajectories(tracks, th, labels, objects, lead), figdir / f"trajectories_th{th}.png")
-    write_reports_readme(p, R, scores, summary, learned_names, protocols, t_hs, modes, profile)
+    write_reports_readme(p, R, figures, scores, summary, learned_names, protocols, t_hs, modes, profile)
     log.info("evaluated %d forecasters on %d split x t_h sets", len(names), len(scores))
 

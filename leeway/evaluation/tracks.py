@@ -34,9 +34,11 @@ HOURS = ("h", 3600.0)
 MODE_TEXT = FORCING_MODE_TEXT["product"]
 
 
-def forecasters(models: list[str], text_ablation: bool) -> dict[str, tuple[str, str, str]]:
-    """name -> (label, kind, windows protocol) of every forecaster a drifter set scores."""
-    names = {n: (lab, "baseline", "forecast") for n, lab in TRACK_BASELINES.items()}
+def forecasters(models: list[str], text_ablation: bool, rule: bool = True) -> dict[str, tuple[str, str, str]]:
+    """name -> (label, kind, windows protocol) of every forecaster a drifter set scores (``rule``:
+    with the wind-fraction rule of thumb)."""
+    names = {n: (lab, "baseline", "forecast") for n, lab in TRACK_BASELINES.items()
+             if rule or n not in RULE_BASELINES}
     for m in models:
         names[m] = (MODELS[m].label, "learned", "forecast")
         if MODELS[m].text and text_ablation:
@@ -44,7 +46,8 @@ def forecasters(models: list[str], text_ablation: bool) -> dict[str, tuple[str, 
     return names
 
 
-def load_separations(windows: Path, predictions: Path, th: int, names: dict) -> tuple[dict, dict, np.ndarray, np.ndarray]:
+def load_separations(windows: Path, predictions: Path, baselines: Path, th: int, names: dict
+                     ) -> tuple[dict, dict, np.ndarray, np.ndarray]:
     """({(mode, name): separation (W, L) km}, the same for the skill, lead (h), track of every window)."""
     w = read_dataset(windows / f"forecast_th{th}.nc", variables=["window_segment", "segment_origin_lat",
                                                                  "segment_origin_lon", "segment_track", "origin"])
@@ -54,7 +57,8 @@ def load_separations(windows: Path, predictions: Path, th: int, names: dict) -> 
     sep, skill, lead_h = {}, {}, None
     for n, (_, _, pr) in names.items():
         src = n.removesuffix("_notext")
-        ds = read_dataset(predictions / src / f"{pr}_th{th}.nc", variables=["prediction", "truth", "window_index"])
+        where = baselines if names[n][1] == "baseline" else predictions
+        ds = read_dataset(where / src / f"{pr}_th{th}.nc", variables=["prediction", "truth", "window_index"])
         wi = ds.window_index.values
         order = np.argsort(wi)
         if not np.array_equal(wi[order], np.arange(w.sizes["window"])):
@@ -76,11 +80,14 @@ def _score(name: str, label: str, kind: str, lead_s: np.ndarray, values: np.ndar
     return Score(name, label, kind, lead_s, point, reps, lo, hi, float(all_p), all_r)
 
 
-def evaluate_tracks(windows: Path, predictions: Path, reports: Path, figure: Path, *, t_h: list[int],
-                    models: list[str], text_ablation: bool, wind_fraction: float, samples: int, confidence: float,
-                    seed: int, dataset: str, source: str) -> None:
-    """Score every forecaster of a drifter set and write its reports under ``reports``."""
+def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: Path, figures: Path, *,
+                    t_h: list[int], models: list[str], text_ablation: bool, wind_fraction: float | None, samples: int,
+                    confidence: float, seed: int, dataset: str, source: str) -> None:
+    """Score every forecaster of a drifter set (learned models' predictions under ``predictions``,
+    baselines' under ``baselines``) and write its reports under ``reports``, its figures under
+    ``figures``."""
     reports.mkdir(parents=True, exist_ok=True)
+    figures.mkdir(parents=True, exist_ok=True)
     rows = io.StringIO()
     cw = csv.writer(rows, lineterminator="\n")
     cw.writerow(["t_h_s", "mode", "forecaster", "kind", "lead_h", "sep_km", "sep_lo_km", "sep_hi_km",
@@ -99,9 +106,9 @@ def evaluate_tracks(windows: Path, predictions: Path, reports: Path, figure: Pat
            "The multi-modal models trained again with the text embedding replaced by zeros (`forecast_notext`); "
            "difference = with text - without (km; negative: the text helps), paired track-bootstrap intervals.", ""]
     metrics, figs = {}, {}
-    names = forecasters(models, text_ablation)
+    names = forecasters(models, text_ablation, wind_fraction is not None)
     for th in t_h:
-        sep, skill, lead_h, tracks = load_separations(windows, predictions, th, names)
+        sep, skill, lead_h, tracks = load_separations(windows, predictions, baselines, th, names)
         boot = Bootstrap.over_tracks(tracks, samples, confidence, [seed, 97])
         lead_s = lead_h * 3600
         show = [i for i, L in enumerate(lead_h) if round(L) in SHOW_H] or list(range(len(lead_h)))
@@ -126,23 +133,24 @@ def evaluate_tracks(windows: Path, predictions: Path, reports: Path, figure: Pat
                              + f" | {k.rmse[-1]:.2f} [{k.lo[-1]:.2f}, {k.hi[-1]:.2f}] |")
             lines.append("")
             learned = {n: table[n][0] for n in names if names[n][1] == "learned"}
-            base = {n: table[n][0] for n in TRACK_BASELINES}
+            base = {n: table[n][0] for n in names if names[n][1] == "baseline"}
             hrows = headline_rows(learned, base, confidence)
             summary = verdict_summary(hrows, HOURS)
             head += [f"## t_h = {th / 3600:g} h, {MODE_TEXT[mode]}", "", summary[0].upper() + summary[1:] + ".", "",
                      *headline_table([r for r in hrows if r["j"] in show], {}, "separation (km)", HOURS, 2), ""]
             if mode != "hindcast":
                 continue
-            # the sanity pattern (with the forcing product): persistence first, physics later
-            pers = np.minimum(table["persistence_naive"][0].rmse, table["persistence_ls"][0].rmse)
-            phys = table["wind_fraction"][0].rmse
-            cross = [L for L, a_, b_ in zip(lead_h, pers, phys) if b_ < a_]
-            usual = pers[0] < phys[0] and bool(cross)
-            head += [f"Sanity check (persistence vs current + {100 * wind_fraction:g} % wind): persistence is "
-                     f"{'better' if pers[0] < phys[0] else 'worse'} at {lead_h[0]:g} h ({pers[0]:.2f} vs {phys[0]:.2f} km)"
-                     + (f", the physics better from {cross[0]:g} h ({pers[-1]:.2f} vs {phys[-1]:.2f} km at {lead_h[-1]:g} h)"
-                        if cross else ", and the physics never overtakes it") +
-                     f": {'the usual pattern' if usual else 'not the usual pattern'}.", ""]
+            if "wind_fraction" in table:
+                # the sanity pattern (with the forcing product): persistence first, physics later
+                pers = np.minimum(table["persistence_naive"][0].rmse, table["persistence_ls"][0].rmse)
+                phys = table["wind_fraction"][0].rmse
+                cross = [L for L, a_, b_ in zip(lead_h, pers, phys) if b_ < a_]
+                usual = pers[0] < phys[0] and bool(cross)
+                head += [f"Sanity check (persistence vs current + {100 * wind_fraction:g} % wind): persistence is "
+                         f"{'better' if pers[0] < phys[0] else 'worse'} at {lead_h[0]:g} h ({pers[0]:.2f} vs {phys[0]:.2f} km)"
+                         + (f", the physics better from {cross[0]:g} h ({pers[-1]:.2f} vs {phys[-1]:.2f} km at {lead_h[-1]:g} h)"
+                            if cross else ", and the physics never overtakes it") +
+                         f": {'the usual pattern' if usual else 'not the usual pattern'}.", ""]
             for m in models:
                 if f"{m}_notext" not in names:
                     continue
@@ -153,7 +161,7 @@ def evaluate_tracks(windows: Path, predictions: Path, reports: Path, figure: Pat
                     abl.append(f"| {lead_h[i]:g} h | {table[m][0].rmse[i]:.2f} | {table[m + '_notext'][0].rmse[i]:.2f} | "
                                f"{d[i]:+.2f} [{dlo[i]:+.2f}, {dhi[i]:+.2f}] |")
                 abl.append("")
-        save_figure(_figure(figs, th), figure if len(t_h) == 1 else figure.with_stem(f"{figure.stem}_th{th}"))
+        save_figure(_figure(figs, th), figures / f"lead_time_th{th}.png")
     atomic_write_text(reports / "lead_time.md", "\n".join(lines) + "\n")
     atomic_write_text(reports / "lead_time.csv", rows.getvalue())
     atomic_write_text(reports / "headline.md", "\n".join(head) + "\n")

@@ -16,7 +16,7 @@ is one of their windows built around the new track exactly as the pipeline build
    the object's own drift never entered them.
 
 The ensemble: the prediction plus whole residual trajectories (truth - prediction at every lead)
-of the same model's test forecasts on the *other* held-out objects (``data/predictions/<model>``),
+of the same model's test forecasts on the *other* held-out objects (``data/lake/predictions/<model>``),
 drawn with replacement -- the learned model's error on objects it never saw.
 """
 
@@ -29,7 +29,7 @@ import xarray as xr
 
 from leeway.errors import UsageError
 
-WINDOWS, MODELS_DIR, PREDICTIONS = Path("data/windows"), Path("data/models"), Path("data/predictions")
+WINDOWS, MODELS_DIR, PREDICTIONS = Path("data/lake/windows"), Path("data/lake/models"), Path("data/lake/predictions")
 COEFFICIENTS = Path("data/coefficients/object_coefficients.nc")
 
 
@@ -75,24 +75,26 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
         raise UsageError(f"--model {model!r}: not a neural drift model of the pipeline ({[m for m in MODELS if MODELS[m].neural]})")
     if model not in params.train.common.models:
         raise UsageError(f"--model {model}: not trained by this pipeline (train.common.models {params.train.common.models})")
-    t_h = int(t_h or max(params.windows.t_h))
-    if t_h not in params.windows.t_h or "forecast" not in params.windows.protocols:
-        raise UsageError(f"--learned-th {t_h}: the pipeline trains forecast-protocol models at t_h {params.windows.t_h} s")
+    lake = params.dataset("lake")
+    w = lake.windows
+    t_h = int(t_h or max(w.t_h))
+    if t_h not in w.t_h or "forecast" not in lake.folds.protocols:
+        raise UsageError(f"--learned-th {t_h}: the pipeline trains forecast-protocol models at t_h {w.t_h} s")
     by_id = {o.id: o for o in objects}
     if object_id not in by_id:
         raise UsageError(f"--model {model}: {object_id!r} is not a catalogue object ({sorted(by_id)}; a learned model "
                          "forecasts the objects it was trained around; a new object: --model table)")
-    l_e, l_d = params.windows.encoder_length, params.windows.decoder_length
+    l_e, l_d = w.encoder_length, w.decoder_length
     max_s = l_d * t_h
     n_lead = int(round(duration_s / t_h))
     if n_lead < 1 or n_lead > l_d or abs(n_lead * t_h - duration_s) > 1.0:
         raise UsageError(f"--model {model}: forecasts leads of {t_h} s up to {max_s} s (its training); "
                          f"--hours {duration_s / 3600:g} must be a multiple of {t_h} s up to {max_s / 3600:.4g} h")
     t, lat, lon = (np.asarray(a, float) for a in fixes)
-    need = (l_e - 1) * t_h + params.features.velocity_window_s
+    need = (l_e - 1) * t_h + w.velocity_window_s
     if len(t) < 2 or t[-1] - t[0] < need:
         raise UsageError(f"--model {model}: needs a track of at least {need:g} s before the last fix "
-                         f"(encoder {l_e} x {t_h} s and the {params.features.velocity_window_s:g} s velocity window); "
+                         f"(encoder {l_e} x {t_h} s and the {w.velocity_window_s:g} s velocity window); "
                          f"--fix spans {t[-1] - t[0]:g} s")
     weights = _need(Path(models_dir) / model / f"forecast_th{t_h}.npz", f"train@{model}")
     win = _need(Path(windows_dir) / f"forecast_th{t_h}.nc", f"windows@{t_h}-forecast")
@@ -131,7 +133,7 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
                       "drift_east_m": (("time", "object"), de[:, None], A), "drift_north_m": (("time", "object"), dn[:, None], A)},
                      coords={"time": tau, "object": [object_id]})
     with xr.open_dataset(coef_path) as coef:
-        feats = build_features(obs, coef.load(), objects, params.features.velocity_window_s, params.features.velocity_polyorder)
+        feats = build_features(obs, coef.load(), objects, w.velocity_window_s, w.velocity_polyorder)
     f = feats.sel(object=object_id)
     stride = int(round(t_h / dt))
     n_past = int(np.flatnonzero(past)[-1])                       # the last fix's grid index

@@ -13,21 +13,20 @@ from leeway.errors import UsageError
 
 
 def predictions_lonlat(pred: xr.Dataset, observations: xr.Dataset) -> xr.Dataset:
-    """``pred`` (prediction (mode, window, lead, xy), truth, origin, origin_time_s) in lat/lon; the
-    frame (origin, height) and the epoch (``start_utc``) are the observations' attributes."""
+    """``pred`` (prediction (mode, window, lead, xy), truth, origin, origin_time_s: seconds since
+    1970-01-01 UTC) in lat/lon; the frame (origin, height) is the observations' site (the lake
+    ingest's attributes ``origin_lat_deg``, ``origin_lon_deg``, ``origin_height_m``)."""
     from leeway.geo import LocalFrame
-    from leeway.utc import parse_utc
 
-    for k in ("origin_lat_deg", "origin_lon_deg", "origin_height_m", "start_utc"):
+    for k in ("origin_lat_deg", "origin_lon_deg", "origin_height_m"):
         if k not in observations.attrs:
-            raise UsageError(f"observations: no attribute {k!r} (written by stage ingest)")
+            raise UsageError(f"observations: no attribute {k!r} (a dataset with one site frame, written by stage "
+                             "ingest; a drifter set's frames are per track)")
     for v in ("prediction", "truth", "origin", "origin_time_s"):
         if v not in pred:
-            raise UsageError(f"predictions: no variable {v!r} (a data/predictions/<model>/*.nc file?)")
+            raise UsageError(f"predictions: no variable {v!r} (a data/<dataset>/predictions/<model>/*.nc file?)")
     frame = LocalFrame(float(observations.attrs["origin_lat_deg"]), float(observations.attrs["origin_lon_deg"]),
                        float(observations.attrs["origin_height_m"]))
-    epoch = observations.attrs["start_utc"]
-    t0 = parse_utc(epoch)
 
     def geo(a: xr.DataArray, what: str):
         lat, lon, _ = frame.to_geodetic(a.sel(xy="east").values.astype(float), a.sel(xy="north").values.astype(float))
@@ -37,7 +36,7 @@ def predictions_lonlat(pred: xr.Dataset, observations: xr.Dataset) -> xr.Dataset
                 f"{what}_lon": (dims, lon, {"standard_name": "longitude", "units": "degrees_east",
                                             "long_name": f"{what}: longitude (WGS84)"})}
 
-    units = f"seconds since {epoch.replace('T', ' ').rstrip('Z')}"
+    units = "seconds since 1970-01-01 00:00:00"
     valid = pred.origin_time_s.values[:, None] + pred.lead.values[None, :]
     out = xr.Dataset(
         {**geo(pred.prediction, "prediction"), **geo(pred.truth, "truth"), **geo(pred.origin, "origin"),
@@ -49,7 +48,7 @@ def predictions_lonlat(pred: xr.Dataset, observations: xr.Dataset) -> xr.Dataset
         coords={"mode": pred.mode, "lead": pred.lead},
         attrs={**{k: v for k, v in pred.attrs.items() if isinstance(v, (str, int, float))},
                "Conventions": "CF-1.11", "frame_origin_lat_deg": frame.lat_deg, "frame_origin_lon_deg": frame.lon_deg,
-               "epoch_utc": epoch, "start_posix_s": t0})
+               **({"start_utc": observations.attrs["start_utc"]} if "start_utc" in observations.attrs else {})})
     if not np.isfinite(out.prediction_lat.values).all() and np.isfinite(pred.prediction.values).all():
         raise UsageError("predictions: positions did not convert (outside the frame's validity?)")
     return out

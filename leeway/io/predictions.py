@@ -1,6 +1,7 @@
 """The predictions artifact: every model's and baseline's test forecasts of one windows file.
 
-``data/predictions/<model>/<protocol>_th<t_h>.nc`` holds ``prediction`` (mode, window, lead, xy)
+``data/<dataset>/predictions/<model>/<protocol>_th<t_h>.nc`` (and ``.../baselines/<baseline>/...``)
+holds ``prediction`` (mode, window, lead, xy)
 in absolute east/north metres of the site origin -- one forecast per forcing-forecast mode
 (identical across modes for a forecaster that uses no forcing after the origin, attribute
 ``uses_future_forcing`` = 0) -- beside the ``truth`` and the window's fold, start and origin.

@@ -59,7 +59,7 @@ def _why(t: Tally, tr: Track, dt: float, tol: float, grid_phase: str) -> str:
         text = f"{t.off_grid} off the grid: no grid time within snap_tolerance_s = {tol:g} s"
         if grid_phase == "utc" and t.off_grid > 0.5 * (t.fixes - t.no_position):
             text += (f"; the fixes fall {track_phase(tr.t, dt) / 60:.0f} min after the grid times: "
-                     "drifters.grid_phase: track follows them")
+                     "datasets.<name>.source.grid_phase: track follows them")
         parts.append(text)
     if t.short:
         parts.append(f"{t.short} in segments too short")
@@ -148,7 +148,7 @@ def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: floa
     if len(bad):
         i = int(bad[0]) + 1
         raise LogError(tr.source, i, f"track {tr.track_id}: fix {i} implies {sp[bad[0]]:.2f} m/s from the previous "
-                                     f"one, more than drifters.max_speed_mps = {max_speed:g}")
+                                     f"one, more than datasets.<name>.source.max_speed_mps = {max_speed:g}")
     # a grid time without a fix is filled between the fixes around it when they are <= max_gap apart
     after = np.clip(np.searchsorted(tr.t, grid, side="right"), 1, len(tr.t) - 1)
     span = tr.t[after] - tr.t[after - 1]
@@ -156,7 +156,7 @@ def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: floa
     filled = ~ok & inside & (span <= max_gap)
     if len(np.unique(near[ok])) != ok.sum():
         raise LogError(tr.source, None, f"track {tr.track_id}: one fix nearest two grid times; "
-                                        "drifters.snap_tolerance_s must be under half drifters.sample_interval_s")
+                                        "source.snap_tolerance_s must be under half source.sample_interval_s (datasets.<name>)")
     out = []
     tally = tally if tally is not None else Tally()
     tally.fixes += tr.n_read or len(tr.t)
@@ -205,9 +205,9 @@ def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: floa
     raw_dir = Path(raw_dir)
     files = sorted(raw_dir.glob("*.nc"))
     if not files:
-        raise LogError(raw_dir, None, "no *.nc drifter files (drifters.raw_dir)")
+        raise LogError(raw_dir, None, "no *.nc drifter files (datasets.<name>.source.raw_dir)")
     if not 0 <= tol < dt / 2:
-        raise LogError(raw_dir, None, f"drifters.snap_tolerance_s = {tol:g} must be in [0, sample_interval_s / 2)")
+        raise LogError(raw_dir, None, f"datasets.<name>.source.snap_tolerance_s = {tol:g} must be in [0, sample_interval_s / 2)")
     segs: list[Segment] = []
     total, n_tracks, kept_tracks = Tally(), 0, 0
     fields = read_fields(raw_dir / "forcing")
@@ -237,12 +237,12 @@ def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: floa
     if total.fixes and total.dropped > max_dropped_fraction * total.fixes:
         main = max((("off the grid", total.off_grid), ("in too-short segments", total.short),
                     ("without a position", total.no_position)), key=lambda kv: kv[1])
-        hint = (" most fixes fall between grid times: set drifters.grid_phase: track (each track on its own phase)"
+        hint = (" most fixes fall between grid times: set datasets.<name>.source.grid_phase: track (each track on its own phase)"
                 if main[0] == "off the grid" and grid_phase == "utc" else
-                " lower drifters.encoder_length/decoder_length or raise drifters.max_gap_s"
+                " lower windows.encoder_length/decoder_length or raise datasets.<name>.source.max_gap_s"
                 if main[0] == "in too-short segments" else "")
         raise LogError(raw_dir, None, f"the ingest would drop {total.dropped} of {total.fixes} fixes "
-                                      f"({total.dropped / total.fixes:.0%}; drifters.max_dropped_fraction = "
+                                      f"({total.dropped / total.fixes:.0%}; datasets.<name>.source.max_dropped_fraction = "
                                       f"{max_dropped_fraction:g}), most {main[0]} ({main[1]});{hint}")
     if not segs:
         raise LogError(raw_dir, None, f"no track holds a gap-free segment of {min_samples} samples")

@@ -1,4 +1,5 @@
-"""Raw instrument logs -> ``observations.nc`` (paper §II-A).
+"""Raw instrument logs -> the observations contract (:mod:`leeway.data.observations`: one CF
+trajectory per object, east/north about the site origin, the instruments' forcing along it) (paper §II-A).
 
 * wind: volts -> speed at the anemometer height -> 10 m speed by the power law of Eq. (1);
   direction (blowing *from*) rotated from magnetic to true north by the declination
@@ -28,6 +29,7 @@ import xarray as xr
 
 from leeway.data.catalogue import CatalogueObject
 from leeway.data.lake.formats import FT_TO_M, PROBE_HEADER, WIND_HEADER, LogError, format_utc, read_csv_log, read_nmea_track
+from leeway.data.observations import Trajectory, observations_dataset
 from leeway.geo import LocalFrame, bearing_to_vector
 from leeway.params import Ingest, Instruments, Site
 from leeway.wind import power_law
@@ -148,7 +150,7 @@ def _check_overlap(wind_path: Path, wt: np.ndarray, tracks: list, params: Ingest
 
 def ingest(raw_dir: str | Path, objects: list[CatalogueObject], site: Site, instruments: Instruments,
            params: Ingest) -> xr.Dataset:
-    """Parse every log in ``raw_dir`` into the observations dataset (time x object)."""
+    """Parse every log in ``raw_dir`` into the observations contract (one trajectory per object)."""
     raw_dir = Path(raw_dir)
     if not raw_dir.is_dir():
         raise LogError(raw_dir, None, "raw log directory not found (param ingest.raw_dir)")
@@ -175,52 +177,25 @@ def ingest(raw_dir: str | Path, objects: list[CatalogueObject], site: Site, inst
                        f"the last flow-probe reading is more than ingest.max_probe_gap_s = "
                        f"{params.max_probe_gap_s:g} s before the record end ({format_utc(end)})")
     grid = np.arange(start, end + 1e-9, params.sample_interval_s)
-    tau = grid - start
 
-    def attrs(units, long_name):
-        return {"units": units, "long_name": long_name}
-
-    drift_e = np.stack([hold_last(grid, tr.time, e) for tr, e, _ in tracks], axis=1)
-    drift_n = np.stack([hold_last(grid, tr.time, n) for tr, _, n in tracks], axis=1)
-    wind_e, wind_n = hold_last(grid, wt, we), hold_last(grid, wt, wn)
-    cur_e, cur_n = hold_last(grid, ct, ce), hold_last(grid, ct, cn)
-    lat = np.stack([hold_last(grid, tr.time, tr.lat_deg) for tr, _, _ in tracks], axis=1)
-    lon = np.stack([hold_last(grid, tr.time, tr.lon_deg) for tr, _, _ in tracks], axis=1)
-    epoch = format_utc(start, 0)
-
-    def cf(units, long_name, standard_name):
-        return {"units": units, "long_name": long_name, "standard_name": standard_name}
-
-    ds = xr.Dataset(
-        {
-            "wind_east_mps": ("time", wind_e, cf("m s-1", "10 m wind velocity, east component (Eq. 1)", "eastward_wind")),
-            "wind_north_mps": ("time", wind_n, cf("m s-1", "10 m wind velocity, north component (Eq. 1)",
-                                                  "northward_wind")),
-            "wind_speed_mps": ("time", np.hypot(wind_e, wind_n), attrs("m s-1", "10 m wind speed")),
-            "current_east_mps": ("time", cur_e, cf("m s-1", "water current, east component "
-                                                     "(last flow-probe reading held)", "eastward_sea_water_velocity")),
-            "current_north_mps": ("time", cur_n, cf("m s-1", "water current, north component "
-                                                      "(last flow-probe reading held)", "northward_sea_water_velocity")),
-            "drift_east_m": (("time", "object"), drift_e, attrs("m", "drift d^x, east of the site origin")),
-            "drift_north_m": (("time", "object"), drift_n, attrs("m", "drift d^y, north of the site origin")),
-            "lat": (("time", "object"), lat, cf("degrees_north", "latitude of the last GPS fix (WGS84)", "latitude")),
-            "lon": (("time", "object"), lon, cf("degrees_east", "longitude of the last GPS fix (WGS84)", "longitude")),
-            "time_utc": ("time", tau, cf(f"seconds since {epoch.replace('T', ' ').rstrip('Z')}",
-                                         "UTC time of the sample (CF epoch)", "time")),
-        },
-        coords={
-            "time": ("time", tau, attrs("s", "time since the start of the common record")),
-            "object": ("object", [o.id for o in objects], attrs("1", "object identifier")),
-        },
-        attrs={
-            "start_utc": epoch,
-            "Conventions": "CF-1.11",
-            "origin_lat_deg": site.origin_lat_deg,
-            "origin_lon_deg": site.origin_lon_deg,
-            "origin_height_m": site.lake_height_m,
-            "frame": "local tangent plane (ENU) about the origin, WGS84; x = east, y = north",
-            "magnetic_declination_deg": params.magnetic_declination_deg,
-            "raw_dir": str(raw_dir),
-        },
-    )
-    return ds
+    wind = np.stack([hold_last(grid, wt, we), hold_last(grid, wt, wn)], axis=1)
+    current = np.stack([hold_last(grid, ct, ce), hold_last(grid, ct, cn)], axis=1)
+    trajs = []
+    for obj, (tr, e, n) in zip(objects, tracks):
+        offset = hold_last(grid, tr.time, tr.time) - grid                 # the held fix's age (<= 0)
+        trajs.append(Trajectory(obj.id, obj.id, obj.id, tr.path.name, grid.copy(), offset,
+                                offset > -0.5 * params.sample_interval_s, hold_last(grid, tr.time, tr.lat_deg),
+                                hold_last(grid, tr.time, tr.lon_deg), hold_last(grid, tr.time, e),
+                                hold_last(grid, tr.time, n), wind, current, site.origin_lat_deg, site.origin_lon_deg))
+    held = sum(int((~t.real).sum()) for t in trajs)
+    if held:
+        log.info("%s: %d of %d object samples hold an older GPS fix (gaps <= ingest.max_gap_s); they are never a "
+                 "forecast origin", raw_dir, held, sum(len(t.t) for t in trajs))
+    return observations_dataset(trajs, {
+        "sample_interval_s": params.sample_interval_s, "start_utc": format_utc(start, 0),
+        "origin_lat_deg": site.origin_lat_deg, "origin_lon_deg": site.origin_lon_deg,
+        "origin_height_m": site.lake_height_m,
+        "frame": "local tangent plane (ENU) about the site origin (the dock), WGS84; x = east, y = north",
+        "magnetic_declination_deg": params.magnetic_declination_deg, "source_dir": str(raw_dir)},
+        forcing_note="the site's instruments: wind monitor at 10 m, last flow-probe reading held",
+        frame_note="the site origin (the dock)")

@@ -30,26 +30,17 @@ WINDOW_VARS = ["x_enc", "x_enc_aug", "forcing_lead", "forcing_integral", "y_out"
 
 def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, predictions_dir: Path,
                 figures_dir: Path, dataset: str = "lake") -> None:
-    """Train ``model`` on every windows file of the params' combos and write its artifacts.
-
-    ``dataset``: ``lake`` (``windows``: t_h x protocols and the split studies) or ``drifters``
-    (``drifters``: its t_h x forecast / forecast_notext, leave-one-type-out folds)."""
+    """Train ``model`` on every windows file of the dataset's combos (``datasets.<dataset>``: t_h x
+    protocols, the split studies, the text ablation) and write its artifacts."""
     tc = p.train.common
-    if dataset == "drifters":
-        if model not in p.drifters.models:
-            raise ParamsError(f"--model {model}: not in drifters.models {p.drifters.models}")
-        combos = [(pr, th) for th, pr in p.drifters.combos()]
-        windows_params = p.drifters.model_dump()
-    elif dataset == "lake":
-        if model not in tc.models:
-            raise ParamsError(f"--model {model}: not in train.common.models {tc.models}")
-        combos = [(pr, th) for th, pr in p.windows.combos()]
-        windows_params = p.windows.model_dump()
-    else:
-        raise ParamsError(f"--dataset {dataset!r}: expected lake or drifters")
+    d = p.dataset(dataset)
+    if model not in tc.models:
+        raise ParamsError(f"--model {model}: not in train.common.models {tc.models}")
+    combos = [(pr, th) for th, pr in d.combos()]
+    windows_params = {"windows": d.windows.model_dump(), "folds": d.folds.model_dump()}
     spec = MODELS[model]
-    if dataset == "drifters" and not spec.text:      # the text ablation only differs for models that read text
-        combos = [c for c in combos if c[0] != "forecast_notext"]
+    if not spec.text:      # the text ablation only differs for models that read text
+        combos = [c for c in combos if not c[0].endswith("_notext")]
     files = {c: Path(windows_dir) / f"{c[0]}_th{c[1]}.nc" for c in combos}
     windows = {c: read_dataset(f, variables=WINDOW_VARS, dims=["window", "fold", "lead"]) for c, f in files.items()}
     section = getattr(p.train, model)

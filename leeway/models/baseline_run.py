@@ -1,0 +1,112 @@
+"""Every baseline of a dataset on its windows -> ``data/<dataset>/baselines/<baseline>/<protocol>_th<t_h>.nc``
+(the format of the learned models' predictions, :mod:`leeway.io.predictions`):
+
+* persistence (naive, least squares) and the fitted leeway model (per object kind, or over every
+  training window: ``datasets.<name>.baselines.leeway_fit_by``) on every windows file but the
+  text ablation's (the same windows);
+* current + a fixed wind fraction (``baselines.wind_fraction``; the rule of thumb, no fit), where set;
+* OpenDrift's Leeway with each object's category (its own ``opendrift_category`` or its kind's,
+  ``opendrift``), on the main windows sets (not the split studies), run once per t_h for the
+  protocols that share their test windows.
+"""
+
+from __future__ import annotations
+
+import logging
+from contextlib import ExitStack
+from pathlib import Path
+
+import numpy as np
+
+from leeway.data.catalogue import load_catalogue
+from leeway.data.windows import TEST
+from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
+from leeway.io.predictions import predictions_dataset
+from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES, RULE_BASELINES, baseline_folds, wind_fraction
+from leeway.params import Params, ParamsError, params_hash
+
+log = logging.getLogger("leeway.models.baselines")
+VARS = ["y_out", "origin", "role", "window_object", "window_start", "origin_time_s", "track_enc",
+        "forcing_integral", "forcing_lead"]
+# OpenDrift's virtual sites for a drifter set's forecasts (per-segment frames): 2 deg apart, farther
+# than anything drifts in a day; forecasts chunked by day
+TRACK_SITES = {"spacing_deg": 2.0, "row": 60, "chunk_s": 86400.0}
+
+
+def baseline_names(p: Params, dataset: str) -> list[str]:
+    """The baselines a dataset is scored beside, in the order of its tables."""
+    d = p.dataset(dataset)
+    return list(BASELINES) + (list(RULE_BASELINES) if d.baselines.wind_fraction is not None else []) + \
+        list(EXTERNAL_BASELINES)
+
+
+def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -> None:
+    from leeway.models.opendrift_leeway import category_names, leeway_forecasts
+
+    d = p.dataset(dataset)
+    objects = load_catalogue(d.catalogue, f"datasets.{dataset}.catalogue")
+    known = category_names()
+    by_kind = {"inflatable": p.opendrift.inflatable, "rigid": p.opendrift.rigid}
+    for kind, cat in by_kind.items():
+        if cat not in known:
+            raise ParamsError(f"params.yaml: opendrift.{kind} = {cat!r}: not an OpenDrift Leeway object category "
+                              f"(e.g. {', '.join(list(known)[:4])}; see opendrift/models/OBJECTPROP.DAT)")
+    category = {o.id: o.category(by_kind) for o in objects}
+    kinds = sorted({o.kind for o in objects})
+    phash = params_hash({"seed": p.seed, "dataset": d.model_dump(), "opendrift": p.opendrift.model_dump()})
+    names = baseline_names(p, dataset)
+    combos = [(th, pr) for th, pr in d.combos() if not pr.endswith("_notext")]
+    with ExitStack() as stack:
+        opened = {n: stack.enter_context(atomic_directory(out_dir / n)) for n in names}
+        loaded = {}
+        for th, pr in combos:
+            ds = read_dataset(windows_dir / f"{pr}_th{th}.nc", variables=VARS, dims=["window", "fold", "mode"])
+            ids = [str(o) for o in ds.object.values]
+            if ids != [o.id for o in objects]:
+                raise ParamsError(f"{windows_dir}/{pr}_th{th}.nc: objects {ids}, the catalogue has {[o.id for o in objects]}")
+            loaded[(th, pr)] = ds
+            by_id = {o.id: o for o in objects}
+            groups = (np.array([kinds.index(by_id[i].kind) for i in ids]) if d.baselines.leeway_fit_by == "kind"
+                      else None)
+            for name, label in BASELINES.items():
+                idx, preds, coef = baseline_folds(name, ds, groups)
+                extra = {} if coef is None else {"coefficient": (("fold", "leeway_term"), coef, "various",
+                                                                 "a_d (-), b_d (m/s), a_c (-), b_c (m/s) per fold")}
+                out = predictions_dataset(name, label, ds, idx, preds, extra, seq2seq=True,
+                                          uses_forcing=name == "leeway_fit")
+                write_dataset(out, opened[name] / f"{pr}_th{th}.nc", provenance("baselines", phash))
+                if coef is not None:
+                    log.info("%s_th%d leeway fit per fold (a_d, b_d, a_c, b_c): %s", pr, th, np.round(coef, 4).tolist())
+            idx = [np.flatnonzero(ds.role.values[k] == TEST) for k in range(ds.sizes["fold"])]
+            if d.baselines.wind_fraction is not None:
+                wf = wind_fraction(ds, d.baselines.wind_fraction).astype(np.float32)
+                out = predictions_dataset("wind_fraction", RULE_BASELINES["wind_fraction"], ds, idx,
+                                          [wf[:, i] for i in idx], {}, seq2seq=True, uses_forcing=True)
+                write_dataset(out, opened["wind_fraction"] / f"{pr}_th{th}.nc", provenance("baselines", phash))
+        sites = TRACK_SITES if d.source.kind == "trajectories" else {}
+        for th in d.windows.t_h:
+            main = [pr for pr in d.folds.protocols]
+            ds = loaded[(th, main[0])]
+            idx = [np.flatnonzero(ds.role.values[k] == TEST) for k in range(ds.sizes["fold"])]
+            every = np.concatenate(idx)
+            ids = [str(o) for o in ds.object.values]
+            cat = [category[ids[j]] for j in ds.window_object.values[every]]
+            fc = leeway_forecasts(ds.origin.values[every].astype(float), ds.origin_time_s.values[every].astype(float),
+                                  ds.forcing_lead.values[every].astype(float), cat, ds.lead.values.astype(float),
+                                  float(th), members=d.baselines.opendrift_members, seed=p.seed + th, progress=True,
+                                  **sites)
+            preds = np.split(fc.astype(np.float32), np.cumsum([len(i) for i in idx])[:-1], axis=1)
+            for pr in main:
+                dd = loaded[(th, pr)]
+                if not all(np.array_equal(a, np.flatnonzero(dd.role.values[k] == TEST)) for k, a in enumerate(idx)):
+                    raise ValueError(f"windows {pr}_th{th}: other test windows than {main[0]}_th{th}")
+                out = predictions_dataset("opendrift_leeway", EXTERNAL_BASELINES["opendrift_leeway"], dd, idx, preds, {},
+                                          seq2seq=True, uses_forcing=True)
+                out.attrs["categories"] = "; ".join(f"{o.id}: {category[o.id]}" for o in objects)
+                write_dataset(out, opened["opendrift_leeway"] / f"{pr}_th{th}.nc", provenance("baselines", phash))
+        for n in names:
+            for th in d.windows.t_h:
+                o = read_dataset(opened[n] / f"{d.folds.protocols[-1]}_th{th}.nc")
+                err = np.hypot(*np.moveaxis(o.prediction.values - o.truth.values[None], -1, 0))   # (mode, W, L)
+                log.info("%-18s t_h=%d: mean error at the first/last lead, hindcast forcing: %s m; persistence: %s m",
+                         n, th, np.round(err[0].mean(0)[[0, -1]], 2).tolist(), np.round(err[-1].mean(0)[[0, -1]], 2).tolist())
