@@ -405,7 +405,7 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
         assert r.returncode == 0, f"{cmd[0]}: {r.stderr[-2000:]}"
     rows = list(csv.DictReader((work / "reports" / "ocean" / "lead_time.csv").open()))
     names = {r["forecaster"] for r in rows}
-    assert names == {"curve_fit", "persistence_naive", "persistence_ls", "leeway_fit", "wind_fraction",
+    assert names == {"curve_fit", "persistence_naive", "persistence_ls", "leeway_fit", "recent_error", "wind_fraction",
                      "opendrift_leeway"}
     assert len(rows) == len(names) * 2 * 12                  # every forecaster, forcing mode and lead
     for r in rows:
@@ -566,3 +566,24 @@ def test_a_tracks_own_grid_is_set_by_its_first_fix_not_by_later_ones(tmp_path):
     n = 35                                                    # samples before the change, away from it
     for v in ("time", "lat", "lon", "east_m", "north_m", "wind_east_mps", "current_east_mps"):
         np.testing.assert_array_equal(ka[v].values[:n], kb[v].values[:n])
+
+
+def test_forcing_missing_at_a_fix_holds_the_last_value_never_a_later_one(tmp_path, caplog):
+    """A gap in a file's forcing is filled by the value known by then (not interpolated towards the
+    next fix: that would read the forcing after t0); a gap at the first fix, with nothing to hold,
+    is refused."""
+    import logging
+
+    t, lat, lon, wind, cur = track_arrays(30, 3, 0.03, jitter=0.0)
+    wind_gap = wind.copy()
+    wind_gap[10:13] = np.nan
+    write_track(tmp_path / "g.nc", t, lat, lon, wind_gap, cur, "life_raft_nb")
+    with caplog.at_level(logging.INFO, logger="leeway.data.drifters"):
+        tr = read_tracks(tmp_path / "g.nc")[0]
+    np.testing.assert_array_equal(tr.wind[10:13], np.repeat(wind[9:10], 3, 0))
+    np.testing.assert_array_equal(tr.wind[13:], wind[13:])
+    assert any("wind missing at 3 of 30 fixes" in r.getMessage() for r in caplog.records)
+    wind_gap[:2] = np.nan
+    write_track(tmp_path / "h.nc", t, lat, lon, wind_gap, cur, "life_raft_nb")
+    with pytest.raises(LogError, match=r"h.nc.*wind: missing at the first 2 fix\(es\), with nothing earlier to hold"):
+        read_tracks(tmp_path / "h.nc")

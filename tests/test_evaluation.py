@@ -163,3 +163,27 @@ def test_block_bootstrap_interval_covers_and_pairs():
     assert lo[0] < pa[0] < hi[0]
     assert significant_best([pa[0], pb[0]], [ra[:, 0], rb[:, 0]], 0.95) == 0     # paired: separable
     assert significant_best([pa[0], pa[0] + 1e-9], [ra[:, 0], ra[:, 0] + 1e-9 * rng.normal(size=500)], 0.95) is None
+
+
+def test_the_recent_error_baseline_is_the_physics_when_the_track_follows_it_and_corrects_a_steady_error():
+    """Known answers: a track that moves exactly as the fitted law gives r0 = 0 (the forecast is the
+    law's); a steady extra velocity u seen in the last fixes is carried on as u T (1 - exp(-tau/T)),
+    and the fit picks a long T when that error truly persists."""
+    from leeway.models.baselines import (error_decay, law_velocity_at_origin, leeway_folds, recent_error_folds,
+                                         recent_error_forecast)
+
+    ds = _windows_on_a_line("forecast")
+    c, idx, base = leeway_folds(ds)
+    law = law_velocity_at_origin(ds, c[0])
+    t_h = float(ds.attrs["t_h_s"])
+    steps = ds.step.values.astype(float)
+    # a synthetic track moving with the law's velocity at t0 (then with an extra 0.2 m/s east)
+    for extra in (np.zeros(2), np.array([0.2, 0.0])):
+        d = ds.copy(deep=True)
+        d["track_enc"].values[:] = (d.origin.values[:, None] + (law + extra)[:, None] * steps[None, :, None])
+        got = recent_error_forecast(d, c[0], 50.0, idx[0])
+        want = base[0] + (extra[None, None] * error_decay(ds.lead.values, 50.0)[None, :, None])[None]
+        np.testing.assert_allclose(got, want, atol=1e-3)
+    assert t_h == 1.0
+    coef, idx2, preds = recent_error_folds(ds)
+    assert coef.shape[1] == 5 and np.all(coef[:, 4] > 0) and len(preds) == len(idx2) == ds.sizes["fold"]

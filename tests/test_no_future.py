@@ -10,7 +10,7 @@ import xarray as xr
 
 from leeway.data.features import build_features, centred_velocity
 from leeway.data.windows import TEST, windows_from_features
-from leeway.models.baselines import leeway_forecast, persistence
+from leeway.models.baselines import leeway_forecast, persistence, recent_error_forecast
 from leeway.models.drift import MODELS, curve_fit
 from leeway.models.drift.checkpoint import init_stack
 from leeway.models.drift.data import load_fold_data
@@ -95,6 +95,7 @@ def forecasts(ds, ref, w):
                       (ref.object_start.values[ref.window_object.values] if ref.attrs["inputs"] == "paper" else 0))
     out["curve_fit"] = curve_fit.forecast(ds, c, np.array([w]))[:, 0]
     out["leeway_fit"] = leeway_forecast(ds, np.array([0.03, 0.01, 0.005, -0.002]), np.array([w]))[:, 0]
+    out["recent_error"] = recent_error_forecast(ds, np.array([0.03, 0.01, 0.005, -0.002]), 20.0, np.array([w]))[:, 0]
     out["persistence_ls"] = persistence(ds, True)[w][None]
     out["persistence_naive"] = persistence(ds, False)[w][None]
     return out
@@ -111,7 +112,7 @@ def test_no_observation_after_the_origin_reaches_any_forecast(protocol):
     ref = chain(obs, protocol)
     w, t0 = origin_window(ref)
     base = forecasts(ref, ref, w)
-    assert len(base) == 9
+    assert len(base) == 10
     for what in ("track", "forcing"):
         moved = chain(perturb_after(obs, t0, what), protocol)
         np.testing.assert_array_equal(moved.x_enc.values[w], ref.x_enc.values[w])
@@ -123,7 +124,7 @@ def test_no_observation_after_the_origin_reaches_any_forecast(protocol):
             np.testing.assert_array_equal(got[name][modes], f[modes], err_msg=f"{name}: {what} after t0 leaked")
     # the hindcast mode does use the forcing after the origin (it is a labelled perfect forecast)
     moved = forecasts(chain(perturb_after(obs, t0, "forcing"), protocol), ref, w)
-    for name in ("leeway_fit", "curve_fit", "rnn", "tcn"):     # rolled / integrated over the forcing
+    for name in ("leeway_fit", "recent_error", "curve_fit", "rnn", "tcn"):     # rolled / integrated over the forcing
         assert not np.array_equal(moved[name][0], base[name][0]), f"{name} ignores the hindcast forcing"
 
 

@@ -70,8 +70,9 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                       else None)
             for name, label in BASELINES.items():
                 idx, preds, coef = baseline_folds(name, ds, groups)
-                extra = {} if coef is None else {"coefficient": (("fold", "leeway_term"), coef, "various",
-                                                                 "a_d (-), b_d (m/s), a_c (-), b_c (m/s) per fold")}
+                terms = "a_d (-), b_d (m/s), a_c (-), b_c (m/s)" + (", T (s)" if name == "recent_error" else "")
+                dim = "leeway_term" if name == "leeway_fit" else f"{name}_term"
+                extra = {} if coef is None else {"coefficient": (("fold", dim), coef, "various", f"{terms} per fold")}
                 out = predictions_dataset(name, label, ds, idx, preds, extra, seq2seq=True,
                                           uses_forcing=name == "leeway_fit")
                 write_dataset(out, opened[name] / f"{pr}_th{th}.nc", provenance("baselines", phash))

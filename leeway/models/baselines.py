@@ -9,6 +9,11 @@ the forcing after t0 only through a forcing-forecast mode (``hindcast`` / ``pers
   extrapolated from the last fix.
 * ``opendrift_leeway`` -- OpenDrift's own Leeway model (:mod:`leeway.models.opendrift_leeway`, its own
   stage).
+* ``recent_error`` -- physics plus the persistence of its own recent error, what operational drift
+  correction does: the ``leeway_fit`` forecast of the fold plus r0 T (1 - exp(-tau / T)), r0 the
+  observed velocity over the last hour of fixes (at most l_e of them) minus the fitted law's
+  velocity at t0 (the forcing at t0), T fitted per fold on its training windows (a grid, hindcast
+  forcing); only fixes <= t0 and the mode's forcing enter.
 * ``leeway_fit`` -- a leeway model in the USCG / OpenDrift form: the object moves with the
   current plus a downwind and a crosswind leeway, each linear in the 10 m wind speed U10,
 
@@ -43,7 +48,9 @@ BASELINES = {
     "persistence_naive": "Persistence, last 2 fixes (naive)",
     "persistence_ls": "Persistence, least-squares velocity",
     "leeway_fit": "Leeway model (current + a U10 + b), fitted per category",
+    "recent_error": "Leeway model + persistence of its recent error",
 }
+RECENT_S = 3600.0          # the recent-error baseline's "recent": the last hour of fixes (at most l_e)
 # baselines computed by their own stage, on the main splits only (not the split studies)
 EXTERNAL_BASELINES = {"opendrift_leeway": "OpenDrift Leeway"}
 # the classic rule of thumb, no fit (the drifter sets' sanity baseline)
@@ -120,11 +127,71 @@ def leeway_folds(ds: xr.Dataset, groups: np.ndarray | None = None) -> tuple[np.n
     return np.stack(coefs), idx, preds
 
 
+def law_velocity_at_origin(ds: xr.Dataset, c: np.ndarray) -> np.ndarray:
+    """(W, 2) velocity of the leeway law ``c`` at each window's origin: current + the leeway of the
+    wind at t0 (the persistence mode's forcing is the forcing at t0)."""
+    from leeway.data.windows import integrands
+
+    f = ds.forcing_lead.values[:, list(ds.mode.values).index("persistence"), 0].astype(float)   # (W, 4)
+    q = integrands(f[:, :2], f[:, 2:])                                                         # (W, 5, 2)
+    terms = [INTEGRANDS.index(n) for n in ("wind", "wind_unit", "wind_cross", "wind_unit_cross")]
+    return q[:, INTEGRANDS.index("current")] + np.einsum("wtx,t->wx", q[:, terms], c)
+
+
+def recent_velocity(ds: xr.Dataset, recent_s: float = RECENT_S) -> np.ndarray:
+    """(W, 2) observed velocity over the last ``recent_s`` of encoder fixes (least squares, at least
+    the last two fixes, at most all l_e)."""
+    t_h = float(ds.attrs["t_h_s"])
+    track = ds.track_enc.values.astype(float)
+    n = int(min(track.shape[1], max(2, round(recent_s / t_h) + 1)))
+    return ls_velocity(track[:, -n:], t_h)
+
+
+def error_decay(tau: np.ndarray, T: float) -> np.ndarray:
+    """T (1 - exp(-tau / T)): the displacement of an error velocity that decays with time scale T."""
+    return T * -np.expm1(-tau / T)
+
+
+def recent_error_folds(ds: xr.Dataset, groups: np.ndarray | None = None
+                       ) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
+    """Per fold: (a_d, b_d, a_c, b_c, T), test indices, predictions (mode, n, l_d, 2) absolute m."""
+    coefs, idx, _ = leeway_folds(ds, groups)
+    tau = ds.lead.values.astype(float)
+    t_h = float(ds.attrs["t_h_s"])
+    grid = t_h * np.geomspace(0.25, 400.0, 33)
+    disp = displacement(ds)
+    v_obs = recent_velocity(ds)
+    out_c, preds = [], []
+    for k in range(ds.sizes["fold"]):
+        c = coefs[k]
+        r0 = v_obs - law_velocity_at_origin(ds, c)                          # (W, 2)
+        tr = np.flatnonzero(ds.role.values[k] == TRAIN)
+        cur_h, reg_h = leeway_regressors(ds, "hindcast")
+        phys_h = cur_h[tr] + np.einsum("wltx,t->wlx", reg_h[tr], c)          # (n, L, 2) displacement
+        resid = disp[tr] - phys_h
+        err = [np.mean((resid - r0[tr][:, None] * error_decay(tau, T)[None, :, None]) ** 2) for T in grid]
+        T = float(grid[int(np.argmin(err))])
+        preds.append(recent_error_forecast(ds, c, T, idx[k]).astype(np.float32))
+        out_c.append(np.concatenate([c, [T]]))
+    return np.stack(out_c), idx, preds
+
+
+def recent_error_forecast(ds: xr.Dataset, c: np.ndarray, T: float, idx: np.ndarray) -> np.ndarray:
+    """(mode, n, l_d, 2) absolute forecasts of windows ``idx``: the leeway law ``c`` plus its recent
+    error (observed minus modelled velocity at t0) persisting with time scale ``T``."""
+    tau = ds.lead.values.astype(float)
+    r0 = (recent_velocity(ds) - law_velocity_at_origin(ds, c))[idx]
+    return leeway_forecast(ds, c, idx) + (r0[:, None] * error_decay(tau, T)[None, :, None])[None]
+
+
 def baseline_folds(name: str, ds: xr.Dataset, groups: np.ndarray | None = None
                    ) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray | None]:
     """(test indices, predictions (mode, n, l_d, 2), fitted coefficients or None) per fold."""
     if name == "leeway_fit":
         c, idx, preds = leeway_folds(ds, groups)
+        return idx, preds, c
+    if name == "recent_error":
+        c, idx, preds = recent_error_folds(ds, groups)
         return idx, preds, c
     if name not in BASELINES:
         raise ValueError(f"unknown baseline {name!r}; expected one of {list(BASELINES)}")

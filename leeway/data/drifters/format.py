@@ -104,12 +104,20 @@ def _times(ds, src) -> np.ndarray:
 
 
 def _fill_forcing(t, f, src, what):
+    """Forcing missing at a fix takes the last value known by then (a zero-order hold: never an
+    interpolation towards a later fix, which would put the future into the forcing at t0)."""
     ok = np.isfinite(f).all(axis=1)
     if not ok.any():
         raise LogError(src, None, f"{what}: no finite values")
     if ok.all():
         return f
-    return np.stack([np.interp(t, t[ok], f[ok, j]) for j in range(2)], axis=1)
+    if not ok[0]:
+        first = int(np.argmax(ok))
+        raise LogError(src, 0, f"{what}: missing at the first {first} fix(es), with nothing earlier to hold; trim "
+                               "the track to its first fix with forcing, or give the forcing there")
+    last = np.maximum.accumulate(np.where(ok, np.arange(len(ok)), 0))
+    log.info("%s: %s missing at %d of %d fixes: the last value known by then held", src, what, int((~ok).sum()), len(ok))
+    return f[last]
 
 
 def _track(src, tid, otype, t, lat, lon, wind, cur, height, beta) -> Track:
