@@ -169,8 +169,7 @@ def test_the_recent_error_baseline_is_the_physics_when_the_track_follows_it_and_
     """Known answers: a track that moves exactly as the fitted law gives r0 = 0 (the forecast is the
     law's); a steady extra velocity u seen in the last fixes is carried on as u T (1 - exp(-tau/T)),
     and the fit picks a long T when that error truly persists."""
-    from leeway.models.baselines import (error_decay, law_velocity_at_origin, leeway_folds, recent_error_folds,
-                                         recent_error_forecast)
+    from leeway.models.baselines import error_decay, law_velocity_at_origin, leeway_folds, recent_error_folds, recent_error_forecast
 
     ds = _windows_on_a_line("forecast")
     c, idx, base = leeway_folds(ds)
