@@ -76,25 +76,25 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     if model not in params.train.common.models:
         raise UsageError(f"--model {model}: not trained by this pipeline (train.common.models {params.train.common.models})")
     lake = params.dataset("lake")
-    w = lake.windows
-    t_h = int(t_h or max(w.t_h))
-    if t_h not in w.t_h or "forecast" not in lake.folds.protocols:
-        raise UsageError(f"--learned-th {t_h}: the pipeline trains forecast-protocol models at t_h {w.t_h} s")
+    spec = lake.windows
+    t_h = int(t_h or max(spec.t_h))
+    if t_h not in spec.t_h or "forecast" not in lake.folds.protocols:
+        raise UsageError(f"--learned-th {t_h}: the pipeline trains forecast-protocol models at t_h {spec.t_h} s")
     by_id = {o.id: o for o in objects}
     if object_id not in by_id:
         raise UsageError(f"--model {model}: {object_id!r} is not a catalogue object ({sorted(by_id)}; a learned model "
                          "forecasts the objects it was trained around; a new object: --model table)")
-    l_e, l_d = w.encoder_length, w.decoder_length
+    l_e, l_d = spec.encoder_length, spec.decoder_length
     max_s = l_d * t_h
     n_lead = int(round(duration_s / t_h))
     if n_lead < 1 or n_lead > l_d or abs(n_lead * t_h - duration_s) > 1.0:
         raise UsageError(f"--model {model}: forecasts leads of {t_h} s up to {max_s} s (its training); "
                          f"--hours {duration_s / 3600:g} must be a multiple of {t_h} s up to {max_s / 3600:.4g} h")
     t, lat, lon = (np.asarray(a, float) for a in fixes)
-    need = (l_e - 1) * t_h + w.velocity_window_s
+    need = (l_e - 1) * t_h + spec.velocity_window_s
     if len(t) < 2 or t[-1] - t[0] < need:
         raise UsageError(f"--model {model}: needs a track of at least {need:g} s before the last fix "
-                         f"(encoder {l_e} x {t_h} s and the {w.velocity_window_s:g} s velocity window); "
+                         f"(encoder {l_e} x {t_h} s and the {spec.velocity_window_s:g} s velocity window); "
                          f"--fix spans {t[-1] - t[0]:g} s")
     weights = _need(Path(models_dir) / model / f"forecast_th{t_h}.npz", f"train@{model}")
     win = _need(Path(windows_dir) / f"forecast_th{t_h}.nc", f"windows@{t_h}-forecast")
@@ -133,7 +133,7 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
                       "drift_east_m": (("time", "object"), de[:, None], A), "drift_north_m": (("time", "object"), dn[:, None], A)},
                      coords={"time": tau, "object": [object_id]})
     with xr.open_dataset(coef_path) as coef:
-        feats = build_features(obs, coef.load(), objects, w.velocity_window_s, w.velocity_polyorder)
+        feats = build_features(obs, coef.load(), objects, spec.velocity_window_s, spec.velocity_polyorder)
     f = feats.sel(object=object_id)
     stride = int(round(t_h / dt))
     n_past = int(np.flatnonzero(past)[-1])                       # the last fix's grid index
