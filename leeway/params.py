@@ -723,7 +723,7 @@ def _walk(parts: list[str]) -> tuple[Any, Any]:
     field = None
     for i, part in enumerate(parts):
         if isinstance(model, _DictOf):
-            model = _field_model(model.value) if not isinstance(model.value, type) else model.value
+            model = _field_model(model.value)
             continue
         fields = getattr(model, "model_fields", {})
         if part not in fields:

@@ -56,6 +56,8 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
     phash = params_hash({"seed": p.seed, "dataset": d.model_dump(), "opendrift": p.opendrift.model_dump()})
     names = baseline_names(p, dataset)
     combos = [(th, pr) for th, pr in d.combos() if not pr.endswith("_notext")]
+    last = d.folds.protocols[-1]
+    summary = {}                                   # (name, t_h) -> predictions of the last main protocol, logged
     with ExitStack() as stack:
         opened = {n: stack.enter_context(atomic_directory(out_dir / n)) for n in names}
         loaded = {}
@@ -76,6 +78,8 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 out = predictions_dataset(name, label, ds, idx, preds, extra, seq2seq=True,
                                           uses_forcing=name == "leeway_fit")
                 write_dataset(out, opened[name] / f"{pr}_th{th}.nc", provenance("baselines", phash))
+                if pr == last:
+                    summary[(name, th)] = out
                 if coef is not None:
                     log.info("%s_th%d leeway fit per fold (a_d, b_d, a_c, b_c): %s", pr, th, np.round(coef, 4).tolist())
             idx = [np.flatnonzero(ds.role.values[k] == TEST) for k in range(ds.sizes["fold"])]
@@ -84,6 +88,8 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 out = predictions_dataset("wind_fraction", RULE_BASELINES["wind_fraction"], ds, idx,
                                           [wf[:, i] for i in idx], {}, seq2seq=True, uses_forcing=True)
                 write_dataset(out, opened["wind_fraction"] / f"{pr}_th{th}.nc", provenance("baselines", phash))
+                if pr == last:
+                    summary[("wind_fraction", th)] = out
         sites = TRACK_SITES if d.source.kind == "trajectories" else {}
         for th in d.windows.t_h:
             main = [pr for pr in d.folds.protocols]
@@ -105,9 +111,11 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                                           seq2seq=True, uses_forcing=True)
                 out.attrs["categories"] = "; ".join(f"{o.id}: {category[o.id]}" for o in objects)
                 write_dataset(out, opened["opendrift_leeway"] / f"{pr}_th{th}.nc", provenance("baselines", phash))
+                if pr == last:
+                    summary[("opendrift_leeway", th)] = out
         for n in names:
             for th in d.windows.t_h:
-                o = read_dataset(opened[n] / f"{d.folds.protocols[-1]}_th{th}.nc")
+                o = summary[(n, th)]
                 err = np.hypot(*np.moveaxis(o.prediction.values - o.truth.values[None], -1, 0))   # (mode, W, L)
                 log.info("%-18s t_h=%d: mean error at the first/last lead, hindcast forcing: %s m; persistence: %s m",
                          n, th, np.round(err[0].mean(0)[[0, -1]], 2).tolist(), np.round(err[-1].mean(0)[[0, -1]], 2).tolist())

@@ -110,21 +110,25 @@ def leeway_folds(ds: xr.Dataset, groups: np.ndarray | None = None) -> tuple[np.n
     category only (its other objects and its own training windows), as a SAR planner picks the
     leeway table of the object's category.  None: one fit over every training window.
     """
+    coefs, idx = leeway_coefficients(ds, groups)
+    return coefs, idx, [leeway_forecast(ds, c, te).astype(np.float32) for c, te in zip(coefs, idx)]
+
+
+def leeway_coefficients(ds: xr.Dataset, groups: np.ndarray | None = None) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Per fold: (a_d, b_d, a_c, b_c) fitted on its training windows (see :func:`leeway_folds`), and
+    its test indices."""
     disp = displacement(ds)
     cur_h, reg_h = leeway_regressors(ds, "hindcast")
     obj = ds.window_object.values
-    coefs, idx, preds = [], [], []
+    coefs, idx = [], []
     for k in range(ds.sizes["fold"]):
         tr = ds.role.values[k] == TRAIN
         if groups is not None:
             tr &= np.asarray(groups)[obj] == np.asarray(groups)[k]
         tr = np.flatnonzero(tr)
-        te = np.flatnonzero(ds.role.values[k] == TEST)
-        c = fit_leeway(reg_h[tr], disp[tr] - cur_h[tr])
-        coefs.append(c)
-        idx.append(te)
-        preds.append(leeway_forecast(ds, c, te).astype(np.float32))
-    return np.stack(coefs), idx, preds
+        coefs.append(fit_leeway(reg_h[tr], disp[tr] - cur_h[tr]))
+        idx.append(np.flatnonzero(ds.role.values[k] == TEST))
+    return np.stack(coefs), idx
 
 
 def law_velocity_at_origin(ds: xr.Dataset, c: np.ndarray) -> np.ndarray:
@@ -155,18 +159,18 @@ def error_decay(tau: np.ndarray, T: float) -> np.ndarray:
 def recent_error_folds(ds: xr.Dataset, groups: np.ndarray | None = None
                        ) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
     """Per fold: (a_d, b_d, a_c, b_c, T), test indices, predictions (mode, n, l_d, 2) absolute m."""
-    coefs, idx, _ = leeway_folds(ds, groups)
+    coefs, idx = leeway_coefficients(ds, groups)
     tau = ds.lead.values.astype(float)
     t_h = float(ds.attrs["t_h_s"])
     grid = t_h * np.geomspace(0.25, 400.0, 33)
     disp = displacement(ds)
     v_obs = recent_velocity(ds)
+    cur_h, reg_h = leeway_regressors(ds, "hindcast")
     out_c, preds = [], []
     for k in range(ds.sizes["fold"]):
         c = coefs[k]
         r0 = v_obs - law_velocity_at_origin(ds, c)                          # (W, 2)
         tr = np.flatnonzero(ds.role.values[k] == TRAIN)
-        cur_h, reg_h = leeway_regressors(ds, "hindcast")
         phys_h = cur_h[tr] + np.einsum("wltx,t->wlx", reg_h[tr], c)          # (n, L, 2) displacement
         resid = disp[tr] - phys_h
         err = [np.mean((resid - r0[tr][:, None] * error_decay(tau, T)[None, :, None]) ** 2) for T in grid]
