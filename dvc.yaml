@@ -306,6 +306,7 @@ stages:
 
   train:
     # §IV-B, Table V: one stage per dataset and drift model, each training every t_h x protocol x fold
+    # (forecast protocol: a learned correction of the fold's physics, the recent-error baseline)
     matrix:
       dataset: ${datasets}
       model: ${train.common.models}
@@ -316,6 +317,9 @@ stages:
       - leeway/registry.py
       - leeway/data/features.py
       - leeway/data/windows.py
+      - leeway/data/catalogue.py
+      - leeway/models/baselines.py
+      - leeway/models/baseline_run.py
       - leeway/io/predictions.py
       - leeway/plots.py
       - data/${item.dataset}/windows
@@ -323,6 +327,7 @@ stages:
       - seed
       - datasets.${item.dataset}.windows
       - datasets.${item.dataset}.folds
+      - datasets.${item.dataset}.baselines.leeway_fit_by   # the physics each network corrects
       - train.common
       - train.${item.model}
     outs:

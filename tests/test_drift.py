@@ -24,10 +24,11 @@ L_E, L_D, F, E = 5, 4, 3, 8
 def tiny_data(n_per_fold: int = 12, folds: int = 2, protocol: str = "paper", seed: int = 0,
               nan: bool = False) -> FoldData:
     """Windows whose targets are a smooth function of their inputs; fold k trains on its own windows.
-    15 numeric inputs (as Table I, so one-step models can be rolled), + 2 track inputs in ``forecast``."""
+    14 numeric inputs (Table I without its clock, so one-step models can be rolled), + 2 track inputs in
+    ``forecast`` (no physics: the paper's direct form on those inputs)."""
     rng = np.random.default_rng(seed)
     W = n_per_fold * folds
-    f = 15 + (2 if protocol == "forecast" else 0)
+    f = 14 + (2 if protocol == "forecast" else 0)
     x = rng.normal(size=(W, L_E, f)).astype(np.float32)
     y = np.cumsum(np.tanh(x.mean(axis=1, keepdims=True)[:, :, :2]) * np.ones((1, L_D, 1)), axis=1).astype(np.float32)
     if nan:
@@ -212,6 +213,7 @@ def test_one_prediction_compile_serves_every_t_h_and_uses_each_files_own():
     from leeway.models.drift import inference
 
     d1 = tiny_data(protocol="forecast")
+    d1.force_factor = np.ones_like(d1.force_factor)        # t_h reaches the rollout through the forces' velocity
     res = train_folds("rnn", d1, TrainConfig(batch_size=4, max_epochs=1))
     d3 = dataclasses.replace(d1, t_h=3.0)
     res.predict(d1)

@@ -412,7 +412,7 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
         assert float(r["sep_lo_km"]) <= float(r["sep_km"]) <= float(r["sep_hi_km"])
         assert 0 <= float(r["skill"]) <= 1
     head = (work / "reports" / "ocean" / "headline.md").read_text()
-    assert "A learned model beats the best baseline" in head and "Sanity check" in head
+    assert "No neural model" in head and "Sanity check" in head      # the curve fit is physics: a baseline
     assert (work / "reports" / "figures" / "ocean" / "evaluation" / "lead_time_th3600.png").stat().st_size > 10_000
     assert (work / "reports" / "figures" / "ocean" / "model_inputs.png").is_file()
 

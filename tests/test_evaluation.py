@@ -186,3 +186,51 @@ def test_the_recent_error_baseline_is_the_physics_when_the_track_follows_it_and_
     assert t_h == 1.0
     coef, idx2, preds = recent_error_folds(ds)
     assert coef.shape[1] == 5 and np.all(coef[:, 4] > 0) and len(preds) == len(idx2) == ds.sizes["fold"]
+
+
+def _score(name, rmse, reps, kind):
+    from leeway.evaluation.drift import Score
+    rmse, reps = np.asarray(rmse, float), np.asarray(reps, float)
+    return Score(name, name, kind, np.array([1.0, 2.0, 3.0]), rmse, reps, rmse - 0.1, rmse + 0.1,
+                 float(rmse.mean()), reps.mean(axis=1))
+
+
+def test_headline_verdicts_on_known_differences():
+    """Lead 1: the learned model better in every replicate; lead 2: the baseline better; lead 3: a
+    difference whose interval straddles zero."""
+    from leeway.evaluation.tables import headline_rows, verdict_summary
+
+    rng = np.random.default_rng(0)
+    noise = rng.normal(0, 0.01, (200, 3))
+    base_reps = 1.0 + noise
+    learned_reps = base_reps + np.array([-0.5, 0.5, 0.0]) + np.stack([np.zeros(200), np.zeros(200),
+                                                                      rng.normal(0, 0.2, 200)], 1)
+    learned = {"m": _score("m", [0.5, 1.5, 1.0], learned_reps, "learned")}
+    base = {"b": _score("b", [1.0, 1.0, 1.0], base_reps, "baseline"),
+            "worse": _score("worse", [3.0, 3.0, 3.0], base_reps + 2.0, "baseline")}
+    rows = headline_rows(learned, base, 0.95)
+    assert [r["verdict"] for r in rows] == ["learned better", "baseline better", "no significant difference"]
+    assert all(r["baseline"].name == "b" for r in rows)            # the best baseline, not any
+    assert verdict_summary(rows).startswith("a learned model beats the best baseline at 1 of 3 leads (1 s)")
+
+
+def test_the_learned_model_is_chosen_on_validation_figures(tmp_path):
+    """The candidate of lowest validation RMSE relative to the physics' wins, per mode; the test
+    fold's scores are not read."""
+    import xarray as xr
+
+    from leeway.evaluation.selection import choose, validation_ratios
+
+    def write(model, th, ratio):
+        d = tmp_path / model
+        d.mkdir(exist_ok=True)
+        phys = np.full((2, 3), 2.0)
+        xr.Dataset({"validation_rmse_m": (("mode", "fold"), phys * np.array(ratio)[:, None]),
+                    "physics_validation_rmse_m": (("mode", "fold"), phys)}).to_netcdf(d / f"forecast_th{th}.nc")
+
+    write("rnn", 1, [0.9, 1.0]), write("rnn", 10, [0.9, 1.0])
+    write("sts_lstm", 1, [1.0, 0.7]), write("sts_lstm", 10, [0.95, 0.8])
+    r = validation_ratios(tmp_path, ["curve_fit", "rnn", "sts_lstm"], [1, 10])
+    assert set(r) == {"rnn", "sts_lstm"}                       # the curve fit is physics, not a candidate
+    np.testing.assert_allclose(r["sts_lstm"], [0.975, 0.75])
+    assert choose(r, ["hindcast", "persistence"]) == {"hindcast": "rnn", "persistence": "sts_lstm"}

@@ -4,12 +4,13 @@ forecast bit-identical (forcing after t0 only through a forcing-forecast mode); 
 last fix at t0 changes it.  Trained quantities (weights, standardisation statistics, fitted
 coefficients) are held fixed: they are the model, fitted once."""
 
+import jax
 import numpy as np
 import pytest
 import xarray as xr
 
 from leeway.data.features import build_features, centred_velocity
-from leeway.data.windows import TEST, windows_from_features
+from leeway.data.windows import TEST, TRAIN, windows_from_features
 from leeway.models.baselines import leeway_forecast, persistence, recent_error_forecast
 from leeway.models.drift import MODELS, curve_fit
 from leeway.models.drift.checkpoint import init_stack
@@ -88,7 +89,10 @@ def forecasts(ds, ref, w):
     for name, spec in MODELS.items():
         if not spec.neural:
             continue
-        graphdef, params, rest = init_stack(name, data.x.shape[-1], L_D, [11, 12, 13], 384)
+        graphdef, params, rest = init_stack(name, data.x.shape[-1], L_D, [11, 12, 13], 384, data.correction)
+        if data.correction:        # a correction that is not zero (the untrained one is the physics alone)
+            rng = np.random.default_rng(5)
+            params = jax.tree.map(lambda v: v + 0.05 * rng.normal(size=v.shape).astype(v.dtype), params)
         out[name] = predict_folds(name, graphdef, (params, rest), data, chunk=4,
                                   idx_list=[np.array([w])] * 3)[0][:, 0]
     c = curve_fit.fit(curve_fit.regressors(ref, mode="hindcast")[:, 0], ref.y_out.values[:, 0] -
@@ -163,3 +167,61 @@ def test_ingest_holds_the_last_reading_and_never_interpolates_towards_the_next()
     np.testing.assert_array_equal(later[grid < 600], held[grid < 600])  # ... nothing before it moves
     with pytest.raises(ValueError, match="before the first record"):
         hold_last(np.array([-1.0]), times, vals)
+
+
+def _fold0_test_start(ds):
+    test = np.flatnonzero(ds.role.values[0] == TEST)
+    return float(ds.origin_time_s.values[test].min()) - (L_E - 1) * T_H
+
+
+def test_no_training_window_reaches_into_a_test_period_on_any_object():
+    ds = chain(observations(), "forecast")
+    t0, obj = ds.origin_time_s.values, ds.window_object.values
+    for k in range(ds.sizes["fold"]):
+        test = ds.role.values[k] == TEST
+        start = t0[test].min() - (L_E - 1) * T_H
+        train = (ds.role.values[k] == TRAIN) & (obj != k)
+        assert train.any()
+        assert (t0[train] + L_D * T_H <= start + 1e-9).all(), f"fold {k}: a training window overlaps the test period"
+
+
+def test_the_other_objects_future_does_not_reach_a_test_forecast_after_retraining():
+    """Fold 0 holds out object a. Replace objects b and c's positions after a's first test window
+    begins, then fit everything again (windows, standardisation, physics, a network): a's test
+    forecasts are bit-identical."""
+    from leeway.models.drift.train import TrainConfig, train_folds
+    from leeway.models.baselines import recent_error_folds
+
+    obs = observations()
+    ref = chain(obs, "forecast")
+    start = _fold0_test_start(ref)
+    moved_obs = obs.copy(deep=True)
+    late = moved_obs.time.values > start
+    rng = np.random.default_rng(7)
+    for v in ("drift_east_m", "drift_north_m"):
+        moved_obs[v].values[late, 1:] += rng.normal(0, 5.0, moved_obs[v].values[late, 1:].shape)
+    moved = chain(moved_obs, "forecast")
+    assert not np.array_equal(moved.y_out.values, ref.y_out.values)     # the others' windows did change
+    cfg = TrainConfig(batch_size=8, max_epochs=3, patience=10, steps_per_epoch=4, seed=2)
+    out = []
+    for ds in (ref, moved):
+        data = load_fold_data(ds, 0.2)
+        res = train_folds("sts_lstm", data, cfg)
+        out.append((res.predict(data)[0], recent_error_folds(ds)[2][0]))
+    np.testing.assert_array_equal(out[0][0], out[1][0])
+    np.testing.assert_array_equal(out[0][1], out[1][1])
+
+
+def test_an_untrained_correction_is_the_physics():
+    from leeway.models.baselines import recent_error_folds
+
+    ds = chain(observations(), "forecast")
+    data = load_fold_data(ds, 0.2)
+    _, idx, phys = recent_error_folds(ds)
+    for name, spec in MODELS.items():
+        if not spec.neural:
+            continue
+        graphdef, params, rest = init_stack(name, data.x.shape[-1], L_D, [1, 2, 3], 384, True)
+        got = predict_folds(name, graphdef, (params, rest), data, chunk=16)
+        for k in range(3):
+            np.testing.assert_allclose(got[k], phys[k], atol=1e-3, err_msg=f"{name}, fold {k}")

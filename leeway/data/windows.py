@@ -36,7 +36,9 @@ those that start after; windows straddling the boundary are used by neither); ``
 type k and trains on the other types alone.  A track's origins are observed fixes only (a sample
 filled across a gap is never an origin), and ``window_start`` counts on one axis per object with
 a gap of l_e + l_d between its tracks, so the trainers' validation slice never shares a sample
-with a training window.  Standardisation statistics come from each fold's training windows only.
+with a training window.  Under ``own_history`` the other objects' windows whose targets reach
+into the fold's test period are purged (:func:`purge_concurrent`): objects side by side share
+the weather, and their future is the held-out object's.  Standardisation statistics come from each fold's training windows only.
 Augmentation: one copy of every window's numeric inputs with +-``augment`` uniform
 multiplicative noise (the embedding and the targets untouched), which doubles any fold's
 training set.
@@ -238,6 +240,32 @@ def _cut_track(tr: Track, stride: int, spec: WindowSpec, j_stream: int) -> dict 
             "t0": tr.t[o_full], "n": len(x)}
 
 
+def purge_concurrent(role: np.ndarray, obj: np.ndarray, t0: np.ndarray, l_e: int, l_d: int, t_h: float,
+                     name: str = "windows") -> np.ndarray:
+    """Roles with every other object's training window whose targets reach past the start of the
+    fold's first test window set unused.
+
+    Under ``own_history`` the objects drift side by side through the same weather: another
+    object's window over the test period would teach the fold the held-out object's future (the
+    wind gusts and current it met then).  A training window is kept only if its last target
+    (t0 + l_d t_h) is at or before the first test window's first encoder sample, on the
+    observations' shared clock."""
+    role = role.copy()
+    dropped = 0
+    for k in range(role.shape[0]):
+        test = role[k] == TEST
+        if not test.any():
+            continue
+        first = float(np.min(t0[test])) - (l_e - 1) * t_h
+        late = (role[k] == TRAIN) & (obj != k) & (t0 + l_d * t_h > first + 1e-6)
+        dropped += int(late.sum())
+        role[k, late] = UNUSED
+    if dropped:
+        log.info("%s t_h=%d: %d training windows (summed over folds) of other objects overlap a fold's test period "
+                 "in time: not used (purged)", name, t_h, dropped)
+    return role
+
+
 def _protocol_stream(protocol: str) -> int:
     return list(INPUTS).index(protocol) if protocol in INPUTS else len(INPUTS)
 
@@ -281,6 +309,8 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
     if spec.folds == "leave_type_out" and len(set(obj.tolist())) < 2:
         raise ParamsError(f"windows of only {len(set(obj.tolist()))} object type(s): leave-one-type-out needs two or more")
     role = np.where(obj[None, :] == np.arange(len(ids))[:, None], own[None, :], TRAIN).astype(np.int8)
+    if spec.folds == "own_history":
+        role = purge_concurrent(role, obj, cat("t0"), l_e, l_d, t_h, name)
 
     rng = np.random.default_rng([spec.seed, spec.stream, t_h])
     x_aug = (x_enc * (1.0 + rng.uniform(-spec.augment, spec.augment, x_enc.shape))).astype(np.float32)

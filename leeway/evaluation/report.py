@@ -20,7 +20,9 @@ FIGURES = {
 TABLES = {
     "table_iv.md": "Table IV: RMSE/MAE/MAPE per held-out object, model and t_h (paper and forecast protocols), "
                    "and the paper's own values in a separate table",
-    "headline.md": "the best learned model vs the best baseline at every lead, per forcing mode and t_h, with intervals",
+    "headline.md": ("the learned model chosen on validation data vs the best baseline at every lead, per forcing mode "
+                    "and t_h, with paired intervals"),
+    "headline_oracle.md": "the per-lead best learned model picked on the test set (optimistic), vs the best baseline",
     "lead_time.md": "error vs lead time with bootstrap intervals per t_h, protocol and forcing mode, every model and baseline",
     "ablations.md": "split study: chronological vs random vs purged-random split of the held-out object (not our result)",
     "drift_metrics.csv": ("every drift metric in long form (protocol, mode, object, model, kind, t_h_s, lead_s, rmse_m, "
@@ -43,7 +45,7 @@ def write_reports_readme(p, reports: Path, figures: Path, scores: dict, summary:
            f"Profile: **{profile}** (seed {p.seed}; t_h {t_hs} s; protocols {protocols}; "
            f"train.common: max_epochs {p.train.common.max_epochs}, patience {p.train.common.patience}, "
            f"steps_per_epoch {p.train.common.steps_per_epoch}).", "",
-           "## Headline: does any learned model beat the best baseline?", ""]
+           "## Headline: does the learned model chosen on validation data beat the best baseline?", ""]
     for mode in modes:
         out.append(f"- **{MODE_TEXT[mode]}**:")
         for th in t_hs:

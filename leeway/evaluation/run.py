@@ -47,7 +47,7 @@ def evaluate(p: Params, dataset: str, predictions: Path, baselines: Path, report
     models = list(p.train.common.models)
     names = models + list(BASELINES) + list(EXTERNAL_BASELINES)
     all_baselines = list(BASELINES) + list(EXTERNAL_BASELINES)
-    kinds = {m: "learned" if m != "curve_fit" else "physics fit (paper)" for m in models} | \
+    kinds = {m: "learned" if m != "curve_fit" else "physics fit (baseline)" for m in models} | \
             {b: "baseline" for b in all_baselines}
     labels = {m: MODELS[m].label for m in models} | dict(BASELINES) | dict(EXTERNAL_BASELINES)
     protocols, t_hs = list(d.folds.protocols), list(d.windows.t_h)
@@ -133,31 +133,49 @@ def evaluate(p: Params, dataset: str, predictions: Path, baselines: Path, report
                 lt += [f"## t_h = {th} s, `{pr}` protocol, {MODE_TEXT[mode]}", ""] + lead_table(sc, ev.confidence) + [""]
     atomic_write_text(R / "lead_time.md", "\n".join(lt))
 
-    # headline: best learned (either protocol) vs best baseline, per mode, t_h and lead
-    hl = ["# Headline: the best learned model vs the best baseline", "",
-          f"At each lead: the lowest-RMSE learned model (`paper` or `forecast` protocol) and the lowest-RMSE "
-          f"baseline, with {pct} block-bootstrap intervals, and the paired interval of their difference "
-          "(negative: the learned model is better). The curve fit counts as neither (it is the paper's physics "
-          "fit; it is in the lead-time tables).", ""]
+    # headline: the one learned model chosen on validation data vs the best baseline (the curve fit,
+    # a fitted physics law, among the baselines), per mode, t_h and lead; the per-lead best of every
+    # learned model on the test set in a table of its own, labelled optimistic
+    from leeway.evaluation.selection import choose, selection_lines, validation_ratios
+    fp = protocols[-1]
+    ratios = validation_ratios(predictions, models, t_hs, fp)
+    chosen = choose(ratios, modes)
+    hl = ["# Headline: the learned model chosen on validation data vs the best baseline", "",
+          f"One learned model per forcing mode, chosen before the test fold is scored: the `{fp}`-protocol network "
+          "(physics plus a learned correction) of lowest validation RMSE relative to the physics', over every t_h "
+          "and fold (validation windows of the training objects, never the test fold). At each lead: that model "
+          f"and the lowest-RMSE baseline (the curve fit, a fitted physics law, among them), with {pct} block-"
+          "bootstrap intervals, and the paired interval of their difference (negative: the learned model is "
+          "better).", "", "## The choice", "", *selection_lines(ratios, chosen, modes, labels), ""]
+    oracle = ["# The per-lead best learned model on the test set (optimistic)", "",
+              "At each lead the lowest-RMSE learned model of either protocol, picked on the test set itself: a "
+              "choice made after seeing the answers, so it flatters the learned models. The honest comparison "
+              "is headline.md (one model chosen on validation data).", ""]
     summary = {}
     learned_names = {}
     for mode in modes:
         for th in t_hs:
-            learned = {}
-            for pr in protocols:
-                for m in models:
-                    if m == "curve_fit":
-                        continue
-                    s = scores[(pr, th)][(mode, m)]
-                    key = f"{m}@{pr}"
-                    learned[key] = replace(s, name=key)
-                    learned_names[key] = f"{labels[m]} (`{pr}`)"
-            base = {b: scores[(protocols[-1], th)][(mode, b)] for b in all_baselines}
-            rows = headline_rows(learned, base, ev.confidence)
+            base = {b: scores[(fp, th)][(mode, b)] for b in ["curve_fit"] * ("curve_fit" in models) + all_baselines}
+            rows = []
+            if chosen:
+                c = chosen[mode]
+                key = f"{c}@{fp}"
+                learned_names[key] = f"{labels[c]} (`{fp}`, chosen)"
+                rows = headline_rows({key: replace(scores[(fp, th)][(mode, c)], name=key)}, base, ev.confidence)
             summary[(mode, th)] = (rows, verdict_summary(rows))
             hl += [f"## {MODE_TEXT[mode]}, t_h = {th} s", "", verdict_summary(rows) + ".", "",
                    *headline_table(rows, learned_names), ""]
+            every = {}
+            for pr in protocols:
+                for m in models:
+                    if m != "curve_fit":
+                        every[f"{m}@{pr}"] = replace(scores[(pr, th)][(mode, m)], name=f"{m}@{pr}")
+            names_o = {f"{m}@{pr}": f"{labels[m]} (`{pr}`)" for pr in protocols for m in models}
+            orows = headline_rows(every, base, ev.confidence) if every else []
+            oracle += [f"## {MODE_TEXT[mode]}, t_h = {th} s", "", verdict_summary(orows) + ".", "",
+                       *headline_table(orows, names_o), ""]
     atomic_write_text(R / "headline.md", "\n".join(hl))
+    atomic_write_text(R / "headline_oracle.md", "\n".join(oracle))
 
     # split studies of the paper's Table IV
     abl_splits = ["paper"] + list(d.folds.ablations)

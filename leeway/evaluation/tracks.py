@@ -39,8 +39,8 @@ def forecasters(models: list[str], text_ablation: bool, rule: bool = True) -> di
     with the wind-fraction rule of thumb)."""
     names = {n: (lab, "baseline", "forecast") for n, lab in TRACK_BASELINES.items()
              if rule or n not in RULE_BASELINES}
-    for m in models:
-        names[m] = (MODELS[m].label, "learned", "forecast")
+    for m in models:     # the curve fit is a fitted physics law: a baseline (its predictions are the train stage's)
+        names[m] = (MODELS[m].label, "learned" if MODELS[m].neural else "baseline", "forecast")
         if MODELS[m].text and text_ablation:
             names[f"{m}_notext"] = (MODELS[m].label + ", no text", "learned", "forecast_notext")
     return names
@@ -57,7 +57,7 @@ def load_separations(windows: Path, predictions: Path, baselines: Path, th: int,
     sep, skill, lead_h = {}, {}, None
     for n, (_, _, pr) in names.items():
         src = n.removesuffix("_notext")
-        where = baselines if names[n][1] == "baseline" else predictions
+        where = baselines if src in TRACK_BASELINES else predictions
         ds = read_dataset(where / src / f"{pr}_th{th}.nc", variables=["prediction", "truth", "window_index"])
         wi = ds.window_index.values
         order = np.argsort(wi)
@@ -99,9 +99,21 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
              f"separation (km) with {pct} intervals from a bootstrap over tracks ({samples} resamples), "
              "Liu-Weisberg skill (n = 1). The `hindcast` forcing of a drifter set is its forcing product after the "
              "origin (the synthetic set: a model with stated errors), not the truth.", ""]
-    head = [f"# {title} headline: the best learned model vs the best baseline", "",
-            f"At each lead: the learned model and the baseline of lowest mean separation, with {pct} track-bootstrap "
-            "intervals, and the paired interval of their difference (negative: the learned model is better).", ""]
+    from leeway.evaluation.selection import choose, selection_lines, validation_ratios
+    ratios = validation_ratios(predictions, models, t_h)
+    chosen = choose(ratios, list(MODE_TEXT))
+    head = [f"# {title} headline: the learned model chosen on validation data vs the best baseline", "",
+            "One learned model per forcing mode, chosen before the test fold is scored: the network (physics plus a "
+            "learned correction) of lowest validation RMSE relative to the physics', over every fold (validation "
+            "windows of the training types, never the held-out type). At each lead: that model and the baseline of "
+            f"lowest mean separation (the curve fit, a fitted physics law, among them), with {pct} track-bootstrap "
+            "intervals, and the paired interval of their difference (negative: the learned model is better).", "",
+            "## The choice", "", *selection_lines(ratios, chosen, list(MODE_TEXT), {m: MODELS[m].label for m in models}),
+            ""]
+    oracle = [f"# {title}: the per-lead best learned model on the test set (optimistic)", "",
+              "At each lead the learned model of lowest mean separation, picked on the test set itself: a choice "
+              "made after seeing the answers, so it flatters the learned models. The honest comparison is "
+              "headline.md.", ""]
     abl = [f"# Text ablation on {dataset}", "",
            "The multi-modal models trained again with the text embedding replaced by zeros (`forecast_notext`); "
            "difference = with text - without (km; negative: the text helps), paired track-bootstrap intervals.", ""]
@@ -134,10 +146,19 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
             lines.append("")
             learned = {n: table[n][0] for n in names if names[n][1] == "learned"}
             base = {n: table[n][0] for n in names if names[n][1] == "baseline"}
-            hrows = headline_rows(learned, base, confidence)
-            summary = verdict_summary(hrows, HOURS)
-            head += [f"## t_h = {th / 3600:g} h, {MODE_TEXT[mode]}", "", summary[0].upper() + summary[1:] + ".", "",
-                     *headline_table([r for r in hrows if r["j"] in show], {}, "separation (km)", HOURS, 2), ""]
+            if chosen:
+                c = chosen[mode]
+                hrows = headline_rows({c: table[c][0]}, base, confidence)
+                summary = verdict_summary(hrows, HOURS)
+                head += [f"## t_h = {th / 3600:g} h, {MODE_TEXT[mode]}", "", summary[0].upper() + summary[1:] + ".", "",
+                         *headline_table(hrows, {c: f"{MODELS[c].label} (chosen)"}, "separation (km)", HOURS, 2), ""]
+                orows = headline_rows(learned, base, confidence)
+                osum = verdict_summary(orows, HOURS)
+                oracle += [f"## t_h = {th / 3600:g} h, {MODE_TEXT[mode]}", "", osum[0].upper() + osum[1:] + ".", "",
+                           *headline_table([r for r in orows if r["j"] in show], {}, "separation (km)", HOURS, 2), ""]
+                metrics[f"th{th}/{mode}/headline"] = {
+                    "chosen": c, "learned_better_leads": sum(r["verdict"] == "learned better" for r in hrows),
+                    "baseline_better_leads": sum(r["verdict"] == "baseline better" for r in hrows), "leads": len(hrows)}
             if mode != "hindcast":
                 continue
             if "wind_fraction" in table:
@@ -165,6 +186,7 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
     atomic_write_text(reports / "lead_time.md", "\n".join(lines) + "\n")
     atomic_write_text(reports / "lead_time.csv", rows.getvalue())
     atomic_write_text(reports / "headline.md", "\n".join(head) + "\n")
+    atomic_write_text(reports / "headline_oracle.md", "\n".join(oracle) + "\n")
     atomic_write_text(reports / "text_ablation.md", "\n".join(abl) + "\n")
     atomic_write_text(reports / "metrics.json", json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     log.info("\n%s", "\n".join(head))

@@ -7,13 +7,14 @@ is one of their windows built around the new track exactly as the pipeline build
 1. the fixes (at least ``(l_e - 1) t_h`` plus the velocity window of seconds before the last fix)
    are held on a 1 Hz grid (the last fix before each sample, never an interpolation towards a later
    one), in metres about the last fix; the forcing file gives the wind and current on that grid
-   (the past: the analysis) and after the last fix (the forecast, forcing mode ``forcing-forecast``;
-   the one-step models roll forward on it, the sequence-to-sequence models see only the encoder);
+   (the past: the analysis) and after the last fix (the forecast, forcing mode ``forcing-forecast``);
 2. the Table I features (:func:`leeway.data.features.build_features`, the object's CNN coefficients from
    the pipeline) and the encoder window ending at the last fix (:func:`leeway.data.windows.cut`), with the
    standardisation of the fold that held this object out;
-3. that fold's weights predict the displacement at each lead (:func:`leeway.models.drift.inference.predict_folds`):
-   the object's own drift never entered them.
+3. the physics of that fold (the leeway law and its recent-error persistence, with the fold's
+   fitted coefficients) forecasts every lead, and that fold's network adds its correction
+   (:mod:`leeway.models.drift.correction`, :func:`leeway.models.drift.inference.predict_folds`):
+   the object's own drift after its training half never entered them.
 
 The ensemble: the prediction plus whole residual trajectories (truth - prediction at every lead)
 of the same model's test forecasts on the *other* held-out objects (``data/lake/predictions/<model>``),
@@ -64,11 +65,12 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     last fix, info): the fix and every lead up to ``duration_s``."""
     from leeway.data.features import NUMERIC_FEATURES, build_features
     from leeway.data.lake.ingest import hold_last
-    from leeway.data.windows import cut, forcing_after_origin
+    from leeway.data.windows import TRACK_FEATURES, cut, forcing_after_origin
     from leeway.geo import LocalFrame
     from leeway.models.drift import MODELS
     from leeway.models.drift.checkpoint import load_stack
-    from leeway.models.drift.data import FoldData
+    from leeway.models.drift.correction import decoder_inputs, physics_arrays, window_dataset
+    from leeway.models.drift.data import FoldData, input_columns
     from leeway.models.drift.inference import predict_folds
 
     if model not in MODELS or not MODELS[model].neural:
@@ -148,16 +150,29 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     wind, cur = np.stack([f.wind_east_mps.values, f.wind_north_mps.values], 1), np.stack([f.current_east_mps.values,
                                                                                           f.current_north_mps.values], 1)
     o_full = np.array([n_past])
-    forcing_lead, _ = forcing_after_origin(wind, cur, tau, o_full, o_full[:, None] + np.arange(1, l_d + 1) * stride)
+    forcing_lead, forcing_int = forcing_after_origin(wind, cur, tau, o_full, o_full[:, None] + np.arange(1, l_d + 1) * stride)
     vel0 = np.array([[f.object_vel_east_mps.values[n_past], f.object_vel_north_mps.values[n_past]]], np.float32)
     stats = dict(np.load(weights))
+    if "__physics_coef" not in stats:
+        raise UsageError(f"{weights}: weights of an older pipeline (no physics coefficients); `dvc repro train@lake-{model}`")
     K = len(folds)
-    data = FoldData("forecast", float(t_h), folds, np.concatenate([x_enc, x_enc]).astype(np.float32),
+    # the physics this fold's network corrects (the recent-error baseline with the fold's coefficients),
+    # then the correction's decoder inputs, exactly as the train stage builds them
+    track_enc = np.nan_to_num(y[o - l_e + 1: o + 1])[None]
+    mini = window_dataset(origin.astype(float), track_enc, forcing_lead, forcing_int, float(t_h))
+    base, r0 = physics_arrays(mini, stats["__physics_coef"])
+    cols = input_columns(NUMERIC_FEATURES + TRACK_FEATURES)
+    dec = np.stack([decoder_inputs(forcing_lead, base[j], r0[j], stats["__x_mean"][j, :4], stats["__x_std"][j, :4],
+                                   stats["__lead_scale"][j], float(stats["__r0_scale"][j])) for j in range(K)])
+    physics = {"base": base, "scale": stats["__lead_scale"], "coef": stats["__physics_coef"], "r0": r0,
+               "r0_scale": stats["__r0_scale"]}
+    x_in = x_enc[..., cols]
+    data = FoldData("forecast", float(t_h), folds, np.concatenate([x_in, x_in]).astype(np.float32),
                     forcing_lead.astype(np.float32), np.zeros((1, l_d, 2), np.float32), origin.astype(np.float32),
                     np.array([ids.index(object_id)], np.int32), emb, stats["__x_mean"], stats["__x_std"],
                     stats["__y_mean"], stats["__y_std"], [np.array([0])] * K, [np.array([0])] * K, [np.array([0])] * K,
-                    kf, vel0)
-    graphdef, state = load_stack(model, weights, x_enc.shape[-1], l_d, K, emb.shape[1])
+                    kf, vel0, physics=physics, dec=dec)
+    graphdef, state = load_stack(model, weights, x_in.shape[-1], l_d, K, emb.shape[1], correction=True)
     point = predict_folds(model, graphdef, state, data, idx_list=[np.array([0])] * K)[k][0, 0]   # forcing-forecast mode
     with xr.open_dataset(preds) as p:
         other = p.fold_index.values != k

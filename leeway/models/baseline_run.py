@@ -40,6 +40,18 @@ def baseline_names(p: Params, dataset: str) -> list[str]:
         list(EXTERNAL_BASELINES)
 
 
+def fit_groups(p: Params, dataset: str, ids: list[str]) -> np.ndarray | None:
+    """The leeway law's fit groups of a dataset's objects (``baselines.leeway_fit_by``): each object's
+    kind index (a planner's table per category), or None (one fit over every training window)."""
+    d = p.dataset(dataset)
+    if d.baselines.leeway_fit_by != "kind":
+        return None
+    objects = load_catalogue(d.catalogue, f"datasets.{dataset}.catalogue")
+    by_id = {o.id: o for o in objects}
+    kinds = sorted({o.kind for o in objects})
+    return np.array([kinds.index(by_id[i].kind) for i in ids])
+
+
 def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -> None:
     from leeway.models.opendrift_leeway import category_names, leeway_forecasts
 
@@ -52,7 +64,6 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
             raise ParamsError(f"params.yaml: opendrift.{kind} = {cat!r}: not an OpenDrift Leeway object category "
                               f"(e.g. {', '.join(list(known)[:4])}; see opendrift/models/OBJECTPROP.DAT)")
     category = {o.id: o.category(by_kind) for o in objects}
-    kinds = sorted({o.kind for o in objects})
     phash = params_hash({"seed": p.seed, "dataset": d.model_dump(), "opendrift": p.opendrift.model_dump()})
     names = baseline_names(p, dataset)
     combos = [(th, pr) for th, pr in d.combos() if not pr.endswith("_notext")]
@@ -67,9 +78,7 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
             if ids != [o.id for o in objects]:
                 raise ParamsError(f"{windows_dir}/{pr}_th{th}.nc: objects {ids}, the catalogue has {[o.id for o in objects]}")
             loaded[(th, pr)] = ds
-            by_id = {o.id: o for o in objects}
-            groups = (np.array([kinds.index(by_id[i].kind) for i in ids]) if d.baselines.leeway_fit_by == "kind"
-                      else None)
+            groups = fit_groups(p, dataset, ids)
             for name, label in BASELINES.items():
                 idx, preds, coef = baseline_folds(name, ds, groups)
                 terms = "a_d (-), b_d (m/s), a_c (-), b_c (m/s)" + (", T (s)" if name == "recent_error" else "")

@@ -156,9 +156,8 @@ def error_decay(tau: np.ndarray, T: float) -> np.ndarray:
     return T * -np.expm1(-tau / T)
 
 
-def recent_error_folds(ds: xr.Dataset, groups: np.ndarray | None = None
-                       ) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
-    """Per fold: (a_d, b_d, a_c, b_c, T), test indices, predictions (mode, n, l_d, 2) absolute m."""
+def recent_error_fit(ds: xr.Dataset, groups: np.ndarray | None = None) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Per fold: (a_d, b_d, a_c, b_c, T) fitted on its training windows, and its test indices."""
     coefs, idx = leeway_coefficients(ds, groups)
     tau = ds.lead.values.astype(float)
     t_h = float(ds.attrs["t_h_s"])
@@ -166,7 +165,7 @@ def recent_error_folds(ds: xr.Dataset, groups: np.ndarray | None = None
     disp = displacement(ds)
     v_obs = recent_velocity(ds)
     cur_h, reg_h = leeway_regressors(ds, "hindcast")
-    out_c, preds = [], []
+    out_c = []
     for k in range(ds.sizes["fold"]):
         c = coefs[k]
         r0 = v_obs - law_velocity_at_origin(ds, c)                          # (W, 2)
@@ -174,10 +173,16 @@ def recent_error_folds(ds: xr.Dataset, groups: np.ndarray | None = None
         phys_h = cur_h[tr] + np.einsum("wltx,t->wlx", reg_h[tr], c)          # (n, L, 2) displacement
         resid = disp[tr] - phys_h
         err = [np.mean((resid - r0[tr][:, None] * error_decay(tau, T)[None, :, None]) ** 2) for T in grid]
-        T = float(grid[int(np.argmin(err))])
-        preds.append(recent_error_forecast(ds, c, T, idx[k]).astype(np.float32))
-        out_c.append(np.concatenate([c, [T]]))
-    return np.stack(out_c), idx, preds
+        out_c.append(np.concatenate([c, [float(grid[int(np.argmin(err))])]]))
+    return np.stack(out_c), idx
+
+
+def recent_error_folds(ds: xr.Dataset, groups: np.ndarray | None = None
+                       ) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
+    """Per fold: (a_d, b_d, a_c, b_c, T), test indices, predictions (mode, n, l_d, 2) absolute m."""
+    coefs, idx = recent_error_fit(ds, groups)
+    preds = [recent_error_forecast(ds, c[:4], float(c[4]), i).astype(np.float32) for c, i in zip(coefs, idx)]
+    return coefs, idx, preds
 
 
 def recent_error_forecast(ds: xr.Dataset, c: np.ndarray, T: float, idx: np.ndarray) -> np.ndarray:

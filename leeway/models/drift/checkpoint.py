@@ -10,9 +10,9 @@ from flax import nnx
 from leeway.models.drift import build
 
 
-def init_stack(name: str, n_inputs: int, l_d: int, seeds: list[int], n_text: int = 384):
+def init_stack(name: str, n_inputs: int, l_d: int, seeds: list[int], n_text: int = 384, correction: bool = False):
     """(graphdef, params, rest) of ``len(seeds)`` freshly initialised models stacked on a fold axis."""
-    models = [build(name, n_inputs, l_d, s, n_text) for s in seeds]
+    models = [build(name, n_inputs, l_d, s, n_text, correction) for s in seeds]
     graphdef, params, rest = nnx.split(models[0], nnx.Param, ...)
     ps = [nnx.split(m, nnx.Param, ...)[1:] for m in models]
     stack = lambda trees: jax.tree.map(lambda *a: jnp.stack(a), *trees)
@@ -35,9 +35,9 @@ def save_stack(state, path, extra: dict[str, np.ndarray] | None = None) -> None:
             np.savez(f, **arrays)
 
 
-def load_stack(name: str, path, n_numeric: int, l_d: int, n_folds: int, n_text: int = 384):
+def load_stack(name: str, path, n_numeric: int, l_d: int, n_folds: int, n_text: int = 384, correction: bool = False):
     """(graphdef, (params, rest)) of a file written by :func:`save_stack`."""
-    graphdef, params, rest = init_stack(name, n_numeric, l_d, list(range(n_folds)), n_text)
+    graphdef, params, rest = init_stack(name, n_numeric, l_d, list(range(n_folds)), n_text, correction)
     data = dict(np.load(path))
     leaves, treedef = jax.tree_util.tree_flatten_with_path((params, rest))
     missing = [jax.tree_util.keystr(p) for p, _ in leaves if jax.tree_util.keystr(p) not in data]

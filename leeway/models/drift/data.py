@@ -39,6 +39,12 @@ class FoldData:
     force_factor: np.ndarray | None = None   # (O, 4) 1/2 rho C A per object (rollout forces)
     origin_velocity: np.ndarray | None = None  # (W, 2) causal velocity at the origin (m/s)
     ds: xr.Dataset | None = None
+    physics: dict | None = None      # forecast protocol: the physics of every window per fold (correction.fit_physics)
+    dec: np.ndarray | None = None    # (K, mode, W, l_d, N_DEC) the correction's decoder inputs per fold
+
+    @property
+    def correction(self) -> bool:
+        return self.physics is not None
 
     def __post_init__(self):
         if self.force_factor is None:
@@ -69,7 +75,9 @@ class FoldData:
                         self.y_out, self.origin, self.obj, self.emb, pick(self.x_mean), pick(self.x_std),
                         pick(self.y_mean), pick(self.y_std), [self.train_idx[k] for k in folds],
                         [self.val_idx[k] for k in folds], [self.test_idx[k] for k in folds],
-                        self.force_factor, self.origin_velocity, self.ds)
+                        self.force_factor, self.origin_velocity, self.ds,
+                        None if self.physics is None else {k: v[folds] for k, v in self.physics.items()},
+                        None if self.dec is None else self.dec[folds])
 
 
 def validation_split(role_k: np.ndarray, obj: np.ndarray, start: np.ndarray, val_fraction: float,
@@ -94,8 +102,17 @@ def validation_split(role_k: np.ndarray, obj: np.ndarray, start: np.ndarray, val
     return cat(train), cat(val)
 
 
-def load_fold_data(ds: xr.Dataset, val_fraction: float) -> FoldData:
-    """Fold data from a windows dataset (as written by the windows stage)."""
+CLOCK = "time_s"       # the input left out of the networks' encoder (a shared clock on the lake)
+
+
+def input_columns(features) -> np.ndarray:
+    """Indices of the encoder features the networks read: every one but the clock."""
+    return np.array([i for i, f in enumerate(features) if str(f) != CLOCK])
+
+
+def load_fold_data(ds: xr.Dataset, val_fraction: float, groups: np.ndarray | None = None) -> FoldData:
+    """Fold data from a windows dataset (as written by the windows stage); ``groups``: the leeway
+    law's fit groups of the forecast protocol's physics (``baseline_run.fit_groups``)."""
     w = ds.sizes["window"]
     role = ds.role.values
     obj = ds.window_object.values
@@ -112,12 +129,21 @@ def load_fold_data(ds: xr.Dataset, val_fraction: float) -> FoldData:
         train_idx.append(np.concatenate([tr, tr + w]))
         val_idx.append(va if len(va) else tr)
         test_idx.append(te)
+    cols = input_columns(ds.feature.values)
+    physics = dec = None
+    if ds.attrs["inputs"] == "forecast":
+        from leeway.models.drift.correction import decoder_inputs, fit_physics
+        physics = fit_physics(ds, groups)
+        f = ds.forcing_lead.values
+        dec = np.stack([decoder_inputs(f, physics["base"][k], physics["r0"][k], ds.x_mean.values[k, :4],
+                                       ds.x_std.values[k, :4], physics["scale"][k], float(physics["r0_scale"][k]))
+                        for k in range(len(folds))])
     return FoldData(
         protocol=str(ds.attrs["inputs"]), t_h=float(ds.attrs["t_h_s"]), folds=folds,
-        x=np.concatenate([ds.x_enc.values, ds.x_enc_aug.values]).astype(np.float32),
+        x=np.concatenate([ds.x_enc.values, ds.x_enc_aug.values])[..., cols].astype(np.float32),
         forcing=ds.forcing_lead.values.astype(np.float32), y_out=ds.y_out.values.astype(np.float32),
         origin=ds.origin.values.astype(np.float32), obj=obj.astype(np.int32),
-        emb=ds.embedding.values.astype(np.float32), x_mean=ds.x_mean.values, x_std=ds.x_std.values,
+        emb=ds.embedding.values.astype(np.float32), x_mean=ds.x_mean.values[:, cols], x_std=ds.x_std.values[:, cols],
         y_mean=ds.y_mean.values, y_std=ds.y_std.values, train_idx=train_idx, val_idx=val_idx,
         test_idx=test_idx, force_factor=ds.force_factor.values.astype(np.float32),
-        origin_velocity=ds.origin_velocity.values.astype(np.float32), ds=ds)
+        origin_velocity=ds.origin_velocity.values.astype(np.float32), ds=ds, physics=physics, dec=dec)

@@ -4,10 +4,16 @@ predictions.  Needs no optimiser state.
 The forecast contract (README): a forecast issued at origin t0 uses the encoder window (inputs
 at or before t0), the object's metadata, and forcing after t0 only through a forcing-forecast
 mode (``hindcast``: the observed forcing, a perfect forecast; ``persistence``: the forcing at
-t0 held).  Sequence-to-sequence models decode from the encoder alone, so their forecast is the
-same in every mode.  One-step models are rolled forward: the inputs of each lead time are
-rebuilt with :func:`leeway.data.features.table_i_rows` from the mode's wind and current and the
-model's *own* predicted motion (velocity = its last predicted step), never from positions
+t0 held).
+
+Forecast protocol (physics plus correction, :mod:`leeway.models.drift.correction`): every model
+returns its correction of every lead in one pass from the encoder window and the mode's decoder
+inputs; the forecast is the mode's physics plus that correction.
+
+Paper protocol (absolute drift, Table IV): sequence-to-sequence models decode autoregressively
+from the encoder alone, so their forecast is the same in every mode.  One-step models are rolled
+forward: the inputs of each lead time are rebuilt with :func:`leeway.data.features.table_i_rows`
+from the mode's wind and current and the model's *own* predicted motion, never from positions
 observed after t0.
 """
 
@@ -22,10 +28,12 @@ from flax import nnx
 
 from leeway.data.features import NUMERIC_FEATURES, table_i_rows
 from leeway.models.drift import MODELS
-from leeway.models.drift.data import FoldData
+from leeway.models.drift.data import CLOCK, FoldData
 
 MAX_SPEED = 3.0      # m/s: a predicted step (forecast inputs) and the velocity its forces use are clipped to this
-I_TIME, I_MASS, I_GAMMA = (NUMERIC_FEATURES.index(n) for n in ("time_s", "mass_kg", "submersion_rate"))
+INPUTS = tuple(f for f in NUMERIC_FEATURES if f != CLOCK)        # the networks' numeric inputs
+I_CLOCK = NUMERIC_FEATURES.index(CLOCK)
+I_MASS, I_GAMMA = (INPUTS.index(n) for n in ("mass_kg", "submersion_rate"))
 
 
 def decode(model, x, emb, l_d: int, feed=None):
@@ -50,6 +58,7 @@ class Batcher:
     def __init__(self, data: FoldData, spec, capacity: int | None = None):
         self.spec = spec
         self.protocol = data.protocol
+        self.correction = data.correction
         self.t_h = float(data.t_h)
         self.n = data.n_windows
         self.W = max(capacity or 0, self.n)      # arrays padded to W windows: shapes independent of t_h
@@ -65,6 +74,10 @@ class Batcher:
             "ym": jnp.asarray(data.y_mean, jnp.float32), "ys": jnp.asarray(data.y_std, jnp.float32),
             "dt": jnp.asarray(self.t_h, jnp.float32),     # an argument, not a constant: one compile for all t_h
         }
+        if self.correction:          # per fold (leading axis): the physics, the decoder inputs, the lead scales
+            padw = lambda a: np.concatenate([a, np.zeros(a.shape[:2] + (self.W - a.shape[2],) + a.shape[3:], a.dtype)], axis=2)
+            self.arrays.update({"base": jnp.asarray(padw(data.physics["base"])), "dec": jnp.asarray(padw(data.dec)),
+                                "rs": jnp.asarray(data.physics["scale"])})
 
     def pool(self, idx: np.ndarray) -> np.ndarray:
         """Host pool indices (augmented copies at i + n) -> indices into the padded arrays."""
@@ -75,17 +88,28 @@ class Batcher:
         xz = (x_raw - k_stats["xm"]) / k_stats["xs"]
         return xz, (a["emb"][obj] if self.spec.text else None)
 
-    def batch(self, a, k_stats, idx):
-        """(inputs, embeddings, decoder inputs, targets) in standardised units for pool indices ``idx``."""
+    def batch(self, a, k_stats, idx, mode=None):
+        """(inputs, embeddings, decoder inputs, targets) in standardised units for pool indices ``idx``.
+
+        Correction form: the targets are the residuals truth - physics in units of each lead's
+        scale, under forcing mode ``mode`` -- or, where None, the original windows under the
+        hindcast and their augmented copies under the persistence forcing (every training
+        window is seen in both modes)."""
         w = idx % self.W
         xz, e = self.inputs(a, k_stats, a["x"][idx], a["obj"][w])
+        if self.correction:
+            m = jnp.minimum(idx // self.W, 1) if mode is None else jnp.full_like(w, mode)
+            dec = k_stats["dec"][m, w]
+            tgt = (a["y"][w] - k_stats["base"][m, w]) / k_stats["rs"][None, :, None]
+            return xz, e, dec, tgt
         yz = (a["y"][w] - k_stats["ym"]) / k_stats["ys"]
         y_dec = jnp.concatenate([jnp.zeros_like(yz[:, :1]), yz[:, :-1]], axis=1)
         return xz, e, y_dec, (yz if self.spec.seq2seq else yz[:, :1])
 
 
 def stats(a):
-    return {key: a[key] for key in ("xm", "xs", "ym", "ys")}
+    """The per-fold arrays (leading fold axis) of the batcher's arrays."""
+    return {key: a[key] for key in ("xm", "xs", "ym", "ys", "base", "dec", "rs") if key in a}
 
 
 def roll(model, batcher: Batcher, a, st, idx, obj, mode):
@@ -108,7 +132,7 @@ def roll(model, batcher: Batcher, a, st, idx, obj, mode):
     fl = a["fl"][idx, mode]                               # (B, l_d, 4)
     kf = a["kf"][obj]
     last = numeric[:, -1]
-    t0, mass, gamma = last[:, I_TIME], last[:, I_MASS], last[:, I_GAMMA]
+    mass, gamma = last[:, I_MASS], last[:, I_GAMMA]
     dt = a["dt"]
     tc = (jnp.arange(x.shape[1]) - (x.shape[1] - 1) / 2) * dt        # centred times of the l_e positions
     cur = jnp.zeros((x.shape[0], 2), x.dtype)
@@ -126,7 +150,8 @@ def roll(model, batcher: Batcher, a, st, idx, obj, mode):
                 # paper inputs predict absolute drift tens of metres off, whose step-to-step
                 # differences are no motion estimate: the causal velocity observed at t0, held
                 vel = a["v0"][idx]
-            row = table_i_rows(fl[:, k - 1, :2], fl[:, k - 1, 2:], vel, kf, t0 + k * dt, mass, gamma, xp=jnp)
+            row = table_i_rows(fl[:, k - 1, :2], fl[:, k - 1, 2:], vel, kf, 0.0, mass, gamma, xp=jnp)
+            row = jnp.concatenate([row[:, :I_CLOCK], row[:, I_CLOCK + 1:]], axis=-1)      # no clock input
             numeric = jnp.concatenate([numeric[:, 1:], row[:, None].astype(x.dtype)], axis=1)
         feats = jnp.concatenate([numeric, track - cur[:, None]], axis=-1) if n_track else numeric
         xz, e = batcher.inputs(a, st, feats, obj)
@@ -147,6 +172,10 @@ def make_predict(graphdef, batcher: Batcher):
         def one(p, r, st, i):
             m = nnx.merge(graphdef, p, r)
             obj = a["obj"][i]
+            if batcher.correction:
+                xz, e = batcher.inputs(a, st, a["x"][i], obj)
+                w = i % batcher.W
+                return st["base"][mode, w] + m(xz, st["dec"][mode, w], emb=e, train=False) * st["rs"][None, :, None]
             if spec.seq2seq:
                 out = decode(m, *batcher.inputs(a, st, a["x"][i], obj), batcher.l_d)
                 return out * st["ys"] + st["ym"]
@@ -174,7 +203,7 @@ def predict_folds(model: str, graphdef, state, data: FoldData, chunk: int = 512,
     ``idx_list``); fixed-size chunks, so one compilation serves every windows file of one shape."""
     spec = MODELS[model]
     batcher = Batcher(data, spec, capacity)
-    key = (graphdef, model, batcher.protocol == "forecast", batcher.W, batcher.l_d)   # t_h is an argument
+    key = (graphdef, model, batcher.protocol == "forecast", batcher.correction, batcher.W, batcher.l_d)   # t_h is an argument
     if key not in _PREDICT:
         _PREDICT[key] = make_predict(graphdef, batcher)
     predict = _PREDICT[key]
@@ -182,12 +211,13 @@ def predict_folds(model: str, graphdef, state, data: FoldData, chunk: int = 512,
     idx_list = data.test_idx if idx_list is None else idx_list
     n = max(len(i) for i in idx_list)
     idx, _ = pad_indices(idx_list, chunk * math.ceil(n / chunk))
-    modes = [0] if spec.seq2seq else list(range(data.n_modes))   # seq2seq: no forcing after t0
+    # the paper's seq2seq models see no forcing after t0: one forecast serves every mode
+    modes = [0] if spec.seq2seq and not data.correction else list(range(data.n_modes))
     per_mode = []
     for m in modes:
         outs = [np.asarray(predict(params, rest, batcher.arrays, jnp.asarray(idx[:, c:c + chunk]), jnp.int32(m)))
                 for c in range(0, idx.shape[1], chunk)]
         per_mode.append(np.concatenate(outs, axis=1))
-    pred = np.stack(per_mode * (data.n_modes if spec.seq2seq else 1))     # (M, K, N, l_d, 2)
+    pred = np.stack(per_mode * (data.n_modes // len(modes)))     # (M, K, N, l_d, 2)
     return [np.stack([data.absolute(pred[m, k, : len(i)], i) for m in range(len(pred))])
             for k, i in enumerate(idx_list)]

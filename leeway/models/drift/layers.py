@@ -42,3 +42,18 @@ class StackedRNN(nnx.Module):
                 carries[i], h = cell(carries[i], h)
             outs.append(h)
         return jnp.stack(outs, axis=1), carries
+
+
+def output_layer(n_in: int, n_out: int, zero: bool, *, rngs: nnx.Rngs, **kw) -> nnx.Linear:
+    """The model's output layer; ``zero``: kernel and bias start at zero (a correction network
+    whose untrained output is no correction)."""
+    if zero:
+        kw["kernel_init"] = nnx.initializers.zeros_init()
+    return nnx.Linear(n_in, n_out, rngs=rngs, **kw)
+
+
+def direct_head(h, y_dec, out: nnx.Linear, l_d: int):
+    """A one-step model's correction head: its last state (B, H) and every lead's decoder inputs
+    (B, l_d, D) -> (B, l_d, 2)."""
+    z = jnp.concatenate([h, y_dec.reshape(y_dec.shape[0], -1)], axis=-1)
+    return out(z).reshape(h.shape[0], l_d, 2)

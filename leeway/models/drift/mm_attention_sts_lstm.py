@@ -13,20 +13,20 @@ import jax
 import jax.numpy as jnp
 from flax import nnx
 
-from leeway.models.drift.layers import StackedRNN
+from leeway.models.drift.layers import StackedRNN, output_layer
 
 
 class MMAttentionSTSLSTM(nnx.Module):
     def __init__(self, n_inputs: int, n_text: int = 384, enc: tuple[int, int] = (64, 64), dec: int = 64,
-                 d_k: int = 32, *, rngs: nnx.Rngs):
+                 d_k: int = 32, n_dec: int = 2, zero_out: bool = False, *, rngs: nnx.Rngs):
         if dec != enc[-1]:
             raise ValueError("the decoder is initialised from the encoder's top layer: sizes must match")
         self.encoder = StackedRNN("lstm", enc, n_inputs + n_text, rngs=rngs)   # p = 15 (17) + 384
-        self.decoder = StackedRNN("lstm", (dec,), 2, rngs=rngs)
+        self.decoder = StackedRNN("lstm", (dec,), n_dec, rngs=rngs)
         self.wq = nnx.Linear(dec, d_k, use_bias=False, rngs=rngs)
         self.wk = nnx.Linear(enc[-1], d_k, use_bias=False, rngs=rngs)
         self.wv = nnx.Linear(enc[-1], d_k, use_bias=False, rngs=rngs)
-        self.out = nnx.Linear(dec + d_k, 2, rngs=rngs)       # W^out in R^{2 x 96}
+        self.out = output_layer(dec + d_k, 2, zero_out, rngs=rngs)       # W^out in R^{2 x 96}
         self.d_k = d_k
 
     def attention(self, h_dec, h_enc):

@@ -19,6 +19,8 @@ import jax.numpy as jnp
 import numpy as np
 from flax import nnx
 
+from leeway.models.drift.layers import output_layer
+
 
 def sinusoidal_encoding(length: int, d_m: int) -> np.ndarray:
     """PE(t, 2i) = sin(t / 10000^(2i/d_m)), PE(t, 2i+1) = cos(...)."""
@@ -32,21 +34,22 @@ def sinusoidal_encoding(length: int, d_m: int) -> np.ndarray:
 
 class MMSTSTransformer(nnx.Module):
     def __init__(self, n_inputs: int, n_text: int = 384, d_m: int = 64, heads: int = 4, d_k: int = 64, f: int = 128,
-                 max_len: int = 64, *, rngs: nnx.Rngs):
+                 max_len: int = 64, n_dec: int = 2, zero_out: bool = False, *, rngs: nnx.Rngs):
+
         mha = lambda: nnx.MultiHeadAttention(heads, d_m, qkv_features=heads * d_k, out_features=d_m,
                                              decode=False, deterministic=True, keep_rngs=False,
                                              rngs=rngs)
         ln = lambda: nnx.LayerNorm(d_m, rngs=rngs)
         self.embed_in = nnx.Linear(n_inputs, d_m, rngs=rngs)
         self.embed_text = nnx.Linear(n_text, d_m, use_bias=False, rngs=rngs)   # W^E's text columns: W^E [x_t; e] = W_x x_t + W_e e
-        self.embed_out = nnx.Linear(2, d_m, rngs=rngs)
+        self.embed_out = nnx.Linear(n_dec, d_m, rngs=rngs)
         self.pe = nnx.Variable(jnp.asarray(sinusoidal_encoding(max_len, d_m)))
         self.ln_in, self.ln_in2, self.ln_att_e, self.ln_ffn_e = ln(), ln(), ln(), ln()
         self.ln_out, self.ln_msa, self.ln_cross, self.ln_ffn_d = ln(), ln(), ln(), ln()
         self.att_e, self.msa, self.cross = mha(), mha(), mha()
         self.ffn_e1, self.ffn_e2 = nnx.Linear(d_m, f, rngs=rngs), nnx.Linear(f, d_m, rngs=rngs)
         self.ffn_d1, self.ffn_d2 = nnx.Linear(d_m, f, rngs=rngs), nnx.Linear(f, d_m, rngs=rngs)
-        self.proj = nnx.Linear(d_m, 2, rngs=rngs)
+        self.proj = output_layer(d_m, 2, zero_out, rngs=rngs)
 
     def encode(self, x, emb):
         pe = self.pe[...][: x.shape[1]]

@@ -25,7 +25,19 @@ log = logging.getLogger("leeway.train")
 
 WINDOW_VARS = ["x_enc", "x_enc_aug", "forcing_lead", "forcing_integral", "y_out", "origin", "role",
                "window_object", "window_start", "origin_time_s", "x_mean", "x_std", "y_mean", "y_std", "embedding",
-               "integral_origin", "elapsed_origin_s", "origin_velocity", "force_factor", "object_start"]
+               "integral_origin", "elapsed_origin_s", "origin_velocity", "force_factor", "object_start", "track_enc"]
+
+
+def validation_rmse(data, preds: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(model, physics) RMSE in metres over each fold's validation windows and leads, (mode, fold):
+    the figures the learned model is chosen by (never the test fold's)."""
+    model, phys = [], []
+    for k, (i, pr) in enumerate(zip(data.val_idx, preds)):
+        truth = data.absolute(data.y_out[i], i)[None]
+        base = data.absolute(data.physics["base"][k][:, i], i) if data.correction else np.full_like(pr, np.nan)
+        model.append(np.sqrt(np.mean((pr - truth) ** 2, axis=(1, 2, 3))))
+        phys.append(np.sqrt(np.mean((base - truth) ** 2, axis=(1, 2, 3))))
+    return np.stack(model, axis=1), np.stack(phys, axis=1)
 
 
 def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, predictions_dir: Path,
@@ -45,7 +57,7 @@ def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, pred
     windows = {c: read_dataset(f, variables=WINDOW_VARS, dims=["window", "fold", "lead"]) for c, f in files.items()}
     section = getattr(p.train, model)
     phash = params_hash({"seed": p.seed, "common": tc.model_dump(), model: section.model_dump(),
-                         "windows": windows_params})
+                         "windows": windows_params, "leeway_fit_by": d.baselines.leeway_fit_by})
     curves = io.StringIO()
     cw = csv.writer(curves, lineterminator="\n")
     cw.writerow(["protocol", "t_h_s", "fold", "epoch", "train_loss", "val_loss"])
@@ -66,10 +78,12 @@ def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, pred
                 log.info("%s %s t_h=%d: c (fold 1) = %s", model, pr, th, np.round(coef[0], 4).tolist())
             save_figure(plot_curve_fit_coefficients(fitted, list(section.terms)), Path(figures_dir) / f"train_{model}.png")
         else:
+            from leeway.models.baseline_run import fit_groups
             from leeway.models.drift.checkpoint import save_stack
             from leeway.models.drift.data import load_fold_data
             from leeway.models.drift.train import TrainConfig, train_folds
-            data = {c: load_fold_data(ds, tc.val_fraction) for c, ds in windows.items()}
+            data = {c: load_fold_data(ds, tc.val_fraction, fit_groups(p, dataset, [str(o) for o in ds.object.values]))
+                    for c, ds in windows.items()}
             # every windows file padded to the same capacity: one compilation of the training and
             # prediction functions per input shape (paper inputs, forecast inputs), not per file
             cap = max(d.n_windows for d in data.values())
@@ -80,19 +94,35 @@ def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, pred
                     cfg = TrainConfig.from_params(p, model, cap, vcap)
                     res = train_folds(model, d, cfg, progress=True, desc=f"{model} {pr} t_h={th}")
                     preds = res.predict(d, capacity=cap)
-                    save_stack(res.state, mdir / f"{pr}_th{th}.npz",
-                               {"x_mean": d.x_mean, "x_std": d.x_std, "y_mean": d.y_mean, "y_std": d.y_std})
+                    extra = {"x_mean": d.x_mean, "x_std": d.x_std, "y_mean": d.y_mean, "y_std": d.y_std}
+                    val_vars = {}
+                    if d.correction:
+                        extra.update({"physics_coef": d.physics["coef"], "lead_scale": d.physics["scale"],
+                                      "r0_scale": d.physics["r0_scale"]})
+                        v_model, v_phys = validation_rmse(d, res.predict(d, capacity=cap, idx_list=d.val_idx))
+                        val_vars = {
+                            "validation_rmse_m": (("mode", "fold"), v_model, "m",
+                                                  "RMSE over the fold's validation windows and leads (restored weights)"),
+                            "physics_validation_rmse_m": (("mode", "fold"), v_phys, "m",
+                                                          "the physics' RMSE over the same validation windows")}
+                        log.info("%s %s t_h=%d: validation RMSE / physics' %s", model, pr, th,
+                                 np.round(v_model.mean(axis=1) / v_phys.mean(axis=1), 3).tolist())
+                    save_stack(res.state, mdir / f"{pr}_th{th}.npz", extra)
                     for k, fold in enumerate(d.folds):
+                        if np.isfinite(res.history["initial_val_loss"][k]):      # epoch 0: the physics
+                            cw.writerow([pr, th, fold, 0, "", f"{res.history['initial_val_loss'][k]:.6g}"])
                         for e in range(res.epochs_run):
                             tl, vl = res.history["train_loss"][e, k], res.history["val_loss"][e, k]
                             if np.isfinite(tl):
                                 cw.writerow([pr, th, fold, e + 1, f"{tl:.6g}", f"{vl:.6g}"])
                     out = predictions_dataset(model, spec.label, d.ds, d.test_idx, preds, {
-                        "best_epoch": ("fold", res.best_epoch.astype(np.int32), "1", "epoch of the restored weights"),
+                        "best_epoch": ("fold", res.best_epoch.astype(np.int32), "1",
+                                       "epoch of the restored weights (0: the untrained correction, the physics)"),
                         "epochs_run": ("fold", np.array([int(np.isfinite(res.history["train_loss"][:, k]).sum())
                                                          for k in range(len(d.folds))], np.int32),
-                                       "1", "epochs trained before early stopping")},
-                                              seq2seq=spec.seq2seq, uses_forcing=not spec.seq2seq)
+                                       "1", "epochs trained before early stopping"), **val_vars},
+                                              seq2seq=spec.seq2seq or d.correction,
+                                              uses_forcing=d.correction or not spec.seq2seq)
                     write_dataset(out, pdir / f"{pr}_th{th}.nc", provenance("train", phash))
                     rmse = float(np.sqrt(np.mean((out.prediction.values[-1] - out.truth.values) ** 2)))
                     log.info("%s %s t_h=%d: %d epochs (best %s), %.1f s (first epoch incl. compile %.1f s), "

@@ -6,17 +6,17 @@ from __future__ import annotations
 
 from flax import nnx
 
-from leeway.models.drift.layers import StackedRNN
+from leeway.models.drift.layers import StackedRNN, output_layer
 
 
 class STSLSTM(nnx.Module):
     def __init__(self, n_inputs: int, enc: tuple[int, int] = (64, 64), dec: tuple[int, int] = (64, 64),
-                 *, rngs: nnx.Rngs):
+                 n_dec: int = 2, zero_out: bool = False, *, rngs: nnx.Rngs):
         if tuple(enc) != tuple(dec):
             raise ValueError("decoder layers are initialised from the encoder's: sizes must match")
         self.encoder = StackedRNN("lstm", enc, n_inputs, rngs=rngs)
-        self.decoder = StackedRNN("lstm", dec, 2, rngs=rngs)
-        self.out = nnx.Linear(dec[-1], 2, rngs=rngs)
+        self.decoder = StackedRNN("lstm", dec, n_dec, rngs=rngs)
+        self.out = output_layer(dec[-1], 2, zero_out, rngs=rngs)
 
     def __call__(self, x, y_dec, emb=None, train: bool = False):
         _, carries = self.encoder(x)

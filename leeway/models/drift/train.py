@@ -7,9 +7,13 @@ stacked along a leading fold axis, one jitted step evaluates every fold's batch 
 over its steps: a single dispatch from Python per epoch.
 
 Per fold: inputs and targets are standardised with the fold's training statistics (windows
-stage); the decoder input is the standardised target shifted by one with a zero start token
-(teacher forcing, Eq. tf); the loss is the MSE in standardised units; early stopping (patience
-on the validation slice's teacher-forced MSE) keeps each fold's best weights.  Folds with fewer
+stage); the loss is the MSE in standardised units; early stopping (patience on the validation
+slice's loss) keeps each fold's best weights.  Paper protocol: the decoder input is the
+standardised target shifted by one with a zero start token (teacher forcing, Eq. tf).  Forecast
+protocol (physics plus correction, :mod:`leeway.models.drift.correction`): the targets are the
+physics' residuals per lead scale and the decoder inputs are known at the origin, so the
+validation loss -- over both forcing modes -- is the forecast's own error, computed as the test
+computes it.  Folds with fewer
 training windows than the largest draw their epoch's batches from a second permutation (every
 fold takes the same number of steps per epoch).  At test time the sequence-to-sequence models
 decode autoregressively from the zero start token, and the one-step models are rolled forward
@@ -95,7 +99,7 @@ def make_functions(graphdef, batcher: Batcher, learning_rate: float):
     """Jitted (epoch, validation loss) functions, cached so that every windows file of the same
     capacity and l_d reuses them (jit compiles once per input shape: once for the paper inputs of
     every t_h and split, once for the forecast inputs)."""
-    key = (graphdef, batcher.spec.name, batcher.W, batcher.l_d, float(learning_rate))
+    key = (graphdef, batcher.spec.name, batcher.correction, batcher.W, batcher.l_d, float(learning_rate))
     if key not in _FUNCTIONS:
         _FUNCTIONS[key] = _make_functions(graphdef, batcher, optax.adam(learning_rate))
     return _FUNCTIONS[key]
@@ -126,12 +130,16 @@ def _make_functions(graphdef, batcher: Batcher, tx):
         (params, rest, opt_state), losses = jax.lax.scan(step, (params, rest, opt_state), idx)
         return params, rest, opt_state, losses.mean(axis=0)
 
+    modes = range(2) if batcher.correction else [None]
+
     @jax.jit
     def val_loss(params, rest, a, idx, mask):               # idx, mask (K, N)
         def one(p, r, st, i, m):
-            xz, e, y_dec, tgt = batcher.batch(a, st, i)
-            out, _ = forward(p, r, xz, e, y_dec, False)
-            err = jnp.mean((out - tgt) ** 2, axis=(1, 2))
+            err = 0.0
+            for mode in modes:             # correction form: the forecast's own loss, both forcing modes
+                xz, e, y_dec, tgt = batcher.batch(a, st, i, mode)
+                out, _ = forward(p, r, xz, e, y_dec, False)
+                err = err + jnp.mean((out - tgt) ** 2, axis=(1, 2)) / len(modes)
             return jnp.sum(err * m), jnp.sum(m)
         return jax.vmap(one, in_axes=(0, 0, 0, 0, 0))(params, rest, stats(a), idx, mask)
 
@@ -160,7 +168,7 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
     spec = MODELS[name]
     K = len(data.folds)
     seeds = [fold_seed(cfg.seed, int(data.t_h), list(MODELS).index(name), zlib.crc32(f.encode())) for f in data.folds]
-    graphdef, params, rest = init_stack(name, data.x.shape[-1], data.l_d, seeds, data.emb.shape[-1])
+    graphdef, params, rest = init_stack(name, data.x.shape[-1], data.l_d, seeds, data.emb.shape[-1], data.correction)
     opt_state = optax.adam(cfg.learning_rate).init(params)
     batcher = Batcher(data, spec, cfg.capacity)
     epoch_fn, val_fn = make_functions(graphdef, batcher, cfg.learning_rate)
@@ -177,6 +185,10 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
     wait = np.zeros(K, int)
     best_state = (params, rest)
     hist_t, hist_v = [], []
+    initial = np.full(K, np.nan)
+    if data.correction:      # the untrained correction is the physics: a candidate of early stopping (epoch 0)
+        s, n = (np.asarray(t) for t in val_fn(params, rest, a, v_idx, v_mask))
+        initial = best = s / np.maximum(n, 1)
     t0 = time.perf_counter()
     compile_s = 0.0
     bar = Progress(cfg.max_epochs, desc or name, "epoch", enabled=progress, leave=False)
@@ -216,6 +228,7 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
             break
     bar.close()
     seconds = time.perf_counter() - t0
-    return TrainResult(name, graphdef, best_state, {"train_loss": np.array(hist_t), "val_loss": np.array(hist_v)},
+    return TrainResult(name, graphdef, best_state, {"train_loss": np.array(hist_t), "val_loss": np.array(hist_v),
+                                                    "initial_val_loss": initial},
                        best_epoch, len(hist_t), list(data.folds), S, S * B * K * len(hist_t), seconds, compile_s,
                        {"learning_rate": cfg.learning_rate})

@@ -1,0 +1,90 @@
+"""The physics-plus-correction form of the forecast protocol: every neural model is a learned
+correction of the best causal physics forecast.
+
+The physics is the fold's ``recent_error`` baseline (:mod:`leeway.models.baselines`): the leeway
+law fitted on the fold's training windows plus the persistence of its recent error
+r0 T (1 - exp(-tau / T)), T fitted on the same windows.  It uses the fixes up to the origin and
+the forcing-forecast mode's forcing after it, nothing else.  The network predicts the residual
+truth - physics at every lead, in units of that lead's residual RMS over the fold's training
+windows (``scale``: every lead weighs the same in the loss, the 1-h lead as much as the 24-h).
+Its output layer starts at zero, so an untrained model *is* the physics, and early stopping on
+the validation windows keeps the physics wherever training does not beat it.
+
+The decoder is fed, at lead u, what is known at the origin about that lead: the mode's wind and
+current there (standardised like the encoder's), the physics displacement (in units of the
+lead's scale), the recent error r0 (in units of its RMS) and the lead's fraction of the horizon
+(:data:`DECODER_INPUTS`).  No prediction is fed back: training computes exactly the forecast
+the test makes, so the validation loss is the forecast's own error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from leeway.data.windows import FORCING_MODES, TRAIN
+
+DECODER_INPUTS = ("wind_east", "wind_north", "current_east", "current_north", "physics_east", "physics_north",
+                  "recent_error_east", "recent_error_north", "lead_fraction")
+N_DEC = len(DECODER_INPUTS)
+
+
+def physics_arrays(ds: xr.Dataset, coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The physics of every window under each fold's coefficients ``coef`` (K, 5: a_d, b_d, a_c,
+    b_c, T): displacement from the origin (K, mode, W, l_d, 2) and recent error r0 (K, W, 2)."""
+    from leeway.models.baselines import law_velocity_at_origin, recent_error_forecast, recent_velocity
+
+    every = np.arange(ds.sizes["window"])
+    origin = ds.origin.values.astype(float)[None, :, None]
+    v_obs = recent_velocity(ds)
+    base = np.stack([recent_error_forecast(ds, c[:4], float(c[4]), every) - origin for c in coef])
+    r0 = np.stack([v_obs - law_velocity_at_origin(ds, c[:4]) for c in coef])
+    return base.astype(np.float32), r0.astype(np.float32)
+
+
+def fit_physics(ds: xr.Dataset, groups: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Per fold, from its training windows only: the physics' coefficients ``coef`` (K, 5), its
+    forecasts ``base`` and recent errors ``r0`` of every window, the residual RMS per lead
+    ``scale`` (K, l_d, m) and the RMS of r0 ``r0_scale`` (K,, m/s)."""
+    from leeway.models.baselines import displacement, recent_error_fit
+
+    coef, _ = recent_error_fit(ds, groups)
+    base, r0 = physics_arrays(ds, coef)
+    disp = displacement(ds)
+    h = FORCING_MODES.index("hindcast")
+    scale, r0_scale = [], []
+    for k in range(ds.sizes["fold"]):
+        tr = ds.role.values[k] == TRAIN
+        scale.append(np.sqrt(np.mean((disp[tr] - base[k, h, tr]) ** 2, axis=(0, 2))))
+        r0_scale.append(np.sqrt(np.mean(r0[k, tr] ** 2)))
+    scale = np.maximum(np.stack(scale), 1e-3).astype(np.float32)
+    return {"coef": coef, "base": base, "r0": r0, "scale": scale,
+            "r0_scale": np.maximum(np.array(r0_scale), 1e-6).astype(np.float32)}
+
+
+def decoder_inputs(forcing: np.ndarray, base: np.ndarray, r0: np.ndarray, x_mean: np.ndarray, x_std: np.ndarray,
+                   scale: np.ndarray, r0_scale: float) -> np.ndarray:
+    """(mode, W, l_d, N_DEC) decoder inputs of one fold: ``forcing`` (W, mode, l_d, 4), ``base``
+    (mode, W, l_d, 2), ``r0`` (W, 2), the fold's encoder statistics of wind and current
+    ``x_mean``/``x_std`` (4,), its per-lead ``scale`` (l_d,) and ``r0_scale``."""
+    M, W, L = base.shape[:3]
+    f = (np.moveaxis(forcing, 1, 0) - x_mean) / x_std                          # (M, W, L, 4)
+    phys = base / scale[None, None, :, None]
+    rec = np.broadcast_to((r0 / r0_scale)[None, :, None, :], (M, W, L, 2))
+    frac = np.broadcast_to((np.arange(1, L + 1) / L)[None, None, :, None], (M, W, L, 1))
+    return np.concatenate([f, phys, rec, frac], axis=-1).astype(np.float32)
+
+
+def window_dataset(origin: np.ndarray, track_enc: np.ndarray, forcing_lead: np.ndarray, forcing_integral: np.ndarray,
+                   t_h: float) -> xr.Dataset:
+    """The variables the physics reads, for windows built outside the windows stage (the forecast
+    tool): origin (W, 2), track_enc (W, l_e, 2), forcing_lead (W, mode, l_d, 4), forcing_integral
+    (W, mode, l_d, 5, 2)."""
+    l_d = forcing_lead.shape[2]
+    return xr.Dataset(
+        {"origin": (("window", "xy"), origin), "track_enc": (("window", "step", "xy"), track_enc),
+         "forcing_lead": (("window", "mode", "lead", "forcing"), forcing_lead),
+         "forcing_integral": (("window", "mode", "lead", "integrand", "xy"), forcing_integral),
+         "y_out": (("window", "lead", "xy"), np.zeros((len(origin), l_d, 2)))},
+        coords={"mode": list(FORCING_MODES), "lead": np.arange(1, l_d + 1) * float(t_h)},
+        attrs={"t_h_s": t_h, "inputs": "forecast"})
