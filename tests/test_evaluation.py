@@ -234,3 +234,17 @@ def test_the_learned_model_is_chosen_on_validation_figures(tmp_path):
     assert set(r) == {"rnn", "sts_lstm"}                       # the curve fit is physics, not a candidate
     np.testing.assert_allclose(r["sts_lstm"], [0.975, 0.75])
     assert choose(r, ["hindcast", "persistence"]) == {"hindcast": "rnn", "persistence": "sts_lstm"}
+
+
+def test_track_bootstrap_means_leave_unobserved_targets_out():
+    from leeway.evaluation.bootstrap import Bootstrap
+
+    track = np.array(["a", "a", "b", "b", "c"])
+    values = np.array([[1.0, 2.0], [3.0, np.nan], [5.0, 6.0], [7.0, 8.0], [9.0, 10.0]])
+    boot = Bootstrap.over_tracks(track, 200, 0.95, [0])
+    point, reps = boot.mean(values)
+    np.testing.assert_allclose(point, [5.0, 6.5])                    # lead 2 over its four observed targets
+    assert np.isfinite(reps).all()
+    full, full_reps = boot.mean(np.nan_to_num(values, nan=4.0))
+    np.testing.assert_allclose(full, [5.0, 6.0])
+    np.testing.assert_array_equal(reps[:, 0], full_reps[:, 0])      # lead 1 untouched by lead 2's gap

@@ -147,7 +147,11 @@ def test_folds_do_not_leak_and_stats_come_from_training():
         assert np.all(st[own & (role == TRAIN)] + 7 <= half)  # train windows end before the boundary
         assert np.all(st[own & (role == TEST)] >= half)       # test windows start after it
         assert np.any(own & (role == UNUSED))                 # the straddling ones are dropped
-        assert np.all(role[~own] == TRAIN)
+        # the other objects train up to the start of the held-out object's test period, no further
+        t0 = w.origin_time_s.values
+        first_test = t0[own & (role == TEST)].min() - 3
+        assert np.all(role[~own & (t0 + 3 <= first_test)] == TRAIN)
+        assert np.all(role[~own & (t0 + 3 > first_test)] == UNUSED)
         tr = role == TRAIN
         np.testing.assert_allclose(w.x_mean.values[k], w.x_enc.values[tr].reshape(-1, 15).mean(0), rtol=1e-5)
         assert not np.allclose(w.x_mean.values[k], w.x_enc.values.reshape(-1, 15).mean(0))

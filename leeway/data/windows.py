@@ -237,7 +237,8 @@ def _cut_track(tr: Track, stride: int, spec: WindowSpec, j_stream: int) -> dict 
     return {"obj": np.full(len(starts), tr.obj), "start": starts, "x_enc": x_enc, "y_dec": y_dec, "y_out": y_out,
             "origin": origin, "own": own, "forcing": forcing, "integral": integral, "integral_origin": cum[o_full],
             "elapsed_origin": tr.t[o_full] - tr.t[0], "track": y[enc_idx], "v0": tr.velocity[o_full],
-            "t0": tr.t[o_full], "n": len(x)}
+            "t0": tr.t[o_full], "n": len(x),
+            "target_real": (np.ones(lead_full.shape, bool) if tr.real is None else tr.real[lead_full]).astype(np.int8)}
 
 
 def purge_concurrent(role: np.ndarray, obj: np.ndarray, t0: np.ndarray, l_e: int, l_d: int, t_h: float,
@@ -362,6 +363,9 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
             "window_start": ("window", start.astype(np.int32),
                              A("1", "first encoder sample, on one axis per object across its tracks")),
             "origin_time_s": ("window", cat("t0"), A("s", "time of the forecast origin (the observations' clock)")),
+            "target_observed": (("window", "lead"), cat("target_real", np.int8),
+                                A("1", "1 where the target is an observed fix, 0 where the ingest filled it (not scored "
+                                       "along tracks)")),
             "role": (("fold", "window"), role, A("1", "0 unused (straddles the split), 1 train, 2 test")),
             "x_mean": (("fold", "feature"), x_mean, A("various", "encoder input mean of the fold's training windows")),
             "x_std": (("fold", "feature"), x_std, A("various", "encoder input std of the fold's training windows")),

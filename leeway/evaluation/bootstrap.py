@@ -82,11 +82,15 @@ class Bootstrap:
         return point, np.sqrt(num / np.maximum(den, 1e-12))
 
     def mean(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(point mean (...), replicate means (R, ...)) of ``values`` (W, ...) over windows."""
-        sums, n = self._sums(values, None)
+        """(point mean (...), replicate means (R, ...)) of ``values`` (W, ...) over windows; NaN
+        entries (a target that is no observed fix) are left out of every mean."""
+        ok = np.isfinite(values)
+        v = np.where(ok, values, 0.0)
+        sums, _ = self._sums(v, None)
+        n, _ = self._sums(ok.astype(float), None)
         num = np.tensordot(self.counts, sums, axes=(1, 0))
-        den = (self.counts @ n).reshape((-1,) + (1,) * (values.ndim - 1))
-        return values.mean(axis=0), num / np.maximum(den, 1e-12)
+        den = np.tensordot(self.counts, n, axes=(1, 0))
+        return v.sum(axis=0) / np.maximum(ok.sum(axis=0), 1), num / np.maximum(den, 1e-12)
 
     def paired(self, diff: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Mean of per-window differences ``diff`` (W, ...) of two forecasters and its interval."""

@@ -50,7 +50,12 @@ def load_separations(windows: Path, predictions: Path, baselines: Path, th: int,
                      ) -> tuple[dict, dict, np.ndarray, np.ndarray]:
     """({(mode, name): separation (W, L) km}, the same for the skill, lead (h), track of every window)."""
     w = read_dataset(windows / f"forecast_th{th}.nc", variables=["window_segment", "segment_origin_lat",
-                                                                 "segment_origin_lon", "segment_track", "origin"])
+                                                                 "segment_origin_lon", "segment_track", "origin",
+                                                                 "target_observed"])
+    filled = w.target_observed.values == 0          # a target the ingest filled across a gap: not scored
+    if filled.any():
+        log.info("forecast_th%d: %d of %d targets are filled positions, not observed fixes: not scored",
+                 th, int(filled.sum()), filled.size)
     seg = w.window_segment.values
     lat0, lon0 = w.segment_origin_lat.values, w.segment_origin_lon.values
     tracks = np.array([str(x) for x in w.segment_track.values])[seg]
@@ -68,8 +73,8 @@ def load_separations(windows: Path, predictions: Path, baselines: Path, th: int,
         path = path_length_km(w.origin.values, truth, seg, lat0, lon0)
         for k, mode in enumerate(ds.mode.values):
             s = separation_km(ds.prediction.values[k][order], truth, seg, lat0, lon0)
-            sep[(str(mode), n)] = s
-            skill[(str(mode), n)] = liu_weisberg(s, path)
+            sep[(str(mode), n)] = np.where(filled, np.nan, s)
+            skill[(str(mode), n)] = np.where(filled, np.nan, liu_weisberg(s, path))
     return sep, skill, lead_h, tracks
 
 

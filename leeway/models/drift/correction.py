@@ -25,7 +25,7 @@ import xarray as xr
 from leeway.data.windows import FORCING_MODES, TRAIN
 
 DECODER_INPUTS = ("wind_east", "wind_north", "current_east", "current_north", "physics_east", "physics_north",
-                  "recent_error_east", "recent_error_north", "lead_fraction")
+                  "recent_error_east", "recent_error_north", "lead_fraction", "persistence_mode")
 N_DEC = len(DECODER_INPUTS)
 
 
@@ -72,7 +72,8 @@ def decoder_inputs(forcing: np.ndarray, base: np.ndarray, r0: np.ndarray, x_mean
     phys = base / scale[None, None, :, None]
     rec = np.broadcast_to((r0 / r0_scale)[None, :, None, :], (M, W, L, 2))
     frac = np.broadcast_to((np.arange(1, L + 1) / L)[None, None, :, None], (M, W, L, 1))
-    return np.concatenate([f, phys, rec, frac], axis=-1).astype(np.float32)
+    pers = np.broadcast_to((np.array(FORCING_MODES) == "persistence").astype(float)[:M, None, None, None], (M, W, L, 1))
+    return np.concatenate([f, phys, rec, frac, pers], axis=-1).astype(np.float32)
 
 
 def window_dataset(origin: np.ndarray, track_enc: np.ndarray, forcing_lead: np.ndarray, forcing_integral: np.ndarray,
