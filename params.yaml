@@ -134,10 +134,10 @@ coefficients:                  # coefficient CNNs, Table III, the objects' Cd/Cl
 train:                         # §IV-B, Table V: drift models, one train stage per model (stage train)
   common:
     models: [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm, mm_sts_transformer]
-    max_epochs: 20             # paper: 1000 (profiles/paper.yaml)
+    max_epochs: 30             # paper: 1000 (profiles/paper.yaml); early stopping ends most runs well before
     patience: 6                # paper: 30
     steps_per_epoch: 20        # paper: null (one pass over the training pool)
-    val_fraction: 0.1
+    val_fraction: 0.3          # the last 30 %: a slice of 10 % (the paper's) lies too close to the training weather to warn of overfitting
   curve_fit:
     terms: [current, wind, time]
   rnn: {learning_rate: 0.001, batch_size: 64}

@@ -13,7 +13,8 @@ step; sequence-to-sequence models return ``l_d`` steps and are causal in ``y_dec
 Built with ``correction=True`` (the forecast protocol, :mod:`leeway.models.drift.correction`) a
 model is a correction network: ``y_dec`` (batch, l_d, N_DEC) is what is known at the origin about
 each lead, every model returns ``l_d`` steps (the one-step models through a direct head on their
-last state and the decoder inputs), and the output layer starts at zero.
+last state and the decoder inputs), the output layer starts at zero, and a linear highway
+(:class:`~leeway.models.drift.layers.Highway`, also zero at the start) is added to its output.
 The curve fit (:mod:`leeway.models.drift.curve_fit`) is a least-squares physics model, not a module.
 """
 
@@ -32,19 +33,25 @@ def build(name: str, n_inputs: int, l_d: int, seed: int, n_text: int = 384, corr
     rngs = nnx.Rngs(seed)
     kw = {"n_dec": N_DEC, "zero_out": True} if correction else {}
     head = {"l_d": l_d} if correction else {}
+    net = None
     if name == "rnn":
         from leeway.models.drift.rnn import RNN
-        return RNN(n_inputs, **kw, **head, rngs=rngs)
-    if name == "tcn":
+        net = RNN(n_inputs, **kw, **head, rngs=rngs)
+    elif name == "tcn":
         from leeway.models.drift.tcn import TCN
-        return TCN(n_inputs, **kw, **head, rngs=rngs)
-    if name == "sts_lstm":
+        net = TCN(n_inputs, **kw, **head, rngs=rngs)
+    elif name == "sts_lstm":
         from leeway.models.drift.sts_lstm import STSLSTM
-        return STSLSTM(n_inputs, **kw, rngs=rngs)
-    if name == "mm_attention_sts_lstm":
+        net = STSLSTM(n_inputs, **kw, rngs=rngs)
+    elif name == "mm_attention_sts_lstm":
         from leeway.models.drift.mm_attention_sts_lstm import MMAttentionSTSLSTM
-        return MMAttentionSTSLSTM(n_inputs, n_text, **kw, rngs=rngs)
-    if name == "mm_sts_transformer":
+        net = MMAttentionSTSLSTM(n_inputs, n_text, **kw, rngs=rngs)
+    elif name == "mm_sts_transformer":
         from leeway.models.drift.mm_sts_transformer import MMSTSTransformer
-        return MMSTSTransformer(n_inputs, n_text, max_len=max(64, 2 * l_d), **kw, rngs=rngs)
+        net = MMSTSTransformer(n_inputs, n_text, max_len=max(64, 2 * l_d), **kw, rngs=rngs)
+    if net is not None:
+        if correction:
+            from leeway.models.drift.layers import Correction
+            return Correction(net, n_inputs, N_DEC, l_d, rngs=rngs)
+        return net
     raise ValueError(f"unknown drift model {name!r}; expected one of {[m for m in MODELS if MODELS[m].neural]}")

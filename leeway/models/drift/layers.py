@@ -57,3 +57,37 @@ def direct_head(h, y_dec, out: nnx.Linear, l_d: int):
     (B, l_d, D) -> (B, l_d, 2)."""
     z = jnp.concatenate([h, y_dec.reshape(y_dec.shape[0], -1)], axis=-1)
     return out(z).reshape(h.shape[0], l_d, 2)
+
+
+class Highway(nnx.Module):
+    """The linear part of a correction network (as LSTNet's autoregressive highway): from the
+    encoder's last step, mean and linear trend of every input (3 F) to every lead, plus a map of
+    each lead's decoder inputs; both start at zero.  Gradient descent finds a linear correction
+    (extrapolating the recent forcing, say) here quickly, the network the rest."""
+
+    def __init__(self, n_inputs: int, n_dec: int, l_d: int, *, rngs: nnx.Rngs):
+        zero = nnx.initializers.zeros_init()
+        self.enc = nnx.Linear(3 * n_inputs, 2 * 2 * l_d, kernel_init=zero, rngs=rngs)   # one map per forcing mode
+        self.dec = nnx.Linear(n_dec, 2, kernel_init=zero, use_bias=False, rngs=rngs)
+        self.l_d = l_d
+
+    def __call__(self, x, y_dec):
+        """The decoder inputs' last column is the persistence-mode flag (correction.DECODER_INPUTS)."""
+        L = x.shape[1]
+        tc = jnp.arange(L) - (L - 1) / 2
+        trend = jnp.einsum("l,blf->bf", tc, x) / jnp.maximum(jnp.sum(tc ** 2), 1.0)
+        z = jnp.concatenate([x[:, -1], x.mean(axis=1), trend], axis=-1)
+        both = self.enc(z).reshape(x.shape[0], 2, self.l_d, 2)
+        p = y_dec[:, :1, -1:]                                      # (B, 1, 1): 1 under persistence forcing
+        return (1 - p) * both[:, 0] + p * both[:, 1] + self.dec(y_dec)
+
+
+class Correction(nnx.Module):
+    """A correction network: one of the paper's architectures plus the linear highway."""
+
+    def __init__(self, net: nnx.Module, n_inputs: int, n_dec: int, l_d: int, *, rngs: nnx.Rngs):
+        self.net = net
+        self.highway = Highway(n_inputs, n_dec, l_d, rngs=rngs)
+
+    def __call__(self, x, y_dec, emb=None, train: bool = False):
+        return self.net(x, y_dec, emb=emb, train=train) + self.highway(x, y_dec)
