@@ -137,7 +137,7 @@ def test_a_directory_of_cf_files_runs_through_ingest_windows_a_model_and_evaluat
     assert ds.sizes["fold"] == 3 and ds.lead.values[-1] == 12 * H
     # a filled fix is never an origin, and a target at one is flagged (not scored along tracks)
     filled = ds.target_observed.values == 0
-    assert filled.any() and filled.sum() < 2 * 12           # each of the two filled fixes, at most once per lead
+    assert 0 < filled.sum() <= 2 * 12                        # each of the two filled fixes, at most once per lead
     for k in range(3):       # leave one type out: the held-out type only in the test, all others in training
         held = ds.window_object.values == k
         assert (ds.role.values[k][held] == TEST).all() and (ds.role.values[k][~held] == TRAIN).all()

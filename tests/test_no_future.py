@@ -92,7 +92,7 @@ def forecasts(ds, ref, w):
         graphdef, params, rest = init_stack(name, data.x.shape[-1], L_D, [11, 12, 13], 384, data.correction)
         if data.correction:        # a correction that is not zero (the untrained one is the physics alone)
             rng = np.random.default_rng(5)
-            params = jax.tree.map(lambda v: v + 0.05 * rng.normal(size=v.shape).astype(v.dtype), params)
+            params = jax.tree.map(lambda v, r=rng: v + 0.05 * r.normal(size=v.shape).astype(v.dtype), params)
         out[name] = predict_folds(name, graphdef, (params, rest), data, chunk=4,
                                   idx_list=[np.array([w])] * 3)[0][:, 0]
     c = curve_fit.fit(curve_fit.regressors(ref, mode="hindcast")[:, 0], ref.y_out.values[:, 0] -
@@ -189,8 +189,8 @@ def test_the_other_objects_future_does_not_reach_a_test_forecast_after_retrainin
     """Fold 0 holds out object a. Replace objects b and c's positions after a's first test window
     begins, then fit everything again (windows, standardisation, physics, a network): a's test
     forecasts are bit-identical."""
-    from leeway.models.drift.train import TrainConfig, train_folds
     from leeway.models.baselines import recent_error_folds
+    from leeway.models.drift.train import TrainConfig, train_folds
 
     obs = observations()
     ref = chain(obs, "forecast")

@@ -69,7 +69,13 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     from leeway.geo import LocalFrame
     from leeway.models.drift import MODELS
     from leeway.models.drift.checkpoint import load_stack
-    from leeway.models.drift.correction import decoder_inputs, physics_arrays, window_dataset
+    from leeway.models.drift.correction import (
+        decoder_inputs,
+        physics_arrays,
+        to_wind_frame,
+        wind_frame,
+        window_dataset,
+    )
     from leeway.models.drift.data import FoldData, input_columns
     from leeway.models.drift.inference import predict_folds
 
@@ -162,11 +168,12 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     mini = window_dataset(origin.astype(float), track_enc, forcing_lead, forcing_int, float(t_h))
     base, r0 = physics_arrays(mini, stats["__physics_coef"])
     cols = input_columns(NUMERIC_FEATURES + TRACK_FEATURES)
+    rot = wind_frame(x_enc[..., cols])
+    x_in = to_wind_frame(x_enc[..., cols].astype(np.float32), rot)
     dec = np.stack([decoder_inputs(forcing_lead, base[j], r0[j], stats["__x_mean"][j, :4], stats["__x_std"][j, :4],
-                                   stats["__lead_scale"][j], float(stats["__r0_scale"][j])) for j in range(K)])
+                                   stats["__lead_scale"][j], float(stats["__r0_scale"][j]), rot) for j in range(K)])
     physics = {"base": base, "scale": stats["__lead_scale"], "coef": stats["__physics_coef"], "r0": r0,
-               "r0_scale": stats["__r0_scale"]}
-    x_in = x_enc[..., cols]
+               "r0_scale": stats["__r0_scale"], "rot": rot}
     data = FoldData("forecast", float(t_h), folds, np.concatenate([x_in, x_in]).astype(np.float32),
                     forcing_lead.astype(np.float32), np.zeros((1, l_d, 2), np.float32), origin.astype(np.float32),
                     np.array([ids.index(object_id)], np.int32), emb, stats["__x_mean"], stats["__x_std"],

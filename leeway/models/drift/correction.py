@@ -10,6 +10,12 @@ windows (``scale``: every lead weighs the same in the loss, the 1-h lead as much
 Its output layer starts at zero, so an untrained model *is* the physics, and early stopping on
 the validation windows keeps the physics wherever training does not beat it.
 
+Every vector the network reads or writes is in each window's **wind frame** (downwind and
+crosswind of the wind at the origin, :func:`wind_frame`): the leeway law is, and a correction
+learned in one weather's directions then holds when the wind turns (in east/north components the
+lake's networks learned the first half's directions and were up to twice as wrong as the physics
+on the second half).
+
 The decoder is fed, at lead u, what is known at the origin about that lead: the mode's wind and
 current there (standardised like the encoder's), the physics displacement (in units of the
 lead's scale), the recent error r0 (in units of its RMS) and the lead's fraction of the horizon
@@ -63,17 +69,49 @@ def fit_physics(ds: xr.Dataset, groups: np.ndarray | None = None) -> dict[str, n
 
 
 def decoder_inputs(forcing: np.ndarray, base: np.ndarray, r0: np.ndarray, x_mean: np.ndarray, x_std: np.ndarray,
-                   scale: np.ndarray, r0_scale: float) -> np.ndarray:
-    """(mode, W, l_d, N_DEC) decoder inputs of one fold: ``forcing`` (W, mode, l_d, 4), ``base``
-    (mode, W, l_d, 2), ``r0`` (W, 2), the fold's encoder statistics of wind and current
-    ``x_mean``/``x_std`` (4,), its per-lead ``scale`` (l_d,) and ``r0_scale``."""
+                   scale: np.ndarray, r0_scale: float, rot: np.ndarray) -> np.ndarray:
+    """(mode, W, l_d, N_DEC) decoder inputs of one fold, in each window's wind frame (``rot``, see
+    :func:`wind_frame`): ``forcing`` (W, mode, l_d, 4), ``base`` (mode, W, l_d, 2), ``r0`` (W, 2),
+    the fold's encoder statistics of wind and current in the wind frame ``x_mean``/``x_std`` (4,),
+    its per-lead ``scale`` (l_d,) and ``r0_scale``."""
     M, W, L = base.shape[:3]
-    f = (np.moveaxis(forcing, 1, 0) - x_mean) / x_std                          # (M, W, L, 4)
-    phys = base / scale[None, None, :, None]
-    rec = np.broadcast_to((r0 / r0_scale)[None, :, None, :], (M, W, L, 2))
+    fw = np.concatenate([rotate(forcing[..., :2], rot), rotate(forcing[..., 2:], rot)], axis=-1)
+    f = (np.moveaxis(fw, 1, 0) - x_mean) / x_std                               # (M, W, L, 4)
+    phys = np.moveaxis(rotate(np.moveaxis(base, 0, 1), rot), 1, 0) / scale[None, None, :, None]
+    rec = np.broadcast_to((rotate(r0, rot) / r0_scale)[None, :, None, :], (M, W, L, 2))
     frac = np.broadcast_to((np.arange(1, L + 1) / L)[None, None, :, None], (M, W, L, 1))
     pers = np.broadcast_to((np.array(FORCING_MODES) == "persistence").astype(float)[:M, None, None, None], (M, W, L, 1))
     return np.concatenate([f, phys, rec, frac, pers], axis=-1).astype(np.float32)
+
+
+# the encoder inputs that are east/north vector pairs (in the networks' inputs: Table I without the
+# clock, then the track): wind, current, air and water drag and lift, the track
+VECTOR_PAIRS = ((0, 1), (2, 3), (4, 5), (6, 7), (8, 9), (10, 11), (14, 15))
+
+
+def wind_frame(x: np.ndarray) -> np.ndarray:
+    """(W, 2) cos, sin of each window's downwind direction at its origin (the wind of the last
+    encoder step of ``x`` (W, l_e, F), east/north, m/s); (1, 0) where the wind is calm."""
+    w = x[:, -1, :2].astype(float)
+    s = np.hypot(w[:, 0], w[:, 1])
+    return np.where(s[:, None] > 1e-6, w / np.maximum(s, 1e-6)[:, None], [1.0, 0.0]).astype(np.float32)
+
+
+def rotate(v: np.ndarray, rot: np.ndarray, inverse: bool = False) -> np.ndarray:
+    """East/north vectors ``v`` (W, ..., 2) into each window's wind frame (downwind, crosswind to the
+    left) given ``rot`` (W, 2) = (cos, sin); ``inverse``: back to east/north."""
+    c = rot[:, 0].reshape((-1,) + (1,) * (v.ndim - 2))
+    s = rot[:, 1].reshape((-1,) + (1,) * (v.ndim - 2)) * (-1.0 if inverse else 1.0)
+    return np.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1]], axis=-1)
+
+
+def to_wind_frame(x: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """Encoder inputs (W, l_e, F) with every vector pair of :data:`VECTOR_PAIRS` in the wind frame."""
+    out = x.copy()
+    for a, b in VECTOR_PAIRS:
+        if b < x.shape[-1]:
+            out[..., [a, b]] = rotate(x[..., [a, b]], rot)
+    return out
 
 
 def window_dataset(origin: np.ndarray, track_enc: np.ndarray, forcing_lead: np.ndarray, forcing_integral: np.ndarray,

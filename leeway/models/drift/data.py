@@ -6,6 +6,11 @@ window ``i``); its validation slice, for early stopping, is the last ``val_fract
 training object's training windows in time, and the training windows that overlap a validation
 window (they share samples) are dropped, so validation never sees a training sample.  Test
 windows are the held-out object's windows after its split.
+
+The encoder inputs leave out ``time_s``: time since a track's first sample is a clock the lake's
+objects share (they start together), not a property of the drift.  In the forecast protocol the
+fold data also carry the physics each network corrects, and the inputs are in each window's wind
+frame (:mod:`leeway.models.drift.correction`).
 """
 
 from __future__ import annotations
@@ -110,6 +115,18 @@ def input_columns(features) -> np.ndarray:
     return np.array([i for i, f in enumerate(features) if str(f) != CLOCK])
 
 
+def wind_frame_stats(x: np.ndarray, role: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-fold mean and std (K, F) of encoder inputs ``x`` (W, l_e, F) over the fold's training
+    windows (the windows stage's statistics are of the east/north inputs)."""
+    mean, std = [], []
+    for k in range(role.shape[0]):
+        xs = x[role[k] == TRAIN].reshape(-1, x.shape[-1]).astype(float)
+        sd = xs.std(axis=0)
+        mean.append(xs.mean(axis=0))
+        std.append(np.where(sd > 1e-12, sd, 1.0))
+    return np.stack(mean).astype(np.float32), np.stack(std).astype(np.float32)
+
+
 def load_fold_data(ds: xr.Dataset, val_fraction: float, groups: np.ndarray | None = None) -> FoldData:
     """Fold data from a windows dataset (as written by the windows stage); ``groups``: the leeway
     law's fit groups of the forecast protocol's physics (``baseline_run.fit_groups``)."""
@@ -130,20 +147,26 @@ def load_fold_data(ds: xr.Dataset, val_fraction: float, groups: np.ndarray | Non
         val_idx.append(va if len(va) else tr)
         test_idx.append(te)
     cols = input_columns(ds.feature.values)
+    x = np.concatenate([ds.x_enc.values, ds.x_enc_aug.values])[..., cols].astype(np.float32)
+    x_mean, x_std = ds.x_mean.values[:, cols], ds.x_std.values[:, cols]
     physics = dec = None
     if ds.attrs["inputs"] == "forecast":
-        from leeway.models.drift.correction import decoder_inputs, fit_physics
+        from leeway.models.drift.correction import decoder_inputs, fit_physics, to_wind_frame, wind_frame
         physics = fit_physics(ds, groups)
+        rot = wind_frame(x[:w])
+        physics["rot"] = rot
+        x = np.concatenate([to_wind_frame(x[:w], rot), to_wind_frame(x[w:], rot)])
+        x_mean, x_std = wind_frame_stats(x[:w], role)
         f = ds.forcing_lead.values
-        dec = np.stack([decoder_inputs(f, physics["base"][k], physics["r0"][k], ds.x_mean.values[k, :4],
-                                       ds.x_std.values[k, :4], physics["scale"][k], float(physics["r0_scale"][k]))
+        dec = np.stack([decoder_inputs(f, physics["base"][k], physics["r0"][k], x_mean[k, :4], x_std[k, :4],
+                                       physics["scale"][k], float(physics["r0_scale"][k]), rot)
                         for k in range(len(folds))])
     return FoldData(
         protocol=str(ds.attrs["inputs"]), t_h=float(ds.attrs["t_h_s"]), folds=folds,
-        x=np.concatenate([ds.x_enc.values, ds.x_enc_aug.values])[..., cols].astype(np.float32),
+        x=x,
         forcing=ds.forcing_lead.values.astype(np.float32), y_out=ds.y_out.values.astype(np.float32),
         origin=ds.origin.values.astype(np.float32), obj=obj.astype(np.int32),
-        emb=ds.embedding.values.astype(np.float32), x_mean=ds.x_mean.values[:, cols], x_std=ds.x_std.values[:, cols],
+        emb=ds.embedding.values.astype(np.float32), x_mean=x_mean, x_std=x_std,
         y_mean=ds.y_mean.values, y_std=ds.y_std.values, train_idx=train_idx, val_idx=val_idx,
         test_idx=test_idx, force_factor=ds.force_factor.values.astype(np.float32),
         origin_velocity=ds.origin_velocity.values.astype(np.float32), ds=ds, physics=physics, dec=dec)

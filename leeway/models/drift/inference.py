@@ -77,7 +77,7 @@ class Batcher:
         if self.correction:          # per fold (leading axis): the physics, the decoder inputs, the lead scales
             padw = lambda a: np.concatenate([a, np.zeros(a.shape[:2] + (self.W - a.shape[2],) + a.shape[3:], a.dtype)], axis=2)
             self.arrays.update({"base": jnp.asarray(padw(data.physics["base"])), "dec": jnp.asarray(padw(data.dec)),
-                                "rs": jnp.asarray(data.physics["scale"])})
+                                "rs": jnp.asarray(data.physics["scale"]), "rot": jnp.asarray(pad(data.physics["rot"]))})
 
     def pool(self, idx: np.ndarray) -> np.ndarray:
         """Host pool indices (augmented copies at i + n) -> indices into the padded arrays."""
@@ -100,11 +100,17 @@ class Batcher:
         if self.correction:
             m = jnp.minimum(idx // self.W, 1) if mode is None else jnp.full_like(w, mode)
             dec = k_stats["dec"][m, w]
-            tgt = (a["y"][w] - k_stats["base"][m, w]) / k_stats["rs"][None, :, None]
+            tgt = wind_rotate(a["y"][w] - k_stats["base"][m, w], a["rot"][w]) / k_stats["rs"][None, :, None]
             return xz, e, dec, tgt
         yz = (a["y"][w] - k_stats["ym"]) / k_stats["ys"]
         y_dec = jnp.concatenate([jnp.zeros_like(yz[:, :1]), yz[:, :-1]], axis=1)
         return xz, e, y_dec, (yz if self.spec.seq2seq else yz[:, :1])
+
+
+def wind_rotate(v, rot, inverse: bool = False):
+    """(B, L, 2) east/north -> each window's wind frame (rot (B, 2) = cos, sin; correction.rotate)."""
+    c, s = rot[:, None, 0], rot[:, None, 1] * (-1.0 if inverse else 1.0)
+    return jnp.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1]], axis=-1)
 
 
 def stats(a):
@@ -175,7 +181,8 @@ def make_predict(graphdef, batcher: Batcher):
             if batcher.correction:
                 xz, e = batcher.inputs(a, st, a["x"][i], obj)
                 w = i % batcher.W
-                return st["base"][mode, w] + m(xz, st["dec"][mode, w], emb=e, train=False) * st["rs"][None, :, None]
+                corr = m(xz, st["dec"][mode, w], emb=e, train=False) * st["rs"][None, :, None]
+                return st["base"][mode, w] + wind_rotate(corr, a["rot"][w], inverse=True)
             if spec.seq2seq:
                 out = decode(m, *batcher.inputs(a, st, a["x"][i], obj), batcher.l_d)
                 return out * st["ys"] + st["ym"]
