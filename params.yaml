@@ -134,7 +134,7 @@ coefficients:                  # coefficient CNNs, Table III, the objects' Cd/Cl
 train:                         # §IV-B, Table V: drift models, one train stage per model (stage train)
   common:
     models: [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm, mm_sts_transformer]
-    max_epochs: 30             # paper: 1000 (profiles/paper.yaml); early stopping ends most runs well before
+    max_epochs: 20             # paper: 1000 (profiles/paper.yaml); the forecast protocol stops by epoch ~16 (curves)
     patience: 6                # paper: 30
     steps_per_epoch: 20        # paper: null (one pass over the training pool)
     val_fraction: 0.3          # the last 30 %: a slice of 10 % (the paper's) lies too close to the training weather to warn of overfitting

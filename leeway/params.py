@@ -478,7 +478,7 @@ class TrainCommon(_Section):
     """Training shared by the neural drift models (stage train, paper §IV-B)."""
 
     models: list[str] = knob(list(DRIFT_MODELS), "drift models to train (one train stage each)")
-    max_epochs: int = knob(30, "maximum epochs (paper: 1000)", "-", ge=1)
+    max_epochs: int = knob(20, "maximum epochs (paper: 1000)", "-", ge=1)
     patience: int = knob(6, "early-stopping patience on the validation MSE (paper: 30)", "epochs", ge=1)
     steps_per_epoch: int | None = knob(
         20, "optimiser steps per epoch; null = one pass over the fold's training pool (paper)", "-", ge=1)
