@@ -138,6 +138,7 @@ train:                         # §IV-B, Table V: drift models, one train stage 
     patience: 6                # paper: 30
     steps_per_epoch: 20        # paper: null (one pass over the training pool)
     val_fraction: 0.3          # the last 30 %: a slice of 10 % (the paper's) lies too close to the training weather to warn of overfitting
+    val_stride: 4              # early stopping scores every 4th validation window (the model choice: all of them)
   curve_fit:
     terms: [current, wind, time]
   rnn: {learning_rate: 0.001, batch_size: 64}
@@ -206,6 +207,7 @@ datasets:                      # every dataset the windows, train, baselines and
       train_fraction: 0.5
       ablations: [paper_random, paper_purged]   # split studies of the paper's Table IV (labelled so)
       ablation_t_h: [1]
+      ablation_models: [mm_attention_sts_lstm]   # the paper's model runs the split studies (paper profile: every network)
       purge_block: 4           # blocks per object in paper_purged, half of them train
       text_ablation: false
     scoring:                   # Table IV: RMSE/MAE/MAPE in metres, block-bootstrap intervals
@@ -244,6 +246,7 @@ datasets:                      # every dataset the windows, train, baselines and
       train_fraction: 0.5
       ablations: []
       ablation_t_h: []
+      ablation_models: []
       purge_block: 4
       text_ablation: true      # also train the text models with the embedding removed
     scoring:                   # geodesic separation (km) and Liu-Weisberg skill, whole-track bootstrap

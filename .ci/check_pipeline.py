@@ -134,7 +134,7 @@ def main() -> int:
     main = {(t, q) for q in lake.folds.protocols for t in lake.windows.t_h}
     for m in list(pv.train.common.models) + list(BASELINES) + list(EXTERNAL_BASELINES):
         for th, pr in lake.combos():
-            if m in EXTERNAL_BASELINES and (th, pr) not in main:
+            if (m in EXTERNAL_BASELINES and (th, pr) not in main) or not lake.trains(m, pr):
                 continue
             f = Path(f"data/lake/{'baselines' if m in BASELINES or m in EXTERNAL_BASELINES else 'predictions'}/{m}/"
                      f"{pr}_th{th}.nc")
@@ -151,7 +151,7 @@ def main() -> int:
         seen = {(r["protocol"], r["mode"], r["model"]) for r in csv.DictReader(f)}
     for m in list(pv.train.common.models) + list(BASELINES) + list(EXTERNAL_BASELINES):
         for th, pr in lake.combos():
-            if m in EXTERNAL_BASELINES and (th, pr) not in main:
+            if (m in EXTERNAL_BASELINES and (th, pr) not in main) or not lake.trains(m, pr):
                 continue
             for mode in FORCING_MODES:
                 if (pr, mode, m) not in seen:

@@ -351,6 +351,9 @@ class Folds(_Section):
     ablations: list[Literal["paper_random", "paper_purged"]] = knob(
         [], "own_history: split studies of the paper's Table IV: paper_random, paper_purged")
     ablation_t_h: list[int] = knob([], "time horizons of the split studies", "s")
+    ablation_models: list[str] = knob(
+        [], "networks the split studies train (empty: every network of train.common.models); the curve fit, whose "
+        "ratio the study reports, and the baselines always run them")
     purge_block: int = knob(4, "blocks per object of the paper_purged split (half train, half test, at random)",
                             "blocks", ge=2, le=1000)
     text_ablation: bool = knob(False, "also train every text model with the embedding removed (forecast_notext)")
@@ -454,6 +457,13 @@ class Dataset(_Section):
         return [(t, p) for p in self.protocols() for t in self.windows.t_h] + \
             [(t, a) for a in self.folds.ablations for t in self.folds.ablation_t_h]
 
+    def trains(self, model: str, protocol: str) -> bool:
+        """Whether ``model`` (a train.common.models entry or a baseline) runs on ``protocol``'s windows: a
+        network runs a split study only when folds.ablation_models names it (or is empty)."""
+        if protocol not in self.folds.ablations or model == "curve_fit" or not self.folds.ablation_models:
+            return True
+        return model in self.folds.ablation_models
+
 
 def _default_datasets() -> dict[str, Dataset]:
     lake = Dataset(
@@ -484,6 +494,8 @@ class TrainCommon(_Section):
         20, "optimiser steps per epoch; null = one pass over the fold's training pool (paper)", "-", ge=1)
     val_fraction: float = knob(0.3, "validation slice: last fraction of each training object's training "
                                "windows (paper: 0.1)", "-", gt=0, lt=1)
+    val_stride: int = knob(4, "early stopping scores every n-th validation window (neighbours share all but one "
+                           "step; the model choice scores every window); paper profile: 1", "windows", ge=1)
 
     @model_validator(mode="after")
     def _known(self) -> TrainCommon:
@@ -633,6 +645,10 @@ class Params(_Section):
                 bad = [t for t in t_hs if abs(t / dt - round(t / dt)) > 1e-9]
                 if bad:
                     raise ValueError(f"{key}.{k} = {bad}: each must be a whole number of {where} = {dt:g} s")
+            unknown = [m for m in d.folds.ablation_models if m not in self.train.common.models or m == "curve_fit"]
+            if unknown:
+                raise ValueError(f"{key}.folds.ablation_models = {unknown}: each must be a network of "
+                                 f"train.common.models {[m for m in self.train.common.models if m != 'curve_fit']}")
             if src.kind == "trajectories" and not src.snap_tolerance_s < src.sample_interval_s / 2:
                 raise ValueError(f"{key}.source.snap_tolerance_s = {src.snap_tolerance_s:g} s: must be under half of "
                                  f"{where} = {dt:g} s (else one fix stands for two grid times)")

@@ -26,4 +26,9 @@ train:
     max_epochs: 1000           # paper: up to 1000 epochs
     patience: 30               # paper: early stopping, patience 30
     steps_per_epoch: null      # an epoch is one pass over the training pool
+    val_stride: 1              # early stopping on every validation window
   mm_attention_sts_lstm: {learning_rate: 0.001, batch_size: 16}   # Table V lists 32, 16
+datasets:
+  lake:
+    folds:
+      ablation_models: []      # every network runs the split studies

@@ -88,3 +88,15 @@ def test_validation_cases_may_be_steady_only_but_not_none(tmp_path):
         load_params(write(tmp_path, "cfd_validate:\n  reynolds: []\n  label_mesh_reynolds: []\n"))
     with pytest.raises(ParamsError, match="positive"):
         load_params(write(tmp_path, "cfd_validate:\n  reynolds: [-100]\n"))
+
+
+def test_split_studies_train_the_named_networks_only(tmp_path):
+    p = load_params(write(tmp_path, "datasets:\n  lake:\n    folds:\n      ablation_models: [tcn]\n"))
+    lake = p.dataset("lake")
+    assert lake.trains("tcn", "paper_random") and not lake.trains("rnn", "paper_random")
+    assert lake.trains("curve_fit", "paper_purged")          # the study's ratio base always runs
+    assert lake.trains("rnn", "paper") and lake.trains("rnn", "forecast")
+    everyone = load_params(write(tmp_path, "datasets:\n  lake:\n    folds:\n      ablation_models: []\n"))
+    assert everyone.dataset("lake").trains("rnn", "paper_random")
+    with pytest.raises(ParamsError, match=r"datasets.lake.folds.ablation_models = \['lstm'\].*train.common.models"):
+        load_params(write(tmp_path, "datasets:\n  lake:\n    folds:\n      ablation_models: [lstm]\n"))

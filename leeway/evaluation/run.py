@@ -51,7 +51,7 @@ def evaluate(p: Params, dataset: str, predictions: Path, baselines: Path, report
             {b: "baseline" for b in all_baselines}
     labels = {m: MODELS[m].label for m in models} | dict(BASELINES) | dict(EXTERNAL_BASELINES)
     protocols, t_hs = list(d.folds.protocols), list(d.windows.t_h)
-    names_for = lambda pr: names if pr in protocols else models + list(BASELINES)
+    names_for = lambda pr: names if pr in protocols else [n for n in models + list(BASELINES) if d.trains(n, pr)]
     combos = [(t, pr) for t, pr in d.combos() if not pr.endswith("_notext")]
     source = lambda n: (baselines if n in all_baselines else predictions) / n
     objects = {o.id: o.name for o in load_catalogue(d.catalogue, f"datasets.{dataset}.catalogue")}
@@ -181,14 +181,17 @@ def evaluate(p: Params, dataset: str, predictions: Path, baselines: Path, report
     abl_splits = ["paper"] + list(d.folds.ablations)
     abl_t = [t for t in d.folds.ablation_t_h]
     abl = {(sp, t, n): scores[(sp, t)][("persistence", n)] for sp in abl_splits for t in abl_t if (sp, t) in scores
-           for n in models + list(BASELINES)}
+           for n in models + list(BASELINES) if ("persistence", n) in scores[(sp, t)]}
     ab = ["# How Table IV's numbers can arise: the split, not the model (a study, not our result)", "",
           "RMSE over all leads (m; persistence forcing) and its ratio to the curve fit on the same split. `paper`: the "
           "held-out object's second half in time is the test set (chronological, our reading of the paper). "
           "`paper_random`: its windows split by a seeded coin flip, so overlapping neighbours (sharing 9 of 10 "
           "target steps) sit on both sides. `paper_purged`: the held-out object's windows in "
           f"{d.folds.purge_block} blocks, half of them training at random, and every test window closer than "
-          "l_e + l_d steps to a training window dropped.", "",
+          "l_e + l_d steps to a training window dropped." + (
+              f" The networks run the split studies only where `folds.ablation_models` names them "
+              f"({', '.join(labels[m] for m in d.folds.ablation_models)}); n/a: not trained on that split."
+              if d.folds.ablation_models else ""), "",
           *ablation_table(abl, [s for s in abl_splits if any((s, t) in scores for t in abl_t)],
                           [(n, labels[n]) for n in models + list(BASELINES)], abl_t), ""]
     atomic_write_text(R / "ablations.md", "\n".join(ab))

@@ -12,6 +12,10 @@ from __future__ import annotations
 import jax.numpy as jnp
 from flax import nnx
 
+from leeway.models.drift.correction import DECODER_INPUTS
+
+MODE_COLUMN = DECODER_INPUTS.index("persistence_mode")
+
 
 class StackedRNN(nnx.Module):
     """Recurrent layers one on top of the other; returns the top layer's outputs and every final carry."""
@@ -72,13 +76,14 @@ class Highway(nnx.Module):
         self.l_d = l_d
 
     def __call__(self, x, y_dec):
-        """The decoder inputs' last column is the persistence-mode flag (correction.DECODER_INPUTS)."""
+        """``y_dec`` (B, l_d, N_DEC): the decoder inputs of correction.DECODER_INPUTS; the map of
+        the window's forcing mode is picked by its persistence_mode column."""
         L = x.shape[1]
         tc = jnp.arange(L) - (L - 1) / 2
         trend = jnp.einsum("l,blf->bf", tc, x) / jnp.maximum(jnp.sum(tc ** 2), 1.0)
         z = jnp.concatenate([x[:, -1], x.mean(axis=1), trend], axis=-1)
         both = self.enc(z).reshape(x.shape[0], 2, self.l_d, 2)
-        p = y_dec[:, :1, -1:]                                      # (B, 1, 1): 1 under persistence forcing
+        p = y_dec[:, :1, MODE_COLUMN:MODE_COLUMN + 1]              # (B, 1, 1): 1 under persistence forcing
         return (1 - p) * both[:, 0] + p * both[:, 1] + self.dec(y_dec)
 
 

@@ -48,7 +48,7 @@ def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, pred
     d = p.dataset(dataset)
     if model not in tc.models:
         raise ParamsError(f"--model {model}: not in train.common.models {tc.models}")
-    combos = [(pr, th) for th, pr in d.combos()]
+    combos = [(pr, th) for th, pr in d.combos() if d.trains(model, pr)]
     windows_params = {"windows": d.windows.model_dump(), "folds": d.folds.model_dump()}
     spec = MODELS[model]
     if not spec.text:      # the text ablation only differs for models that read text

@@ -55,13 +55,14 @@ class TrainConfig:
     steps_per_epoch: int | None = TrainCommon().steps_per_epoch   # None: one pass over the largest training pool
     capacity: int | None = None             # pad the window arrays to this many (one compile for all t_h)
     val_capacity: int | None = None         # pad each fold's validation slice to this many
+    val_stride: int = TrainCommon().val_stride   # early stopping scores every n-th validation window
 
     @classmethod
     def from_params(cls, p: Params, model: str, capacity: int | None = None,
                     val_capacity: int | None = None) -> TrainConfig:
         section, tc = getattr(p.train, model), p.train.common
         return cls(section.learning_rate, section.batch_size, tc.max_epochs, tc.patience, p.seed,
-                   tc.steps_per_epoch, capacity, val_capacity)
+                   tc.steps_per_epoch, capacity, val_capacity, tc.val_stride)
 
 
 @dataclass
@@ -177,7 +178,10 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
     n_max = max(len(i) for i in data.train_idx)
     S = cfg.steps_per_epoch or max(1, math.ceil(n_max / B))
     rngs = [np.random.default_rng(s) for s in seeds]
-    v_idx, v_mask = (jnp.asarray(t) for t in pad_indices(data.val_idx, cfg.val_capacity))
+    # early stopping reads every val_stride-th validation window: windows one step apart share all
+    # but one step of their targets, so the thinned slice estimates the same loss at a fraction of the cost
+    v_cap = None if cfg.val_capacity is None else -(-cfg.val_capacity // cfg.val_stride)
+    v_idx, v_mask = (jnp.asarray(t) for t in pad_indices([v[::cfg.val_stride] for v in data.val_idx], v_cap))
     streams = [_Stream(batcher.pool(p), r) for p, r in zip(data.train_idx, rngs)]
 
     best = np.full(K, np.inf)
