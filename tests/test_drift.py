@@ -1,5 +1,7 @@
 """Drift models and their fold-batched trainer (paper §III-B, §III-C, §IV-B) on small synthetic windows."""
 
+from dataclasses import replace
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -113,7 +115,7 @@ def test_early_stopping_restores_the_best_epoch():
     d.train_idx = [np.array([0, 1, 2, 3])]
     d.val_idx = [np.arange(8, 16)]
     d.y_out[8:] = -d.y_out[8:]
-    cfg = TrainConfig(learning_rate=1e-2, batch_size=4, max_epochs=200, patience=5, steps_per_epoch=5)
+    cfg = TrainConfig(learning_rate=1e-2, batch_size=4, max_epochs=200, patience=5, steps_per_epoch=5, val_stride=1)
     res = train_folds("rnn", d, cfg)
     val = res.history["val_loss"][:, 0]
     assert res.epochs_run == res.best_epoch[0] + cfg.patience      # it stopped on patience, after the best
@@ -124,6 +126,12 @@ def test_early_stopping_restores_the_best_epoch():
     x = jnp.asarray(d.x[d.val_idx[0]])
     y = d.y_out[d.val_idx[0]][:, :1]
     np.testing.assert_allclose(np.mean((np.asarray(m(x, None)) - y) ** 2), val[best], rtol=1e-4)
+    # val_stride 3: early stopping scores windows 8, 11, 14 of the slice
+    thin = train_folds("rnn", d, replace(cfg, val_stride=3, max_epochs=1))
+    m = thin.fold_model(0)
+    i = d.val_idx[0][::3]
+    np.testing.assert_allclose(np.mean((np.asarray(m(jnp.asarray(d.x[i]), None)) - d.y_out[i][:, :1]) ** 2),
+                               thin.history["val_loss"][0, 0], rtol=1e-4)
 
 
 def test_nan_loss_names_model_fold_and_epoch():
