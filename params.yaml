@@ -117,7 +117,7 @@ cfd_validate:                  # circular cylinder vs literature (stage cfd_vali
   grid_reynolds: [40.0]              # grid-convergence study: the sweep mesh refined twice (Re 100: profiles/validation.yaml)
   grid_levels: 3
   grid_ratio: 1.41421356
-  cdcl_reynolds: 100.0         # the paper's Fig. CdCl: circle and ellipse at 0, 30, 40 deg (sweep mesh)
+  cdcl_reynolds: 100.0         # the paper's Fig. CdCl: circle and ellipse at 0, 30, 40 deg (the sweep's mesh and t_end)
   cdcl_angles: [0.0, 30.0, 40.0]
   cdcl_aspect: 0.5
 
@@ -132,6 +132,7 @@ coefficients:                  # coefficient CNNs, Table III, the objects' Cd/Cl
   object_angle_deg: 0.0
 
 train:                         # §IV-B, Table V: drift models, one train stage per model (stage train)
+  workers: 0                   # windows sets trained side by side, one process each (0: one per core); not a stage param
   common:
     models: [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm, mm_sts_transformer]
     max_epochs: 20             # paper: 1000 (profiles/paper.yaml); the forecast protocol stops by epoch ~16 (curves)

@@ -528,6 +528,8 @@ class CurveFit(_Section):
 class Train(_Section):
     """Drift models: fold-batched training over t_h and protocol (stage train, one per model)."""
 
+    workers: int = knob(0, "processes that train one model's windows sets side by side (0: one per CPU core; the "
+                        "artifacts do not depend on it, so it is not a param of the train stage)", "-", ge=0)
     common: TrainCommon = TrainCommon()
     curve_fit: CurveFit = CurveFit()
     rnn: ModelTraining = ModelTraining(batch_size=64)

@@ -37,13 +37,18 @@ def persistent_compilation_cache() -> str:
     return os.environ["JAX_COMPILATION_CACHE_DIR"]
 
 
-def run_stage(name: str, main: Callable[[], None]) -> None:
-    """Run ``main``; report user errors as ``leeway <name>: error: ...`` and exit 1."""
+def configure_process() -> None:
+    """A stage's logging and JAX compilation cache, for the stage and the worker processes it starts."""
     persistent_compilation_cache()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s",
                         datefmt="%H:%M:%S")
     for noisy in ("distributed", "jax", "absl", "sentence_transformers", "httpx"):
         logging.getLogger(noisy).setLevel(logging.WARNING)
+
+
+def run_stage(name: str, main: Callable[[], None]) -> None:
+    """Run ``main``; report user errors as ``leeway <name>: error: ...`` and exit 1."""
+    configure_process()
     t0 = time.perf_counter()
     try:
         main()

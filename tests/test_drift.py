@@ -232,3 +232,42 @@ def test_one_prediction_compile_serves_every_t_h_and_uses_each_files_own():
     fresh = res.predict(d3)
     np.testing.assert_array_equal(cached[0], fresh[0])
     assert not np.allclose(cached[0][:, :, 1:], res.predict(d1)[0][:, :, 1:])   # t_h does reach the rollout
+
+
+def test_training_windows_sets_side_by_side_gives_the_same_artifacts(tmp_path, caplog):
+    """train.workers only sets how many processes train a model's windows sets: the weights, the
+    curves and the test predictions are the same as when one process trains them in turn."""
+    import xarray as xr
+    from test_no_future import L_D, L_E, T_H, chain, observations
+
+    from leeway.models.drift.run import train_model
+    from leeway.params import Params
+
+    wdir = tmp_path / "windows"
+    wdir.mkdir()
+    obs = observations()
+    for protocol in ("paper", "forecast"):
+        chain(obs, protocol).to_netcdf(wdir / f"{protocol}_th{T_H}.nc")
+    base = Params().model_dump()
+    lake = base["datasets"]["lake"]
+    lake["windows"].update(t_h=[T_H], encoder_length=L_E, decoder_length=L_D)
+    lake["folds"].update(protocols=["paper", "forecast"], ablations=[], ablation_t_h=[], ablation_models=[])
+    lake["baselines"]["leeway_fit_by"] = "all"
+    base["train"]["common"].update(max_epochs=2, steps_per_epoch=2)
+    out = {}
+    caplog.set_level("INFO", logger="leeway.train")
+    for workers in (1, 2):
+        base["train"]["workers"] = workers
+        root = tmp_path / f"w{workers}"
+        train_model(Params.model_validate(base), "rnn", wdir, root / "models", root / "predictions", root / "figures")
+        out[workers] = root
+    assert "2 tasks in 2 processes" in caplog.text
+    assert (out[1] / "models/rnn/curves.csv").read_text() == (out[2] / "models/rnn/curves.csv").read_text()
+    for protocol in ("paper", "forecast"):
+        a, b = (np.load(out[w] / f"models/rnn/{protocol}_th{T_H}.npz") for w in (1, 2))
+        assert sorted(a.files) == sorted(b.files)
+        for k in a.files:
+            np.testing.assert_array_equal(a[k], b[k], err_msg=f"{protocol} {k}")
+        with xr.open_dataset(out[1] / f"predictions/rnn/{protocol}_th{T_H}.nc") as pa, \
+                xr.open_dataset(out[2] / f"predictions/rnn/{protocol}_th{T_H}.nc") as pb:
+            np.testing.assert_array_equal(pa.prediction.values, pb.prediction.values)

@@ -131,7 +131,9 @@ def run_validation(p: Params, out: Path, table: Path, metrics_json: Path, figure
         [("circular cylinder", Shape("circle"))]
         + [(f"elliptical cylinder (aspect {v.cdcl_aspect:g}) at {a:g} deg", Shape("ellipse", 1.0, a, v.cdcl_aspect))
            for a in v.cdcl_angles])
-    tasks += [Task(f"cdcl_{i}", shape, v.cdcl_reynolds, None, grid_cfg) for i, (_, shape) in enumerate(cdcl)]
+    # the figure's runs are the label sweep's own (mesh, t_end, averaging window): shedding at Re 100
+    # is developed by t/t* ~ 40 (C_L amplitude within 1 % of its t/t* = 80-100 value by 50-60)
+    tasks += [Task(f"cdcl_{i}", shape, v.cdcl_reynolds, None) for i, (_, shape) in enumerate(cdcl)]
     results = run_sweep(tasks, p.cfd, p.cfd_label.scheduler_address, p.cfd_label.n_workers,
                         desc="cylinder validation", store=CaseStore(store) if store is not None else None)
     grid_runs = {rk: r["dataset"] for rk, r in zip(grid, results[n_main:n_grid]) if r["ok"]}

@@ -107,6 +107,16 @@ def validation_split(role_k: np.ndarray, obj: np.ndarray, start: np.ndarray, val
     return cat(train), cat(val)
 
 
+def validation_sizes(ds: xr.Dataset, val_fraction: float) -> int:
+    """The largest validation slice of a windows dataset's folds (what :func:`load_fold_data` makes
+    ``val_idx``), without building the folds' data."""
+    span = int(ds.attrs["encoder_length"]) + int(ds.attrs["decoder_length"])
+    role, obj, start = ds.role.values, ds.window_object.values, ds.window_start.values
+    sizes = [len(va) if len(va) else len(tr)
+             for tr, va in (validation_split(role[k], obj, start, val_fraction, span) for k in range(role.shape[0]))]
+    return max(sizes)
+
+
 CLOCK = "time_s"       # the input left out of the networks' encoder (a shared clock on the lake)
 
 

@@ -40,6 +40,89 @@ def validation_rmse(data, preds: list[np.ndarray]) -> tuple[np.ndarray, np.ndarr
     return np.stack(model, axis=1), np.stack(phys, axis=1)
 
 
+def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Path, cap: int, vcap: int,
+                mdir: Path, pdir: Path, phash: str) -> list[list]:
+    """Train ``model`` on one windows file (protocol ``pr``, t_h ``th``) on every fold; write its weights
+    to ``mdir`` and test predictions to ``pdir``; return its training-curve rows."""
+    from leeway.models.baseline_run import fit_groups
+    from leeway.models.drift.checkpoint import save_stack
+    from leeway.models.drift.data import load_fold_data
+    from leeway.models.drift.train import TrainConfig, train_folds
+    spec = MODELS[model]
+    ds = read_dataset(wfile, variables=WINDOW_VARS, dims=["window", "fold", "lead"])
+    d = load_fold_data(ds, p.train.common.val_fraction, fit_groups(p, dataset, [str(o) for o in ds.object.values]))
+    cfg = TrainConfig.from_params(p, model, cap, vcap)
+    res = train_folds(model, d, cfg, progress=True, desc=f"{model} {pr} t_h={th}")
+    preds = res.predict(d, capacity=cap)
+    extra = {"x_mean": d.x_mean, "x_std": d.x_std, "y_mean": d.y_mean, "y_std": d.y_std}
+    val_vars = {}
+    if d.correction:
+        extra.update({"physics_coef": d.physics["coef"], "lead_scale": d.physics["scale"],
+                      "r0_scale": d.physics["r0_scale"]})
+        v_model, v_phys = validation_rmse(d, res.predict(d, capacity=cap, idx_list=d.val_idx))
+        val_vars = {
+            "validation_rmse_m": (("mode", "fold"), v_model, "m",
+                                  "RMSE over the fold's validation windows and leads (restored weights)"),
+            "physics_validation_rmse_m": (("mode", "fold"), v_phys, "m",
+                                          "the physics' RMSE over the same validation windows")}
+        log.info("%s %s t_h=%d: validation RMSE / physics' %s", model, pr, th,
+                 np.round(v_model.mean(axis=1) / v_phys.mean(axis=1), 3).tolist())
+    save_stack(res.state, Path(mdir) / f"{pr}_th{th}.npz", extra)
+    rows = []
+    for k, fold in enumerate(d.folds):
+        if np.isfinite(res.history["initial_val_loss"][k]):      # epoch 0: the physics
+            rows.append([pr, th, fold, 0, "", f"{res.history['initial_val_loss'][k]:.6g}"])
+        for e in range(res.epochs_run):
+            tl, vl = res.history["train_loss"][e, k], res.history["val_loss"][e, k]
+            if np.isfinite(tl):
+                rows.append([pr, th, fold, e + 1, f"{tl:.6g}", f"{vl:.6g}"])
+    out = predictions_dataset(model, spec.label, d.ds, d.test_idx, preds, {
+        "best_epoch": ("fold", res.best_epoch.astype(np.int32), "1",
+                       "epoch of the restored weights (0: the untrained correction, the physics)"),
+        "epochs_run": ("fold", np.array([int(np.isfinite(res.history["train_loss"][:, k]).sum())
+                                         for k in range(len(d.folds))], np.int32),
+                       "1", "epochs trained before early stopping"), **val_vars},
+                              seq2seq=spec.seq2seq or d.correction,
+                              uses_forcing=d.correction or not spec.seq2seq)
+    write_dataset(out, Path(pdir) / f"{pr}_th{th}.nc", provenance("train", phash))
+    rmse = float(np.sqrt(np.mean((out.prediction.values[-1] - out.truth.values) ** 2)))
+    log.info("%s %s t_h=%d: %d epochs (best %s), %.1f s (first epoch incl. compile %.1f s), "
+             "%.0f windows/s, test RMSE over all leads (persistence forcing) %.3f m", model, pr, th, res.epochs_run,
+             res.best_epoch.tolist(), res.seconds, res.compile_seconds,
+             res.windows_seen / max(res.seconds, 1e-9), rmse)
+    return rows
+
+
+def map_in_processes(fn, tasks: list[tuple], workers: int = 0, cost: list[float] | None = None) -> list:
+    """``[fn(*t) for t in tasks]``, the tasks side by side in ``workers`` processes (0: one per CPU
+    core; one: in this process). A training run keeps about one core busy, so two windows sets
+    train in the time of one on two cores. ``cost`` orders the submissions (largest first) so the
+    processes finish together; the results keep the tasks' order, and each task is seeded on its
+    own, so the artifacts do not depend on ``workers``. A task's error is raised here, the
+    remaining tasks cancelled."""
+    import os
+    n = min(workers or os.cpu_count() or 1, len(tasks))
+    if n <= 1:
+        return [fn(*t) for t in tasks]
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    from leeway.stage import configure_process
+    order = sorted(range(len(tasks)), key=lambda i: -(cost[i] if cost else 0.0))
+    log.info("%d tasks in %d processes", len(tasks), n)
+    ex = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=configure_process)
+    try:
+        futures = {i: ex.submit(fn, *tasks[i]) for i in order}
+        out = [futures[i].result() for i in range(len(tasks))]
+    except BaseException:
+        ex.shutdown(wait=False, cancel_futures=True)
+        for proc in list(getattr(ex, "_processes", {}).values()):
+            proc.terminate()
+        raise
+    ex.shutdown()
+    return out
+
+
 def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, predictions_dir: Path,
                 figures_dir: Path, dataset: str = "lake") -> None:
     """Train ``model`` on every windows file of the dataset's combos (``datasets.<dataset>``: t_h x
@@ -78,57 +161,15 @@ def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, pred
                 log.info("%s %s t_h=%d: c (fold 1) = %s", model, pr, th, np.round(coef[0], 4).tolist())
             save_figure(plot_curve_fit_coefficients(fitted, list(section.terms)), Path(figures_dir) / f"train_{model}.png")
         else:
-            from leeway.models.baseline_run import fit_groups
-            from leeway.models.drift.checkpoint import save_stack
-            from leeway.models.drift.data import load_fold_data
-            from leeway.models.drift.train import TrainConfig, train_folds
-            data = {c: load_fold_data(ds, tc.val_fraction, fit_groups(p, dataset, [str(o) for o in ds.object.values]))
-                    for c, ds in windows.items()}
+            from leeway.models.drift.data import validation_sizes
             # every windows file padded to the same capacity: one compilation of the training and
-            # prediction functions per input shape (paper inputs, forecast inputs), not per file
-            cap = max(d.n_windows for d in data.values())
-            vcap = max(len(v) for d in data.values() for v in d.val_idx)
-            for pr in dict.fromkeys(c[0] for c in combos):
-                group = {c: d for c, d in data.items() if c[0] == pr}
-                for (_, th), d in group.items():
-                    cfg = TrainConfig.from_params(p, model, cap, vcap)
-                    res = train_folds(model, d, cfg, progress=True, desc=f"{model} {pr} t_h={th}")
-                    preds = res.predict(d, capacity=cap)
-                    extra = {"x_mean": d.x_mean, "x_std": d.x_std, "y_mean": d.y_mean, "y_std": d.y_std}
-                    val_vars = {}
-                    if d.correction:
-                        extra.update({"physics_coef": d.physics["coef"], "lead_scale": d.physics["scale"],
-                                      "r0_scale": d.physics["r0_scale"]})
-                        v_model, v_phys = validation_rmse(d, res.predict(d, capacity=cap, idx_list=d.val_idx))
-                        val_vars = {
-                            "validation_rmse_m": (("mode", "fold"), v_model, "m",
-                                                  "RMSE over the fold's validation windows and leads (restored weights)"),
-                            "physics_validation_rmse_m": (("mode", "fold"), v_phys, "m",
-                                                          "the physics' RMSE over the same validation windows")}
-                        log.info("%s %s t_h=%d: validation RMSE / physics' %s", model, pr, th,
-                                 np.round(v_model.mean(axis=1) / v_phys.mean(axis=1), 3).tolist())
-                    save_stack(res.state, mdir / f"{pr}_th{th}.npz", extra)
-                    for k, fold in enumerate(d.folds):
-                        if np.isfinite(res.history["initial_val_loss"][k]):      # epoch 0: the physics
-                            cw.writerow([pr, th, fold, 0, "", f"{res.history['initial_val_loss'][k]:.6g}"])
-                        for e in range(res.epochs_run):
-                            tl, vl = res.history["train_loss"][e, k], res.history["val_loss"][e, k]
-                            if np.isfinite(tl):
-                                cw.writerow([pr, th, fold, e + 1, f"{tl:.6g}", f"{vl:.6g}"])
-                    out = predictions_dataset(model, spec.label, d.ds, d.test_idx, preds, {
-                        "best_epoch": ("fold", res.best_epoch.astype(np.int32), "1",
-                                       "epoch of the restored weights (0: the untrained correction, the physics)"),
-                        "epochs_run": ("fold", np.array([int(np.isfinite(res.history["train_loss"][:, k]).sum())
-                                                         for k in range(len(d.folds))], np.int32),
-                                       "1", "epochs trained before early stopping"), **val_vars},
-                                              seq2seq=spec.seq2seq or d.correction,
-                                              uses_forcing=d.correction or not spec.seq2seq)
-                    write_dataset(out, pdir / f"{pr}_th{th}.nc", provenance("train", phash))
-                    rmse = float(np.sqrt(np.mean((out.prediction.values[-1] - out.truth.values) ** 2)))
-                    log.info("%s %s t_h=%d: %d epochs (best %s), %.1f s (first epoch incl. compile %.1f s), "
-                             "%.0f windows/s, test RMSE over all leads (persistence forcing) %.3f m", model, pr, th, res.epochs_run,
-                             res.best_epoch.tolist(), res.seconds, res.compile_seconds,
-                             res.windows_seen / max(res.seconds, 1e-9), rmse)
+            # prediction functions per input shape (paper inputs, forecast inputs) and process, not per file
+            cap = max(ds.sizes["window"] for ds in windows.values())
+            vcap = max(validation_sizes(ds, tc.val_fraction) for ds in windows.values())
+            tasks = [(p, model, dataset, pr, th, files[(pr, th)], cap, vcap, mdir, pdir, phash) for pr, th in combos]
+            for rows in map_in_processes(train_combo, tasks, p.train.workers,
+                                         cost=[files[c].stat().st_size for c in combos]):
+                cw.writerows(rows)
             (mdir / "curves.csv").write_text(curves.getvalue())
             save_figure(plot_training_curves(curves.getvalue(), spec.label), Path(figures_dir) / f"train_{model}.png")
 
