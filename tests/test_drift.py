@@ -271,3 +271,31 @@ def test_training_windows_sets_side_by_side_gives_the_same_artifacts(tmp_path, c
         with xr.open_dataset(out[1] / f"predictions/rnn/{protocol}_th{T_H}.nc") as pa, \
                 xr.open_dataset(out[2] / f"predictions/rnn/{protocol}_th{T_H}.nc") as pb:
             np.testing.assert_array_equal(pa.prediction.values, pb.prediction.values)
+
+
+def test_each_forcing_mode_stops_early_on_its_own():
+    """Correction form: every (fold, forcing mode) keeps the weights of its own best validation
+    epoch, and the forecast of a mode is made with that mode's weights."""
+    from test_no_future import chain, observations
+
+    from leeway.models.drift.data import load_fold_data
+    from leeway.models.drift.inference import predict_folds
+
+    data = load_fold_data(chain(observations(), "forecast"), 0.3)
+    cfg = TrainConfig(learning_rate=3e-3, batch_size=8, max_epochs=12, patience=3, steps_per_epoch=4, seed=1,
+                      val_stride=1)
+    res = train_folds("rnn", data, cfg)
+    K = len(data.folds)
+    assert res.best_epoch.shape == (K, 2) and len(res.mode_states) == 2
+    hv = res.history["val_loss_mode"]                                      # (epoch, fold, mode)
+    for k in range(K):
+        for m in range(2):
+            e = res.best_epoch[k, m]
+            seen = np.concatenate([[res.history["initial_val_loss_mode"][k, m]], hv[:, k, m]])
+            assert seen[e] == np.nanmin(seen), (k, m)
+    assert (res.best_epoch[:, 0] != res.best_epoch[:, 1]).any()          # the modes did stop apart here
+    both = res.predict(data)
+    for m in range(2):
+        alone = predict_folds("rnn", res.graphdef, res.mode_states[m], data)
+        for k in range(K):
+            np.testing.assert_array_equal(both[k][m], alone[k][m])

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from leeway.data.windows import FORCING_MODES
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.io.predictions import predictions_dataset
 from leeway.models.drift import MODELS
@@ -68,6 +69,9 @@ def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Pa
         log.info("%s %s t_h=%d: validation RMSE / physics' %s", model, pr, th,
                  np.round(v_model.mean(axis=1) / v_phys.mean(axis=1), 3).tolist())
     save_stack(res.state, Path(mdir) / f"{pr}_th{th}.npz", extra)
+    for m, st in enumerate(res.mode_states or []):      # each forcing mode's own early-stopped weights
+        if m:
+            save_stack(st, Path(mdir) / f"{pr}_th{th}_{FORCING_MODES[m]}.npz", extra)
     rows = []
     for k, fold in enumerate(d.folds):
         if np.isfinite(res.history["initial_val_loss"][k]):      # epoch 0: the physics
@@ -77,8 +81,10 @@ def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Pa
             if np.isfinite(tl):
                 rows.append([pr, th, fold, e + 1, f"{tl:.6g}", f"{vl:.6g}"])
     out = predictions_dataset(model, spec.label, d.ds, d.test_idx, preds, {
-        "best_epoch": ("fold", res.best_epoch.astype(np.int32), "1",
-                       "epoch of the restored weights (0: the untrained correction, the physics)"),
+        "best_epoch": ((("mode", "fold"), res.best_epoch.T.astype(np.int32)) if res.best_epoch.ndim == 2 else
+                       ("fold", res.best_epoch.astype(np.int32))) + (
+            "1", "epoch of the restored weights (per forcing mode in the correction form; 0: the untrained "
+            "correction, the physics)"),
         "epochs_run": ("fold", np.array([int(np.isfinite(res.history["train_loss"][:, k]).sum())
                                          for k in range(len(d.folds))], np.int32),
                        "1", "epochs trained before early stopping"), **val_vars},

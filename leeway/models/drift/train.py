@@ -12,8 +12,9 @@ slice's loss) keeps each fold's best weights.  Paper protocol: the decoder input
 standardised target shifted by one with a zero start token (teacher forcing, Eq. tf).  Forecast
 protocol (physics plus correction, :mod:`leeway.models.drift.correction`): the targets are the
 physics' residuals per lead scale and the decoder inputs are known at the origin, so the
-validation loss -- over both forcing modes -- is the forecast's own error, computed as the test
-computes it.  Folds with fewer
+validation loss is the forecast's own error, computed as the test computes it, and each forcing
+mode stops early on its own: a fold keeps one set of best weights per mode (the correction that
+helps under persistence forcing may hurt under the forcing product, and vice versa).  Folds with fewer
 training windows than the largest draw their epoch's batches from a second permutation (every
 fold takes the same number of steps per epoch).  At test time the sequence-to-sequence models
 decode autoregressively from the zero start token, and the one-step models are rolled forward
@@ -69,9 +70,9 @@ class TrainConfig:
 class TrainResult:
     model: str
     graphdef: object
-    state: object                   # best weights, stacked over folds (leading axis)
-    history: dict[str, np.ndarray]  # train_loss / val_loss (epoch, fold); NaN after a fold stopped
-    best_epoch: np.ndarray          # (fold,) 1-based
+    state: object                   # best weights, stacked over folds (leading axis); the first forcing mode's
+    history: dict[str, np.ndarray]  # train_loss / val_loss (epoch, fold), val_loss_mode (epoch, fold, mode); NaN after a fold stopped
+    best_epoch: np.ndarray          # (fold,) 1-based; (fold, mode) in the correction form (0: the physics)
     epochs_run: int
     folds: list[str]
     steps_per_epoch: int
@@ -79,6 +80,7 @@ class TrainResult:
     seconds: float = 0.0
     compile_seconds: float = 0.0
     extra: dict = field(default_factory=dict)
+    mode_states: list | None = None  # correction form: the best weights of each forcing mode (mode_states[0] is state)
 
     def fold_model(self, k: int) -> nnx.Module:
         return nnx.merge(self.graphdef, *jax.tree.map(lambda a: a[k], self.state))
@@ -86,7 +88,10 @@ class TrainResult:
     def predict(self, data: FoldData, capacity: int | None = None, **kw) -> list[np.ndarray]:
         """Test predictions per fold, (mode, n, l_d, 2) absolute metres (:func:`inference.predict_folds`)."""
         from leeway.models.drift.inference import predict_folds
-        return predict_folds(self.model, self.graphdef, self.state, data, capacity=capacity, **kw)
+        if not self.mode_states:
+            return predict_folds(self.model, self.graphdef, self.state, data, capacity=capacity, **kw)
+        per = [predict_folds(self.model, self.graphdef, st, data, capacity=capacity, **kw) for st in self.mode_states]
+        return [np.stack([per[m][k][m] for m in range(len(per))]) for k in range(len(per[0]))]
 
 
 def fold_seed(seed: int, *key: int) -> int:
@@ -134,14 +139,14 @@ def _make_functions(graphdef, batcher: Batcher, tx):
     modes = range(2) if batcher.correction else [None]
 
     @jax.jit
-    def val_loss(params, rest, a, idx, mask):               # idx, mask (K, N)
+    def val_loss(params, rest, a, idx, mask):               # idx, mask (K, N) -> sums (K, mode), counts (K,)
         def one(p, r, st, i, m):
-            err = 0.0
-            for mode in modes:             # correction form: the forecast's own loss, both forcing modes
+            errs = []
+            for mode in modes:             # correction form: the forecast's own loss, per forcing mode
                 xz, e, y_dec, tgt = batcher.batch(a, st, i, mode)
                 out, _ = forward(p, r, xz, e, y_dec, False)
-                err = err + jnp.mean((out - tgt) ** 2, axis=(1, 2)) / len(modes)
-            return jnp.sum(err * m), jnp.sum(m)
+                errs.append(jnp.sum(jnp.mean((out - tgt) ** 2, axis=(1, 2)) * m))
+            return jnp.stack(errs), jnp.sum(m)
         return jax.vmap(one, in_axes=(0, 0, 0, 0, 0))(params, rest, stats(a), idx, mask)
 
     return epoch, val_loss
@@ -184,15 +189,16 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
     v_idx, v_mask = (jnp.asarray(t) for t in pad_indices([v[::cfg.val_stride] for v in data.val_idx], v_cap))
     streams = [_Stream(batcher.pool(p), r) for p, r in zip(data.train_idx, rngs)]
 
-    best = np.full(K, np.inf)
-    best_epoch = np.zeros(K, int)
-    wait = np.zeros(K, int)
-    best_state = (params, rest)
+    M = 2 if data.correction else 1          # early stopping per forcing mode in the correction form
+    best = np.full((K, M), np.inf)
+    best_epoch = np.zeros((K, M), int)
+    wait = np.zeros((K, M), int)
+    best_states = [(params, rest)] * M
     hist_t, hist_v = [], []
-    initial = np.full(K, np.nan)
+    initial = np.full((K, M), np.nan)
     if data.correction:      # the untrained correction is the physics: a candidate of early stopping (epoch 0)
         s, n = (np.asarray(t) for t in val_fn(params, rest, a, v_idx, v_mask))
-        initial = best = s / np.maximum(n, 1)
+        initial = best = s / np.maximum(n, 1)[:, None]
     t0 = time.perf_counter()
     compile_s = 0.0
     bar = Progress(cfg.max_epochs, desc or name, "epoch", enabled=progress, leave=False)
@@ -210,15 +216,17 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
                                   f"at epoch {ep + 1} ({data.protocol} protocol, t_h = {data.t_h:g} s); "
                                   f"lower train.{name}.learning_rate")
         s, n = (np.asarray(t) for t in val_fn(params, rest, a, v_idx, v_mask))
-        val = s / np.maximum(n, 1)
+        val = s / np.maximum(n, 1)[:, None]                                  # (K, M)
         active = wait < cfg.patience
-        hist_t.append(np.where(active, losses, np.nan))
-        hist_v.append(np.where(active, val, np.nan))
+        fold_on = active.any(axis=1)
+        hist_t.append(np.where(fold_on, losses, np.nan))
+        hist_v.append(np.where(fold_on[:, None], val, np.nan))     # every mode's, while the fold trains
         improved = active & (val < best)
-        if improved.any():
-            sel = jnp.asarray(improved)
-            pick = lambda new, old, sel=sel: jnp.where(sel.reshape((-1,) + (1,) * (new.ndim - 1)), new, old)
-            best_state = jax.tree.map(pick, (params, rest), best_state)
+        for m in range(M):
+            if improved[:, m].any():
+                sel = jnp.asarray(improved[:, m])
+                pick = lambda new, old, sel=sel: jnp.where(sel.reshape((-1,) + (1,) * (new.ndim - 1)), new, old)
+                best_states[m] = jax.tree.map(pick, (params, rest), best_states[m])
         best = np.where(improved, val, best)
         best_epoch = np.where(improved, ep + 1, best_epoch)
         wait = np.where(improved, 0, wait + active)
@@ -232,7 +240,11 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
             break
     bar.close()
     seconds = time.perf_counter() - t0
-    return TrainResult(name, graphdef, best_state, {"train_loss": np.array(hist_t), "val_loss": np.array(hist_v),
-                                                    "initial_val_loss": initial},
-                       best_epoch, len(hist_t), list(data.folds), S, S * B * K * len(hist_t), seconds, compile_s,
-                       {"learning_rate": cfg.learning_rate})
+    hv = np.array(hist_v).reshape(len(hist_v), K, M)
+    mean_v = hv.mean(axis=2)                                     # NaN after the fold stopped
+    return TrainResult(name, graphdef, best_states[0],
+                       {"train_loss": np.array(hist_t), "val_loss": mean_v, "val_loss_mode": hv,
+                        "initial_val_loss": initial.mean(axis=1), "initial_val_loss_mode": initial},
+                       best_epoch if M > 1 else best_epoch[:, 0], len(hist_t), list(data.folds), S,
+                       S * B * K * len(hist_t), seconds, compile_s, {"learning_rate": cfg.learning_rate},
+                       best_states if M > 1 else None)
