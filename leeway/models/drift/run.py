@@ -113,7 +113,7 @@ def map_in_processes(fn, tasks: list[tuple], workers: int = 0, cost: list[float]
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    from leeway.stage import configure_process
+    from leeway.runtime import configure_process
     order = sorted(range(len(tasks)), key=lambda i: -(cost[i] if cost else 0.0))
     log.info("%d tasks in %d processes", len(tasks), n)
     ex = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=configure_process)
