@@ -458,11 +458,13 @@ class Dataset(_Section):
             [(t, a) for a in self.folds.ablations for t in self.folds.ablation_t_h]
 
     def trains(self, model: str, protocol: str) -> bool:
-        """Whether ``model`` (a train.common.models entry or a baseline) runs on ``protocol``'s windows: a
-        network runs a split study only when folds.ablation_models names it (or is empty)."""
-        if protocol not in self.folds.ablations or model == "curve_fit" or not self.folds.ablation_models:
+        """Whether forecaster ``model`` (a drift model or a baseline) runs on ``protocol``'s windows:
+        every one runs every windows set, except that a network (not the curve fit, not a baseline)
+        runs a split study only when folds.ablation_models names it (or is empty)."""
+        if protocol not in self.folds.ablations or not self.folds.ablation_models:
             return True
-        return model in self.folds.ablation_models
+        network = model in DRIFT_MODELS and model != "curve_fit"
+        return not network or model in self.folds.ablation_models
 
 
 def _default_datasets() -> dict[str, Dataset]:

@@ -95,6 +95,7 @@ def test_split_studies_train_the_named_networks_only(tmp_path):
     lake = p.dataset("lake")
     assert lake.trains("tcn", "paper_random") and not lake.trains("rnn", "paper_random")
     assert lake.trains("curve_fit", "paper_purged")          # the study's ratio base always runs
+    assert lake.trains("leeway_fit", "paper_random") and lake.trains("opendrift_leeway", "paper_purged")
     assert lake.trains("rnn", "paper") and lake.trains("rnn", "forecast")
     everyone = load_params(write(tmp_path, "datasets:\n  lake:\n    folds:\n      ablation_models: []\n"))
     assert everyone.dataset("lake").trains("rnn", "paper_random")
