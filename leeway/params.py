@@ -649,10 +649,11 @@ class Params(_Section):
                 bad = [t for t in t_hs if abs(t / dt - round(t / dt)) > 1e-9]
                 if bad:
                     raise ValueError(f"{key}.{k} = {bad}: each must be a whole number of {where} = {dt:g} s")
-            unknown = [m for m in d.folds.ablation_models if m not in self.train.common.models or m == "curve_fit"]
+            networks = [m for m in DRIFT_MODELS if m != "curve_fit"]
+            unknown = [m for m in d.folds.ablation_models if m not in networks]
             if unknown:
-                raise ValueError(f"{key}.folds.ablation_models = {unknown}: each must be a network of "
-                                 f"train.common.models {[m for m in self.train.common.models if m != 'curve_fit']}")
+                raise ValueError(f"{key}.folds.ablation_models = {unknown}: each must be a network of {networks} "
+                                 "(one that train.common.models leaves out is not trained at all)")
             if src.kind == "trajectories" and not src.snap_tolerance_s < src.sample_interval_s / 2:
                 raise ValueError(f"{key}.source.snap_tolerance_s = {src.snap_tolerance_s:g} s: must be under half of "
                                  f"{where} = {dt:g} s (else one fix stands for two grid times)")

@@ -99,5 +99,7 @@ def test_split_studies_train_the_named_networks_only(tmp_path):
     assert lake.trains("rnn", "paper") and lake.trains("rnn", "forecast")
     everyone = load_params(write(tmp_path, "datasets:\n  lake:\n    folds:\n      ablation_models: []\n"))
     assert everyone.dataset("lake").trains("rnn", "paper_random")
-    with pytest.raises(ParamsError, match=r"datasets.lake.folds.ablation_models = \['lstm'\].*train.common.models"):
+    with pytest.raises(ParamsError, match=r"datasets.lake.folds.ablation_models = \['lstm'\]: each must be a network of \['rnn'"):
         load_params(write(tmp_path, "datasets:\n  lake:\n    folds:\n      ablation_models: [lstm]\n"))
+    # a network the split studies name but train.common.models leaves out is simply not trained
+    load_params(write(tmp_path, "train:\n  common:\n    models: [curve_fit]\n"))
