@@ -190,10 +190,11 @@ def evaluate(p: Params, dataset: str, predictions: Path, baselines: Path, report
           f"{d.folds.purge_block} blocks, half of them training at random, and every test window closer than "
           "l_e + l_d steps to a training window dropped." + (
               f" The networks run the split studies only where `folds.ablation_models` names them "
-              f"({', '.join(labels[m] for m in d.folds.ablation_models)}); n/a: not trained on that split."
+              f"({', '.join(labels[m] for m in d.folds.ablation_models)}); the others are in Table IV."
               if d.folds.ablation_models else ""), "",
           *ablation_table(abl, [s for s in abl_splits if any((s, t) in scores for t in abl_t)],
-                          [(n, labels[n]) for n in models + list(BASELINES)], abl_t), ""]
+                          [(n, labels[n]) for n in models + list(BASELINES)
+                           if all(d.trains(n, sp) for sp in d.folds.ablations)], abl_t), ""]
     atomic_write_text(R / "ablations.md", "\n".join(ab))
 
     # DVC metrics and plots
