@@ -188,6 +188,25 @@ def test_the_recent_error_baseline_is_the_physics_when_the_track_follows_it_and_
     assert coef.shape[1] == 5 and np.all(coef[:, 4] > 0) and len(preds) == len(idx2) == ds.sizes["fold"]
 
 
+def test_the_recent_error_time_scale_is_fitted_on_the_windows_of_the_law_it_corrects():
+    """With the law fitted per category, T models that law's residual: a steady extra velocity on
+    the other category's windows (whose law this is not) must not change the held-out object's T,
+    while on one fit over every window it pulls T to the grid's longest."""
+    from leeway.models.baselines import recent_error_fit
+
+    ds = _windows_on_a_line("forecast")
+    d = ds.copy(deep=True)
+    b = d.window_object.values == 1
+    u = np.array([0.3, -0.2])
+    steps = d.step.values.astype(float) - d.step.values[-1]
+    d["track_enc"].values[b] += (u[None, :] * steps[:, None])[None].astype(d.track_enc.dtype)
+    d["y_out"].values[b] += (u[None, :] * d.lead.values[:, None])[None].astype(d.y_out.dtype)
+    groups = np.array([0, 1])
+    np.testing.assert_array_equal(recent_error_fit(d, groups)[0][0], recent_error_fit(ds, groups)[0][0])
+    t_h = float(ds.attrs["t_h_s"])
+    assert recent_error_fit(d)[0][0, 4] == pytest.approx(400.0 * t_h)
+
+
 def _score(name, rmse, reps, kind):
     from leeway.evaluation.drift import Score
     rmse, reps = np.asarray(rmse, float), np.asarray(reps, float)

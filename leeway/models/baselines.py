@@ -12,8 +12,8 @@ the forcing after t0 only through a forcing-forecast mode (``hindcast`` / ``pers
 * ``recent_error`` -- physics plus the persistence of its own recent error, what operational drift
   correction does: the ``leeway_fit`` forecast of the fold plus r0 T (1 - exp(-tau / T)), r0 the
   observed velocity over the last hour of fixes (at most l_e of them) minus the fitted law's
-  velocity at t0 (the forcing at t0), T fitted per fold on its training windows (a grid, hindcast
-  forcing); only fixes <= t0 and the mode's forcing enter.
+  velocity at t0 (the forcing at t0), T fitted per fold on the windows the law was fitted on (a
+  grid, hindcast forcing); only fixes <= t0 and the mode's forcing enter.
 * ``leeway_fit`` -- a leeway model in the USCG / OpenDrift form: the object moves with the
   current plus a downwind and a crosswind leeway, each linear in the 10 m wind speed U10,
 
@@ -119,16 +119,21 @@ def leeway_coefficients(ds: xr.Dataset, groups: np.ndarray | None = None) -> tup
     its test indices."""
     disp = displacement(ds)
     cur_h, reg_h = leeway_regressors(ds, "hindcast")
-    obj = ds.window_object.values
     coefs, idx = [], []
     for k in range(ds.sizes["fold"]):
-        tr = ds.role.values[k] == TRAIN
-        if groups is not None:
-            tr &= np.asarray(groups)[obj] == np.asarray(groups)[k]
-        tr = np.flatnonzero(tr)
+        tr = fit_windows(ds, k, groups)
         coefs.append(fit_leeway(reg_h[tr], disp[tr] - cur_h[tr]))
         idx.append(np.flatnonzero(ds.role.values[k] == TEST))
     return np.stack(coefs), idx
+
+
+def fit_windows(ds: xr.Dataset, k: int, groups: np.ndarray | None = None) -> np.ndarray:
+    """Indices of fold ``k``'s training windows the physics is fitted on: all of them, or with
+    ``groups`` those of objects in the held-out object's category."""
+    tr = ds.role.values[k] == TRAIN
+    if groups is not None:
+        tr &= np.asarray(groups)[ds.window_object.values] == np.asarray(groups)[k]
+    return np.flatnonzero(tr)
 
 
 def law_velocity_at_origin(ds: xr.Dataset, c: np.ndarray) -> np.ndarray:
@@ -157,7 +162,9 @@ def error_decay(tau: np.ndarray, T: float) -> np.ndarray:
 
 
 def recent_error_fit(ds: xr.Dataset, groups: np.ndarray | None = None) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Per fold: (a_d, b_d, a_c, b_c, T) fitted on its training windows, and its test indices."""
+    """Per fold: (a_d, b_d, a_c, b_c, T) fitted on its training windows (of the held-out object's
+    category, with ``groups``: T on the same windows as the law, whose residual it models), and its
+    test indices."""
     coefs, idx = leeway_coefficients(ds, groups)
     tau = ds.lead.values.astype(float)
     t_h = float(ds.attrs["t_h_s"])
@@ -169,7 +176,7 @@ def recent_error_fit(ds: xr.Dataset, groups: np.ndarray | None = None) -> tuple[
     for k in range(ds.sizes["fold"]):
         c = coefs[k]
         r0 = v_obs - law_velocity_at_origin(ds, c)                          # (W, 2)
-        tr = np.flatnonzero(ds.role.values[k] == TRAIN)
+        tr = fit_windows(ds, k, groups)
         phys_h = cur_h[tr] + np.einsum("wltx,t->wlx", reg_h[tr], c)          # (n, L, 2) displacement
         resid = disp[tr] - phys_h
         err = [np.mean((resid - r0[tr][:, None] * error_decay(tau, T)[None, :, None]) ** 2) for T in grid]
