@@ -299,3 +299,15 @@ def test_each_forcing_mode_stops_early_on_its_own():
         alone = predict_folds("rnn", res.graphdef, res.mode_states[m], data)
         for k in range(K):
             np.testing.assert_array_equal(both[k][m], alone[k][m])
+
+
+def test_tasks_side_by_side_keep_their_order_and_raise_a_tasks_error():
+    """The worker processes' results come back in the tasks' order whatever the submission order,
+    and a failing task's error reaches the caller (its workers are then terminated, not awaited)."""
+    import math
+
+    from leeway.models.drift.run import map_in_processes
+
+    assert map_in_processes(math.sqrt, [(4.0,), (9.0,), (16.0,)], workers=2, cost=[1, 3, 2]) == [2.0, 3.0, 4.0]
+    with pytest.raises(ValueError, match="math domain error"):
+        map_in_processes(math.sqrt, [(4.0,), (-1.0,)], workers=2)

@@ -150,16 +150,20 @@ def write_dataset(ds: xr.Dataset, path: str | Path, attrs: dict[str, str]) -> No
 
 
 def read_dataset(path: str | Path, variables: Iterable[str] = (),
-                 dims: Iterable[str] = ()) -> xr.Dataset:
-    """Load an artifact into memory and check it has ``variables`` and ``dims``.
+                 dims: Iterable[str] = (), only: bool = False) -> xr.Dataset:
+    """Load an artifact into memory and check it has ``variables`` and ``dims``; ``only``: load
+    those variables alone (and their coordinates, and the attributes).
 
     Raises :class:`ArtifactError` naming the file and everything that is missing.
     """
     path = Path(path)
+    variables = list(variables)
     if not path.is_file():
         raise ArtifactError(f"{path}: artifact not found (run the stage that writes it: `dvc repro`)")
     try:
         with xr.open_dataset(path, engine="netcdf4") as ds:
+            if only and all(v in ds.variables for v in variables):
+                ds = ds[variables]
             ds = ds.load()
     except (OSError, ValueError) as exc:
         raise ArtifactError(f"{path}: not a readable netCDF file: {exc}") from None

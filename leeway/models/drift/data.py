@@ -107,14 +107,22 @@ def validation_split(role_k: np.ndarray, obj: np.ndarray, start: np.ndarray, val
     return cat(train), cat(val)
 
 
+def fold_splits(ds: xr.Dataset, val_fraction: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per fold, (train, validation) window indices (:func:`validation_split`); a fold without a
+    validation slice (too few windows) validates on its training windows."""
+    span = int(ds.attrs["encoder_length"]) + int(ds.attrs["decoder_length"])
+    role, obj, start = ds.role.values, ds.window_object.values, ds.window_start.values
+    out = []
+    for k in range(role.shape[0]):
+        tr, va = validation_split(role[k], obj, start, val_fraction, span)
+        out.append((tr, va if len(va) else tr))
+    return out
+
+
 def validation_sizes(ds: xr.Dataset, val_fraction: float) -> int:
     """The largest validation slice of a windows dataset's folds (what :func:`load_fold_data` makes
     ``val_idx``), without building the folds' data."""
-    span = int(ds.attrs["encoder_length"]) + int(ds.attrs["decoder_length"])
-    role, obj, start = ds.role.values, ds.window_object.values, ds.window_start.values
-    sizes = [len(va) if len(va) else len(tr)
-             for tr, va in (validation_split(role[k], obj, start, val_fraction, span) for k in range(role.shape[0]))]
-    return max(sizes)
+    return max(len(va) for _, va in fold_splits(ds, val_fraction))
 
 
 CLOCK = "time_s"       # the input left out of the networks' encoder (a shared clock on the lake)
@@ -143,18 +151,15 @@ def load_fold_data(ds: xr.Dataset, val_fraction: float, groups: np.ndarray | Non
     w = ds.sizes["window"]
     role = ds.role.values
     obj = ds.window_object.values
-    start = ds.window_start.values
-    span = int(ds.attrs["encoder_length"]) + int(ds.attrs["decoder_length"])
     train_idx, val_idx, test_idx = [], [], []
     folds = [str(f) for f in ds.fold.values]
-    for k, fold in enumerate(folds):
-        tr, va = validation_split(role[k], obj, start, val_fraction, span)
+    for k, (fold, (tr, va)) in enumerate(zip(folds, fold_splits(ds, val_fraction))):
         te = np.flatnonzero(role[k] == TEST)
         for what, idx in (("training", tr), ("test", te)):
             if len(idx) == 0:
                 raise ValueError(f"fold {fold}: no {what} windows (t_h = {ds.attrs['t_h_s']} s)")
         train_idx.append(np.concatenate([tr, tr + w]))
-        val_idx.append(va if len(va) else tr)
+        val_idx.append(va)
         test_idx.append(te)
     cols = input_columns(ds.feature.values)
     x = np.concatenate([ds.x_enc.values, ds.x_enc_aug.values])[..., cols].astype(np.float32)

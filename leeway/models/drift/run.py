@@ -111,21 +111,17 @@ def map_in_processes(fn, tasks: list[tuple], workers: int = 0, cost: list[float]
     if n <= 1:
         return [fn(*t) for t in tasks]
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
 
     from leeway.runtime import configure_process
     order = sorted(range(len(tasks)), key=lambda i: -(cost[i] if cost else 0.0))
     log.info("%d tasks in %d processes", len(tasks), n)
-    ex = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=configure_process)
-    try:
-        futures = {i: ex.submit(fn, *tasks[i]) for i in order}
-        out = [futures[i].result() for i in range(len(tasks))]
-    except BaseException:
-        ex.shutdown(wait=False, cancel_futures=True)
-        for proc in list(getattr(ex, "_processes", {}).values()):
-            proc.terminate()
-        raise
-    ex.shutdown()
+    # a Pool, not a ProcessPoolExecutor: leaving the block on an error terminates the workers
+    # (public API), where the executor can only cancel what has not started
+    with mp.get_context("spawn").Pool(n, initializer=configure_process) as pool:
+        pending = {i: pool.apply_async(fn, tasks[i]) for i in order}      # queued largest first
+        out = [pending[i].get() for i in range(len(tasks))]
+        pool.close()
+        pool.join()
     return out
 
 
@@ -143,7 +139,11 @@ def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, pred
     if not spec.text:      # the text ablation only differs for models that read text
         combos = [c for c in combos if not c[0].endswith("_notext")]
     files = {c: Path(windows_dir) / f"{c[0]}_th{c[1]}.nc" for c in combos}
-    windows = {c: read_dataset(f, variables=WINDOW_VARS, dims=["window", "fold", "lead"]) for c, f in files.items()}
+    # the curve fit fits here; the networks' worker processes read their own file, so here only
+    # what sizes the padding
+    light = ["role", "window_object", "window_start"]
+    windows = {c: read_dataset(f, variables=light, dims=["window", "fold"], only=True) if spec.neural else
+               read_dataset(f, variables=WINDOW_VARS, dims=["window", "fold", "lead"]) for c, f in files.items()}
     section = getattr(p.train, model)
     phash = params_hash({"seed": p.seed, "common": tc.model_dump(), model: section.model_dump(),
                          "windows": windows_params, "leeway_fit_by": d.baselines.leeway_fit_by})

@@ -186,7 +186,11 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
     # early stopping reads every val_stride-th validation window: windows one step apart share all
     # but one step of their targets, so the thinned slice estimates the same loss at a fraction of the cost
     v_cap = None if cfg.val_capacity is None else -(-cfg.val_capacity // cfg.val_stride)
-    v_idx, v_mask = (jnp.asarray(t) for t in pad_indices([v[::cfg.val_stride] for v in data.val_idx], v_cap))
+    v_thin = [v[::cfg.val_stride] for v in data.val_idx]
+    if cfg.val_stride > 1:
+        log.info("%s: early stopping scores every %d-th validation window: %d of %d (all folds; the model "
+                 "choice scores all)", name, cfg.val_stride, sum(map(len, v_thin)), sum(map(len, data.val_idx)))
+    v_idx, v_mask = (jnp.asarray(t) for t in pad_indices(v_thin, v_cap))
     streams = [_Stream(batcher.pool(p), r) for p, r in zip(data.train_idx, rngs)]
 
     M = 2 if data.correction else 1          # early stopping per forcing mode in the correction form
