@@ -314,6 +314,7 @@ stages:
     deps:
       - stages/train.py
       - leeway/models/drift
+      - leeway/params.py          # which combos and split studies a model trains (Dataset.combos, .trains)
       - leeway/registry.py
       - leeway/data/features.py
       - leeway/data/windows.py
@@ -348,6 +349,7 @@ stages:
         - leeway/evaluation
         - leeway/models/baselines.py
         - leeway/models/baseline_run.py
+        - leeway/params.py        # which forecasters each table lists (Dataset.combos, .trains)
         - leeway/registry.py
         - leeway/profiles.py
         - leeway/geo.py
