@@ -23,7 +23,7 @@ def main() -> None:
     p = load_params()
     d, at = p.dataset(args.dataset), DatasetPaths(args.dataset)
     if d.scoring.metric == "rmse_m":
-        evaluate(p, args.dataset, at.predictions, at.baselines, at.reports,
+        evaluate(p, args.dataset, at.windows, at.predictions, at.baselines, at.reports,
                  profile_name(read_params_yaml(DEFAULT_PATH), read_params_yaml(args.profile)))
         return
     sc = d.scoring

@@ -267,3 +267,40 @@ def test_track_bootstrap_means_leave_unobserved_targets_out():
     full, full_reps = boot.mean(np.nan_to_num(values, nan=4.0))
     np.testing.assert_allclose(full, [5.0, 6.0])
     np.testing.assert_array_equal(reps[:, 0], full_reps[:, 0])      # lead 1 untouched by lead 2's gap
+
+
+def _predictions(pred: np.ndarray, truth: np.ndarray, fold: np.ndarray, start: np.ndarray) -> xr.Dataset:
+    W, L = truth.shape[:2]
+    return xr.Dataset({"prediction": (("mode", "window", "lead", "xy"), pred[None]),
+                       "truth": (("window", "lead", "xy"), truth), "fold_index": ("window", fold),
+                       "window_index": ("window", np.arange(W)), "window_start": ("window", start)},
+                      coords={"lead": np.arange(1, L + 1) * 1.0},
+                      attrs={"seq2seq": 1, "label": "m", "model": "m", "t_h_s": 1.0})
+
+
+def test_a_target_the_ingest_held_is_not_scored_on_the_lake():
+    """A held (not observed) target carrying a large error leaves every figure of the metre scoring
+    as it is without that error; scored, it would move them."""
+    from leeway.evaluation.drift import score, scorer_for
+
+    rng = np.random.default_rng(3)
+    W, L = 40, 3
+    fold, start = np.repeat([0, 1], W // 2), np.tile(np.arange(W // 2), 2)
+    truth = rng.normal(0, 5, (W, L, 2))
+    pred = truth + rng.normal(0, 1, (W, L, 2))
+    bad = pred.copy()
+    bad[7, 2] += 1000.0                                    # window 7, lead 3: a held fix, far off
+    observed = np.ones((W, L), bool)
+    observed[7, 2] = False
+    scorer = scorer_for(_predictions(pred, truth, fold, start), 5.0, 200, 0.95, [0])
+    run = lambda p, obs: score({"m": _predictions(p, truth, fold, start)}, {"m": "learned"}, scorer, ["a", "b"],
+                               1.0, ["hindcast"], obs)[("hindcast", "m")]
+    clean, held, scored = run(pred, observed), run(bad, observed), run(bad, None)
+    np.testing.assert_array_equal(held.rmse, clean.rmse)
+    np.testing.assert_array_equal(held.reps, clean.reps)
+    np.testing.assert_array_equal(held.mae, clean.mae)
+    assert held.all_rmse == clean.all_rmse and held.per_object == clean.per_object
+    keep = np.arange(W) != 7
+    np.testing.assert_allclose(clean.rmse[2], np.sqrt(np.mean((pred - truth)[keep, 2] ** 2)))
+    assert scored.rmse[2] > 50 and scored.per_object["a"]["rmse_m"] > 50
+    np.testing.assert_array_equal(scored.rmse[:2], clean.rmse[:2])     # the other leads: untouched

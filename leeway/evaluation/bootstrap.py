@@ -65,32 +65,37 @@ class Bootstrap:
         units = track_units(track)
         return cls(units, resample_counts(units, None, n_samples, seed), level)
 
-    def _sums(self, sq: np.ndarray, select: np.ndarray | None):
-        """Per-block sums of squared errors (nB, ...) and element counts (nB,)."""
-        w = np.ones(len(sq)) if select is None else select.astype(float)
-        sse = np.zeros((self.n_blocks,) + sq.shape[1:])
-        np.add.at(sse, self.blocks, sq * w.reshape((-1,) + (1,) * (sq.ndim - 1)))
-        n = np.bincount(self.blocks, weights=w, minlength=self.n_blocks)
-        return sse, n
+    def _sums(self, values: np.ndarray, select: np.ndarray | None):
+        """Per-block sums of ``values`` (W, ...) and counts of their finite entries (nB, ...); NaN
+        entries (a target that is no observed fix) count in neither."""
+        ok = np.isfinite(values)
+        if select is not None:
+            ok &= select.astype(bool).reshape((-1,) + (1,) * (values.ndim - 1))
+        sums = np.zeros((self.n_blocks,) + values.shape[1:])
+        np.add.at(sums, self.blocks, np.where(ok, values, 0.0))
+        n = np.zeros((self.n_blocks,) + values.shape[1:])
+        np.add.at(n, self.blocks, ok.astype(float))
+        return sums, n
+
+    def _resampled(self, values: np.ndarray, select: np.ndarray | None = None):
+        """(point mean (...), replicate means (R, ...)) of the finite entries of ``values``."""
+        sums, n = self._sums(values, select)
+        num = np.tensordot(self.counts, sums, axes=(1, 0))
+        den = np.tensordot(self.counts, n, axes=(1, 0))
+        return sums.sum(axis=0) / np.maximum(n.sum(axis=0), 1), num / np.maximum(den, 1e-12)
 
     def replicates(self, sq: np.ndarray, select: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(point RMSE (...), replicate RMSEs (R, ...)) of squared errors ``sq`` (W, ...)."""
-        sse, n = self._sums(sq, select)
-        point = np.sqrt(sse.sum(0) / max(n.sum(), 1))
-        num = np.tensordot(self.counts, sse, axes=(1, 0))
-        den = (self.counts @ n).reshape((-1,) + (1,) * (sq.ndim - 1))
-        return point, np.sqrt(num / np.maximum(den, 1e-12))
+        """(point RMSE (...), replicate RMSEs (R, ...)) of squared errors ``sq`` (W, ...) over the
+        windows ``select`` (default: all); NaN entries (a target that is no observed fix) are left out."""
+        point, reps = self._resampled(sq, select)
+        return np.sqrt(point), np.sqrt(reps)
 
     def mean(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(point mean (...), replicate means (R, ...)) of ``values`` (W, ...) over windows; NaN
         entries (a target that is no observed fix) are left out of every mean."""
         ok = np.isfinite(values)
-        v = np.where(ok, values, 0.0)
-        sums, _ = self._sums(v, None)
-        n, _ = self._sums(ok.astype(float), None)
-        num = np.tensordot(self.counts, sums, axes=(1, 0))
-        den = np.tensordot(self.counts, n, axes=(1, 0))
-        return v.sum(axis=0) / np.maximum(ok.sum(axis=0), 1), num / np.maximum(den, 1e-12)
+        _, reps = self._resampled(values)
+        return np.where(ok, values, 0.0).sum(axis=0) / np.maximum(ok.sum(axis=0), 1), reps
 
     def paired(self, diff: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Mean of per-window differences ``diff`` (W, ...) of two forecasters and its interval."""

@@ -44,13 +44,18 @@ def scorer_for(ds, block_s: float, n_samples: int, level: float, seed) -> Bootst
 
 
 def score(preds: dict, kinds: dict[str, str], scorer: Bootstrap, objects: list[str], mape_min_abs_m: float,
-          modes: list[str]) -> dict[tuple[str, str], Score]:
-    """{(mode, name): Score} for predictions ``preds[name]`` (one split and t_h, same windows)."""
+          modes: list[str], observed: np.ndarray | None = None) -> dict[tuple[str, str], Score]:
+    """{(mode, name): Score} for predictions ``preds[name]`` (one split and t_h, same windows);
+    ``observed`` (W, L), in the predictions' window order: False where the target is no observed fix
+    (the ingest held or filled it), left out of every figure."""
     out = {}
     first = next(iter(preds.values()))
     truth = first.truth.values.astype(float)
     fold = first.fold_index.values
     key = windows_key(first)
+    obs = np.ones(truth.shape[:2], bool) if observed is None else np.asarray(observed, bool)
+    if obs.shape != truth.shape[:2]:
+        raise ValueError(f"observed {obs.shape}: expected (window, lead) {truth.shape[:2]}")
     for name, ds in preds.items():
         if windows_key(ds) != key:
             raise ValueError(f"predictions of {name} cover other windows than {first.attrs['model']}")
@@ -58,23 +63,35 @@ def score(preds: dict, kinds: dict[str, str], scorer: Bootstrap, objects: list[s
         nat = native_leads(seq, ds.sizes["lead"])
         for m, mode in enumerate(modes):
             pred = ds.prediction.values[m].astype(float)
-            sq = np.mean((pred - truth) ** 2, axis=2)                      # (W, L)
-            ab = np.mean(np.abs(pred - truth), axis=2)                     # (W, L)
+            sq = np.where(obs, np.mean((pred - truth) ** 2, axis=2), np.nan)    # (W, L)
+            ab = np.where(obs, np.mean(np.abs(pred - truth), axis=2), np.nan)   # (W, L)
             point, reps = scorer.replicates(sq)
             lo, hi = scorer.interval(reps)
-            ap, areps = scorer.replicates(sq.mean(axis=1))
+            ap, areps = scorer.replicates(_finite_mean(sq, axis=1))
             s = Score(name, str(ds.attrs["label"]), kinds[name], ds.lead.values, point, reps, lo, hi,
-                      float(ap), areps, mae=ab.mean(axis=0))
+                      float(ap), areps, mae=_finite_mean(ab, axis=0))
             for k, oid in enumerate(objects):
                 sel = fold == k
                 if not sel.any():
                     continue
-                s.per_object[oid] = metrics(pred[sel][:, nat], truth[sel][:, nat], mape_min_abs_m)
+                po, to, keep = pred[sel][:, nat], truth[sel][:, nat], obs[sel][:, nat]
+                if not keep.all():
+                    po, to = po[keep], to[keep]
+                s.per_object[oid] = metrics(po, to, mape_min_abs_m)
                 p_o, r_o = scorer.replicates(sq, sel)
                 s.per_object_lead[oid] = (p_o,) + scorer.interval(r_o)
-                s.per_object_mae[oid] = ab[sel].mean(axis=0)
+                s.per_object_mae[oid] = _finite_mean(ab[sel], axis=0)
             out[(mode, name)] = s
     return out
+
+
+def _finite_mean(a: np.ndarray, axis: int) -> np.ndarray:
+    """Mean over ``axis`` of the finite entries (NaN where there are none)."""
+    ok = np.isfinite(a)
+    if ok.all():
+        return a.mean(axis=axis)
+    n = ok.sum(axis=axis)
+    return np.where(n > 0, np.where(ok, a, 0.0).sum(axis=axis) / np.maximum(n, 1), np.nan)
 
 
 def best_of(scores: list[Score], j: int | None, level: float) -> tuple[Score, bool]:

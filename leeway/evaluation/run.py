@@ -38,10 +38,23 @@ TRAJECTORY_MODELS = ("mm_attention_sts_lstm", "mm_sts_transformer")
 PRED_VARS = ["prediction", "truth", "window_index", "window_start", "fold_index", "origin_time_s"]
 
 
-def evaluate(p: Params, dataset: str, predictions: Path, baselines: Path, reports: Path, profile: str) -> None:
+def observed_targets(wfile: Path, preds) -> np.ndarray:
+    """(W, L) of predictions ``preds``' windows: True where the target is an observed fix (the
+    windows' ``target_observed``); a held or filled one is logged and counted, and not scored."""
+    w = read_dataset(wfile, variables=["target_observed"], dims=["window", "lead"])
+    obs = w.target_observed.values[preds.window_index.values] == 1
+    if not obs.all():
+        log.info("%s: %d of %d test targets are no observed fix (the ingest held an older one): not scored", wfile.name,
+                 int((~obs).sum()), obs.size)
+    return obs
+
+
+def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baselines: Path, reports: Path,
+             profile: str) -> None:
     """Score every forecaster of a dataset scored in metres (the learned models' predictions under
-    ``predictions``, the baselines' under ``baselines``) and write the reports under ``reports``;
-    ``profile`` names the params profile in force (for the reports' README)."""
+    ``predictions``, the baselines' under ``baselines``; the targets the ingest held or filled, per the
+    windows under ``windows``, not scored) and write the reports under ``reports``; ``profile`` names
+    the params profile in force (for the reports' README)."""
     d = p.dataset(dataset)
     ev = d.scoring
     models = list(p.train.common.models)
@@ -72,7 +85,8 @@ def evaluate(p: Params, dataset: str, predictions: Path, baselines: Path, report
                 scorers[k] = scorer_for(first, ev.bootstrap_block_s, ev.bootstrap_samples, ev.confidence,
                                         [p.seed, 17, th, len(scorers)])
             obj_ids = [str(o) for o in first.fold.values]
-            scores[(pr, th)] = score(loaded[pr], kinds, scorers[k], obj_ids, ev.mape_min_abs_m, modes)
+            scores[(pr, th)] = score(loaded[pr], kinds, scorers[k], obj_ids, ev.mape_min_abs_m, modes,
+                                     observed_targets(windows / f"{pr}_th{th}.nc", first))
             finite_or_raise(scores[(pr, th)])
         preds_traj[th] = loaded.get("paper", loaded[splits[0]])
     obj_list = [(o, objects.get(o, o)) for o in obj_ids]
