@@ -311,3 +311,23 @@ def test_tasks_side_by_side_keep_their_order_and_raise_a_tasks_error():
     assert map_in_processes(math.sqrt, [(4.0,), (9.0,), (16.0,)], workers=2, cost=[1, 3, 2]) == [2.0, 3.0, 4.0]
     with pytest.raises(ValueError, match="math domain error"):
         map_in_processes(math.sqrt, [(4.0,), (-1.0,)], workers=2)
+
+
+def test_the_correction_weight_is_the_least_squares_share_of_the_correction_in_0_1():
+    from leeway.models.drift.correction import correction_weights, weighted
+
+    rng = np.random.default_rng(0)
+    n, L = 50, 3
+    truth = rng.normal(0, 10, (n, L, 2))
+    base = np.stack([truth + rng.normal(0, 1, (n, L, 2))] * 2)               # (mode, n, L, 2): the physics
+    r = truth[None] - base
+    c = np.empty_like(base)
+    c[0, :, 0], c[0, :, 1], c[0, :, 2] = r[0, :, 0], 2 * r[0, :, 1], -r[0, :, 2]   # exact, twice too much, wrong way
+    c[1] = 0.0                                                                   # an untrained correction
+    w = correction_weights([base + c], [base], [truth])
+    np.testing.assert_allclose(w[0, 0], [1.0, 0.5, 0.0], atol=1e-6)
+    np.testing.assert_array_equal(w[0, 1], [1.0, 1.0, 1.0])
+    out = weighted([base + c], [base], w)[0]
+    np.testing.assert_allclose(out[0, :, :2], truth[:, :2], atol=1e-9)          # the weighted forecast is the truth
+    np.testing.assert_allclose(out[0, :, 2], base[0, :, 2])                     # a harmful correction is dropped
+    np.testing.assert_array_equal(out[1], base[1])

@@ -159,8 +159,8 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     forcing_lead, forcing_int = forcing_after_origin(wind, cur, tau, o_full, o_full[:, None] + np.arange(1, l_d + 1) * stride)
     vel0 = np.array([[f.object_vel_east_mps.values[n_past], f.object_vel_north_mps.values[n_past]]], np.float32)
     stats = dict(np.load(weights))
-    if "__physics_coef" not in stats:
-        raise UsageError(f"{weights}: weights of an older pipeline (no physics coefficients); `dvc repro train@lake-{model}`")
+    if "__physics_coef" not in stats or "__correction_weight" not in stats:
+        raise UsageError(f"{weights}: weights of an older pipeline (no physics coefficients or correction weights); `dvc repro train@lake-{model}`")
     K = len(folds)
     # the physics this fold's network corrects (the recent-error baseline with the fold's coefficients),
     # then the correction's decoder inputs, exactly as the train stage builds them
@@ -181,6 +181,9 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
                     kf, vel0, physics=physics, dec=dec)
     graphdef, state = load_stack(model, weights, x_in.shape[-1], l_d, K, emb.shape[1], correction=True)
     point = predict_folds(model, graphdef, state, data, idx_list=[np.array([0])] * K)[k][0, 0]   # forcing-forecast mode
+    # the correction weighted per lead as the train stage fitted it on validation windows
+    phys = base[k, 0, 0].astype(float) + origin[0]
+    point = phys + stats["__correction_weight"][k, 0][:, None] * (point - phys)
     with xr.open_dataset(preds) as p:
         other = p.fold_index.values != k
         resid = (p.truth.values - p.prediction.values[0])[other]         # (N, l_d, 2)

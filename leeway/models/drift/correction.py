@@ -21,6 +21,12 @@ current there (standardised like the encoder's), the physics displacement (in un
 lead's scale), the recent error r0 (in units of its RMS) and the lead's fraction of the horizon
 (:data:`DECODER_INPUTS`).  No prediction is fed back: training computes exactly the forecast
 the test makes, so the validation loss is the forecast's own error.
+
+After training, the correction's **weight** per fold, forcing mode and lead, w in [0, 1], is
+fitted on the fold's validation windows (:func:`correction_weights`): the forecast is
+physics + w (network - physics).  Where the correction does not help on validation (often the
+first leads, where the recent error already holds most of what is knowable) w shrinks it towards
+the physics; w = 1 keeps the network's own forecast.
 """
 
 from __future__ import annotations
@@ -46,6 +52,24 @@ def physics_arrays(ds: xr.Dataset, coef: np.ndarray) -> tuple[np.ndarray, np.nda
     base = np.stack([recent_error_forecast(ds, c[:4], float(c[4]), every) - origin for c in coef])
     r0 = np.stack([v_obs - law_velocity_at_origin(ds, c[:4]) for c in coef])
     return base.astype(np.float32), r0.astype(np.float32)
+
+
+def correction_weights(preds: list[np.ndarray], base: list[np.ndarray], truth: list[np.ndarray]) -> np.ndarray:
+    """(K, mode, l_d) per fold: the weight w in [0, 1] of the learned correction c = forecast -
+    physics that minimises sum |truth - physics - w c|^2 over the windows given (the validation
+    windows) and both components: w = <c, r> / <c, c>, r = truth - physics, clipped to [0, 1].
+    ``preds``, ``base`` (mode, n, l_d, 2) and ``truth`` (n, l_d, 2) per fold, absolute metres."""
+    out = []
+    for pr, b, t in zip(preds, base, truth):
+        c, r = pr - b, t[None] - b
+        num, den = (c * r).sum(axis=(1, 3)), (c * c).sum(axis=(1, 3))
+        out.append(np.where(den > 0, np.clip(num / np.where(den > 0, den, 1.0), 0.0, 1.0), 1.0))
+    return np.stack(out).astype(np.float32)
+
+
+def weighted(preds: list[np.ndarray], base: list[np.ndarray], weight: np.ndarray) -> list[np.ndarray]:
+    """physics + w (forecast - physics) per fold (shapes as :func:`correction_weights`)."""
+    return [b + weight[k][:, None, :, None] * (pr - b) for k, (pr, b) in enumerate(zip(preds, base))]
 
 
 def fit_physics(ds: xr.Dataset, groups: np.ndarray | None = None) -> dict[str, np.ndarray]:

@@ -41,6 +41,11 @@ def validation_rmse(data, preds: list[np.ndarray]) -> tuple[np.ndarray, np.ndarr
     return np.stack(model, axis=1), np.stack(phys, axis=1)
 
 
+def physics_of(data, idx_list: list[np.ndarray]) -> list[np.ndarray]:
+    """Per fold, the physics forecast (mode, n, l_d, 2) of windows ``idx_list[k]``, absolute metres."""
+    return [data.absolute(data.physics["base"][k][:, i], i) for k, i in enumerate(idx_list)]
+
+
 def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Path, cap: int, vcap: int,
                 mdir: Path, pdir: Path, phash: str) -> list[list]:
     """Train ``model`` on one windows file (protocol ``pr``, t_h ``th``) on every fold; write its weights
@@ -58,12 +63,25 @@ def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Pa
     extra = {"x_mean": d.x_mean, "x_std": d.x_std, "y_mean": d.y_mean, "y_std": d.y_std}
     val_vars = {}
     if d.correction:
+        from leeway.models.drift.correction import correction_weights, weighted
+        # the correction's weight per fold, mode and lead, fitted on the validation windows
+        val_preds = res.predict(d, capacity=cap, idx_list=d.val_idx)
+        val_base = physics_of(d, d.val_idx)
+        weight = correction_weights(val_preds, val_base, [d.absolute(d.y_out[i], i) for i in d.val_idx])
+        preds = weighted(preds, physics_of(d, d.test_idx), weight)
         extra.update({"physics_coef": d.physics["coef"], "lead_scale": d.physics["scale"],
-                      "r0_scale": d.physics["r0_scale"]})
-        v_model, v_phys = validation_rmse(d, res.predict(d, capacity=cap, idx_list=d.val_idx))
+                      "r0_scale": d.physics["r0_scale"], "correction_weight": weight})
+        v_model, v_phys = validation_rmse(d, weighted(val_preds, val_base, weight))
+        log.info("%s %s t_h=%d: the correction's weight per lead (validation; fold mean, %s): %s", model, pr, th,
+                 " / ".join(FORCING_MODES), "; ".join(np.array2string(weight.mean(axis=0)[m], precision=2)
+                                                      for m in range(weight.shape[1])))
         val_vars = {
+            "correction_weight": (("fold", "mode", "lead"), weight, "1",
+                                  "weight of the learned correction (forecast = physics + w (network - physics)), "
+                                  "fitted on the fold's validation windows"),
             "validation_rmse_m": (("mode", "fold"), v_model, "m",
-                                  "RMSE over the fold's validation windows and leads (restored weights)"),
+                                  "RMSE over the fold's validation windows and leads (restored weights, the "
+                                  "correction weighted; the weights are fitted on the same windows)"),
             "physics_validation_rmse_m": (("mode", "fold"), v_phys, "m",
                                           "the physics' RMSE over the same validation windows")}
         log.info("%s %s t_h=%d: validation RMSE / physics' %s", model, pr, th,
