@@ -160,7 +160,8 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     vel0 = np.array([[f.object_vel_east_mps.values[n_past], f.object_vel_north_mps.values[n_past]]], np.float32)
     stats = dict(np.load(weights))
     if "__physics_coef" not in stats or "__correction_weight" not in stats:
-        raise UsageError(f"{weights}: weights of an older pipeline (no physics coefficients or correction weights); `dvc repro train@lake-{model}`")
+        raise UsageError(f"{weights}: weights of an older pipeline (no physics coefficients or correction "
+                         f"weights); `dvc repro train@lake-{model}`")
     K = len(folds)
     # the physics this fold's network corrects (the recent-error baseline with the fold's coefficients),
     # then the correction's decoder inputs, exactly as the train stage builds them
