@@ -331,3 +331,19 @@ def test_the_correction_weight_is_the_least_squares_share_of_the_correction_in_0
     np.testing.assert_allclose(out[0, :, :2], truth[:, :2], atol=1e-9)          # the weighted forecast is the truth
     np.testing.assert_allclose(out[0, :, 2], base[0, :, 2])                     # a harmful correction is dropped
     np.testing.assert_array_equal(out[1], base[1])
+
+
+def test_cross_fitted_weights_score_each_half_with_the_other_halfs_weights():
+    from leeway.models.drift.correction import correction_weights, cross_fitted
+
+    rng = np.random.default_rng(1)
+    n, L = 40, 2
+    truth = rng.normal(0, 10, (n, L, 2))
+    base = (truth + rng.normal(0, 1, (n, L, 2)))[None]
+    r = truth[None] - base
+    first = np.arange(n) < n // 2
+    c = np.where(first[None, :, None, None], r, 2 * r)          # the correction: exact on one half, twice too much on the other
+    out = cross_fitted([base + c], [base], [truth], [first])[0]
+    np.testing.assert_allclose(out[0, first], (base + 0.5 * c)[0, first], atol=1e-9)   # weighted as the second half says
+    np.testing.assert_allclose(out[0, ~first], (base + c)[0, ~first], atol=1e-9)       # weighted as the first half says
+    assert correction_weights([base + c], [base], [truth])[0, 0, 0] < 1                # fitted on both: in between

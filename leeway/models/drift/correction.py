@@ -72,6 +72,21 @@ def weighted(preds: list[np.ndarray], base: list[np.ndarray], weight: np.ndarray
     return [b + weight[k][:, None, :, None] * (pr - b) for k, (pr, b) in enumerate(zip(preds, base))]
 
 
+def cross_fitted(preds: list[np.ndarray], base: list[np.ndarray], truth: list[np.ndarray],
+                 first: list[np.ndarray]) -> list[np.ndarray]:
+    """The weighted forecasts of the windows given, each half (``first[k]`` True / False) weighted
+    with the weights fitted on the other half: what the validation windows say of the weighted
+    model without scoring the weights on the windows they were fitted on."""
+    out = []
+    for pr, b, t, a in zip(preds, base, truth, first):
+        o = pr.copy()
+        for fit, use in ((a, ~a), (~a, a)):
+            w = correction_weights([pr[:, fit]], [b[:, fit]], [t[fit]])
+            o[:, use] = weighted([pr[:, use]], [b[:, use]], w)[0]
+        out.append(o)
+    return out
+
+
 def fit_physics(ds: xr.Dataset, groups: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Per fold, from its training windows only: the physics' coefficients ``coef`` (K, 5), its
     forecasts ``base`` and recent errors ``r0`` of every window, the residual RMS per lead

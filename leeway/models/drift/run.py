@@ -41,6 +41,19 @@ def validation_rmse(data, preds: list[np.ndarray]) -> tuple[np.ndarray, np.ndarr
     return np.stack(model, axis=1), np.stack(phys, axis=1)
 
 
+def validation_halves(data) -> list[np.ndarray]:
+    """Per fold, over its validation windows: True for the first half in time of each object's."""
+    obj, start = data.ds.window_object.values, data.ds.window_start.values
+    out = []
+    for i in data.val_idx:
+        first = np.zeros(len(i), bool)
+        for o in np.unique(obj[i]):
+            pos = np.flatnonzero(obj[i] == o)
+            first[pos[np.argsort(start[i][pos], kind="stable")][: len(pos) // 2]] = True
+        out.append(first)
+    return out
+
+
 def physics_of(data, idx_list: list[np.ndarray]) -> list[np.ndarray]:
     """Per fold, the physics forecast (mode, n, l_d, 2) of windows ``idx_list[k]``, absolute metres."""
     return [data.absolute(data.physics["base"][k][:, i], i) for k, i in enumerate(idx_list)]
@@ -63,15 +76,17 @@ def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Pa
     extra = {"x_mean": d.x_mean, "x_std": d.x_std, "y_mean": d.y_mean, "y_std": d.y_std}
     val_vars = {}
     if d.correction:
-        from leeway.models.drift.correction import correction_weights, weighted
+        from leeway.models.drift.correction import correction_weights, cross_fitted, weighted
         # the correction's weight per fold, mode and lead, fitted on the validation windows
         val_preds = res.predict(d, capacity=cap, idx_list=d.val_idx)
         val_base = physics_of(d, d.val_idx)
-        weight = correction_weights(val_preds, val_base, [d.absolute(d.y_out[i], i) for i in d.val_idx])
+        val_truth = [d.absolute(d.y_out[i], i) for i in d.val_idx]
+        weight = correction_weights(val_preds, val_base, val_truth)
         preds = weighted(preds, physics_of(d, d.test_idx), weight)
         extra.update({"physics_coef": d.physics["coef"], "lead_scale": d.physics["scale"],
                       "r0_scale": d.physics["r0_scale"], "correction_weight": weight})
-        v_model, v_phys = validation_rmse(d, weighted(val_preds, val_base, weight))
+        # the model choice's figure: each half of the validation windows weighted as the other half says
+        v_model, v_phys = validation_rmse(d, cross_fitted(val_preds, val_base, val_truth, validation_halves(d)))
         log.info("%s %s t_h=%d: the correction's weight per lead (validation; fold mean, %s): %s", model, pr, th,
                  " / ".join(FORCING_MODES), "; ".join(np.array2string(weight.mean(axis=0)[m], precision=2)
                                                       for m in range(weight.shape[1])))
@@ -80,8 +95,9 @@ def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Pa
                                   "weight of the learned correction (forecast = physics + w (network - physics)), "
                                   "fitted on the fold's validation windows"),
             "validation_rmse_m": (("mode", "fold"), v_model, "m",
-                                  "RMSE over the fold's validation windows and leads (restored weights, the "
-                                  "correction weighted; the weights are fitted on the same windows)"),
+                                  "RMSE over the fold's validation windows and leads (restored weights; the "
+                                  "correction weighted, each half of the windows with the weights fitted on the "
+                                  "other half)"),
             "physics_validation_rmse_m": (("mode", "fold"), v_phys, "m",
                                           "the physics' RMSE over the same validation windows")}
         log.info("%s %s t_h=%d: validation RMSE / physics' %s", model, pr, th,
