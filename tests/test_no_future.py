@@ -202,14 +202,23 @@ def test_the_other_objects_future_does_not_reach_a_test_forecast_after_retrainin
         moved_obs[v].values[late, 1:] += rng.normal(0, 5.0, moved_obs[v].values[late, 1:].shape)
     moved = chain(moved_obs, "forecast")
     assert not np.array_equal(moved.y_out.values, ref.y_out.values)     # the others' windows did change
+    from leeway.models.drift.correction import correction_weights, weighted
+    from leeway.models.drift.run import physics_of
+
     cfg = TrainConfig(batch_size=8, max_epochs=3, patience=10, steps_per_epoch=4, seed=2)
     out = []
     for ds in (ref, moved):
         data = load_fold_data(ds, 0.2)
         res = train_folds("sts_lstm", data, cfg)
-        out.append((res.predict(data)[0], recent_error_folds(ds)[2][0]))
+        # the correction's weight, fitted on the validation windows as the train stage does
+        w = correction_weights(res.predict(data, idx_list=data.val_idx), physics_of(data, data.val_idx),
+                               [data.absolute(data.y_out[i], i) for i in data.val_idx])
+        test = weighted(res.predict(data), physics_of(data, data.test_idx), w)[0]
+        out.append((res.predict(data)[0], recent_error_folds(ds)[2][0], w[0], test))
     np.testing.assert_array_equal(out[0][0], out[1][0])
     np.testing.assert_array_equal(out[0][1], out[1][1])
+    np.testing.assert_array_equal(out[0][2], out[1][2])      # fold 0's correction weights
+    np.testing.assert_array_equal(out[0][3], out[1][3])      # and its weighted test forecasts
 
 
 def test_an_untrained_correction_is_the_physics():
