@@ -33,9 +33,9 @@ def validation_rmse(data, preds: list[np.ndarray]) -> tuple[np.ndarray, np.ndarr
     """(model, physics) RMSE in metres over each fold's validation windows and leads, (mode, fold):
     the figures the learned model is chosen by (never the test fold's)."""
     model, phys = [], []
-    for k, (i, pr) in enumerate(zip(data.val_idx, preds)):
+    bases = physics_of(data, data.val_idx) if data.correction else [np.full_like(pr, np.nan) for pr in preds]
+    for i, pr, base in zip(data.val_idx, preds, bases):
         truth = data.absolute(data.y_out[i], i)[None]
-        base = data.absolute(data.physics["base"][k][:, i], i) if data.correction else np.full_like(pr, np.nan)
         model.append(np.sqrt(np.mean((pr - truth) ** 2, axis=(1, 2, 3))))
         phys.append(np.sqrt(np.mean((base - truth) ** 2, axis=(1, 2, 3))))
     return np.stack(model, axis=1), np.stack(phys, axis=1)
@@ -86,7 +86,8 @@ def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Pa
         extra.update({"physics_coef": d.physics["coef"], "lead_scale": d.physics["scale"],
                       "r0_scale": d.physics["r0_scale"], "correction_weight": weight})
         # the model choice's figure: each half of the validation windows weighted as the other half says
-        v_model, v_phys = validation_rmse(d, cross_fitted(val_preds, val_base, val_truth, validation_halves(d)))
+        val_cf = cross_fitted(val_preds, val_base, val_truth, validation_halves(d))
+        v_model, v_phys = validation_rmse(d, val_cf)
         log.info("%s %s t_h=%d: the correction's weight per lead (validation; fold mean, %s): %s", model, pr, th,
                  " / ".join(FORCING_MODES), "; ".join(np.array2string(weight.mean(axis=0)[m], precision=2)
                                                       for m in range(weight.shape[1])))
@@ -99,7 +100,20 @@ def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Pa
                                   "correction weighted, each half of the windows with the weights fitted on the "
                                   "other half)"),
             "physics_validation_rmse_m": (("mode", "fold"), v_phys, "m",
-                                          "the physics' RMSE over the same validation windows")}
+                                          "the physics' RMSE over the same validation windows"),
+            # the validation forecasts themselves (cross-fitted as above): the ensemble of the networks
+            # is scored on them (leeway.evaluation.selection)
+            "validation_prediction": (("mode", "validation_window", "lead", "xy"),
+                                      np.concatenate(val_cf, axis=1).astype(np.float32), "m",
+                                      "forecast of the fold's validation windows (absolute east/north; the "
+                                      "correction weighted as in validation_rmse_m)"),
+            "validation_truth": (("validation_window", "lead", "xy"), np.concatenate(val_truth).astype(np.float32),
+                                 "m", "observed drift at the validation windows' leads"),
+            "validation_window_index": ("validation_window", np.concatenate(d.val_idx).astype(np.int32), "1",
+                                        "index into the windows file"),
+            "validation_fold_index": ("validation_window", np.concatenate(
+                [np.full(len(i), k, np.int32) for k, i in enumerate(d.val_idx)]), "1",
+                "fold whose validation window it is")}
         log.info("%s %s t_h=%d: validation RMSE / physics' %s", model, pr, th,
                  np.round(v_model.mean(axis=1) / v_phys.mean(axis=1), 3).tolist())
     save_stack(res.state, Path(mdir) / f"{pr}_th{th}.npz", extra)
