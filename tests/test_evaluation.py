@@ -236,23 +236,60 @@ def test_headline_verdicts_on_known_differences():
 def test_the_learned_model_is_chosen_on_validation_figures(tmp_path):
     """The candidate of lowest validation RMSE relative to the physics' wins, per mode; the test
     fold's scores are not read."""
-    import xarray as xr
 
     from leeway.evaluation.selection import choose, validation_ratios
 
     def write(model, th, ratio):
-        d = tmp_path / model
-        d.mkdir(exist_ok=True)
         phys = np.full((2, 3), 2.0)
-        xr.Dataset({"validation_rmse_m": (("mode", "fold"), phys * np.array(ratio)[:, None]),
-                    "physics_validation_rmse_m": (("mode", "fold"), phys)}).to_netcdf(d / f"forecast_th{th}.nc")
+        _validation_file(tmp_path, model, th, phys * np.array(ratio)[:, None], phys, np.zeros((6, 4, 2)),
+                         np.full((2, 6, 4, 2), 10.0), np.repeat([0, 1, 2], 2))
 
     write("rnn", 1, [0.9, 1.0]), write("rnn", 10, [0.9, 1.0])
     write("sts_lstm", 1, [1.0, 0.7]), write("sts_lstm", 10, [0.95, 0.8])
     r = validation_ratios(tmp_path, ["curve_fit", "rnn", "sts_lstm"], [1, 10])
-    assert set(r) == {"rnn", "sts_lstm"}                       # the curve fit is physics, not a candidate
+    assert set(r) == {"rnn", "sts_lstm", "ensemble"}           # the curve fit is physics, not a candidate
     np.testing.assert_allclose(r["sts_lstm"], [0.975, 0.75])
+    np.testing.assert_allclose(r["ensemble"], [5.0, 5.0])      # both members 10 m off: 10 / 2
     assert choose(r, ["hindcast", "persistence"]) == {"hindcast": "rnn", "persistence": "sts_lstm"}
+
+
+def _validation_file(root, model, th, rmse, phys, truth, pred, fold, window=None):
+    import xarray as xr
+    d = root / model
+    d.mkdir(exist_ok=True)
+    n = len(truth)
+    xr.Dataset({"validation_rmse_m": (("mode", "fold"), rmse), "physics_validation_rmse_m": (("mode", "fold"), phys),
+                "validation_prediction": (("mode", "validation_window", "lead", "xy"), pred),
+                "validation_truth": (("validation_window", "lead", "xy"), truth),
+                "validation_window_index": ("validation_window", np.arange(n) if window is None else window),
+                "validation_fold_index": ("validation_window", fold)}).to_netcdf(d / f"forecast_th{th}.nc")
+
+
+def test_the_ensemble_is_scored_on_the_mean_of_its_members_validation_forecasts(tmp_path):
+    """Two members wrong by +e and -e: each scores |e| / physics, their mean is exact (ratio 0) and
+    is chosen; per fold, the mean of the fold's RMSE ratios. Members of other validation windows:
+    an error naming the file set."""
+    from leeway.errors import ArtifactError
+    from leeway.evaluation.selection import choose, ensemble_predictions, validation_ratios
+
+    rng = np.random.default_rng(5)
+    truth, fold = rng.normal(0, 50, (8, 3, 2)), np.repeat([0, 1], 4)
+    e = np.concatenate([np.full((1, 4, 3, 2), 3.0), np.full((1, 4, 3, 2), 1.0)], axis=1)     # fold 0: 3 m, fold 1: 1 m
+    e = np.concatenate([e, 2 * e])                                                           # persistence: twice
+    phys = np.full((2, 2), 4.0)
+    for m, sign in (("rnn", 1.0), ("tcn", -1.0)):
+        rmse = np.sqrt((e ** 2).reshape(2, 2, -1).mean(-1))
+        _validation_file(tmp_path, m, 1, rmse, phys, truth, truth[None] + sign * e, fold)
+    r = validation_ratios(tmp_path, ["rnn", "tcn"], [1])
+    np.testing.assert_allclose(r["rnn"], [0.5, 1.0])            # mean of 3/4 and 1/4; twice that
+    np.testing.assert_allclose(r["ensemble"], [0.0, 0.0], atol=1e-12)
+    assert choose(r, ["hindcast", "persistence"]) == {"hindcast": "ensemble", "persistence": "ensemble"}
+    a, b = (_predictions(truth + s, truth, fold, np.arange(8)) for s in (2.0, -1.0))
+    np.testing.assert_allclose(ensemble_predictions({"rnn": a, "tcn": b}, ["rnn", "tcn"]).prediction.values,
+                               truth[None] + 0.5, rtol=1e-6)
+    _validation_file(tmp_path, "tcn", 1, phys, phys, truth, truth[None] + e, fold, window=np.arange(8)[::-1])
+    with pytest.raises(ArtifactError, match="tcn forecasts other windows than rnn"):
+        validation_ratios(tmp_path, ["rnn", "tcn"], [1])
 
 
 def test_track_bootstrap_means_leave_unobserved_targets_out():

@@ -18,6 +18,15 @@ from leeway.data.windows import FORCING_MODES
 from leeway.evaluation import paper_table_iv, table_iv
 from leeway.evaluation.drift import score, scorer_for, windows_key
 from leeway.evaluation.report import write_reports_readme
+from leeway.evaluation.selection import (
+    ENSEMBLE,
+    ENSEMBLE_LABEL,
+    choose,
+    ensemble_predictions,
+    members,
+    selection_lines,
+    validation_ratios,
+)
 from leeway.evaluation.tables import (
     MODE_TEXT,
     ablation_table,
@@ -69,6 +78,12 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     source = lambda n: (baselines if n in all_baselines else predictions) / n
     objects = {o.id: o.name for o in load_catalogue(d.catalogue, f"datasets.{dataset}.catalogue")}
     modes = list(FORCING_MODES)
+    fp = protocols[-1]                 # the protocol of the correction form (the headline's)
+    nets = members(models)             # the ensemble's (forecast protocol only)
+    if nets:
+        kinds[ENSEMBLE], labels[ENSEMBLE] = "learned", ENSEMBLE_LABEL
+    ensemble_on = lambda pr: [ENSEMBLE] * bool(nets and pr == fp)
+    names_in = lambda pr: names + ensemble_on(pr)        # every forecaster scored on pr's windows
 
     scores = {}           # (split, th) -> {(mode, name): Score}
     preds_traj = {}
@@ -76,6 +91,8 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
         splits = [pr for t, pr in combos if t == th]
         loaded = {pr: {n: read_dataset(source(n) / f"{pr}_th{th}.nc", variables=PRED_VARS,
                                        dims=["mode", "window", "lead"]) for n in names_for(pr)} for pr in splits}
+        if nets and fp in loaded:
+            loaded[fp][ENSEMBLE] = ensemble_predictions(loaded[fp], nets)
         # one bootstrap draw for the splits that share their test windows (paper, forecast): paired
         scorers = {}
         for pr in splits:
@@ -143,15 +160,13 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     for th in t_hs:
         for pr in protocols:
             for mode in modes:
-                sc = [scores[(pr, th)][(mode, n)] for n in names]
+                sc = [scores[(pr, th)][(mode, n)] for n in names_in(pr)]
                 lt += [f"## t_h = {th} s, `{pr}` protocol, {MODE_TEXT[mode]}", ""] + lead_table(sc, ev.confidence) + [""]
     atomic_write_text(R / "lead_time.md", "\n".join(lt))
 
     # headline: the one learned model chosen on validation data vs the best baseline (the curve fit,
     # a fitted physics law, among the baselines), per mode, t_h and lead; the per-lead best of every
     # learned model on the test set in a table of its own, labelled optimistic
-    from leeway.evaluation.selection import choose, selection_lines, validation_ratios
-    fp = protocols[-1]
     ratios = validation_ratios(predictions, models, t_hs, fp)
     chosen = choose(ratios, modes)
     hl = ["# Headline: the learned model chosen on validation data vs the best baseline", "",
@@ -181,10 +196,10 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
                    *headline_table(rows, learned_names), ""]
             every = {}
             for pr in protocols:
-                for m in models:
-                    if m != "curve_fit":
+                for m in names_in(pr):
+                    if kinds[m] == "learned":
                         every[f"{m}@{pr}"] = replace(scores[(pr, th)][(mode, m)], name=f"{m}@{pr}")
-            names_o = {f"{m}@{pr}": f"{labels[m]} (`{pr}`)" for pr in protocols for m in models}
+            names_o = {f"{m}@{pr}": f"{labels[m]} (`{pr}`)" for pr in protocols for m in names_in(pr)}
             orows = headline_rows(every, base, ev.confidence) if every else []
             oracle += [f"## {MODE_TEXT[mode]}, t_h = {th} s", "", verdict_summary(orows) + ".", "",
                        *headline_table(orows, names_o), ""]
@@ -212,8 +227,9 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     atomic_write_text(R / "ablations.md", "\n".join(ab))
 
     # DVC metrics and plots
-    mj = {"rmse_all_leads_m": {f"{pr}": {mode: {f"th{th}": {n: round(scores[(pr, th)][(mode, n)].all_rmse, 6)
-                                                               for n in names_for(pr)} for th in sorted({t for t, q in combos if q == pr})}
+    all_rmse = lambda pr, th, mode: {n: round(scores[(pr, th)][(mode, n)].all_rmse, 6)
+                                     for n in names_for(pr) + ensemble_on(pr)}
+    mj = {"rmse_all_leads_m": {f"{pr}": {mode: {f"th{th}": all_rmse(pr, th, mode) for th in sorted({t for t, q in combos if q == pr})}
                                            for mode in modes} for pr in dict.fromkeys(q for _, q in combos)},
           "headline": {mode: {f"th{th}": {"learned_better_leads": sum(r["verdict"] == "learned better" for r in summary[(mode, th)][0]),
                                           "baseline_better_leads": sum(r["verdict"] == "baseline better" for r in summary[(mode, th)][0]),
@@ -225,8 +241,8 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
             for pr in protocols:
                 buf = io.StringIO()
                 cw = csv.writer(buf, lineterminator="\n")
-                cw.writerow(["lead_s", *names])
-                sc = [scores[(pr, th)][("persistence", n)] for n in names]
+                cw.writerow(["lead_s", *names_in(pr)])
+                sc = [scores[(pr, th)][("persistence", n)] for n in names_in(pr)]
                 for j, ls in enumerate(sc[0].lead_s):
                     cw.writerow([f"{float(ls):g}", *(f"{s.rmse[j]:.6g}" for s in sc)])
                 (pdir / f"{pr}_th{th}.csv").write_text(buf.getvalue())
@@ -235,7 +251,7 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     figures = R.parent / "figures" / R.name      # reports/figures/<dataset> (leeway.data.datasets)
     with atomic_directory(figures / "evaluation") as figdir:
         for th in t_hs:
-            panels = {(pr, mode): [scores[(pr, th)][(mode, n)] for n in names] for pr in protocols for mode in modes}
+            panels = {(pr, mode): [scores[(pr, th)][(mode, n)] for n in names_in(pr)] for pr in protocols for mode in modes}
             save_figure(plot_lead_time(panels, th), figdir / f"lead_time_th{th}.png")
             loaded = preds_traj[th]
             tracks = {}

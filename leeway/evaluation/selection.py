@@ -2,13 +2,15 @@
 forecast is scored.
 
 The candidates are the neural models of the forecast protocol (physics plus a learned
-correction).  Each training run stores, per fold and forcing mode, its RMSE over the fold's
+correction) and, with two networks or more, their ensemble: the mean of their (weighted)
+forecasts, one model declared before any run, scored on the members' validation forecasts like
+the others. Each training run stores, per fold and forcing mode, its RMSE over the fold's
 validation windows (never the test fold) beside the physics' RMSE over the same windows
-(``validation_rmse_m``, ``physics_validation_rmse_m``).  A candidate's figure is the mean over
-t_h, folds and the file's windows of that ratio; the lowest wins (ties: the first in
-``train.common.models``).  The headline then compares that one model with the best baseline at
-every lead; the per-lead best of all learned models on the test set stays in a table labelled
-optimistic.
+(``validation_rmse_m``, ``physics_validation_rmse_m``), and those forecasts themselves. A
+candidate's figure is the mean over t_h, folds and the file's windows of that ratio; the lowest
+wins (ties: the first in ``train.common.models``, the ensemble last). The headline then compares
+that one model with the best baseline at every lead; the per-lead best of all learned models on
+the test set stays in a table labelled optimistic.
 """
 
 from __future__ import annotations
@@ -22,6 +24,56 @@ from leeway.io import read_dataset
 from leeway.models.drift import MODELS
 
 VALIDATION_VARS = ["validation_rmse_m", "physics_validation_rmse_m"]
+ENSEMBLE_VARS = ["validation_prediction", "validation_truth", "validation_window_index", "validation_fold_index",
+                 "physics_validation_rmse_m"]
+ENSEMBLE, ENSEMBLE_LABEL = "ensemble", "Ensemble of the networks"
+
+
+def members(models: list[str]) -> list[str]:
+    """The ensemble's members: the networks of ``models`` (none below two: no ensemble)."""
+    nets = [m for m in models if MODELS[m].neural]
+    return nets if len(nets) >= 2 else []
+
+
+def _same_windows(dss: dict, var: str, what: str) -> None:
+    first, ref = next(iter(dss.items()))
+    for m, ds in dss.items():
+        if not np.array_equal(ds[var].values, ref[var].values):
+            raise ArtifactError(f"{what}: {m} forecasts other windows than {first} ({var}); re-run `dvc repro train`")
+
+
+def ensemble_predictions(loaded: dict, nets: list[str]):
+    """The ensemble's test predictions: the members' (``loaded[m]``, one windows file) averaged."""
+    dss = {m: loaded[m] for m in nets}
+    _same_windows(dss, "window_index", "ensemble")
+    first = dss[nets[0]]
+    pred = np.mean([ds.prediction.values.astype(np.float64) for ds in dss.values()], axis=0)
+    out = first.copy()
+    out["prediction"] = (first.prediction.dims, pred.astype(np.float32),
+                         {"units": "m", "long_name": f"{ENSEMBLE_LABEL}: the mean of {', '.join(nets)}"})
+    out.attrs.update(model=ENSEMBLE, label=ENSEMBLE_LABEL, seq2seq=1)
+    return out
+
+
+def ensemble_ratio(predictions: Path, nets: list[str], t_hs: list[int], protocol: str = "forecast",
+                   suffix: str = "") -> np.ndarray:
+    """(mode,) the ensemble's validation RMSE relative to the physics', as :func:`validation_ratios`:
+    the mean of the members' validation forecasts (each weighted as its own figure is), per fold."""
+    r = []
+    for th in t_hs:
+        dss = {m: read_dataset(Path(predictions) / m / f"{protocol}{suffix}_th{th}.nc", variables=ENSEMBLE_VARS,
+                               dims=["mode", "fold", "validation_window"]) for m in nets}
+        _same_windows(dss, "validation_window_index", f"{predictions} t_h={th}")
+        first = dss[nets[0]]
+        ens = np.mean([ds.validation_prediction.values.astype(np.float64) for ds in dss.values()], axis=0)
+        err = (ens - first.validation_truth.values.astype(np.float64)[None]) ** 2     # (mode, n, lead, xy)
+        fold = first.validation_fold_index.values
+        rmse = np.stack([np.sqrt(err[:, fold == k].mean(axis=(1, 2, 3))) for k in range(first.sizes["fold"])], axis=1)
+        r.append(rmse / first.physics_validation_rmse_m.values)
+    ratio = np.mean(np.stack(r), axis=(0, 2))
+    if not np.all(np.isfinite(ratio)):
+        raise ArtifactError(f"{predictions}: non-finite validation RMSE of the ensemble; re-run `dvc repro train`")
+    return ratio
 
 
 def validation_ratios(predictions: Path, models: list[str], t_hs: list[int], protocol: str = "forecast",
@@ -38,6 +90,9 @@ def validation_ratios(predictions: Path, models: list[str], t_hs: list[int], pro
         if not np.all(np.isfinite(ratio)):
             raise ArtifactError(f"{predictions}/{m}: non-finite validation RMSE; re-run `dvc repro train`")
         out[m] = ratio
+    nets = members(models)
+    if nets:
+        out[ENSEMBLE] = ensemble_ratio(predictions, nets, t_hs, protocol, suffix)
     return out
 
 

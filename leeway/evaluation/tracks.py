@@ -19,6 +19,15 @@ import numpy as np
 
 from leeway.evaluation.bootstrap import Bootstrap
 from leeway.evaluation.drift import Score
+from leeway.evaluation.selection import (
+    ENSEMBLE,
+    ENSEMBLE_LABEL,
+    choose,
+    ensemble_predictions,
+    members,
+    selection_lines,
+    validation_ratios,
+)
 from leeway.evaluation.separation import liu_weisberg, path_length_km, separation_km
 from leeway.evaluation.tables import FORCING_MODE_TEXT, headline_rows, headline_table, verdict_summary
 from leeway.io import atomic_write_text, read_dataset
@@ -43,12 +52,15 @@ def forecasters(models: list[str], text_ablation: bool, rule: bool = True) -> di
         names[m] = (MODELS[m].label, "learned" if MODELS[m].neural else "baseline", "forecast")
         if MODELS[m].text and text_ablation:
             names[f"{m}_notext"] = (MODELS[m].label + ", no text", "learned", "forecast_notext")
+    if members(models):
+        names[ENSEMBLE] = (ENSEMBLE_LABEL, "learned", "forecast")
     return names
 
 
 def load_separations(windows: Path, predictions: Path, baselines: Path, th: int, names: dict
                      ) -> tuple[dict, dict, np.ndarray, np.ndarray]:
-    """({(mode, name): separation (W, L) km}, the same for the skill, lead (h), track of every window)."""
+    """({(mode, name): separation (W, L) km}, the same for the skill, lead (h), track of every window);
+    the ensemble's forecast is the mean of its members' (the networks among ``names``)."""
     w = read_dataset(windows / f"forecast_th{th}.nc", variables=["window_segment", "segment_origin_lat",
                                                                  "segment_origin_lon", "segment_track", "origin",
                                                                  "target_observed"])
@@ -63,7 +75,10 @@ def load_separations(windows: Path, predictions: Path, baselines: Path, th: int,
     for n, (_, _, pr) in names.items():
         src = n.removesuffix("_notext")
         where = baselines if src in TRACK_BASELINES else predictions
-        ds = read_dataset(where / src / f"{pr}_th{th}.nc", variables=["prediction", "truth", "window_index"])
+        files = {m: where / m / f"{pr}_th{th}.nc" for m in (members([m for m in names if m in MODELS])
+                                                              if src == ENSEMBLE else [src])}
+        loaded = {m: read_dataset(f, variables=["prediction", "truth", "window_index"]) for m, f in files.items()}
+        ds = ensemble_predictions(loaded, list(files)) if src == ENSEMBLE else loaded[src]
         wi = ds.window_index.values
         order = np.argsort(wi)
         if not np.array_equal(wi[order], np.arange(w.sizes["window"])):
@@ -104,16 +119,16 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
              f"separation (km) with {pct} intervals from a bootstrap over tracks ({samples} resamples), "
              "Liu-Weisberg skill (n = 1). The `hindcast` forcing of a drifter set is its forcing product after the "
              "origin (the synthetic set: a model with stated errors), not the truth.", ""]
-    from leeway.evaluation.selection import choose, selection_lines, validation_ratios
     ratios = validation_ratios(predictions, models, t_h)
     chosen = choose(ratios, list(MODE_TEXT))
+    labels = {m: MODELS[m].label for m in models} | {ENSEMBLE: ENSEMBLE_LABEL}
     head = [f"# {title} headline: the learned model chosen on validation data vs the best baseline", "",
             "One learned model per forcing mode, chosen before the test fold is scored: the network (physics plus a "
             "learned correction) of lowest validation RMSE relative to the physics', over every fold (validation "
             "windows of the training types, never the held-out type). At each lead: that model and the baseline of "
             f"lowest mean separation (the curve fit, a fitted physics law, among them), with {pct} track-bootstrap "
             "intervals, and the paired interval of their difference (negative: the learned model is better).", "",
-            "## The choice", "", *selection_lines(ratios, chosen, list(MODE_TEXT), {m: MODELS[m].label for m in models}),
+            "## The choice", "", *selection_lines(ratios, chosen, list(MODE_TEXT), labels),
             ""]
     oracle = [f"# {title}: the per-lead best learned model on the test set (optimistic)", "",
               "At each lead the learned model of lowest mean separation, picked on the test set itself: a choice "
@@ -156,7 +171,7 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
                 hrows = headline_rows({c: table[c][0]}, base, confidence)
                 summary = verdict_summary(hrows, HOURS)
                 head += [f"## t_h = {th / 3600:g} h, {MODE_TEXT[mode]}", "", summary[0].upper() + summary[1:] + ".", "",
-                         *headline_table(hrows, {c: f"{MODELS[c].label} (chosen)"}, "separation (km)", HOURS, 2), ""]
+                         *headline_table(hrows, {c: f"{labels[c]} (chosen)"}, "separation (km)", HOURS, 2), ""]
                 orows = headline_rows(learned, base, confidence)
                 osum = verdict_summary(orows, HOURS)
                 oracle += [f"## t_h = {th / 3600:g} h, {MODE_TEXT[mode]}", "", osum[0].upper() + osum[1:] + ".", "",
