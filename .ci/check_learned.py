@@ -2,7 +2,7 @@
 test forecast of a held-out window from the raw track and forcing alone (same features, window,
 standardisation and fold weights), to 1 cm. One model per process:
 
-    python .ci/check_learned.py MODEL
+    python .ci/check_learned.py MODEL      (a network, or ensemble: the mean of them all)
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import xarray as xr
 
 from leeway.data.catalogue import load_catalogue
 from leeway.data.forcing import Field, Forcing
+from leeway.evaluation.selection import ENSEMBLE, members
 from leeway.forecast.learned import learned_forecast
 from leeway.params import load_params
 
@@ -26,8 +27,12 @@ def main(model: str) -> int:
     # opened twice, one closed under the other, crash HDF5)
     with xr.open_dataset("data/lake/observations.nc", decode_times=False) as f:
         obs = f.load()
-    with xr.open_dataset(f"data/lake/predictions/{model}/forecast_th{th}.nc") as f:
-        pr = f.load()
+    nets = members(p.train.common.models) if model == ENSEMBLE else [model]
+    test = []
+    for m in nets:
+        with xr.open_dataset(f"data/lake/predictions/{m}/forecast_th{th}.nc") as f:
+            pr = f.load()
+        test.append(pr.prediction.values[0].astype(np.float64))
     k = 2
     oid = str(pr.fold.values[k])
     rows = np.flatnonzero(np.repeat(obs.object_type.values.astype(str), obs.rowSize.values) == oid)
@@ -40,7 +45,7 @@ def main(model: str) -> int:
     past = tt <= origin_t
     fixes = (tt[past], obs.lat.values[rows][past], obs.lon.values[rows][past])
     *_, point, info = learned_forecast(model, oid, fixes, forcing, lake.windows.decoder_length * th, 20, 0, p, objs)
-    pipeline = pr.prediction.values[0, w] - pr.origin.values[w]
+    pipeline = np.mean(test, axis=0)[w] - pr.origin.values[w]      # the ensemble: its members' mean
     gap = float(np.abs(point - pipeline).max())
     print(f"learned forecaster {model} ({oid}, origin {origin_t:g} s, t_h {th} s): max |tool - pipeline| = {gap:.4f} m "
           f"of {float(np.abs(pipeline).max()):.1f} m")

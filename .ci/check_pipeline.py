@@ -222,7 +222,7 @@ def main() -> int:
         if not (0 <= float(row["coverage"]) <= 1 and int(row["count"]) > 0 and math.isfinite(float(row["area_m2"]))):
             problems.append(f"reports/calibration.csv:{n}: {row}")
     # the forecast tool's learned models reproduce the pipeline's own test forecasts (one process each)
-    for m in [m for m in ("rnn", "sts_lstm") if m in pv.train.common.models]:
+    for m in [m for m in ("rnn", "sts_lstm") if m in pv.train.common.models] + ["ensemble"]:
         run = subprocess.run([sys.executable, str(Path(__file__).parent / "check_learned.py"), m],
                              capture_output=True, text=True)
         print(run.stdout.strip() or run.stderr[-500:])

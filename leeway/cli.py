@@ -346,7 +346,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="table: the category's published coefficients; leeway-fit: the law fitted on the lake "
                           "hold-out without this object (stage calibrate); opendrift: OpenDrift's Leeway itself; "
                           "or a learned model of the pipeline (rnn, tcn, sts_lstm, mm_attention_sts_lstm, "
-                          "mm_sts_transformer: leads of t_h up to its decoder's end, a recent track in --fix)")
+                          "mm_sts_transformer, or ensemble, their mean: leads of t_h up to its decoder's end, a recent "
+                          "track in --fix)")
     pfc.add_argument("--learned-th", type=int, help="a learned model's time horizon t_h (s; default the longest)")
     pfc.add_argument("--silhouette", help="new object: plan-view silhouette, 128x128 grayscale PNG or polygon YAML/JSON")
     pfc.add_argument("--description", help="new object: its description (picks the nearest leeway category)")

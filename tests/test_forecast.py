@@ -297,7 +297,8 @@ def test_the_ensemble_does_not_depend_on_how_its_steps_are_chunked():
     np.testing.assert_array_equal(a[1], b[1])
 
 
-@pytest.mark.parametrize("case", ["never-trained", "too-long", "short-track", "not-an-object", "not-a-model"])
+@pytest.mark.parametrize("case", ["never-trained", "ensemble-never-trained", "too-long", "short-track", "not-an-object",
+                                  "not-a-model"])
 def test_bad_learned_forecasts_are_refused_clearly(case, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)                     # no pipeline outputs here (data/models, data/windows, ...)
     track = tmp_path / "track.csv"
@@ -305,13 +306,14 @@ def test_bad_learned_forecasts_are_refused_clearly(case, tmp_path, capsys, monke
     track.write_text("time,lat,lon\n" + "".join(f"2024-06-15T12:{i // 60:02d}:{i % 60:02d}Z,59.95,{4.3 + i * 1e-6:.7f}\n"
                                                  for i in range(n)))
     hours = {"too-long": "1"}.get(case, str(100 / 3600))
-    model = "curve_fit" if case == "not-a-model" else "rnn"
+    model = {"not-a-model": "curve_fit", "ensemble-never-trained": "ensemble"}.get(case, "rnn")
     obj = "pedalo" if case == "not-an-object" else "banana_boat"
     rc = main(["forecast", "--object", obj, "--model", model, "--fix", str(track), "--forcing", str(EX / "forcing_point.csv"),
                "--hours", hours, "--members", "8", "--params", str(REPO / "params.yaml"),
                "--objects", str(REPO / "data" / "objects.yaml"), "--out-dir", str(tmp_path / "out")])
     err = capsys.readouterr().err
-    expect = {"never-trained": "`dvc repro train@rnn` makes it", "too-long": "forecasts leads of 10 s up to 100 s",
+    expect = {"never-trained": "`dvc repro train@lake-rnn` makes it",
+              "ensemble-never-trained": "`dvc repro train@lake-rnn` makes it", "too-long": "forecasts leads of 10 s up to 100 s",
               "short-track": "needs a track of at least", "not-an-object": "'pedalo' is not a catalogue object",
               "not-a-model": "not a neural drift model"}[case]
     assert rc == 1 and expect in err and "Traceback" not in err, err

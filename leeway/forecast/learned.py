@@ -16,7 +16,10 @@ is one of their windows built around the new track exactly as the pipeline build
    (:mod:`leeway.models.drift.correction`, :func:`leeway.models.drift.inference.predict_folds`):
    the object's own drift after its training half never entered them.
 
-The ensemble: the prediction plus whole residual trajectories (truth - prediction at every lead)
+``--model ensemble``: the ensemble of the networks (every network of ``train.common.models``),
+the mean of their forecasts of the window, as the evaluate stage scores it.
+
+The ensemble of trajectories: the prediction plus whole residual trajectories (truth - prediction at every lead)
 of the same model's test forecasts on the *other* held-out objects (``data/lake/predictions/<model>``),
 drawn with replacement -- the learned model's error on objects it never saw.
 """
@@ -66,6 +69,8 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     from leeway.data.features import NUMERIC_FEATURES, build_features
     from leeway.data.lake.ingest import hold_last
     from leeway.data.windows import TRACK_FEATURES, cut, forcing_after_origin
+    from leeway.evaluation.selection import ENSEMBLE
+    from leeway.evaluation.selection import members as ensemble_members
     from leeway.geo import LocalFrame
     from leeway.models.drift import MODELS
     from leeway.models.drift.checkpoint import load_stack
@@ -79,10 +84,18 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     from leeway.models.drift.data import FoldData, input_columns
     from leeway.models.drift.inference import predict_folds
 
-    if model not in MODELS or not MODELS[model].neural:
-        raise UsageError(f"--model {model!r}: not a neural drift model of the pipeline ({[m for m in MODELS if MODELS[m].neural]})")
-    if model not in params.train.common.models:
+    if model == ENSEMBLE:
+        nets = ensemble_members(params.train.common.models)
+        if not nets:
+            raise UsageError(f"--model {ENSEMBLE}: the ensemble of the networks needs two of them in "
+                             f"train.common.models ({params.train.common.models})")
+    elif model not in MODELS or not MODELS[model].neural:
+        raise UsageError(f"--model {model!r}: not a neural drift model of the pipeline "
+                         f"({[m for m in MODELS if MODELS[m].neural] + [ENSEMBLE]})")
+    elif model not in params.train.common.models:
         raise UsageError(f"--model {model}: not trained by this pipeline (train.common.models {params.train.common.models})")
+    else:
+        nets = [model]
     lake = params.dataset("lake")
     spec = lake.windows
     t_h = int(t_h or max(spec.t_h))
@@ -104,9 +117,9 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
         raise UsageError(f"--model {model}: needs a track of at least {need:g} s before the last fix "
                          f"(encoder {l_e} x {t_h} s and the {spec.velocity_window_s:g} s velocity window); "
                          f"--fix spans {t[-1] - t[0]:g} s")
-    weights = _need(Path(models_dir) / model / f"forecast_th{t_h}.npz", f"train@{model}")
-    win = _need(Path(windows_dir) / f"forecast_th{t_h}.nc", f"windows@{t_h}-forecast")
-    preds = _need(Path(predictions_dir) / model / f"forecast_th{t_h}.nc", f"train@{model}")
+    weights = {m: _need(Path(models_dir) / m / f"forecast_th{t_h}.npz", f"train@lake-{m}") for m in nets}
+    win = _need(Path(windows_dir) / f"forecast_th{t_h}.nc", "windows@lake")
+    preds = {m: _need(Path(predictions_dir) / m / f"forecast_th{t_h}.nc", f"train@lake-{m}") for m in nets}
     coef_path = _need(Path(coefficients), "coefficients")
     with xr.open_dataset(win) as w:
         folds = [str(f) for f in w.fold.values]
@@ -158,36 +171,44 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     o_full = np.array([n_past])
     forcing_lead, forcing_int = forcing_after_origin(wind, cur, tau, o_full, o_full[:, None] + np.arange(1, l_d + 1) * stride)
     vel0 = np.array([[f.object_vel_east_mps.values[n_past], f.object_vel_north_mps.values[n_past]]], np.float32)
-    stats = dict(np.load(weights))
-    if "__physics_coef" not in stats or "__correction_weight" not in stats:
-        raise UsageError(f"{weights}: weights of an older pipeline (no physics coefficients or correction "
-                         f"weights); `dvc repro train@lake-{model}`")
-    K = len(folds)
-    # the physics this fold's network corrects (the recent-error baseline with the fold's coefficients),
-    # then the correction's decoder inputs, exactly as the train stage builds them
-    track_enc = np.nan_to_num(y[o - l_e + 1: o + 1])[None]
-    mini = window_dataset(origin.astype(float), track_enc, forcing_lead, forcing_int, float(t_h))
-    base, r0 = physics_arrays(mini, stats["__physics_coef"])
-    cols = input_columns(NUMERIC_FEATURES + TRACK_FEATURES)
-    rot = wind_frame(x_enc[..., cols])
-    x_in = to_wind_frame(x_enc[..., cols].astype(np.float32), rot)
-    dec = np.stack([decoder_inputs(forcing_lead, base[j], r0[j], stats["__x_mean"][j, :4], stats["__x_std"][j, :4],
-                                   stats["__lead_scale"][j], float(stats["__r0_scale"][j]), rot) for j in range(K)])
-    physics = {"base": base, "scale": stats["__lead_scale"], "coef": stats["__physics_coef"], "r0": r0,
-               "r0_scale": stats["__r0_scale"], "rot": rot}
-    data = FoldData("forecast", float(t_h), folds, np.concatenate([x_in, x_in]).astype(np.float32),
-                    forcing_lead.astype(np.float32), np.zeros((1, l_d, 2), np.float32), origin.astype(np.float32),
-                    np.array([ids.index(object_id)], np.int32), emb, stats["__x_mean"], stats["__x_std"],
-                    stats["__y_mean"], stats["__y_std"], [np.array([0])] * K, [np.array([0])] * K, [np.array([0])] * K,
-                    kf, vel0, physics=physics, dec=dec)
-    graphdef, state = load_stack(model, weights, x_in.shape[-1], l_d, K, emb.shape[1], correction=True)
-    point = predict_folds(model, graphdef, state, data, idx_list=[np.array([0])] * K)[k][0, 0]   # forcing-forecast mode
-    # the correction weighted per lead as the train stage fitted it on validation windows
-    phys = base[k, 0, 0].astype(float) + origin[0]
-    point = phys + stats["__correction_weight"][k, 0][:, None] * (point - phys)
-    with xr.open_dataset(preds) as p:
-        other = p.fold_index.values != k
-        resid = (p.truth.values - p.prediction.values[0])[other]         # (N, l_d, 2)
+    def point_of(m: str) -> np.ndarray:
+        """Network ``m``'s forecast of every lead (l_d, 2), metres about the site origin."""
+        stats = dict(np.load(weights[m]))
+        if "__physics_coef" not in stats or "__correction_weight" not in stats:
+            raise UsageError(f"{weights[m]}: weights of an older pipeline (no physics coefficients or correction "
+                             f"weights); `dvc repro train@lake-{m}`")
+        K = len(folds)
+        # the physics this fold's network corrects (the recent-error baseline with the fold's coefficients),
+        # then the correction's decoder inputs, exactly as the train stage builds them
+        track_enc = np.nan_to_num(y[o - l_e + 1: o + 1])[None]
+        mini = window_dataset(origin.astype(float), track_enc, forcing_lead, forcing_int, float(t_h))
+        base, r0 = physics_arrays(mini, stats["__physics_coef"])
+        cols = input_columns(NUMERIC_FEATURES + TRACK_FEATURES)
+        rot = wind_frame(x_enc[..., cols])
+        x_in = to_wind_frame(x_enc[..., cols].astype(np.float32), rot)
+        dec = np.stack([decoder_inputs(forcing_lead, base[j], r0[j], stats["__x_mean"][j, :4], stats["__x_std"][j, :4],
+                                       stats["__lead_scale"][j], float(stats["__r0_scale"][j]), rot) for j in range(K)])
+        physics = {"base": base, "scale": stats["__lead_scale"], "coef": stats["__physics_coef"], "r0": r0,
+                   "r0_scale": stats["__r0_scale"], "rot": rot}
+        data = FoldData("forecast", float(t_h), folds, np.concatenate([x_in, x_in]).astype(np.float32),
+                        forcing_lead.astype(np.float32), np.zeros((1, l_d, 2), np.float32), origin.astype(np.float32),
+                        np.array([ids.index(object_id)], np.int32), emb, stats["__x_mean"], stats["__x_std"],
+                        stats["__y_mean"], stats["__y_std"], [np.array([0])] * K, [np.array([0])] * K, [np.array([0])] * K,
+                        kf, vel0, physics=physics, dec=dec)
+        graphdef, state = load_stack(m, weights[m], x_in.shape[-1], l_d, K, emb.shape[1], correction=True)
+        point = predict_folds(m, graphdef, state, data, idx_list=[np.array([0])] * K)[k][0, 0]   # forcing-forecast mode
+        # the correction weighted per lead as the train stage fitted it on validation windows
+        phys = base[k, 0, 0].astype(float) + origin[0]
+        return phys + stats["__correction_weight"][k, 0][:, None] * (point - phys)
+
+    # the ensemble of the networks: the mean of its members' forecasts, as the evaluate stage scores it
+    point = np.mean([point_of(m) for m in nets], axis=0)
+    test = []
+    for m in nets:
+        with xr.open_dataset(preds[m]) as p:
+            test.append(p.prediction.values[0].astype(np.float64))
+            truth, other = p.truth.values, p.fold_index.values != k
+    resid = (truth - np.mean(test, axis=0))[other]                      # (N, l_d, 2)
     rng = np.random.default_rng(seed)
     draw = resid[rng.integers(0, len(resid), members)]                 # (M, l_d, 2)
     disp = point[None] - origin[0][None, None] + draw                   # metres from the last fix
