@@ -226,12 +226,15 @@ stages:
         - leeway/data/embeddings.py
         - leeway/drag.py
         - leeway/models/coefficients
+        - leeway/models/baselines.py    # the objects' category laws (category_laws)
+        - leeway/objectprop.py
         - leeway/plots.py
         - data/${key}/observations.nc
         - data/coefficients
         - ${item.catalogue}
       params:
         - seed
+        - opendrift                   # the category of an object without its own (by kind)
         - datasets.${key}.catalogue
         - datasets.${key}.windows
         - datasets.${key}.folds

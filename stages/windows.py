@@ -13,6 +13,7 @@ from leeway.data.datasets import DatasetPaths
 from leeway.data.embeddings import embed
 from leeway.data.windows import observation_tracks, protocol_spec, windows_from_observations
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
+from leeway.models.baselines import category_laws
 from leeway.models.coefficients.predict import catalogue_coefficients, cnn_predictor
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_model_inputs, save_figure
@@ -35,14 +36,16 @@ def main() -> None:
     for o, c, s in zip(objects, coef, source):
         log.info("%s: C_D %.3f, C_L %.3f (%s)", o.id, c[0], c[1], s)
     emb = embed([o.description for o in objects])
+    laws = category_laws(objects, p)
     w, f = d.windows, d.folds
-    phash = params_hash({"seed": p.seed, "dataset": d.model_dump(), "coefficients": coef.round(6).tolist()})
+    phash = params_hash({"seed": p.seed, "dataset": d.model_dump(), "coefficients": coef.round(6).tolist(),
+                         "opendrift": p.opendrift.model_dump()})
     with atomic_directory(at.windows) as out:
         for th, pr in d.combos():
             spec = protocol_spec(pr, f.rule, th, w.encoder_length, w.decoder_length, w.augment_noise, p.seed,
                                  f.train_fraction, f.purge_block)
             ds = windows_from_observations(obs, objects, coef, emb, spec, w.velocity_window_s, w.velocity_polyorder,
-                                           name=f"datasets.{args.dataset}.windows")
+                                           name=f"datasets.{args.dataset}.windows", category_laws=laws)
             ds.attrs["coefficient_source"] = "; ".join(f"{o.id}: {s}" for o, s in zip(objects, source))
             write_dataset(ds, out / f"{pr}_th{th}.nc", provenance("windows", phash))
             per = {o.id: int((ds.window_object.values == j).sum()) for j, o in enumerate(objects)}

@@ -185,7 +185,38 @@ def test_the_recent_error_baseline_is_the_physics_when_the_track_follows_it_and_
         np.testing.assert_allclose(got, want, atol=1e-3)
     assert t_h == 1.0
     coef, idx2, preds = recent_error_folds(ds)
-    assert coef.shape[1] == 5 and np.all(coef[:, 4] > 0) and len(preds) == len(idx2) == ds.sizes["fold"]
+    assert coef.shape[1] == 6 and np.all(coef[:, 4] > 0) and len(preds) == len(idx2) == ds.sizes["fold"]
+    assert np.all(coef[:, 5] == 0)                  # no category laws in these windows: the fitted law
+
+
+def test_the_recent_error_baseline_takes_the_category_laws_where_they_beat_the_fitted_law():
+    """Two objects drifting with different laws: one law fitted over both cannot follow either, their
+    own category laws are exact, so the fold takes them (law 1) and its hindcast is the truth. Category
+    laws that are wrong (no leeway at all) lose to a law that fits (law 0)."""
+    from leeway.models.baselines import category_law, displacement, recent_error_folds
+    from leeway.objectprop import category
+
+    l1, l2 = (0.03, 0.01, 0.02, -0.005), (0.01, 0.05, -0.01, 0.02)
+    ds, other = _windows_on_a_line("forecast", l1), _windows_on_a_line("forecast", l2)
+    b = ds.window_object.values == 1
+    for v in ("y_out", "track_enc", "origin"):
+        ds[v].values[b] = other[v].values[b]
+    mixed = ds.assign(category_law=(("object", "leeway_term"), np.array([l1, l2])))
+    coef, idx, preds = recent_error_folds(mixed)
+    assert np.all(coef[:, 5] == 1)
+    for k in range(mixed.sizes["fold"]):
+        truth = displacement(mixed)[idx[k]] + mixed.origin.values[idx[k]][:, None]
+        np.testing.assert_allclose(preds[k][0], truth, atol=2e-3)             # hindcast: the objects' own laws
+    coef_fit, _, _ = recent_error_folds(ds)                                     # no category laws: the fit
+    assert np.all(coef_fit[:, 5] == 0)
+    same = _windows_on_a_line("forecast", l1)
+    wrong = same.assign(category_law=(("object", "leeway_term"), np.zeros((2, 4))))
+    assert np.all(recent_error_folds(wrong)[0][:, 5] == 0)
+    # a category's law in SI: a few % of the wind downwind; a raft as likely on either tack has no mean crosswind
+    raft = category("LIFE-RAFT-NB-2")
+    law = category_law(raft)
+    assert 0.01 < law[0] < 0.1 and law[0] == pytest.approx(raft.dw_slope / 100) and law[1] == pytest.approx(raft.dw_offset / 100)
+    np.testing.assert_allclose(law[2:], 0.0, atol=1e-12)
 
 
 def test_the_recent_error_time_scale_is_fitted_on_the_windows_of_the_law_it_corrects():

@@ -493,13 +493,18 @@ def observation_tracks(obs: xr.Dataset, objects: list, coef: np.ndarray, velocit
 
 def windows_from_observations(obs: xr.Dataset, objects: list, coef: np.ndarray, emb: np.ndarray, spec: WindowSpec,
                               velocity_window_s: float = 10800.0, velocity_polyorder: int = 1,
-                              name: str = "windows") -> xr.Dataset:
+                              name: str = "windows", category_laws: np.ndarray | None = None) -> xr.Dataset:
     """Windows of a ragged CF trajectory observations dataset, one track per trajectory, under
     ``spec`` (:func:`protocol_spec`); ``coef`` (O, 2) the catalogue's C_D, C_L, ``emb`` (O, 384)
-    its embeddings, both in catalogue order."""
+    its embeddings, ``category_laws`` (O, 4) the leeway law of each object's SAR category
+    (:func:`leeway.models.baselines.category_law`; None: not stored), all in catalogue order."""
     tracks, k = observation_tracks(obs, objects, coef, velocity_window_s, velocity_polyorder)
     A = lambda u, n: {"units": u, "long_name": n}
-    extra = {
+    laws = {} if category_laws is None else {"category_law": (
+        ("object", "leeway_term"), np.asarray(category_laws, float),
+        A("various", "a_d (-), b_d (m/s), a_c (-), b_c (m/s) of the object's leeway category (OpenDrift's table; "
+                     "crosswind the mean of both sides, to the right of downwind)"))}
+    extra = {**laws,
         "type_cd": ("object", np.asarray(coef[:, 0], float), A("1", "C_D of the object (given or the CNN's)")),
         "type_cl": ("object", np.asarray(coef[:, 1], float), A("1", "C_L of the object (given or the CNN's)")),
         "segment_origin_lat": ("segment", obs.origin_lat.values, A("degrees_north", "latitude of the track frame's origin")),

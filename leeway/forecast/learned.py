@@ -125,6 +125,7 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
         folds = [str(f) for f in w.fold.values]
         ids = [str(o) for o in w.object.values]
         emb, kf = w.embedding.values.astype(np.float32), w.force_factor.values.astype(np.float32)
+        law = w.category_law.values[ids.index(object_id)] if "category_law" in w and object_id in ids else None
         if (int(w.attrs["encoder_length"]), int(w.attrs["decoder_length"])) != (l_e, l_d):
             raise UsageError(f"{win}: windows of another encoder/decoder length than params.yaml; `dvc repro`")
     if object_id not in folds:
@@ -181,7 +182,7 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
         # the physics this fold's network corrects (the recent-error baseline with the fold's coefficients),
         # then the correction's decoder inputs, exactly as the train stage builds them
         track_enc = np.nan_to_num(y[o - l_e + 1: o + 1])[None]
-        mini = window_dataset(origin.astype(float), track_enc, forcing_lead, forcing_int, float(t_h))
+        mini = window_dataset(origin.astype(float), track_enc, forcing_lead, forcing_int, float(t_h), law)
         base, r0 = physics_arrays(mini, stats["__physics_coef"])
         cols = input_columns(NUMERIC_FEATURES + TRACK_FEATURES)
         rot = wind_frame(x_enc[..., cols])

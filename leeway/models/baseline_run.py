@@ -81,7 +81,9 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
             groups = fit_groups(p, dataset, ids)
             for name, label in BASELINES.items():
                 idx, preds, coef = baseline_folds(name, ds, groups)
-                terms = "a_d (-), b_d (m/s), a_c (-), b_c (m/s)" + (", T (s)" if name == "recent_error" else "")
+                terms = "a_d (-), b_d (m/s), a_c (-), b_c (m/s)" + (
+                    ", T (s), law (0: these fitted coefficients, 1: each object's category law)"
+                    if name == "recent_error" else "")
                 dim = "leeway_term" if name == "leeway_fit" else f"{name}_term"
                 extra = {} if coef is None else {"coefficient": (("fold", dim), coef, "various", f"{terms} per fold")}
                 out = predictions_dataset(name, label, ds, idx, preds, extra, seq2seq=True,
@@ -90,7 +92,7 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 if pr == last:
                     summary[(name, th)] = out
                 if coef is not None:
-                    log.info("%s_th%d leeway fit per fold (a_d, b_d, a_c, b_c): %s", pr, th, np.round(coef, 4).tolist())
+                    log.info("%s_th%d %s per fold (%s): %s", pr, th, name, terms, np.round(coef, 4).tolist())
             idx = [np.flatnonzero(ds.role.values[k] == TEST) for k in range(ds.sizes["fold"])]
             if d.baselines.wind_fraction is not None:
                 wf = wind_fraction(ds, d.baselines.wind_fraction).astype(np.float32)

@@ -10,10 +10,14 @@ the forcing after t0 only through a forcing-forecast mode (``hindcast`` / ``pers
 * ``opendrift_leeway`` -- OpenDrift's own Leeway model (:mod:`leeway.models.opendrift_leeway`, its own
   stage).
 * ``recent_error`` -- physics plus the persistence of its own recent error, what operational drift
-  correction does: the ``leeway_fit`` forecast of the fold plus r0 T (1 - exp(-tau / T)), r0 the
-  observed velocity over the last hour of fixes (at most l_e of them) minus the fitted law's
-  velocity at t0 (the forcing at t0), T fitted per fold on the windows the law was fitted on (a
-  grid, hindcast forcing); only fixes <= t0 and the mode's forcing enter.
+  correction does: a leeway law's forecast plus r0 T (1 - exp(-tau / T)), r0 the observed
+  velocity over the last hour of fixes (at most l_e of them) minus the law's velocity at t0 (the
+  forcing at t0), T fitted per fold on the windows the law was fitted on (a grid, hindcast
+  forcing); only fixes <= t0 and the mode's forcing enter.  The law is the better of two per
+  fold, by the mean squared error of law plus recent error over those training windows: the
+  ``leeway_fit`` law of the fold, or each object's own SAR category law (``category_law`` of the
+  windows: OpenDrift's table for the object's category, known before any drift is seen; a fit
+  over other kinds of object can be far from it).
 * ``leeway_fit`` -- a leeway model in the USCG / OpenDrift form: the object moves with the
   current plus a downwind and a crosswind leeway, each linear in the 10 m wind speed U10,
 
@@ -93,12 +97,57 @@ def fit_leeway(reg: np.ndarray, target: np.ndarray) -> np.ndarray:
     return c
 
 
+def per_window(ds: xr.Dataset, c: np.ndarray) -> np.ndarray:
+    """(W, 4) leeway coefficients of every window: ``c`` (4,) for all of them, or (W, 4) as given."""
+    c = np.asarray(c, float)
+    return np.broadcast_to(c, (ds.sizes["window"], 4)) if c.ndim == 1 else c
+
+
+def category_law(cat) -> np.ndarray:
+    """(a_d, b_d, a_c, b_c) of a leeway category (:class:`leeway.objectprop.LeewayCategory`) in this
+    module's law: its downwind line, and the mean of its two crosswind sides (the crosswind leeway
+    expected of an object as likely on either tack), to the right of downwind (OpenDrift's
+    positive crosswind points left)."""
+    return np.array([cat.dw_slope, cat.dw_offset, -(cat.cwr_slope + cat.cwl_slope) / 2,
+                     -(cat.cwr_offset + cat.cwl_offset) / 2]) / 100.0
+
+
+LAW_FITTED, LAW_CATEGORY = 0.0, 1.0
+
+
+def category_laws(objects: list, p) -> np.ndarray | None:
+    """(O, 4) the category law (:func:`category_law`) of each catalogue object: its own OpenDrift
+    category, or the one params ``opendrift`` names for its kind; None (logged) when an object has
+    neither, so that no category law competes with the fitted one."""
+    import logging
+
+    from leeway.errors import ParamsError
+    from leeway.objectprop import category
+
+    by_kind = {"inflatable": p.opendrift.inflatable, "rigid": p.opendrift.rigid}
+    try:
+        return np.stack([category_law(category(o.category(by_kind))) for o in objects])
+    except ParamsError as exc:
+        logging.getLogger("leeway.baselines").info("no category law for the recent-error baseline: %s", exc)
+        return None
+
+
+def law_coefficients(ds: xr.Dataset, c: np.ndarray) -> np.ndarray:
+    """(W, 4) every window's leeway coefficients under a fold's ``recent_error`` row (a_d, b_d, a_c,
+    b_c, T, law): the row's own (law 0), or the window's object's category law (law 1)."""
+    if len(c) > 5 and c[5] == LAW_CATEGORY:
+        return ds.category_law.values.astype(float)[ds.window_object.values]
+    return per_window(ds, c[:4])
+
+
 def leeway_forecast(ds: xr.Dataset, c: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """(mode, n, l_d, 2) absolute forecasts of windows ``idx`` with leeway coefficients ``c``."""
+    """(mode, n, l_d, 2) absolute forecasts of windows ``idx`` with leeway coefficients ``c`` (4,)
+    or per window (W, 4)."""
+    cw = per_window(ds, c)[idx]
     out = []
     for mode in FORCING_MODES:
         cur, reg = leeway_regressors(ds, mode)
-        out.append(ds.origin.values[idx][:, None] + cur[idx] + np.einsum("wltx,t->wlx", reg[idx], c))
+        out.append(ds.origin.values[idx][:, None] + cur[idx] + np.einsum("wltx,wt->wlx", reg[idx], cw))
     return np.stack(out)
 
 
@@ -137,14 +186,14 @@ def fit_windows(ds: xr.Dataset, k: int, groups: np.ndarray | None = None) -> np.
 
 
 def law_velocity_at_origin(ds: xr.Dataset, c: np.ndarray) -> np.ndarray:
-    """(W, 2) velocity of the leeway law ``c`` at each window's origin: current + the leeway of the
-    wind at t0 (the persistence mode's forcing is the forcing at t0)."""
+    """(W, 2) velocity of the leeway law ``c`` ((4,) or per window (W, 4)) at each window's origin:
+    current + the leeway of the wind at t0 (the persistence mode's forcing is the forcing at t0)."""
     from leeway.data.windows import integrands
 
     f = ds.forcing_lead.values[:, list(ds.mode.values).index("persistence"), 0].astype(float)   # (W, 4)
     q = integrands(f[:, :2], f[:, 2:])                                                         # (W, 5, 2)
     terms = [INTEGRANDS.index(n) for n in ("wind", "wind_unit", "wind_cross", "wind_unit_cross")]
-    return q[:, INTEGRANDS.index("current")] + np.einsum("wtx,t->wx", q[:, terms], c)
+    return q[:, INTEGRANDS.index("current")] + np.einsum("wtx,wt->wx", q[:, terms], per_window(ds, c))
 
 
 def recent_velocity(ds: xr.Dataset, recent_s: float = RECENT_S) -> np.ndarray:
@@ -162,9 +211,10 @@ def error_decay(tau: np.ndarray, T: float) -> np.ndarray:
 
 
 def recent_error_fit(ds: xr.Dataset, groups: np.ndarray | None = None) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Per fold: (a_d, b_d, a_c, b_c, T) fitted on its training windows (of the held-out object's
+    """Per fold: (a_d, b_d, a_c, b_c, T, law) fitted on its training windows (of the held-out object's
     category, with ``groups``: T on the same windows as the law, whose residual it models), and its
-    test indices."""
+    test indices.  a_d..b_c are the fitted law's; law 1: the objects' category laws (the windows'
+    ``category_law``) did better on those windows than the fitted one, and are used instead."""
     coefs, idx = leeway_coefficients(ds, groups)
     tau = ds.lead.values.astype(float)
     t_h = float(ds.attrs["t_h_s"])
@@ -172,29 +222,38 @@ def recent_error_fit(ds: xr.Dataset, groups: np.ndarray | None = None) -> tuple[
     disp = displacement(ds)
     v_obs = recent_velocity(ds)
     cur_h, reg_h = leeway_regressors(ds, "hindcast")
+    laws = [LAW_FITTED] + [LAW_CATEGORY] * ("category_law" in ds)
     out_c = []
     for k in range(ds.sizes["fold"]):
-        c = coefs[k]
-        r0 = v_obs - law_velocity_at_origin(ds, c)                          # (W, 2)
         tr = fit_windows(ds, k, groups)
-        phys_h = cur_h[tr] + np.einsum("wltx,t->wlx", reg_h[tr], c)          # (n, L, 2) displacement
-        resid = disp[tr] - phys_h
-        err = [np.mean((resid - r0[tr][:, None] * error_decay(tau, T)[None, :, None]) ** 2) for T in grid]
-        out_c.append(np.concatenate([c, [float(grid[int(np.argmin(err))])]]))
+        best = None
+        for law in laws:
+            row = np.concatenate([coefs[k], [np.nan, law]])
+            cw = law_coefficients(ds, row)
+            r0 = v_obs - law_velocity_at_origin(ds, cw)                          # (W, 2)
+            phys_h = cur_h[tr] + np.einsum("wltx,wt->wlx", reg_h[tr], cw[tr])    # (n, L, 2) displacement
+            resid = disp[tr] - phys_h
+            err = [np.mean((resid - r0[tr][:, None] * error_decay(tau, T)[None, :, None]) ** 2) for T in grid]
+            j = int(np.argmin(err))
+            if best is None or err[j] < best[0]:
+                best = (err[j], float(grid[j]), law)
+        out_c.append(np.concatenate([coefs[k], [best[1], best[2]]]))
     return np.stack(out_c), idx
 
 
 def recent_error_folds(ds: xr.Dataset, groups: np.ndarray | None = None
                        ) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
-    """Per fold: (a_d, b_d, a_c, b_c, T), test indices, predictions (mode, n, l_d, 2) absolute m."""
+    """Per fold: (a_d, b_d, a_c, b_c, T, law), test indices, predictions (mode, n, l_d, 2) absolute m."""
     coefs, idx = recent_error_fit(ds, groups)
-    preds = [recent_error_forecast(ds, c[:4], float(c[4]), i).astype(np.float32) for c, i in zip(coefs, idx)]
+    preds = [recent_error_forecast(ds, law_coefficients(ds, c), float(c[4]), i).astype(np.float32)
+             for c, i in zip(coefs, idx)]
     return coefs, idx, preds
 
 
 def recent_error_forecast(ds: xr.Dataset, c: np.ndarray, T: float, idx: np.ndarray) -> np.ndarray:
-    """(mode, n, l_d, 2) absolute forecasts of windows ``idx``: the leeway law ``c`` plus its recent
-    error (observed minus modelled velocity at t0) persisting with time scale ``T``."""
+    """(mode, n, l_d, 2) absolute forecasts of windows ``idx``: the leeway law ``c`` ((4,) or per
+    window (W, 4)) plus its recent error (observed minus modelled velocity at t0) persisting with
+    time scale ``T``."""
     tau = ds.lead.values.astype(float)
     r0 = (recent_velocity(ds) - law_velocity_at_origin(ds, c))[idx]
     return leeway_forecast(ds, c, idx) + (r0[:, None] * error_decay(tau, T)[None, :, None])[None]

@@ -2,7 +2,8 @@
 correction of the best causal physics forecast.
 
 The physics is the fold's ``recent_error`` baseline (:mod:`leeway.models.baselines`): the leeway
-law fitted on the fold's training windows plus the persistence of its recent error
+law fitted on the fold's training windows, or the objects' category laws where those did better
+there, plus the persistence of its recent error
 r0 T (1 - exp(-tau / T)), T fitted on the same windows.  It uses the fixes up to the origin and
 the forcing-forecast mode's forcing after it, nothing else.  The network predicts the residual
 truth - physics at every lead, in units of that lead's residual RMS over the fold's training
@@ -42,15 +43,15 @@ N_DEC = len(DECODER_INPUTS)
 
 
 def physics_arrays(ds: xr.Dataset, coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The physics of every window under each fold's coefficients ``coef`` (K, 5: a_d, b_d, a_c,
-    b_c, T): displacement from the origin (K, mode, W, l_d, 2) and recent error r0 (K, W, 2)."""
-    from leeway.models.baselines import law_velocity_at_origin, recent_error_forecast, recent_velocity
+    """The physics of every window under each fold's coefficients ``coef`` (K, 6: a_d, b_d, a_c,
+    b_c, T, law): displacement from the origin (K, mode, W, l_d, 2) and recent error r0 (K, W, 2)."""
+    from leeway.models.baselines import law_coefficients, law_velocity_at_origin, recent_error_forecast, recent_velocity
 
     every = np.arange(ds.sizes["window"])
     origin = ds.origin.values.astype(float)[None, :, None]
     v_obs = recent_velocity(ds)
-    base = np.stack([recent_error_forecast(ds, c[:4], float(c[4]), every) - origin for c in coef])
-    r0 = np.stack([v_obs - law_velocity_at_origin(ds, c[:4]) for c in coef])
+    base = np.stack([recent_error_forecast(ds, law_coefficients(ds, c), float(c[4]), every) - origin for c in coef])
+    r0 = np.stack([v_obs - law_velocity_at_origin(ds, law_coefficients(ds, c)) for c in coef])
     return base.astype(np.float32), r0.astype(np.float32)
 
 
@@ -154,15 +155,17 @@ def to_wind_frame(x: np.ndarray, rot: np.ndarray) -> np.ndarray:
 
 
 def window_dataset(origin: np.ndarray, track_enc: np.ndarray, forcing_lead: np.ndarray, forcing_integral: np.ndarray,
-                   t_h: float) -> xr.Dataset:
+                   t_h: float, law: np.ndarray | None = None) -> xr.Dataset:
     """The variables the physics reads, for windows built outside the windows stage (the forecast
     tool): origin (W, 2), track_enc (W, l_e, 2), forcing_lead (W, mode, l_d, 4), forcing_integral
-    (W, mode, l_d, 5, 2)."""
+    (W, mode, l_d, 5, 2) and the object's category law (4,) (the windows' ``category_law``)."""
     l_d = forcing_lead.shape[2]
+    laws = {} if law is None else {"category_law": (("object", "leeway_term"), np.asarray(law, float)[None]),
+                                   "window_object": ("window", np.zeros(len(origin), np.int64))}
     return xr.Dataset(
         {"origin": (("window", "xy"), origin), "track_enc": (("window", "step", "xy"), track_enc),
          "forcing_lead": (("window", "mode", "lead", "forcing"), forcing_lead),
          "forcing_integral": (("window", "mode", "lead", "integrand", "xy"), forcing_integral),
-         "y_out": (("window", "lead", "xy"), np.zeros((len(origin), l_d, 2)))},
+         "y_out": (("window", "lead", "xy"), np.zeros((len(origin), l_d, 2))), **laws},
         coords={"mode": list(FORCING_MODES), "lead": np.arange(1, l_d + 1) * float(t_h)},
         attrs={"t_h_s": t_h, "inputs": "forecast"})
