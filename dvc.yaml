@@ -350,6 +350,7 @@ stages:
       deps:
         - stages/evaluate.py
         - leeway/evaluation
+        - leeway/models/ensemble.py     # the ensemble of the networks
         - leeway/models/baselines.py
         - leeway/models/baseline_run.py
         - leeway/params.py        # which forecasters each table lists (Dataset.combos, .trains)

@@ -14,8 +14,8 @@ import xarray as xr
 
 from leeway.data.catalogue import load_catalogue
 from leeway.data.forcing import Field, Forcing
-from leeway.evaluation.selection import ENSEMBLE, members
 from leeway.forecast.learned import learned_forecast
+from leeway.models.ensemble import ENSEMBLE, members
 from leeway.params import load_params
 
 

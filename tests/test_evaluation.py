@@ -301,7 +301,8 @@ def test_the_ensemble_is_scored_on_the_mean_of_its_members_validation_forecasts(
     is chosen; per fold, the mean of the fold's RMSE ratios. Members of other validation windows:
     an error naming the file set."""
     from leeway.errors import ArtifactError
-    from leeway.evaluation.selection import choose, ensemble_predictions, validation_ratios
+    from leeway.evaluation.selection import choose, validation_ratios
+    from leeway.models.ensemble import ensemble_predictions
 
     rng = np.random.default_rng(5)
     truth, fold = rng.normal(0, 50, (8, 3, 2)), np.repeat([0, 1], 4)

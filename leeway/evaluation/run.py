@@ -18,15 +18,7 @@ from leeway.data.windows import FORCING_MODES
 from leeway.evaluation import paper_table_iv, table_iv
 from leeway.evaluation.drift import score, scorer_for, windows_key
 from leeway.evaluation.report import write_reports_readme
-from leeway.evaluation.selection import (
-    ENSEMBLE,
-    ENSEMBLE_LABEL,
-    choose,
-    ensemble_predictions,
-    members,
-    selection_lines,
-    validation_ratios,
-)
+from leeway.evaluation.selection import choose, selection_lines, validation_ratios
 from leeway.evaluation.tables import (
     MODE_TEXT,
     ablation_table,
@@ -39,6 +31,7 @@ from leeway.evaluation.tables import (
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
 from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES
 from leeway.models.drift import MODELS
+from leeway.models.ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
 from leeway.params import Params
 from leeway.plots import plot_lead_time, plot_trajectories, save_figure
 

@@ -22,39 +22,11 @@ import numpy as np
 from leeway.errors import ArtifactError
 from leeway.io import read_dataset
 from leeway.models.drift import MODELS
+from leeway.models.ensemble import ENSEMBLE, members, same_windows
 
 VALIDATION_VARS = ["validation_rmse_m", "physics_validation_rmse_m"]
 ENSEMBLE_VARS = ["validation_prediction", "validation_truth", "validation_window_index", "validation_fold_index",
                  "physics_validation_rmse_m"]
-ENSEMBLE, ENSEMBLE_LABEL = "ensemble", "Ensemble of the networks"
-
-
-def members(models: list[str]) -> list[str]:
-    """The ensemble's members: the networks of ``models`` (none below two: no ensemble)."""
-    nets = [m for m in models if MODELS[m].neural]
-    return nets if len(nets) >= 2 else []
-
-
-def _same_windows(dss: dict, var: str, what: str) -> None:
-    first, ref = next(iter(dss.items()))
-    for m, ds in dss.items():
-        if not np.array_equal(ds[var].values, ref[var].values):
-            raise ArtifactError(f"{what}: {m} forecasts other windows than {first} ({var}); re-run `dvc repro train`")
-
-
-def ensemble_predictions(loaded: dict, nets: list[str]):
-    """The ensemble's test predictions: the members' (``loaded[m]``, one windows file) averaged."""
-    dss = {m: loaded[m] for m in nets}
-    _same_windows(dss, "window_index", "ensemble")
-    first = dss[nets[0]]
-    pred = np.mean([ds.prediction.values.astype(np.float64) for ds in dss.values()], axis=0)
-    out = first.copy()
-    out["prediction"] = (first.prediction.dims, pred.astype(np.float32),
-                         {"units": "m", "long_name": f"{ENSEMBLE_LABEL}: the mean of {', '.join(nets)}"})
-    out.attrs.update(model=ENSEMBLE, label=ENSEMBLE_LABEL, seq2seq=1)
-    return out
-
-
 def ensemble_ratio(predictions: Path, nets: list[str], t_hs: list[int], protocol: str = "forecast",
                    suffix: str = "") -> np.ndarray:
     """(mode,) the ensemble's validation RMSE relative to the physics', as :func:`validation_ratios`:
@@ -63,7 +35,7 @@ def ensemble_ratio(predictions: Path, nets: list[str], t_hs: list[int], protocol
     for th in t_hs:
         dss = {m: read_dataset(Path(predictions) / m / f"{protocol}{suffix}_th{th}.nc", variables=ENSEMBLE_VARS,
                                dims=["mode", "fold", "validation_window"]) for m in nets}
-        _same_windows(dss, "validation_window_index", f"{predictions} t_h={th}")
+        same_windows(dss, "validation_window_index", f"{predictions} t_h={th}")
         first = dss[nets[0]]
         ens = np.mean([ds.validation_prediction.values.astype(np.float64) for ds in dss.values()], axis=0)
         err = (ens - first.validation_truth.values.astype(np.float64)[None]) ** 2     # (mode, n, lead, xy)

@@ -19,20 +19,13 @@ import numpy as np
 
 from leeway.evaluation.bootstrap import Bootstrap
 from leeway.evaluation.drift import Score
-from leeway.evaluation.selection import (
-    ENSEMBLE,
-    ENSEMBLE_LABEL,
-    choose,
-    ensemble_predictions,
-    members,
-    selection_lines,
-    validation_ratios,
-)
+from leeway.evaluation.selection import choose, selection_lines, validation_ratios
 from leeway.evaluation.separation import liu_weisberg, path_length_km, separation_km
 from leeway.evaluation.tables import FORCING_MODE_TEXT, headline_rows, headline_table, verdict_summary
 from leeway.io import atomic_write_text, read_dataset
 from leeway.models.baselines import BASELINES, RULE_BASELINES
 from leeway.models.drift import MODELS
+from leeway.models.ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
 from leeway.plots import save_figure
 
 log = logging.getLogger("leeway.evaluate")

@@ -69,8 +69,6 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     from leeway.data.features import NUMERIC_FEATURES, build_features
     from leeway.data.lake.ingest import hold_last
     from leeway.data.windows import TRACK_FEATURES, cut, forcing_after_origin
-    from leeway.evaluation.selection import ENSEMBLE
-    from leeway.evaluation.selection import members as ensemble_members
     from leeway.geo import LocalFrame
     from leeway.models.drift import MODELS
     from leeway.models.drift.checkpoint import load_stack
@@ -83,6 +81,8 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     )
     from leeway.models.drift.data import FoldData, input_columns
     from leeway.models.drift.inference import predict_folds
+    from leeway.models.ensemble import ENSEMBLE
+    from leeway.models.ensemble import members as ensemble_members
 
     if model == ENSEMBLE:
         nets = ensemble_members(params.train.common.models)
