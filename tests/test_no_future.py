@@ -234,3 +234,28 @@ def test_an_untrained_correction_is_the_physics():
         got = predict_folds(name, graphdef, (params, rest), data, chunk=16)
         for k in range(3):
             np.testing.assert_allclose(got[k], phys[k], atol=1e-3, err_msg=f"{name}, fold {k}")
+
+
+def test_the_category_law_physics_sees_no_future():
+    """The recent-error physics on the objects' category laws (the windows' ``category_law``): a track
+    or forcing changed after the origin leaves the test forecast as it is (the forcing: under
+    persistence forcing), and fold 0's fit (law choice, T) and forecast too."""
+    from leeway.models.baselines import law_coefficients, recent_error_folds
+
+    laws = np.array([[0.03, 0.01, 0.005, -0.002], [0.02, 0.02, -0.004, 0.003], [0.04, 0.0, 0.0, 0.01]])
+    with_laws = lambda ds: ds.assign(category_law=(("object", "leeway_term"), laws))
+    obs = observations()
+    ref = with_laws(chain(obs, "forecast"))
+    w, t0 = origin_window(ref)
+    row = np.array([0.0, 0.0, 0.0, 0.0, 20.0, 1.0])            # the category laws, T = 20 s
+    base = recent_error_forecast(ref, law_coefficients(ref, row), 20.0, np.array([w]))[:, 0]
+    coef, idx, preds = recent_error_folds(ref)
+    j = int(np.flatnonzero(idx[0] == w)[0])
+    for what in ("track", "forcing"):
+        moved = with_laws(chain(perturb_after(obs, t0, what), "forecast"))
+        modes = slice(None) if what == "track" else slice(-1, None)
+        got = recent_error_forecast(moved, law_coefficients(moved, row), 20.0, np.array([w]))[:, 0]
+        np.testing.assert_array_equal(got[modes], base[modes], err_msg=f"category law: {what} after t0 leaked")
+        c, i, p = recent_error_folds(moved)
+        np.testing.assert_array_equal(c[0], coef[0])
+        np.testing.assert_array_equal(p[0][modes, j], preds[0][modes, j], err_msg=f"fitted physics: {what} leaked")
