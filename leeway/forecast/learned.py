@@ -172,21 +172,23 @@ def learned_forecast(model: str, object_id: str, fixes: tuple, forcing, duration
     o_full = np.array([n_past])
     forcing_lead, forcing_int = forcing_after_origin(wind, cur, tau, o_full, o_full[:, None] + np.arange(1, l_d + 1) * stride)
     vel0 = np.array([[f.object_vel_east_mps.values[n_past], f.object_vel_north_mps.values[n_past]]], np.float32)
+    # the window as every network reads it (the same for each member of the ensemble)
+    K = len(folds)
+    track_enc = np.nan_to_num(y[o - l_e + 1: o + 1])[None]
+    mini = window_dataset(origin.astype(float), track_enc, forcing_lead, forcing_int, float(t_h), law)
+    cols = input_columns(NUMERIC_FEATURES + TRACK_FEATURES)
+    rot = wind_frame(x_enc[..., cols])
+    x_in = to_wind_frame(x_enc[..., cols].astype(np.float32), rot)
+
     def point_of(m: str) -> np.ndarray:
         """Network ``m``'s forecast of every lead (l_d, 2), metres about the site origin."""
         stats = dict(np.load(weights[m]))
         if "__physics_coef" not in stats or "__correction_weight" not in stats:
             raise UsageError(f"{weights[m]}: weights of an older pipeline (no physics coefficients or correction "
                              f"weights); `dvc repro train@lake-{m}`")
-        K = len(folds)
         # the physics this fold's network corrects (the recent-error baseline with the fold's coefficients),
         # then the correction's decoder inputs, exactly as the train stage builds them
-        track_enc = np.nan_to_num(y[o - l_e + 1: o + 1])[None]
-        mini = window_dataset(origin.astype(float), track_enc, forcing_lead, forcing_int, float(t_h), law)
         base, r0 = physics_arrays(mini, stats["__physics_coef"])
-        cols = input_columns(NUMERIC_FEATURES + TRACK_FEATURES)
-        rot = wind_frame(x_enc[..., cols])
-        x_in = to_wind_frame(x_enc[..., cols].astype(np.float32), rot)
         dec = np.stack([decoder_inputs(forcing_lead, base[j], r0[j], stats["__x_mean"][j, :4], stats["__x_std"][j, :4],
                                        stats["__lead_scale"][j], float(stats["__r0_scale"][j]), rot) for j in range(K)])
         physics = {"base": base, "scale": stats["__lead_scale"], "coef": stats["__physics_coef"], "r0": r0,
