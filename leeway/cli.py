@@ -107,152 +107,44 @@ def _coef_predict(args) -> None:
     print(json.dumps({"source": str(args.shape), "model": args.model, "cd": cd, "cl": cl}))
 
 
-MAX_MEMBERS = 100_000
-MAX_HOURS = 24 * 30
+def _forecast_request(args):
+    """The flags as a :class:`leeway.forecast.ForecastRequest` (each flag is one field of it)."""
+    from leeway.forecast import ForecastRequest, NewObject
 
-
-def _check_forecast_options(args) -> None:
-    """Refuse impossible forecast options before reading anything (one line each)."""
-    import math
-
-    checks = [("--hours", args.hours, lambda v: 0 < v <= MAX_HOURS, f"a forecast length in hours, 0 < h <= {MAX_HOURS}"),
-              ("--step-minutes", args.step_minutes, lambda v: 0 < v <= 360, "an integration step in minutes, 0 < m <= 360"),
-              ("--output-minutes", args.output_minutes, lambda v: v > 0, "an output interval in minutes > 0"),
-              ("--members", args.members, lambda v: 2 <= v <= MAX_MEMBERS, f"2 to {MAX_MEMBERS} members (an ensemble)"),
-              ("--wind-error", args.wind_error, lambda v: 0 <= v <= 20, "a wind error std in m/s, 0 to 20"),
-              ("--current-error", args.current_error, lambda v: 0 <= v <= 2, "a current error std in m/s, 0 to 2"),
-              ("--error-hours", args.error_hours, lambda v: v > 0, "a decorrelation time in hours > 0"),
-              ("--jibe-per-hour", args.jibe_per_hour, lambda v: 0 <= v <= 1, "a probability per hour, 0 to 1")]
-    for opt, v, ok, what in checks:
-        if v is None or not math.isfinite(v) or not ok(v):
-            raise UsageError(f"{opt} {v}: expected {what}")
-    if args.object and args.category:
-        raise UsageError("--object and --category: give one (an object's kind picks its category)")
-    steps = args.hours * 60 / args.step_minutes
-    if args.members * steps > 5e9:
-        raise UsageError(f"--members {args.members} x {steps:.0f} steps: {args.members * steps:.3g} particle-steps is more "
-                         "than this tool runs (5e9); fewer members or a longer --step-minutes")
-    # memory: every step's positions (float64) and status of every member, and the per-step float32 copies
-    need = (steps + 1) * args.members * (8 + 8 + 1 + 12) * 1.2
-    avail = _available_memory()
-    if avail and need > 0.8 * avail:
-        raise UsageError(f"--members {args.members} x {steps:.0f} steps needs ~{need / 2**30:.1f} GiB; this machine has "
-                         f"{avail / 2**30:.1f} GiB available: fewer members, a shorter --hours or a longer --step-minutes")
-
-
-def _available_memory() -> float:
-    """Bytes of memory available now (Linux /proc/meminfo), or 0 when unknown."""
-    try:
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemAvailable:"):
-                return float(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return 0.0
-
-
-def _summary(res, paths) -> str:
-    from leeway.forecast.chart import deg_min
-    from leeway.forecast.output import wrap_lon
-
-    c = res.counts()
-    lat0, lon0 = float(res.lat[0, 0]), float(wrap_lon(res.lon[0, 0]))
-    fix = f"last fix {lat0:.5f} N {lon0:.5f} E ({deg_min(lat0, 'N', 'S')} {deg_min(lon0, 'E', 'W')})"
-    return "\n".join([f"{fix}",
-                      f"forcing: {res.forcing.wind.extent()}",
-                      f"         {res.forcing.current.extent()}",
-                      f"members at the end: {c['active']} active, {c['stranded']} stranded, {c['outside_domain']} left "
-                      "the forcing domain",
-                      f"wrote {', '.join(str(p) for p in paths.values())}"])
+    new = any(x is not None for x in (args.silhouette, args.description, args.air_area, args.water_area))
+    obj = NewObject(args.silhouette, args.description, args.air_area, args.water_area, args.object_name,
+                    args.cnn_weights) if new else None
+    return ForecastRequest(fixes=args.fix, forcing=args.forcing, object_id=args.object, category=args.category,
+                           new_object=obj, model=args.model, hours=args.hours, step_minutes=args.step_minutes,
+                           output_minutes=args.output_minutes, members=args.members, seed=args.seed,
+                           wind_error_mps=args.wind_error, current_error_mps=args.current_error,
+                           error_hours=args.error_hours, jibe_per_hour=args.jibe_per_hour, land=not args.no_land,
+                           learned_th=args.learned_th, recent_error_hours=args.recent_error_hours, params=args.params,
+                           objects=args.objects, calibration=args.calibration)
 
 
 def _forecast(args) -> None:
-    from leeway.data.forcing import read_forcing
-    from leeway.forecast import FORCING_MODE, forecast, object_category, read_fixes
-    from leeway.forecast.ensemble import EnsembleSettings
-    from leeway.forecast.output import check_writable, output_paths, write_all
+    """Flags -> request -> ``run`` -> outputs and the summary; a refusal names the flags."""
+    from leeway.forecast import RequestError, run
+    from leeway.forecast.output import check_targets, write_all
+    from leeway.forecast.request import CLI_FLAGS
     from leeway.objectprop import load_categories
 
     if args.list_categories:
         for key, c in load_categories().items():
             print(f"{key:24s} {c.description}")
         return
-    new = any(x is not None for x in (args.silhouette, args.description, args.air_area, args.water_area))
-    if not (args.object or args.category or new) or not args.fix or not args.forcing:
-        raise UsageError("give --object (a catalogue id), --category or a new object (--silhouette, --description, "
-                         "--air-area, --water-area), and --fix and --forcing")
-    if new and (args.object or args.category):
-        raise UsageError("a new object (--silhouette ...) or --object/--category, not both")
-    if new and None in (args.silhouette, args.description, args.air_area, args.water_area):
-        raise UsageError("a new object needs all of --silhouette, --description, --air-area and --water-area")
-    _check_forecast_options(args)
-    out = Path(args.out_dir)
-    stem = args.name
-    targets = output_paths(out, stem)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out-dir {out}: is a file")
-    if any(t.exists() for t in targets.values()) and not args.force:
-        have = ", ".join(t.name for t in targets.values() if t.exists())
-        raise UsageError(f"--out-dir {out}: {have} exist; pass --force to overwrite them")
-    check_writable(out)
-    info = {}
-    if new:
-        from leeway.forecast.models import new_object_law
-        from leeway.params import load_params
-
-        if args.model != "table":
-            raise UsageError(f"--model {args.model}: a new object has no fitted law and no OpenDrift category; "
-                             "use --model table (its law from the CNN and the nearest category)")
-        cat, info = new_object_law(args.silhouette, args.description, args.air_area, args.water_area,
-                                   load_params(args.params), args.cnn_weights)
-        oid = args.object_name
-    elif args.model not in ("table", "leeway-fit", "opendrift"):       # a learned model of the pipeline
-        if not args.object:
-            raise UsageError(f"--model {args.model} (a learned model) needs a catalogue --object")
-        oid, cat = args.object, None
-    elif args.model == "leeway-fit":
-        from leeway.forecast.models import fitted_law
-
-        if not args.object:
-            raise UsageError("--model leeway-fit needs a catalogue --object (the law is fitted per object)")
-        cat, info = fitted_law(args.object, args.calibration)
-        oid = args.object
-    else:
-        oid, cat = object_category(args.object, args.category, args.params, args.objects)
-    fixes = read_fixes(args.fix)
-    if cat is not None and not args.no_land:
-        from leeway.forecast.land import on_land
-
-        if on_land(fixes[1][-1], fixes[2][-1])[0]:
-            raise UsageError(f"{args.fix}: the last fix {fixes[1][-1]:.5f} N, {fixes[2][-1]:.5f} E is on land (GSHHG "
-                             "coastline); is it latitude, longitude, and is it right?")
-    forcing = read_forcing(*args.forcing)
-    if cat is None:
-        from leeway.data.catalogue import load_catalogue
-        from leeway.forecast import learned_ensemble
-        from leeway.params import load_params
-
-        s = EnsembleSettings(args.members, 1.0, seed=args.seed)
-        res = learned_ensemble(args.model, oid, fixes, forcing, args.hours * 3600.0, s, load_params(args.params),
-                               load_catalogue(args.objects), args.learned_th)
-        paths = write_all(res, out, stem)
-        print(f"{oid} ({args.model}), {s.members} members, {FORCING_MODE}: +{res.time[-1] - res.time[0]:g} s "
-              f"90 % area {res.areas[-1][0.9][1] * 1e6:.3g} m2")
-        print(_summary(res, paths))
-        return
-    s = EnsembleSettings(args.members, args.step_minutes * 60.0, args.wind_error, args.current_error,
-                         args.error_hours * 3600.0, args.jibe_per_hour, args.seed)
-    res = forecast(cat, fixes, forcing, args.hours * 3600.0, args.output_minutes * 60.0, s, oid, args.model, info,
-                   land=not args.no_land)
-    paths = write_all(res, out, stem)
-    a90 = res.areas[-1][0.9][1]
-    if info:
-        print("law: " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in info.items()))
-    from leeway.forecast.output import KM2_PER_NM2
-
-    print(f"{oid} ({cat.key}), {args.model}, {s.members} members, {FORCING_MODE}: +{args.hours:g} h 90 % area "
-          f"{a90:.3g} km2 ({a90 / KM2_PER_NM2:.3g} NM2)")
-    print(_summary(res, paths))
+    try:
+        req = _forecast_request(args).validate()
+        check_targets(args.out_dir, args.name, args.force)          # before the minutes of work
+        res = run(req)
+        paths = write_all(res, args.out_dir, args.name)
+    except RequestError as exc:
+        raise UsageError(exc.render(CLI_FLAGS)) from None
+    if res.info and not req.learned:
+        print("law: " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in res.info.items()))
+    print(res.headline())
+    print(res.summary(paths))
 
 
 def _predictions_lonlat(args) -> None:
@@ -345,10 +237,15 @@ def build_parser() -> argparse.ArgumentParser:
     pfc.add_argument("--model", default="table",
                      help="table: the category's published coefficients; leeway-fit: the law fitted on the lake "
                           "hold-out without this object (stage calibrate); opendrift: OpenDrift's Leeway itself; "
+                          "recent-error: the table law plus the decaying persistence of its recent error (a track of "
+                          "an hour or more in --fix); "
                           "or a learned model of the pipeline (rnn, tcn, sts_lstm, mm_attention_sts_lstm, "
                           "mm_sts_transformer, or ensemble, their mean: leads of t_h up to its decoder's end, a recent "
                           "track in --fix)")
     pfc.add_argument("--learned-th", type=int, help="a learned model's time horizon t_h (s; default the longest)")
+    pfc.add_argument("--recent-error-hours", type=float,
+                     help="--model recent-error: the persistence time T of the track's recent error (h; default the "
+                          "pipeline's fit on the ocean set, else 6)")
     pfc.add_argument("--silhouette", help="new object: plan-view silhouette, 128x128 grayscale PNG or polygon YAML/JSON")
     pfc.add_argument("--description", help="new object: its description (picks the nearest leeway category)")
     pfc.add_argument("--air-area", type=float, help="new object: area exposed to the wind (m2)")

@@ -183,7 +183,7 @@ def _calibration_file(path, folds=("orange_inflatable", "banana_boat")):
 
 
 def test_leeway_fit_model_is_the_objects_own_fold_and_drifts_by_it(tmp_path):
-    from leeway.forecast.models import fitted_law
+    from leeway.forecast.laws import fitted_law
 
     path = tmp_path / "leeway_fit.nc"
     _calibration_file(path)
@@ -227,7 +227,7 @@ def _untrained_weights(path):
 
 def test_a_new_object_gets_downwind_leeway_from_the_drag_balance_and_the_rest_from_its_nearest_category(tmp_path):
     from leeway.drag import RHO_AIR, RHO_WATER
-    from leeway.forecast.models import new_object_law
+    from leeway.forecast.laws import new_object_law
     from leeway.params import load_params
 
     w = tmp_path / "w.npz"
@@ -239,7 +239,7 @@ def test_a_new_object_gets_downwind_leeway_from_the_drag_balance_and_the_rest_fr
     near = category(info["nearest_category"])
     assert (law.cwr_slope, law.cwl_std, law.dw_std) == (near.cwr_slope, near.cwl_std, near.dw_std)
     assert np.isfinite([info["cd"], info["cl"]]).all()
-    with pytest.raises(UsageError, match="--air-area -1"):
+    with pytest.raises(UsageError, match="new_object.air_area_m2 -1"):
         new_object_law(EX / "dinghy.yaml", "raft", -1, 0.6, load_params(REPO / "params.yaml"), w)
 
 
@@ -297,23 +297,33 @@ def test_the_ensemble_does_not_depend_on_how_its_steps_are_chunked():
     np.testing.assert_array_equal(a[1], b[1])
 
 
-@pytest.mark.parametrize("case", ["never-trained", "ensemble-never-trained", "too-long", "short-track", "not-an-object",
-                                  "not-a-model"])
+@pytest.mark.parametrize("case", ["never-trained", "ensemble-never-trained", "ensemble-never-trained-too-long", "too-long",
+                                  "short-track", "not-an-object", "not-a-model"])
 def test_bad_learned_forecasts_are_refused_clearly(case, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)                     # no pipeline outputs here (data/models, data/windows, ...)
+    if "never-trained" not in case:                 # the artifacts are there (their names): the later refusals show
+        for m in ("rnn",):
+            for d, ext in (("models", "npz"), ("predictions", "nc")):
+                (tmp_path / "data" / "lake" / d / m).mkdir(parents=True, exist_ok=True)
+                (tmp_path / "data" / "lake" / d / m / f"forecast_th10.{ext}").touch()
+        (tmp_path / "data" / "lake" / "windows").mkdir(parents=True)
+        (tmp_path / "data" / "lake" / "windows" / "forecast_th10.nc").touch()
+        (tmp_path / "data" / "coefficients").mkdir(parents=True)
+        (tmp_path / "data" / "coefficients" / "object_coefficients.nc").touch()
     track = tmp_path / "track.csv"
     n = 30 if case == "short-track" else 200
     track.write_text("time,lat,lon\n" + "".join(f"2024-06-15T12:{i // 60:02d}:{i % 60:02d}Z,59.95,{4.3 + i * 1e-6:.7f}\n"
                                                  for i in range(n)))
-    hours = {"too-long": "1"}.get(case, str(100 / 3600))
-    model = {"not-a-model": "curve_fit", "ensemble-never-trained": "ensemble"}.get(case, "rnn")
+    hours = "1" if "too-long" in case else str(100 / 3600)
+    model = "curve_fit" if case == "not-a-model" else "ensemble" if case.startswith("ensemble") else "rnn"
     obj = "pedalo" if case == "not-an-object" else "banana_boat"
     rc = main(["forecast", "--object", obj, "--model", model, "--fix", str(track), "--forcing", str(EX / "forcing_point.csv"),
                "--hours", hours, "--members", "8", "--params", str(REPO / "params.yaml"),
                "--objects", str(REPO / "data" / "objects.yaml"), "--out-dir", str(tmp_path / "out")])
     err = capsys.readouterr().err
     expect = {"never-trained": "`dvc repro train@lake-rnn` makes it",
-              "ensemble-never-trained": "`dvc repro train@lake-rnn` makes it", "too-long": "forecasts leads of 10 s up to 100 s",
+              "ensemble-never-trained": "`dvc repro train@lake-rnn` makes it",
+              "ensemble-never-trained-too-long": "`dvc repro train@lake-rnn` makes it", "too-long": "forecasts leads of 10 s up to 100 s",
               "short-track": "needs a track of at least", "not-an-object": "'pedalo' is not a catalogue object",
               "not-a-model": "not a neural drift model"}[case]
     assert rc == 1 and expect in err and "Traceback" not in err, err

@@ -8,6 +8,8 @@ import numpy as np
 from leeway.containment import area_m2, ellipses, outline
 from leeway.geo import EARTH_RADIUS_M
 
+LEVELS = (0.5, 0.9)
+
 
 def _local(lat, lon, lat0, lon0):
     """East/north metres about (lat0, lon0), equirectangular (errors << the areas at SAR scales)."""
@@ -36,3 +38,10 @@ def containment(lat: np.ndarray, lon: np.ndarray, fraction: float):
     ee, nn = outline(region)[0].T
     la, lo = _geodetic(ee, nn, lat0, lon0)
     return orient(Polygon(np.stack([lo, la], 1)), 1.0), float(area_m2(region)[0]) / 1e6
+
+
+def with_areas(res):
+    """``res`` (a :class:`leeway.forecast.result.ForecastResult`) with the 50 % and 90 % search areas
+    of every output time after the fix."""
+    res.areas = [{q: containment(res.lat[k], res.lon[k], q) for q in LEVELS} if k else {} for k in range(len(res.time))]
+    return res

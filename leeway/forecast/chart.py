@@ -52,7 +52,7 @@ def plot_chart(res, land: bool = True):
     from matplotlib.ticker import FixedLocator, FuncFormatter
 
     from leeway.forecast.land import OUTSIDE, STRANDED, on_land
-    from leeway.forecast.output import KM2_PER_NM2, wrap_lon
+    from leeway.forecast.units import KM2_PER_NM2, wrap_lon
     from leeway.plots import subplots
 
     la_lo, la_hi, lo_lo, lo_hi = extent(res)

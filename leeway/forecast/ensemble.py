@@ -88,6 +88,25 @@ def sample(field: dict, t, lat, lon, regular: tuple[bool, bool] = (False, False)
     return tuple(out[:, c] for c in range(out.shape[1]))
 
 
+def field_at(field: Field, t: np.ndarray, lat: float, lon: float) -> tuple[np.ndarray, np.ndarray]:
+    """The field's east/north components at times ``t`` (POSIX s) and one position (bilinear in space,
+    linear in time; numpy, for the few samples a forecast's set-up reads)."""
+    def axis(grid, x):
+        if len(grid) == 1:
+            return 0, 0, 0.0
+        i = int(np.clip(np.searchsorted(grid, x, side="right") - 1, 0, len(grid) - 2))
+        return i, i + 1, float(np.clip((x - grid[i]) / (grid[i + 1] - grid[i]), 0, 1))
+
+    y0, y1, wy = axis(field.lat, lat)
+    x0, x1, wx = axis(field.lon, lon)
+    out = []
+    for a in (field.u, field.v):
+        s = ((1 - wy) * (1 - wx) * a[:, y0, x0] + (1 - wy) * wx * a[:, y0, x1] + wy * (1 - wx) * a[:, y1, x0]
+             + wy * wx * a[:, y1, x1])
+        out.append(np.interp(t, field.time, s))
+    return out[0], out[1]
+
+
 def _same_grid(a: Field, b: Field) -> bool:
     return all(x.shape == y.shape and np.array_equal(x, y) for x, y in ((a.time, b.time), (a.lat, b.lat), (a.lon, b.lon)))
 

@@ -27,17 +27,13 @@ import numpy as np
 import xarray as xr
 
 from leeway import __version__
-from leeway.errors import UsageError
+from leeway.forecast.land import STATUS_MEANINGS
+from leeway.forecast.request import RequestError, fld
+from leeway.forecast.units import KM2_PER_NM2, wrap_lon
 from leeway.utc import format_utc
 
 EPOCH = "seconds since 1970-01-01 00:00:00"
 EXTENSIONS = (".nc", ".geojson", ".kml", ".gpx", ".png")
-KM2_PER_NM2 = 1.852 ** 2
-
-
-def wrap_lon(lon):
-    """Longitudes in [-180, 180)."""
-    return np.mod(np.asarray(lon, float) + 180.0, 360.0) - 180.0
 
 
 def inputs_hash(res) -> str:
@@ -52,8 +48,6 @@ def inputs_hash(res) -> str:
 
 
 def trajectory_dataset(res) -> xr.Dataset:
-    from leeway.forecast.land import STATUS_MEANINGS
-
     m = res.lat.shape[1]
     med_lat, med_lon = res.median
     A = lambda units, long_name, **kw: {"units": units, "long_name": long_name, **kw}  # noqa: E731
@@ -252,6 +246,20 @@ def output_paths(out_dir: str | Path, stem: str = "forecast") -> dict[str, Path]
     return {ext.lstrip("."): out / f"{stem}{ext}" for ext in EXTENSIONS}
 
 
+def check_targets(out_dir: str | Path, stem: str = "forecast", force: bool = False) -> dict[str, Path]:
+    """The output paths, refused before any computation when the folder is a file, cannot be
+    written, or already holds outputs of this name (unless ``force``)."""
+    out = Path(out_dir)
+    targets = output_paths(out, stem)
+    if out.exists() and not out.is_dir():
+        raise RequestError("out_dir", f"{fld('out_dir')} {out}: is a file")
+    if any(t.exists() for t in targets.values()) and not force:
+        have = ", ".join(t.name for t in targets.values() if t.exists())
+        raise RequestError("force", f"{fld('out_dir')} {out}: {have} exist; pass {fld('force')} to overwrite them")
+    check_writable(out)
+    return targets
+
+
 def check_writable(out_dir: str | Path) -> None:
     """Refuse an output folder that cannot be written, before any computation."""
     out = Path(out_dir)
@@ -261,15 +269,15 @@ def check_writable(out_dir: str | Path) -> None:
             break
         probe = probe.parent
     if probe.exists() and not probe.is_dir():
-        raise UsageError(f"--out-dir {out}: {probe} is a file, not a folder")
+        raise RequestError("out_dir", f"{fld('out_dir')} {out}: {probe} is a file, not a folder")
     if not os.access(probe, os.W_OK | os.X_OK):
-        raise UsageError(f"--out-dir {out}: {probe} is not writable")
+        raise RequestError("out_dir", f"{fld('out_dir')} {out}: {probe} is not writable")
     try:
         fd, tmp = tempfile.mkstemp(prefix=".leeway-probe-", dir=probe)
         os.close(fd)
         os.unlink(tmp)
     except OSError as exc:
-        raise UsageError(f"--out-dir {out}: cannot write in {probe} ({exc.strerror or exc})") from None
+        raise RequestError("out_dir", f"{fld('out_dir')} {out}: cannot write in {probe} ({exc.strerror or exc})") from None
 
 
 def write_all(res, out_dir: str | Path, stem: str = "forecast") -> dict[str, Path]:
@@ -284,7 +292,7 @@ def write_all(res, out_dir: str | Path, stem: str = "forecast") -> dict[str, Pat
         out.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{stem}.", suffix=".tmp", dir=out))
     except OSError as exc:
-        raise UsageError(f"--out-dir {out}: cannot write there ({exc.strerror or exc})") from None
+        raise RequestError("out_dir", f"{fld('out_dir')} {out}: cannot write there ({exc.strerror or exc})") from None
     done = []
     try:
         staged = {k: tmp / p.name for k, p in paths.items()}
@@ -301,8 +309,8 @@ def write_all(res, out_dir: str | Path, stem: str = "forecast") -> dict[str, Pat
             p.unlink(missing_ok=True)
         why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)[:120]
         free = shutil.disk_usage(out).free if out.exists() else 0
-        raise UsageError(f"--out-dir {out}: writing the outputs failed ({why}; {free / 2**20:.0f} MiB free there); "
-                         "none was written") from None
+        raise RequestError("out_dir", f"{fld('out_dir')} {out}: writing the outputs failed ({why}; {free / 2**20:.0f} "
+                           "MiB free there); none was written") from None
     except BaseException:
         for p in done:
             p.unlink(missing_ok=True)

@@ -1,108 +1,17 @@
-"""The drift models `leeway forecast` runs, and the leeway law of a new object.
-
-* ``table`` -- the published leeway coefficients of the object's category (OpenDrift's
-  ``OBJECTPROP.DAT``) in our JAX ensemble;
-* ``leeway-fit`` -- the leeway law fitted on the lake hold-out by stage ``calibrate``
-  (``data/calibration/leeway_fit.nc``): for a catalogue object, the coefficients fitted *without*
-  it (its leave-one-object-out fold) and the spread fitted on the other objects, at the longest
-  t_h; in our JAX ensemble;
-* ``opendrift`` -- OpenDrift's Leeway itself on the same forcing (written to a CF netCDF for its
-  generic reader), with its own element perturbations and jibing; no forcing errors (OpenDrift adds
-  none). OpenDrift strands elements on its global coastline (GSHHG via roaring-landmask); a stranded
-  element stays where it stranded (our ensemble has no coastline).
-
-A **new object** (``--silhouette``, ``--description``, ``--air-area``, ``--water-area``) gets its
-law from physics and language: the trained CNN gives C_D, C_L of its silhouette; the steady balance
-of air and water drag ``rho_a C_D,a A_a |W - u| (W - u) = rho_w C_D,w A_w |u - c| (u - c)`` gives a
-downwind leeway ``sqrt(rho_a C_D,a A_a / (rho_w C_D,w A_w)) U10`` (for leeway << wind). With the
-paper's one pair of coefficients for both media (``coefficients`` stage), C_D cancels, and the lift
-does too: a plan-view silhouette cannot say which way the object sails crosswind. So the crosswind
-leeway and the spread come from the table category whose description is nearest to the object's
-(sentence-transformer cosine similarity, the paper's embedding model), and the downwind slope from
-the balance.
-"""
+"""OpenDrift's Leeway as the forecaster (``model = "opendrift"``): the same forcing written to CF
+netCDF for its generic reader, its own element perturbations and jibing, no forcing errors
+(OpenDrift adds none). OpenDrift strands elements on its global coastline (GSHHG via
+roaring-landmask); a stranded element stays where it stranded, as ours do."""
 
 from __future__ import annotations
 
 import tempfile
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from leeway.errors import UsageError
-from leeway.objectprop import LeewayCategory, fitted_category, load_categories
-
-MODELS = {"table": "published leeway table (our JAX ensemble)",
-          "leeway-fit": "leeway law fitted on the lake hold-out (stage calibrate)",
-          "opendrift": "OpenDrift's Leeway model"}
-CALIBRATION = Path("data/calibration/leeway_fit.nc")
-
-
-def fitted_law(object_id: str, path: str | Path = CALIBRATION) -> tuple[LeewayCategory, dict]:
-    """The fitted leeway law of a catalogue object from its own leave-one-out fold (causal: its own
-    drift never entered the fit), at the longest t_h, spread of the hindcast fit."""
-    import xarray as xr
-
-    path = Path(path)
-    if not path.is_file():
-        raise UsageError(f"{path}: no fitted leeway laws; `dvc repro calibrate` makes them")
-    with xr.open_dataset(path) as ds:
-        folds = [str(f) for f in ds.fold.values]
-        if object_id not in folds:
-            raise UsageError(f"--model leeway-fit: no law fitted for {object_id!r} in {path} (objects {folds}); "
-                             "a new object has none: use --model table or opendrift")
-        th = int(ds.t_h.values.max())
-        c = ds.coefficient.sel(t_h=th, fold=object_id).values
-        s = ds.sigma.sel(t_h=th, mode="hindcast", fold=object_id).values
-    law = fitted_category(f"FIT-{object_id}", f"leeway law fitted without {object_id} (lake, t_h {th} s)", c, s[1:])
-    return law, {"t_h_s": th, "fix_error_m": float(s[0])}
-
-
-# the table's abbreviations, spelled out so that a plain description finds its category
-ABBREVIATIONS = {"PIW": "person in the water", "PFD": "personal flotation device (life jacket)"}
-
-
-def category_text(description: str) -> str:
-    import re
-
-    for short, long in ABBREVIATIONS.items():
-        description = re.sub(rf"\b{short}\b", long, description)
-    return description
-
-
-def nearest_category(description: str) -> tuple[LeewayCategory, float]:
-    """The table category whose description (abbreviations spelled out) is nearest (cosine
-    similarity of sentence embeddings) to ``description``."""
-    from leeway.data.embeddings import embed
-
-    cats = list(load_categories().values())
-    vec = embed([description] + [category_text(c.description) for c in cats])
-    vec = vec / np.linalg.norm(vec, axis=1, keepdims=True)
-    sim = vec[1:] @ vec[0]
-    i = int(np.argmax(sim))
-    return cats[i], float(sim[i])
-
-
-def new_object_law(silhouette: str | Path, description: str, air_area: float, water_area: float, params,
-                   weights: str | Path | None = None, model_name: str = "lightweight_cnn") -> tuple[LeewayCategory, dict]:
-    """The leeway law of a new object (see the module docstring) and what it came from."""
-    from leeway.drag import RHO_AIR, RHO_WATER
-    from leeway.models.coefficients.predict import predict_silhouette
-
-    if not description or not description.strip():
-        raise UsageError("--description: the object's description text is empty")
-    for name, a in (("--air-area", air_area), ("--water-area", water_area)):
-        if a is None or not np.isfinite(a) or a <= 0:
-            raise UsageError(f"{name} {a}: expected an area in m2 > 0")
-    cd, cl = predict_silhouette(silhouette, params, model_name, weights)
-    near, sim = nearest_category(description)
-    cd_air = cd_water = cd                       # the paper's one pair of coefficients for both media
-    slope = 100.0 * np.sqrt(RHO_AIR * cd_air * air_area / (RHO_WATER * cd_water * water_area))
-    law = replace(near, key=f"NEW~{near.key}", dw_slope=float(slope), dw_offset=0.0,
-                  description=f"new object: downwind from drag balance, crosswind and spread of {near.key}")
-    return law, {"cd": cd, "cl": cl, "nearest_category": near.key, "similarity": sim,
-                 "downwind_slope_percent": float(slope), "air_area_m2": air_area, "water_area_m2": water_area}
+from leeway.objectprop import LeewayCategory
 
 
 def _opendrift_axes(f, lat0: float, lon0: float):
