@@ -196,6 +196,7 @@ stages:
       - leeway/data/drifters/format.py
       - leeway/data/observations.py
       - leeway/data/catalogue.py
+      - leeway/data/fields.py
       - leeway/data/forcing.py
       - leeway/data/readers.py
       - leeway/geo.py

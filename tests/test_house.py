@@ -130,3 +130,52 @@ def test_the_import_graph_is_layered_so_it_has_no_circle():
             if tgt is not None and tgt != src and LAYERS[tgt] >= LAYERS[src]:
                 offenders.append(f"{f.relative_to(ROOT)} ({src}) imports {name} ({tgt})")
     assert not offenders, "\n".join(offenders)
+
+
+# the forecast package top-down: a module imports only those before it (docs/api.md, "The modules")
+FORECAST_ORDER = ["units", "request", "fixes", "land", "examples", "areas", "ensemble", "chart", "output", "result",
+                  "laws", "opendrift_run", "physics", "learned", "api", "__init__"]
+
+
+def test_the_forecast_package_imports_only_downward():
+    pkg = ROOT / "leeway" / "forecast"
+    assert sorted(FORECAST_ORDER) == sorted(f.stem for f in pkg.glob("*.py")), "a forecast module is not placed"
+    offenders = []
+    for i, name in enumerate(FORECAST_ORDER):
+        for imp in _imports(pkg / f"{name}.py"):
+            parts = imp.split(".")
+            if parts[:2] == ["leeway", "forecast"] and len(parts) > 2 and parts[2] in FORECAST_ORDER:
+                if FORECAST_ORDER.index(parts[2]) >= i:
+                    offenders.append(f"leeway/forecast/{name}.py imports {imp}")
+    assert not offenders, "\n".join(offenders)
+
+
+def test_no_two_modules_import_each_other_even_lazily():
+    """The module graph (module-level and function-level imports alike) has no circle: e.g.
+    data.fields under data.readers under data.forcing, forecast.chart under forecast.output."""
+    mods = {".".join(f.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__"): f
+            for f in (ROOT / "leeway").rglob("*.py")}
+    graph = {}
+    for m, f in mods.items():
+        deps = set()
+        for name in _imports(f):
+            while name and name not in mods:
+                name = name.rpartition(".")[0]
+            if name and name != m:
+                deps.add(name)
+        graph[m] = deps
+    state, circles = {}, []
+
+    def visit(m, path):
+        state[m] = "open"
+        for d in sorted(graph[m]):
+            if state.get(d) == "open":
+                circles.append(" -> ".join(path[path.index(d):] + [d]))
+            elif d not in state:
+                visit(d, path + [d])
+        state[m] = "done"
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
+    assert not circles, "\n".join(circles)

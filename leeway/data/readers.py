@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from leeway.data.fields import Field, normalise_lon, to_10m
 from leeway.errors import UsageError
 
 STANDARD = {
@@ -179,7 +180,6 @@ def read_product(path: str | Path, what: str):
     or a UsageError naming the file and what was expected."""
     import xarray as xr
 
-    from leeway.data.forcing import Field, to_10m
 
     path = Path(path)
     where = str(path)
@@ -292,14 +292,6 @@ def _horizontal(ds, u, v, t, tdim, spatial, grid_relative, factors, where, notes
         lo, order = normalise_lon(lo)
         return t, la, lo, uu[:, :, order], vv[:, :, order], None, is_global(lo)
     return _projected(ds, u, v, tdim, spatial, grid_relative, factors, t, where, notes)
-
-
-def normalise_lon(lon: np.ndarray, centre: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Longitudes in [centre - 180, centre + 180), sorted, duplicates (0 and 360) dropped; and the
-    index of each kept one in ``lon``."""
-    wrapped = centre + np.mod(np.asarray(lon, float) - centre + 180.0, 360.0) - 180.0
-    uniq, idx = np.unique(np.round(wrapped, 9), return_index=True)
-    return wrapped[idx], idx
 
 
 def is_global(lon: np.ndarray) -> bool:

@@ -18,7 +18,7 @@ def _opendrift_axes(f, lat0: float, lon0: float):
     """(lat, lon, u, v) of a field as OpenDrift's CF reader takes it: a point series as a uniform
     3 x 3 grid about the fix; longitudes in one convention without a seam inside the grid
     (-180..180, or 0..360 for a grid across the antimeridian), no wrap columns."""
-    from leeway.data.readers import normalise_lon
+    from leeway.data.fields import normalise_lon
 
     if not f.gridded:
         lat, lon = lat0 + np.array([-0.2, 0.0, 0.2]), lon0 + np.array([-0.4, 0.0, 0.4])
