@@ -119,7 +119,9 @@ def _forecast_request(args):
                            output_minutes=args.output_minutes, members=args.members, seed=args.seed,
                            wind_error_mps=args.wind_error, current_error_mps=args.current_error,
                            error_hours=args.error_hours, jibe_per_hour=args.jibe_per_hour, land=not args.no_land,
-                           learned_th=args.learned_th, recent_error_hours=args.recent_error_hours, params=args.params,
+                           learned_th=args.learned_th, recent_error_hours=args.recent_error_hours,
+                           wind_fallback_mps=tuple(args.wind_fallback), current_fallback_mps=tuple(args.current_fallback),
+                           params=args.params,
                            objects=args.objects, calibration=args.calibration)
 
 
@@ -258,6 +260,10 @@ def build_parser() -> argparse.ArgumentParser:
     pfc.add_argument("--forcing", nargs="+", metavar="FILE",
                      help="wind and current forecast files as downloaded (ERA5, CMEMS, GFS, HYCOM, MET Norway or any CF "
                           "netCDF; or a CSV time series): wind and current may be in different files and grids")
+    pfc.add_argument("--wind-fallback", type=float, nargs=2, default=(0.0, 0.0), metavar=("EAST", "NORTH"),
+                     help="the wind (m/s) when no --forcing file has one: a stated constant (default 0 0)")
+    pfc.add_argument("--current-fallback", type=float, nargs=2, default=(0.0, 0.0), metavar=("EAST", "NORTH"),
+                     help="the current (m/s) when no --forcing file has one: a stated constant (default 0 0)")
     pfc.add_argument("--hours", type=float, default=6.0, help="forecast length after the last fix (h)")
     pfc.add_argument("--step-minutes", type=float, default=10.0, help="integration step (min)")
     pfc.add_argument("--output-minutes", type=float, default=60.0, help="output interval (min)")

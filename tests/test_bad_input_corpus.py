@@ -290,6 +290,28 @@ def _point_forcing(wind=(5.0, 0.0), cur=(0.1, 0.0)):
     return make
 
 
+def _fix_nc_two_trajectories(tmp):
+    import xarray as xr
+
+    path = tmp / "two.nc"
+    xr.Dataset({"lat": (("trajectory", "obs"), [[59.9, 59.91], [59.95, 59.96]], {"standard_name": "latitude"}),
+                "lon": (("trajectory", "obs"), [[4.3, 4.3], [4.3, 4.3]], {"standard_name": "longitude"}),
+                "trajectory": ("trajectory", np.array(["a", "b"], object), {"cf_role": "trajectory_id"})},
+               coords={"time": ("obs", [0.0, 600.0], {"units": "seconds since 2024-06-15 12:00:00"})},
+               attrs={"featureType": "trajectory"}).to_netcdf(path)
+    return path
+
+
+def _sst_only(tmp):
+    import xarray as xr
+
+    with xr.open_dataset(EX / "forcing_grid.nc") as ds:
+        sst = ds[["uo"]].rename(uo="thetao").load()
+    sst["thetao"].attrs = {"standard_name": "sea_water_potential_temperature", "units": "degC"}
+    sst.to_netcdf(tmp / "sst_only.nc")
+    return tmp / "sst_only.nc"
+
+
 def _one_cell_far(tmp):
     import xarray as xr
 
@@ -399,6 +421,14 @@ CASES = [
     ("forecast-one-cell-grid-far-away", forecast_case(forcing=_one_cell_far), ["single-cell wind field", "km from"]),
     ("forecast-fix-on-land", forecast_case(fix=_fix_text("time,lat,lon\n2024-06-15T12:00:00Z,60.39,5.32\n")),
      ["is on land"]),
+    # a duty officer's files (issue 39)
+    ("forecast-fix-on-a-lake", forecast_case(fix=_fix_text("time,lat,lon\n2024-06-15T12:00:00Z,33.1130767,-96.9735092\n")),
+     ["is on land", "counts lakes and other inland water as land", "--no-land"]),
+    ("forecast-fix-two-trajectories", forecast_case(fix=_fix_nc_two_trajectories), ["holds 2 trajectories"]),
+    ("forecast-fix-naive-time", forecast_case(fix=_fix_text("time,lat,lon\n2024-06-15T12:00:00,59.95,4.3\n")),
+     ["must be UTC and end in 'Z', or carry its UTC offset"]),
+    ("forecast-name-with-a-path", forecast_case(extra=["--name", "../escape"]), ["--name '../escape'", "no path separator"]),
+    ("forecast-forcing-supplies-nothing", forecast_case(forcing=_sst_only), ["sst_only.nc: no wind variables"]),
     # coefficients predict (issue 27)
     ("coef-weights-garbage", coef_opt_case(garbage_weights=True), ["garbage.npz: not weights of lightweight_cnn"]),
     ("coef-unknown-model", coef_opt_case("--model", "resnet"), ["--model 'resnet'"]),

@@ -131,8 +131,8 @@ def test_bad_forecast_inputs_are_refused_clearly(case, tmp_path, capsys):
     forcing, fix = tmp_path / "f.nc", EX / "fix.csv"
     extra = ["--object", "banana_boat"]
     expect = ""
-    if case == "no-wind-variables":
-        ds = ds.drop_vars(["x_wind", "y_wind"])
+    if case == "no-wind-variables":            # nor current: a file that supplies neither (one alone is a fallback)
+        ds = ds.drop_vars(["x_wind", "y_wind", "uo", "vo"])
         expect = "looked for standard_name eastward_wind/x_wind and northward_wind/y_wind"
     elif case == "window-not-covered":
         extra += ["--hours", "30"]
@@ -371,4 +371,4 @@ def test_a_fault_while_writing_leaves_no_output_and_one_line(fault, tmp_path, ca
         assert rc == 130 and "interrupted" in err
     else:
         assert rc == 1 and "No space left on device" in err and "none was written" in err
-    assert sorted(p.name for p in out.iterdir()) == []                      # no outputs, no temporaries
+    assert not out.exists()                       # no outputs, no temporaries: the folder it made is gone too

@@ -31,6 +31,7 @@ class Field:
     global_lon: bool = False            # the longitudes go round the globe
     note: str = ""                      # what was read: variables, level, rotation, resampling
     site: tuple | None = None           # (lat, lon) of a one-cell grid: a point series with a known place
+    fallback: bool = False              # no file supplied it: a stated constant (leeway.data.forcing.constant_field)
 
     @property
     def gridded(self) -> bool:

@@ -23,30 +23,60 @@ from leeway.utc import parse_utc
 CSV_COLUMNS = ("time", "wind_east_mps", "wind_north_mps", "current_east_mps", "current_north_mps")
 
 
-def read_forcing(*paths: str | Path | None) -> Forcing:
+FALLBACK = {"wind": (0.0, 0.0), "current": (0.0, 0.0)}   # m/s east, north: a field no file supplies
+
+
+def read_forcing(*paths: str | Path | None, fallback: dict | None = None) -> Forcing:
     """Wind and current from one or more files (``--forcing FILE [FILE ...]``): each is looked for
-    in every file; wind and current may come from different files and grids, but each from one."""
+    in every file; wind and current may come from different files and grids, but each from one.
+
+    A field that no file supplies is the constant of ``fallback`` (default :data:`FALLBACK`, zero),
+    stated in its source and note (so in the summary, the netCDF and the chart); ``fallback={}``
+    refuses it instead. A file that supplies neither field is refused, naming it and what was looked
+    for: it was given for a reason."""
     files = [Path(p) for p in paths if p is not None]
     if not files:
         raise UsageError("--forcing: no file given")
-    found = {}
+    fallback = FALLBACK if fallback is None else fallback
+    found, refusals, used = {}, {}, set()
     for what in ("wind", "current"):
         hits = []
         for f in files:
             try:
                 hits.append(read_field(f, what))
+                used.add(f)
             except UsageError as exc:
                 if f"no {what} variables" not in str(exc) and "header lacks" not in str(exc):
                     raise
-        if not hits:
-            if len(files) == 1:
-                read_field(files[0], what)          # its own message: what was looked for
-            raise UsageError(f"--forcing: no {what} in {', '.join(map(str, files))}")
+                refusals.setdefault(f, []).append(str(exc))
         if len(hits) > 1:
             raise UsageError(f"--forcing: {what} in {hits[0].source} and {hits[1].source}; give each of wind and "
                              "current in one file")
-        found[what] = hits[0]
+        if hits:
+            found[what] = hits[0]
+    for f in files:
+        if f not in used:           # its own messages: what was looked for
+            raise UsageError(f"{f}: supplies neither wind nor current ({refusals[f][0].removeprefix(f'{f}: ')})"
+                             if len(files) > 1 else refusals[f][0])
+    for what in ("wind", "current"):
+        if what not in found:
+            if what not in fallback:
+                raise UsageError(f"--forcing: no {what} in {', '.join(map(str, files))}")
+            other = found["current" if what == "wind" else "wind"]
+            found[what] = constant_field(what, fallback[what], other.time[[0, -1]], files)
     return Forcing(found["wind"], found["current"])
+
+
+def constant_field(what: str, east_north: tuple, span: np.ndarray, files: list) -> Field:
+    """A stated fallback: ``what`` constant at ``east_north`` m/s over ``span``, everywhere."""
+    e, n = (float(x) for x in east_north)
+    if not (np.isfinite(e) and np.isfinite(n) and np.hypot(e, n) <= MAX_SPEED_MPS[what]):
+        raise UsageError(f"the {what} fallback {e:g}, {n:g} m/s: expected a finite speed of at most "
+                         f"{MAX_SPEED_MPS[what]:g} m/s")
+    t = np.asarray(span, float)
+    source = f"fallback: no {what} in {', '.join(p.name for p in files)}, a constant {e:+g} E {n:+g} N m/s"
+    return Field(what, source, t, np.zeros(1), np.zeros(1), np.full((2, 1, 1), e), np.full((2, 1, 1), n),
+                 note=source, fallback=True)
 
 
 def read_field(path: str | Path, what: str) -> Field:

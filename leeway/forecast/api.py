@@ -30,7 +30,9 @@ def settings_of(req: ForecastRequest) -> EnsembleSettings:
 def load_forcing(req: ForecastRequest) -> Forcing:
     if isinstance(req.forcing, Forcing):
         return req.forcing
-    return read_forcing(*req.forcing_paths)
+    fallback = {w: tuple(v) for w, v in (("wind", req.wind_fallback_mps), ("current", req.current_fallback_mps))
+                if v is not None}
+    return read_forcing(*req.forcing_paths, fallback=fallback)
 
 
 def run(request: ForecastRequest) -> ForecastResult:

@@ -128,7 +128,9 @@ def plot_chart(res, land: bool = True):
     ax.set_title(f"{res.object_id or res.category.key} ({res.category.key}), {res.model}: {res.settings.members} members, "
                  f"+{_h(res):g} h from {format_utc(res.time[0], 0)[:16]}Z\n"
                  f"{c['active']} active, {c['stranded']} stranded, {c['outside_domain']} left the forcing domain; "
-                 "forcing-forecast", fontsize=10)
+                 "forcing-forecast"
+                 + "".join(f"\n{f.source}" for f in (res.forcing.wind, res.forcing.current) if f.fallback),
+                 fontsize=10)
     ax.legend(fontsize=7.5, loc="lower right", framealpha=0.9)
     fig.tight_layout()
     return fig

@@ -78,10 +78,15 @@ def read_fixes(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             if not np.issubdtype(tv.dtype, np.datetime64):
                 raise ValueError("time has no CF epoch units")
             t = tv.astype("datetime64[ns]").astype(np.int64) / 1e9
+            ids = [v for v in ds.variables.values() if v.attrs.get("cf_role") == "trajectory_id"]
+            n_traj = ids[0].size if ids else lat.shape[0] if lat.ndim == 2 and min(lat.shape) > 1 else 1
             la, lo = np.asarray(lat.values, float).reshape(-1), np.asarray(lon.values, float).reshape(-1)
     except (StopIteration, KeyError, OSError, ValueError, TypeError) as exc:
         raise UsageError(f"{path}: expected a trajectory netCDF with time and latitude/longitude "
                          f"(standard_name) variables ({str(exc)[:80]})") from None
+    if n_traj > 1:
+        raise UsageError(f"{path}: holds {n_traj} trajectories; expected the fixes of one object (one trajectory: "
+                         "split the file, or give the object's own)")
     t = np.broadcast_to(t, la.shape) if t.size != la.size else t.reshape(-1)
     if not la.size:
         raise UsageError(f"{path}: no fixes")

@@ -250,6 +250,9 @@ def check_targets(out_dir: str | Path, stem: str = "forecast", force: bool = Fal
     """The output paths, refused before any computation when the folder is a file, cannot be
     written, or already holds outputs of this name (unless ``force``)."""
     out = Path(out_dir)
+    if not stem or stem in (".", "..") or "/" in stem or "\\" in stem or "\0" in stem:
+        raise RequestError("name", f"{fld('name')} {stem!r}: expected a file stem (no path separator); the folder "
+                           f"is {fld('out_dir')}")
     targets = output_paths(out, stem)
     if out.exists() and not out.is_dir():
         raise RequestError("out_dir", f"{fld('out_dir')} {out}: is a file")
@@ -282,15 +285,19 @@ def check_writable(out_dir: str | Path) -> None:
 
 def write_all(res, out_dir: str | Path, stem: str = "forecast") -> dict[str, Path]:
     """Every output, written into a temporary folder beside them and moved into place together: a
-    failure (a full disk, an interrupt) leaves none of them behind and the folder as it was."""
+    failure (a full disk, an interrupt) leaves none of them behind and the folder as it was (a folder
+    this run created is removed); temporaries of an earlier killed run into the folder are removed."""
     from leeway.forecast.chart import plot_chart
     from leeway.plots import save_figure
 
     out = Path(out_dir)
     paths = output_paths(out, stem)
+    created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
+        remove_stale_temporaries(out, stem)
         tmp = Path(tempfile.mkdtemp(prefix=f".{stem}.", suffix=".tmp", dir=out))
+        (tmp / OWNER).write_text(str(os.getpid()))
     except OSError as exc:
         raise RequestError("out_dir", f"{fld('out_dir')} {out}: cannot write there ({exc.strerror or exc})") from None
     done = []
@@ -317,4 +324,32 @@ def write_all(res, out_dir: str | Path, stem: str = "forecast") -> dict[str, Pat
         raise
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        if created and len(done) < len(paths):       # a folder this run made, left empty by its failure
+            try:
+                out.rmdir()
+            except OSError:
+                pass
     return paths
+
+
+OWNER = "pid"      # in a temporary output folder: the process writing it
+
+
+def remove_stale_temporaries(out: Path, stem: str) -> list[Path]:
+    """Remove ``.<stem>.*.tmp`` folders that a killed run left in ``out`` (their writer, named in
+    the folder's ``pid`` file, is gone; a folder without one is from before the file was written);
+    a running writer's folder is kept."""
+    gone = []
+    for d in out.glob(f".{stem}.*.tmp"):
+        if not d.is_dir():
+            continue
+        try:
+            pid = int((d / OWNER).read_text())
+            os.kill(pid, 0)
+            alive = pid != os.getpid()
+        except (OSError, ValueError):
+            alive = False
+        if not alive:
+            shutil.rmtree(d, ignore_errors=True)
+            gone.append(d)
+    return gone

@@ -78,7 +78,9 @@ def check_at_sea(lat0: float, lon0: float, where: str = "") -> None:
 
     if on_land(lat0, lon0)[0]:
         raise RequestError("fixes", f"{where or fld('fixes')}: the last fix {lat0:.5f} N, {lon0:.5f} E is on land "
-                           "(GSHHG coastline); is it latitude, longitude, and is it right?")
+                           "(GSHHG coastline); is it latitude, longitude, and is it right? GSHHG counts lakes and "
+                           f"other inland water as land: to forecast there, give {fld('land=False')} (open water, no "
+                           "coastline)")
 
 
 # -- physics + the persistence of its recent error ------------------------------------------------

@@ -31,7 +31,7 @@ PHYSICS_MODELS = {"table": "published leeway table (our JAX ensemble)",
                   "opendrift": "OpenDrift's Leeway model",
                   "recent-error": "the table law plus the decaying persistence of its recent error (a track in the fixes)"}
 
-_FIELD = re.compile(r"\x00([a-z0-9_.]+)\x00")
+_FIELD = re.compile(r"\x00([A-Za-z0-9_.=]+)\x00")
 
 
 def fld(name: str) -> str:
@@ -60,8 +60,10 @@ CLI_FLAGS = {"object_id": "--object", "category": "--category", "new_object": "a
              "step_minutes": "--step-minutes", "output_minutes": "--output-minutes", "members": "--members",
              "seed": "--seed", "wind_error_mps": "--wind-error", "current_error_mps": "--current-error",
              "error_hours": "--error-hours", "jibe_per_hour": "--jibe-per-hour", "land": "--no-land",
-             "learned_th": "--learned-th", "recent_error_hours": "--recent-error-hours", "params": "--params",
-             "objects": "--objects", "calibration": "--calibration", "out_dir": "--out-dir", "force": "--force"}
+             "learned_th": "--learned-th", "recent_error_hours": "--recent-error-hours",
+             "wind_fallback_mps": "--wind-fallback", "current_fallback_mps": "--current-fallback", "params": "--params",
+             "objects": "--objects", "calibration": "--calibration", "out_dir": "--out-dir", "force": "--force", "name": "--name",
+             "land=False": "--no-land"}
 
 
 @dataclass(frozen=True)
@@ -117,6 +119,8 @@ class ForecastRequest:
     land: bool = True
     learned_th: int | None = None                     # a learned model's t_h (s); default the longest
     recent_error_hours: float | None = None           # recent-error: T (h); default the pipeline's fit
+    wind_fallback_mps: tuple | None = (0.0, 0.0)      # east, north: the wind if no forcing file has one (None: refuse)
+    current_fallback_mps: tuple | None = (0.0, 0.0)   # the same for the current
     params: str | Path = "params.yaml"
     objects: str | Path = "data/objects.yaml"
     calibration: str | Path = "data/calibration/leeway_fit.nc"
@@ -164,6 +168,10 @@ class ForecastRequest:
         for name, v, ok, what in checks:
             if not _finite_number(v) or not ok(v):
                 raise RequestError(name, f"{fld(name)} {v}: expected {what}")
+        for name in ("wind_fallback_mps", "current_fallback_mps"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, tuple | list) and len(v) == 2 and all(map(_finite_number, v))):
+                raise RequestError(name, f"{fld(name)} {v}: expected (east, north) in m/s, or None to refuse a missing field")
         if self.learned_th is not None and not (_finite_number(self.learned_th) and self.learned_th > 0):
             raise RequestError("learned_th", f"{fld('learned_th')} {self.learned_th}: expected a time horizon in s > 0")
         if not isinstance(self.model, str) or not self.model:
