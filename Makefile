@@ -21,8 +21,10 @@ repro: $(STAMP)
 	$(BIN)/leeway params check params.yaml
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro
 
+# both cores (pytest-xdist, one test file per worker at a time: module fixtures are built once) and
+# the slowest tests named, so that a test heading for the 5-minute budget is seen
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2 --dist loadfile --durations=25
 
 clean-env:
 	rm -rf $(VENV)

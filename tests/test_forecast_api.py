@@ -187,3 +187,28 @@ def test_the_cli_runs_the_recent_error_forecast_and_says_what_residual_it_used(t
     assert rc == 0 and "recent_error_east_mps" in out and "recent_error_T_from given" in out, out
     with xr.open_dataset(tmp_path / "re" / "forecast.nc") as ds:
         assert ds.attrs["drift_model"] == "recent-error" and ds.attrs["law_recent_error_T_h"] == 4.0
+
+
+def test_the_chart_dates_its_labels_never_piles_them_up_and_keeps_the_legend_off_the_data():
+    """A drift that stops (no wind, no current): the median sits on the fix at every hour, so two
+    time labels (the first hour's, the end's beside it), dated; the datum and the last fix in degrees and decimal minutes; the legend below
+    the map."""
+    calm = Forcing(uniform(0.0, 0.0, "wind"), uniform(0.0, 0.0, "current"))
+    res = run(request(forcing=calm, hours=6.0, current_error_mps=0.0, wind_error_mps=0.0))
+    fig = res.plot(land=False)
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    labels = [t for t in ax.texts if t.get_text().startswith("+") and " h " in t.get_text()]
+    # the first hour's label, then none on top of it, and the end's beside it where there is room
+    assert [t.get_text() for t in labels] == ["+1 h 14 Nov 23:13Z", "+6 h 15 Nov 04:13Z"], [t.get_text() for t in labels]
+    assert not labels[0].get_window_extent().overlaps(labels[1].get_window_extent())
+    legend = ax.get_legend()
+    assert legend.get_window_extent().y1 <= ax.get_window_extent().y0 + 1      # below the map, not on it
+    entries = [t.get_text() for t in legend.get_texts()]
+    assert any(e.startswith("datum +6 h") and "60°00.00'N" in e for e in entries), entries
+    assert any(e.startswith("last fix 14 Nov 22:13Z") and "2°00.00'E" in e for e in entries), entries
+    moving = run(request(hours=6.0))                                   # 0.1 m/s east, along the labels
+    fig = moving.plot(land=False)
+    fig.canvas.draw()
+    boxes = [t.get_window_extent() for t in fig.axes[0].texts if " h " in t.get_text()]
+    assert len(boxes) >= 2 and not any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[i + 1:])

@@ -8,6 +8,7 @@ import shutil
 import subprocess
 import sys
 
+import pytest
 from conftest import REPO
 
 
@@ -21,26 +22,53 @@ def quick_start(after_repro: bool = True) -> list[str]:
             if ln.strip() and (after_repro or "after dvc repro" not in ln)]
 
 
-def test_the_cheap_quick_start_commands_run_as_written(tmp_path):
+CHEAP = [ln for ln in quick_start(after_repro=False) if ln.startswith("leeway ")]
+
+
+def test_the_quick_start_block_holds_the_commands_a_newcomer_needs():
     lines = quick_start()
-    cheap = [ln for ln in quick_start(after_repro=False) if ln.startswith("leeway ")]
-    assert {c.split()[1] for c in cheap} >= {"params", "cfd", "forecast", "times"}
+    assert {c.split()[1] for c in CHEAP} >= {"params", "cfd", "forecast", "times"}
     assert any(ln.startswith("make env") for ln in lines) and any(ln.startswith("dvc repro") for ln in lines)
+    assert any(ln.startswith("compliance-checker ") for ln in lines)
+
+
+def _outputs(cmd: str) -> list[str]:
+    """What a command writes (``--out`` or ``--out-dir``; a forecast's default folder is ``forecast``)."""
+    argv = shlex.split(cmd)
+    for opt in ("--out", "--out-dir"):
+        if opt in argv:
+            return [argv[argv.index(opt) + 1]]
+    return ["forecast"] if argv[1] == "forecast" else []
+
+
+@pytest.mark.parametrize("cmd", CHEAP, ids=[" ".join(c.split()[1:3]) + f" #{i}" for i, c in enumerate(CHEAP)])
+def test_a_cheap_quick_start_command_runs_as_written(cmd, tmp_path):
+    """Each command of the block that needs neither pipeline outputs nor minutes, in a folder laid out as
+    the repository (one test each, so that the workers share them); the README's CF check runs on the
+    forecast it names."""
     shutil.copy(REPO / "params.yaml", tmp_path / "params.yaml")
     shutil.copytree(REPO / "profiles", tmp_path / "profiles")
     shutil.copytree(REPO / "data" / "examples", tmp_path / "data" / "examples")
     shutil.copy(REPO / "data" / "objects.yaml", tmp_path / "data" / "objects.yaml")
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    for cmd in cheap:
-        argv = [sys.executable, "-m", "leeway.cli", *shlex.split(cmd)[1:]]
-        proc = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=300)
-        assert proc.returncode == 0, f"README command failed: {cmd}\n{proc.stderr[-2000:]}"
-    assert (tmp_path / "ellipse.nc").is_file()
-    assert (tmp_path / "forecast" / "forecast.geojson").is_file() and (tmp_path / "forecast_piw" / "forecast.png").is_file()
+    argv = [sys.executable, "-m", "leeway.cli", *shlex.split(cmd)[1:]]
+    proc = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, f"README command failed: {cmd}\n{proc.stderr[-2000:]}"
+    outs = _outputs(cmd)
+    for out in outs:
+        assert (tmp_path / out).exists(), f"{cmd}: wrote no {out}"
+        if (tmp_path / out).is_dir():
+            assert (tmp_path / out / "forecast.geojson").is_file() and (tmp_path / out / "forecast.png").is_file()
     # the CF check of the README's example forecast, as written there
-    checks = [ln for ln in lines if ln.startswith("compliance-checker ")]
-    assert checks
-    for cmd in checks:
+    checks = [ln for ln in quick_start() if ln.startswith("compliance-checker ")
+              and any(shlex.split(ln)[-1].startswith(f"{o}/") for o in outs)]
+    for check in checks:
         exe = str(REPO / ".venv" / "bin" / "compliance-checker") if (REPO / ".venv" / "bin").is_dir() else "compliance-checker"
-        proc = subprocess.run([exe, *shlex.split(cmd)[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=300)
-        assert proc.returncode == 0 and "All tests passed!" in proc.stdout, f"{cmd}\n{proc.stdout[-3000:]}"
+        proc = subprocess.run([exe, *shlex.split(check)[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0 and "All tests passed!" in proc.stdout, f"{check}\n{proc.stdout[-3000:]}"
+
+
+def test_the_readme_cf_check_names_a_forecast_the_block_writes():
+    checks = [shlex.split(ln)[-1] for ln in quick_start() if ln.startswith("compliance-checker ")]
+    written = {o for c in CHEAP for o in _outputs(c)}
+    assert checks and all(c.split("/")[0] in written for c in checks), (checks, written)

@@ -1,7 +1,9 @@
 """The forecast chart a planner acts on (``forecast.png``): land and coastline (GSHHG through
 roaring-landmask), a grid in degrees and minutes, a scale bar in km and nautical miles, north up,
 the members' tracks and end positions by status, the median track with its times, the 50 % and 90 %
-search areas at the end labelled in km2 and NM2, and the last fix. Sized for A4 (7.5 in wide)."""
+search areas at the end labelled in km2 and NM2, the datum (the median of the members afloat at the end)
+and the last fix in degrees and decimal minutes, dated UTC time labels that do not pile up, and the legend
+below the chart, off the data. Sized for A4 (7.5 in wide)."""
 
 from __future__ import annotations
 
@@ -20,6 +22,31 @@ def deg_min(value: float, pos: str, neg: str) -> str:
     d = int(a)
     m = (a - d) * 60
     return f"{d}°{m:02.0f}'{hemi}" if round(m) < 60 else f"{d + 1}°00'{hemi}"
+
+
+def deg_dmin(value: float, pos: str, neg: str) -> str:
+    """Degrees and decimal minutes, as a position is read out on the radio: 59°57.00'N."""
+    hemi = pos if value >= 0 else neg
+    a = round(abs(value) * 60, 2)
+    d, m = divmod(a, 60)
+    return f"{int(d)}°{m:05.2f}'{hemi}"
+
+
+def when(posix: float) -> str:
+    """A dated UTC label: 15 Jun 14:00Z."""
+    from datetime import UTC, datetime
+
+    return datetime.fromtimestamp(round(float(posix)), UTC).strftime("%d %b %H:%MZ")
+
+
+def datum(res) -> tuple[float, float, int]:
+    """(lat, lon, members) of the end's datum: the median position of the members still afloat
+    (active), or of all of them when none is."""
+    from leeway.forecast.land import ACTIVE
+
+    afloat = res.status[-1] == ACTIVE
+    sel = afloat if afloat.any() else np.ones_like(afloat)
+    return float(np.median(res.lat[-1, sel])), float(np.median(res.lon[-1, sel])), int(sel.sum())
 
 
 def _ticks(lo: float, hi: float, n: int = 6) -> np.ndarray:
@@ -58,7 +85,7 @@ def plot_chart(res, land: bool = True):
     la_lo, la_hi, lo_lo, lo_hi = extent(res)
     lat0 = 0.5 * (la_lo + la_hi)
     k = np.cos(np.deg2rad(lat0))
-    fig, ax = subplots(1, 1, figsize=(7.5, 8.2))
+    fig, ax = subplots(1, 1, figsize=(7.5, 9.4))
     ax.set_facecolor("#dcecf7")
     if land:
         n = 500
@@ -104,14 +131,38 @@ def plot_chart(res, land: bool = True):
     med_lat, med_lon = res.median
     ax.plot(med_lon, med_lat, "k-", lw=2.0, zorder=5, label="ensemble median track")
     every = max(1, int(np.ceil((len(res.time) - 1) / 8)))
-    for i in range(every, len(res.time), every):
+    # labels where they do not cover one another (a stranded or slow median stops moving): boxes in axes
+    # fractions, the text ~0.0088 of the width per character and 0.024 of the height; the last label always,
+    # right, left or above its point, whichever is free
+    frac = lambda x, y: ((x - lo_lo) / (lo_hi - lo_lo), (y - la_lo) / (la_hi - la_lo))
+    boxes = []
+    picks = list(range(every, len(res.time), every))
+    if picks and picks[-1] != len(res.time) - 1:
+        picks.append(len(res.time) - 1)
+    for n_, i in enumerate(picks):
         ax.plot(med_lon[i], med_lat[i], "ko", ms=3.5, zorder=5)
-        ax.annotate(f"+{(res.time[i] - res.time[0]) / 3600:g} h {format_utc(res.time[i], 0)[11:16]}Z",
-                    (med_lon[i], med_lat[i]), xytext=(5, -3), textcoords="offset points", fontsize=7.5, zorder=6,
-                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.7})
+        text = f"+{(res.time[i] - res.time[0]) / 3600:g} h {when(res.time[i])}"
+        fx, fy = frac(med_lon[i], med_lat[i])
+        w, h = 0.0088 * len(text) + 0.01, 0.026
+        places = [((5, -3), "left", "top", (fx, fy - h, fx + w, fy))]
+        if n_ == len(picks) - 1:
+            places += [((-5, -3), "right", "top", (fx - w, fy - h, fx, fy)),
+                       ((5, 6), "left", "bottom", (fx, fy + 0.01, fx + w, fy + 0.01 + h))]
+        free = [p for p in places if not any(p[3][0] < b[2] and b[0] < p[3][2] and p[3][1] < b[3] and b[1] < p[3][3]
+                                             for b in boxes)]
+        if not free and n_ != len(picks) - 1:
+            continue
+        offset, ha, va, box = (free or places)[0]
+        boxes.append(box)
+        ax.annotate(text, (med_lon[i], med_lat[i]), xytext=offset, textcoords="offset points", fontsize=7.5, zorder=6,
+                    ha=ha, va=va, bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75})
+    d_lat, d_lon, d_n = datum(res)
+    ax.plot(d_lon, d_lat, marker="D", color="gold", ms=8, mec="k", zorder=7, ls="none",
+            label=f"datum +{_h(res):g} h {when(res.time[-1])}  {deg_dmin(d_lat, 'N', 'S')} "
+                  f"{deg_dmin(float(wrap_lon(d_lon)), 'E', 'W')} (median of {d_n} afloat)")
     ax.plot(res.lon[0, 0], res.lat[0, 0], marker="*", color="tab:blue", ms=15, mec="k", zorder=7, ls="none",
-            label=f"last fix {format_utc(res.time[0], 0)[:16]}Z  {deg_min(res.lat[0, 0], 'N', 'S')} "
-                  f"{deg_min(float(wrap_lon(res.lon[0, 0])), 'E', 'W')}")
+            label=f"last fix {when(res.time[0])}  {deg_dmin(res.lat[0, 0], 'N', 'S')} "
+                  f"{deg_dmin(float(wrap_lon(res.lon[0, 0])), 'E', 'W')}")
     ax.set_xlim(lo_lo, lo_hi)
     ax.set_ylim(la_lo, la_hi)
     ax.set_aspect(1 / k)
@@ -131,7 +182,8 @@ def plot_chart(res, land: bool = True):
                  "forcing-forecast"
                  + "".join(f"\n{f.source}" for f in (res.forcing.wind, res.forcing.current) if f.fallback),
                  fontsize=10)
-    ax.legend(fontsize=7.5, loc="lower right", framealpha=0.9)
+    # the legend below the chart, off the data
+    ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2, framealpha=0.95)
     fig.tight_layout()
     return fig
 
@@ -143,11 +195,17 @@ def _scale_bar(ax, la_lo, la_hi, lo_lo, lo_hi, k):
     x0 = lo_lo + 0.05 * (lo_hi - lo_lo)
     y0 = la_lo + 0.05 * (la_hi - la_lo)
     dx = km / (KM_PER_DEG * k)
-    ax.plot([x0, x0 + dx], [y0, y0], color="k", lw=4, solid_capstyle="butt", zorder=8)
-    ax.plot([x0, x0 + dx / 2], [y0, y0], color="w", lw=2, solid_capstyle="butt", zorder=9)
-    ax.annotate(f"{km:g} km ({km / NM_KM:.3g} NM)", (x0 + dx / 2, y0), xytext=(0, 5), textcoords="offset points",
-                ha="center", fontsize=8.5, zorder=9, bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none",
-                                                           "alpha": 0.8})
+    from matplotlib.patches import Rectangle
+
+    # on a white card, so that it reads on land and sea alike; alternate black and white quarters, outlined
+    pad_x, pad_y = 0.02 * (lo_hi - lo_lo), 0.012 * (la_hi - la_lo)
+    ax.add_patch(Rectangle((x0 - pad_x, y0 - pad_y), dx + 2 * pad_x, 4.2 * pad_y, fc="white", ec="0.3", lw=0.6,
+                           alpha=0.9, zorder=8))
+    for q in range(4):
+        ax.add_patch(Rectangle((x0 + q * dx / 4, y0 - 0.25 * pad_y), dx / 4, 0.5 * pad_y, fc="k" if q % 2 == 0 else "w",
+                               ec="k", lw=0.8, zorder=9))
+    ax.annotate(f"{km:g} km ({km / NM_KM:.3g} NM)", (x0 + dx / 2, y0 + 0.5 * pad_y), xytext=(0, 2),
+                textcoords="offset points", ha="center", va="bottom", fontsize=8.5, zorder=9)
 
 
 def _h(res) -> float:
