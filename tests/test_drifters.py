@@ -466,6 +466,7 @@ def test_a_drop_past_the_limit_fails_and_below_it_is_counted(tmp_path, caplog):
     ("wind-900-mps", "wind of 900 m/s at sample 0; expected at most 75 m/s"),
     ("scalar-object-type", "object_type has 1 value(s) for 2 trajectories"),
     ("shared-trajectory-id", "two tracks share the trajectory_id 'same' (in a.nc and b.nc)"),
+    ("shared-id-in-one-file", "2 trajectories share the traj 'same'; expected one id per trajectory"),
 ])
 def test_implausible_and_inconsistent_drifter_files_are_named(problem, message, tmp_path):
     d = tmp_path / "bad"
@@ -480,6 +481,14 @@ def test_implausible_and_inconsistent_drifter_files_are_named(problem, message, 
         with xr.open_dataset(d / "s.nc") as ds:
             ds = ds.load()
         ds["object_type"] = ((), "type_0")
+        (d / "s.nc").unlink()
+        ds.to_netcdf(d / "s.nc")
+    elif problem == "shared-id-in-one-file":
+        write_dsg(d / "s.nc", [tr, track_arrays(40, 4, 0.03)], ["type_0", "type_1"])
+        with xr.open_dataset(d / "s.nc") as ds:
+            ds = ds.load()
+        idv = next(v for v in ds.variables if ds[v].attrs.get("cf_role") == "trajectory_id")
+        ds[idv] = (ds[idv].dims, np.array(["same", "same"], object), ds[idv].attrs)
         (d / "s.nc").unlink()
         ds.to_netcdf(d / "s.nc")
     else:

@@ -202,6 +202,10 @@ def read_tracks(path: str | Path, beta: float = 0.11) -> list[Track]:
                                           "expected one per trajectory, along the trajectory dimension")
             idv = next((v for v in ds.variables if ds[v].attrs.get("cf_role") == "trajectory_id"), None)
             ids = [str(x) for x in ds[idv].values] if idv else [f"{src.stem}_{i}" for i in range(len(rows))]
+            dup = next((i for i in ids if ids.count(i) > 1), None)
+            if dup is not None:
+                raise LogError(src, None, f"{ids.count(dup)} trajectories share the {idv} {dup!r}; expected one id per "
+                                          "trajectory (cf_role trajectory_id)")
             edges = np.concatenate([[0], np.cumsum(rows)])
             part = lambda f, a, b: None if f is None else f[a:b]
             return [_track(src, ids[i], types[i], t[a:b], lat[a:b], lon[a:b], part(wind, a, b), part(cur, a, b),
