@@ -246,7 +246,19 @@ CASES = {   # name: (wind writer, current writer, fix lat, lon, tolerance m)
     "gfs-ncss-10m-with-cmems": (gfs, cmems, 45.0, -30.0, 5.0),
     "gfs-ncss-100m-only": (lambda p, a, b: gfs(p, a, b, levels=(100.0,)), hycom, 45.0, -30.0, 5.0),
     "metno-lambert-grid-relative": (metno, cmems, 66.0, 3.0, 30.0),
+    "gfs-100m-level-squeezed-to-a-scalar": (lambda p, a, b: squeezed(gfs(p, a, b, levels=(100.0,))), hycom, 45.0, -30.0,
+                                            5.0),
 }
+
+
+def squeezed(path):
+    """The file with its single height level squeezed to a scalar coordinate (as `ncwa`/xarray's
+    ``squeeze`` leave it): the level must still be read as 100 m and scaled to 10 m."""
+    with xr.open_dataset(path) as ds:
+        one = ds.load().squeeze("height_above_ground1")
+    path.unlink()
+    one.to_netcdf(path)
+    return path
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -264,6 +276,9 @@ def test_a_product_as_downloaded_forecasts_as_its_twin(case, tmp_path):
 def test_the_products_say_what_was_read(tmp_path):
     g = read_forcing(gfs(tmp_path / "g.nc", 45.0, -30.0, levels=(100.0,)), cmems(tmp_path / "c.nc", 45.0, -30.0))
     assert "height_above_ground1 level 0 (100 m)" in g.wind.note and "scaled to 10 m by the power law" in g.wind.note
+    sq = read_forcing(squeezed(gfs(tmp_path / "sq.nc", 45.0, -30.0, levels=(100.0,))), cmems(tmp_path / "c3.nc", 45.0, -30.0))
+    assert "scalar height_above_ground1 level 0 (100 m)" in sq.wind.note and "scaled to 10 m" in sq.wind.note
+    np.testing.assert_allclose(sq.wind.u, g.wind.u, rtol=1e-6)
     assert "depth level 0 (0.494 m deep)" in g.current.note and "land (NaN/fill) cells" in g.current.note
     assert g.current.land.sum() == 4 * 3 and g.wind.lon.min() >= -180 and g.wind.lon.max() < 180
     m = read_forcing(metno(tmp_path / "m.nc", 66.0, 3.0), cmems(tmp_path / "c2.nc", 66.0, 3.0)).wind

@@ -228,11 +228,13 @@ def read_product(path: str | Path, what: str):
             else:
                 raise UsageError(f"{path}: {u.name} varies over {d!r} ({ds.sizes[d]} values), which is not time, a "
                                  "vertical level or a horizontal axis; select one first (e.g. one ensemble member)")
-        if np.isnan(height) and what == "wind":     # a scalar height coordinate (CF), or the variable's name
-            hc = next((c for n, c in u.coords.items() if c.ndim == 0 and (c.attrs.get("standard_name") == "height"
-                                                                         or n == "height")), None)
-            if hc is not None:
-                height = float(hc.values) * LENGTH_TO_M.get(str(hc.attrs.get("units", "m")).strip().lower(), 1.0)
+        if np.isnan(height) and not sel.keys() & {d for d in u.dims if d in ds.variables and _is_vertical(ds[d])}:
+            # a scalar vertical coordinate (CF: a squeezed level) is read as a vertical dimension is: any name or
+            # standard_name the dimension path accepts, its units and sign (a 100 m GFS level is not 10 m wind)
+            sc = next((n for n, c in u.coords.items() if c.ndim == 0 and _is_vertical(c)), None)
+            if sc is not None:
+                _, height, note = _level(ds, u, sc, what, where)
+                notes.append(f"scalar {note}")
         uu = u.isel(sel) if sel else u
         vv = v.isel(sel) if sel else v
         for c in list(uu.coords):                     # the chosen level's scalar coordinates are not spatial
