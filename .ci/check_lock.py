@@ -26,9 +26,13 @@ def tracked_paths() -> set[str]:
 
 def compare(committed: dict, produced: dict, tracked: set[str]) -> list[str]:
     problems = []
-    # a stage's output is DVC's to judge, even where git tracks a file inside its folder (.gitignore)
+    # a stage's output is DVC's to judge, even where git tracks a file inside its folder (.gitignore), and
+    # so is a folder that holds outputs (data/lake/predictions holds every train stage's predictions/<model>):
+    # its hash is the training's floating point, which differs in the last bits from one CPU to another
     outputs = {o["path"] for st in produced.values() for o in st.get("outs", [])}
-    tracked = {p for p in tracked if p not in outputs}
+    holds = lambda p: any(o == p or o.startswith(p.rstrip("/") + "/") or p.startswith(o.rstrip("/") + "/")
+                          for o in outputs)
+    tracked = {p for p in tracked if not holds(p)}
     for name, stage in produced.items():
         old = committed.get(name)
         if old is None:
