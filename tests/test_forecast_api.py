@@ -212,3 +212,42 @@ def test_the_chart_dates_its_labels_never_piles_them_up_and_keeps_the_legend_off
     fig.canvas.draw()
     boxes = [t.get_window_extent() for t in fig.axes[0].texts if " h " in t.get_text()]
     assert len(boxes) >= 2 and not any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
+
+
+def test_the_stranding_summary_groups_members_by_stretch_of_coast(tmp_path):
+    """Ten members stranded along 3 km of one coast from +1 h, five on a point 20 km away at +2 h, five
+    afloat: two stretches, largest first, with their shares, ends and first and median times; in the
+    summary, the netCDF, the GeoJSON and the KML."""
+    from leeway.forecast.ensemble import EnsembleSettings
+    from leeway.forecast.land import ACTIVE, STRANDED
+    from leeway.forecast.physics import with_areas
+    from leeway.objectprop import category
+
+    t = T0 + np.arange(4) * 3600.0
+    k = np.cos(np.deg2rad(60.0))
+    dlon = lambda km: np.rad2deg(km * 1e3 / (EARTH_RADIUS_M * k))
+    lon_end = np.r_[2.0 + dlon(np.linspace(0, 3, 10)), np.full(5, 2.0 + dlon(20.0)), 2.0 + dlon(np.arange(5) + 5)]
+    lat = np.full((4, 20), 60.0)
+    lon = np.linspace(np.full(20, 2.0), lon_end, 4)
+    status = np.full((4, 20), ACTIVE, np.uint8)
+    status[1:, :10] = STRANDED
+    status[2:, 10:15] = STRANDED
+    status[1:, 5] = [ACTIVE, STRANDED, STRANDED]          # one of the ten strands an hour later
+    res = with_areas(ForecastResult(category("LIFE-RAFT-NB-2"), "raft", t, lat, lon, EnsembleSettings(members=20),
+                                    Forcing(uniform(0, 0, "wind"), uniform(0, 0, "current")), status=status))
+    segs = res.stranding()["segments"]
+    assert [s["members"] for s in segs] == [10, 5] and segs[0]["share"] == 0.5
+    assert segs[0]["length_km"] == pytest.approx(3.0, abs=0.01) and segs[1]["length_km"] == 0.0
+    assert segs[0]["first_s"] == T0 + 3600 and segs[0]["median_s"] == T0 + 3600 and segs[1]["first_s"] == T0 + 7200
+    lines = res.stranding_lines()
+    assert lines[0] == "stranded: 15 of 20 members (75%) on 2 stretch(es) of coast"
+    assert lines[1].startswith("  50% (10) on 3.0 km from 60°00.00'N 2°00.00'E to") and "first +1 h" in lines[1]
+    assert lines[1] in res.summary()
+    paths = res.write(tmp_path / "o")
+    with xr.open_dataset(paths["nc"]) as ds:
+        assert ds.attrs["stranding"].startswith("stranded: 15 of 20 members")
+    gj = res.to_geojson()
+    strand = [f for f in gj["features"] if f["properties"]["kind"] == "stranding_segment"]
+    assert [f["geometry"]["type"] for f in strand] == ["MultiPoint", "MultiPoint"] and strand[0]["properties"]["members"] == 10
+    assert len(strand[0]["geometry"]["coordinates"]) == 10 and len(strand[1]["geometry"]["coordinates"]) == 1
+    assert paths["kml"].read_text().count("<name>stranding ") == 2

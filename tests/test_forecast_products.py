@@ -488,3 +488,21 @@ def test_outputs_pass_the_cf_checker_and_open_as_kml_gpx_and_geojson_across_the_
     kml = (out / "forecast.kml").read_text()
     assert "<gx:Track" in kml and "90 % area +12 h" in kml and "NM2" in kml
     assert (out / "forecast.png").stat().st_size > 30000
+
+
+def test_scalar_levels_of_the_other_field_are_not_taken(tmp_path):
+    """One file, wind and current, a scalar height (100 m, the wind's) and a scalar depth (30 m, the
+    current's) as coordinates of the whole file: xarray hands both to every variable, but the wind is
+    scaled from 100 m and the current is refused as 30 m deep, each by its own kind of level."""
+    with xr.open_dataset(REPO / "data" / "examples" / "forcing_grid.nc") as ds:
+        ds = ds.load()
+    ds = ds.drop_vars([c for c in ds.coords if ds[c].ndim == 0])
+    ds = ds.assign_coords(height=((), 100.0, {"units": "m", "positive": "up", "axis": "Z"}),
+                          depth=((), 0.494, {"units": "m", "positive": "down", "standard_name": "depth"}))
+    ds.to_netcdf(tmp_path / "both.nc")
+    f = read_forcing(tmp_path / "both.nc")
+    assert "scalar height level 0 (100 m)" in f.wind.note and "scaled to 10 m" in f.wind.note
+    assert "scalar depth level 0 (0.494 m deep)" in f.current.note and "height" not in f.current.note
+    ds.assign_coords(depth=((), 30.0, ds.depth.attrs)).to_netcdf(tmp_path / "deep.nc")
+    with pytest.raises(UsageError, match="30 m deep"):
+        read_forcing(tmp_path / "deep.nc")

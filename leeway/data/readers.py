@@ -148,6 +148,27 @@ def _is_vertical(c) -> bool:
         or bool(re.search(r"depth|height|^lev|level|^z$|^deptht|pressure|isobaric", str(c.name), re.I))
 
 
+def _scalar_level(u, what: str) -> str | None:
+    """The scalar vertical coordinate of variable ``u`` (a squeezed level), or None. xarray hands every
+    variable the file's scalar coordinates, so a wind variable may carry the current's depth and a
+    current the wind's height: the ones ``u`` names itself (its CF ``coordinates``) come first, and a
+    depth is never the wind's level, nor a height the current's."""
+    named = str(u.encoding.get("coordinates", u.attrs.get("coordinates", ""))).split()
+
+    def kind(n, c) -> str:
+        sn, pos = str(c.attrs.get("standard_name", "")).lower(), str(c.attrs.get("positive", "")).lower()
+        if pos == "down" or "depth" in sn or "depth" in str(n).lower():
+            return "depth"
+        if pos == "up" or any(w in sn or w in str(n).lower() for w in ("height", "altitude")):
+            return "height"
+        return ""
+
+    wrong = "depth" if what == "wind" else "height"
+    cands = [n for n, c in u.coords.items() if c.ndim == 0 and _is_vertical(c) and kind(n, c) != wrong]
+    own = [n for n in cands if n in named]
+    return (own or cands or [None])[0]
+
+
 def _level(ds, u, dim: str, what: str, where: str) -> tuple[int, float, str]:
     """(index, height in m positive up, note) of the level a forecast uses on vertical ``dim``."""
     c = ds[dim] if dim in ds.variables else None
@@ -231,7 +252,7 @@ def read_product(path: str | Path, what: str):
         if np.isnan(height) and not sel.keys() & {d for d in u.dims if d in ds.variables and _is_vertical(ds[d])}:
             # a scalar vertical coordinate (CF: a squeezed level) is read as a vertical dimension is: any name or
             # standard_name the dimension path accepts, its units and sign (a 100 m GFS level is not 10 m wind)
-            sc = next((n for n, c in u.coords.items() if c.ndim == 0 and _is_vertical(c)), None)
+            sc = _scalar_level(u, what)
             if sc is not None:
                 _, height, note = _level(ds, u, sc, what, where)
                 notes.append(f"scalar {note}")

@@ -32,6 +32,11 @@ def deg_dmin(value: float, pos: str, neg: str) -> str:
     return f"{int(d)}°{m:05.2f}'{hemi}"
 
 
+def pct(share: float) -> str:
+    """A share as a planner reads it: 18%, or 0.2% (one member of 500 is not 0%)."""
+    return f"{share:.0%}" if share >= 0.01 or share == 0 else f"{share:.1%}"
+
+
 def when(posix: float) -> str:
     """A dated UTC label: 15 Jun 14:00Z."""
     from datetime import UTC, datetime
@@ -156,6 +161,13 @@ def plot_chart(res, land: bool = True):
         boxes.append(box)
         ax.annotate(text, (med_lon[i], med_lat[i]), xytext=offset, textcoords="offset points", fontsize=7.5, zorder=6,
                     ha=ha, va=va, bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75})
+    for j, sg in enumerate(res.stranding()["segments"][:5]):      # where members strand, and how many
+        la_c, lo_c = sg["centre"]
+        ax.plot(lo_c, la_c, marker="o", ms=11, mfc="none", mec="darkred", mew=2, zorder=6, ls="none",
+                label="where members strand: share, first stranding" if j == 0 else None)
+        ax.annotate(f"{pct(sg['share'])} from +{(sg['first_s'] - res.time[0]) / 3600:g} h", (lo_c, la_c),
+                    xytext=(6, 6), textcoords="offset points", fontsize=7.5, color="darkred", fontweight="bold", zorder=7,
+                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75})
     d_lat, d_lon, d_n = datum(res)
     ax.plot(d_lon, d_lat, marker="D", color="gold", ms=8, mec="k", zorder=7, ls="none",
             label=f"datum +{_h(res):g} h {when(res.time[-1])}  {deg_dmin(d_lat, 'N', 'S')} "

@@ -105,6 +105,7 @@ def trajectory_dataset(res) -> xr.Dataset:
         "error_time_s": s.error_time_s, "jibe_probability_per_hour": s.jibe_per_hour,
         "drift_model": res.model,
         "members_active": counts["active"], "members_stranded": counts["stranded"],
+        "stranding": "; ".join(ln.strip() for ln in res.stranding_lines()) or "none",
         "members_outside_domain": counts["outside_domain"],
         "forcing_wind": res.forcing.wind.extent(), "forcing_current": res.forcing.current.extent(),
         "stage": "leeway forecast", "params_hash": inputs_hash(res), "leeway_version": __version__,
@@ -185,6 +186,14 @@ def geojson(res) -> dict:
             feats.append({"type": "Feature", "geometry": _geometry(_split(poly)),
                           "properties": {"kind": "search_area", "containment": q, "time": iso[k],
                                          "area_km2": round(float(km2), 6), "area_nm2": round(float(km2) / KM2_PER_NM2, 6)}})
+    for s in res.stranding()["segments"]:        # where on the coast the members stranded: their positions
+        geom = {"type": "MultiPoint", "coordinates": [[float(wrap_lon(lo)), la] for la, lo in s["positions"]]}
+        ends = [[float(wrap_lon(p[1])), p[0]] for p in (s["start"], s["end"])]
+        feats.append({"type": "Feature", "geometry": geom,
+                      "properties": {"kind": "stranding_segment", "members": s["members"], "share": round(s["share"], 4),
+                                     "length_km": round(s["length_km"], 3), "ends": ends,
+                                     "first_stranding": format_utc(s["first_s"], 0),
+                                     "median_stranding": format_utc(s["median_s"], 0)}})
     return {"type": "FeatureCollection", "features": feats}
 
 
@@ -215,6 +224,12 @@ def write_kml(res, path: Path) -> None:
             pol.style.linestyle.width = 2
             pol.style.polystyle.color = simplekml.Color.changealphaint(50, colours.get(q, simplekml.Color.red))
             pol.timestamp.when = format_utc(res.time[-1], 0)
+    for s in res.stranding()["segments"]:
+        la, lo = s["centre"]
+        pt = kml.newpoint(name=f"stranding {100 * s['share']:.3g} % ({s['members']} members), first "
+                               f"{format_utc(s['first_s'], 0)}", coords=[(float(wrap_lon(lo)), la)])
+        pt.description = (f"{s['length_km']:.1f} km of coast; median stranding {format_utc(s['median_s'], 0)}")
+        pt.style.iconstyle.color = simplekml.Color.darkred
     kml.save(str(path))
 
 

@@ -55,12 +55,37 @@ class ForecastResult:
         last = self.status[-1]
         return {name: int(np.sum(last == code)) for code, name in enumerate(STATUS_MEANINGS.split())}
 
-    def stranding(self) -> dict[str, np.ndarray]:
-        """``fraction`` (K,) of the members stranded at each output time, and ``time`` (M,) when each
-        member first stranded (POSIX s; NaN: never)."""
+    def stranding(self, link_km: float = 1.0) -> dict:
+        """``fraction`` (K,) of the members stranded at each output time, ``time`` (M,) when each
+        member first stranded (POSIX s of the output time; NaN: never), and ``segments``: the stretches
+        of coast they stranded on (:func:`leeway.forecast.areas.stranding_segments`), largest first."""
+        from leeway.forecast.areas import stranding_segments
+
         st = self.status == STRANDED
         first = np.where(st.any(axis=0), self.time[np.argmax(st, axis=0)], np.nan)
-        return {"fraction": st.mean(axis=1), "time": first}
+        end = st[-1]
+        segments = stranding_segments(self.lat[-1, end], self.lon[-1, end], first[end], self.members, link_km)
+        return {"fraction": st.mean(axis=1), "time": first, "segments": segments}
+
+    def stranding_lines(self) -> list[str]:
+        """The stranding summary a planner reads: per stretch of coast, its ends, length, share of
+        the members and the first and median stranding time."""
+        from leeway.forecast.chart import deg_dmin, pct, when
+        from leeway.forecast.units import wrap_lon
+
+        segs = self.stranding()["segments"]
+        if not segs:
+            return []
+        n = sum(s["members"] for s in segs)
+        lines = [f"stranded: {n} of {self.members} members ({pct(n / self.members)}) on {len(segs)} stretch(es) of coast"]
+        pos = lambda p: f"{deg_dmin(p[0], 'N', 'S')} {deg_dmin(float(wrap_lon(p[1])), 'E', 'W')}"
+        for s in segs[:5]:
+            lines.append(f"  {pct(s['share'])} ({s['members']}) on {s['length_km']:.1f} km from {pos(s['start'])} to "
+                         f"{pos(s['end'])}; first +{(s['first_s'] - self.time[0]) / 3600:g} h {when(s['first_s'])}, "
+                         f"median +{(s['median_s'] - self.time[0]) / 3600:g} h")
+        if len(segs) > 5:
+            lines.append(f"  and {len(segs) - 5} smaller stretch(es)")
+        return lines
 
     @property
     def provenance(self) -> dict:
@@ -144,6 +169,7 @@ class ForecastResult:
                  f"         {self.forcing.current.extent()}",
                  f"members at the end: {c['active']} active, {c['stranded']} stranded, {c['outside_domain']} left "
                  "the forcing domain"]
+        lines += self.stranding_lines()
         if paths:
             lines.append(f"wrote {', '.join(str(p) for p in paths.values())}")
         return "\n".join(lines)
