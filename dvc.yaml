@@ -250,7 +250,8 @@ stages:
             cache: false
 
   baselines:
-    # persistence (naive, least squares), the fitted leeway model, the wind-fraction rule, OpenDrift's Leeway
+    # persistence (naive, least squares), the fitted leeway model, the wind-fraction rule, the ridge correction,
+    # OpenDrift's Leeway
     foreach: ${datasets}
     do:
       cmd: python stages/baselines.py --dataset ${key}
@@ -259,6 +260,10 @@ stages:
         - leeway/models/baseline_run.py
         - leeway/models/baselines.py
         - leeway/models/opendrift_leeway.py
+        - leeway/models/ridge.py              # the ridge correction, on the networks' inputs and physics:
+        - leeway/models/drift/data.py         # their fold data,
+        - leeway/models/drift/correction.py   # physics and decoder inputs,
+        - leeway/models/drift/run.py          # the windows' variables they read
         - leeway/objectprop.py
         - leeway/data/windows.py
         - leeway/data/catalogue.py
@@ -272,6 +277,7 @@ stages:
         - datasets.${key}.folds
         - datasets.${key}.baselines
         - opendrift
+        - train.common.val_fraction           # the ridge's penalty is chosen on the networks' validation windows
       outs:
         - data/${key}/baselines
 
@@ -352,6 +358,7 @@ stages:
         - stages/evaluate.py
         - leeway/evaluation
         - leeway/models/ensemble.py     # the ensemble of the networks
+        - leeway/models/ridge.py        # the ridge correction's name and label
         - leeway/models/baselines.py
         - leeway/models/baseline_run.py
         - leeway/params.py        # which forecasters each table lists (Dataset.combos, .trains)

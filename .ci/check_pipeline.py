@@ -157,6 +157,16 @@ def main() -> int:
                 if (pr, mode, m) not in seen:
                     problems.append(f"reports/lake/drift_metrics.csv: no rows for {m}, {pr}, {mode} forcing")
 
+    # the ridge correction (a baseline of the correction form): the lake's forecast protocol
+    from leeway.models.ridge import RIDGE
+    for th in lake.windows.t_h:
+        f = Path(f"data/lake/baselines/{RIDGE}/forecast_th{th}.nc")
+        if not f.exists():
+            problems.append(f"{f} missing")
+        for mode in FORCING_MODES:
+            if ("forecast", mode, RIDGE) not in seen:
+                problems.append(f"reports/lake/drift_metrics.csv: no rows for {RIDGE}, forecast, {mode} forcing")
+
     # the drifter set: every model (and its text ablation) and baseline x t_h x fold x mode
     from leeway.models.baseline_run import baseline_names
     from leeway.models.drift import MODELS

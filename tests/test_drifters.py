@@ -409,7 +409,7 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
     rows = list(csv.DictReader((work / "reports" / "ocean" / "lead_time.csv").open()))
     names = {r["forecaster"] for r in rows}
     assert names == {"curve_fit", "persistence_naive", "persistence_ls", "leeway_fit", "recent_error", "wind_fraction",
-                     "opendrift_leeway"}
+                     "ridge_correction", "opendrift_leeway"}
     assert len(rows) == len(names) * 2 * 12                  # every forecaster, forcing mode and lead
     for r in rows:
         assert float(r["sep_lo_km"]) <= float(r["sep_km"]) <= float(r["sep_hi_km"])

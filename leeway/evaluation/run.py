@@ -32,6 +32,7 @@ from leeway.io import atomic_directory, atomic_write_text, read_dataset
 from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES
 from leeway.models.drift import MODELS
 from leeway.models.ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
+from leeway.models.ridge import RIDGE, RIDGE_LABEL
 from leeway.params import Params
 from leeway.plots import plot_lead_time, plot_trajectories, save_figure
 
@@ -60,23 +61,28 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     d = p.dataset(dataset)
     ev = d.scoring
     models = list(p.train.common.models)
+    protocols, t_hs = list(d.folds.protocols), list(d.windows.t_h)
+    fp = protocols[-1]                 # the protocol of the correction form (the headline's)
+    # the ridge correction (a baseline) corrects the correction form's physics: on fp's windows only
+    ridge = [RIDGE] * (fp == "forecast")
     names = models + list(BASELINES) + list(EXTERNAL_BASELINES)
-    all_baselines = list(BASELINES) + list(EXTERNAL_BASELINES)
+    all_baselines = list(BASELINES) + ridge + list(EXTERNAL_BASELINES)
     kinds = {m: "learned" if m != "curve_fit" else "physics fit (baseline)" for m in models} | \
             {b: "baseline" for b in all_baselines}
-    labels = {m: MODELS[m].label for m in models} | dict(BASELINES) | dict(EXTERNAL_BASELINES)
-    protocols, t_hs = list(d.folds.protocols), list(d.windows.t_h)
-    names_for = lambda pr: names if pr in protocols else [n for n in models + list(BASELINES) if d.trains(n, pr)]
+    labels = {m: MODELS[m].label for m in models} | dict(BASELINES) | dict(EXTERNAL_BASELINES) | \
+        {RIDGE: RIDGE_LABEL}
+    nets = members(models)             # the ensemble's (forecast protocol only)
+    if nets:
+        kinds[ENSEMBLE], labels[ENSEMBLE] = "learned", ENSEMBLE_LABEL
+    on_fp = lambda pr, extra: list(extra) if pr == fp else []
+    names_for = lambda pr: (names + on_fp(pr, ridge) if pr in protocols else
+                            [n for n in models + list(BASELINES) if d.trains(n, pr)])
     combos = [(t, pr) for t, pr in d.combos() if not pr.endswith("_notext")]
     source = lambda n: (baselines if n in all_baselines else predictions) / n
     objects = {o.id: o.name for o in load_catalogue(d.catalogue, f"datasets.{dataset}.catalogue")}
     modes = list(FORCING_MODES)
-    fp = protocols[-1]                 # the protocol of the correction form (the headline's)
-    nets = members(models)             # the ensemble's (forecast protocol only)
-    if nets:
-        kinds[ENSEMBLE], labels[ENSEMBLE] = "learned", ENSEMBLE_LABEL
-    ensemble_on = lambda pr: [ENSEMBLE] * bool(nets and pr == fp)
-    names_in = lambda pr: names + ensemble_on(pr)        # every forecaster scored on pr's windows
+    ensemble_on = lambda pr: on_fp(pr, [ENSEMBLE] * bool(nets))
+    names_in = lambda pr: names_for(pr) + ensemble_on(pr)        # every forecaster scored on pr's windows
 
     scores = {}           # (split, th) -> {(mode, name): Score}
     preds_traj = {}
@@ -130,8 +136,8 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     parts = ["# Table IV: drift forecasts per held-out object (RMSE and MAE in m, MAPE in %)", "",
              "Bold: best per object and column; italics: second best (point values; see lead_time.md for "
              "intervals).", ""]
-    mlist = [(n, labels[n]) for n in names]
     for pr in protocols:
+        mlist = [(n, labels[n]) for n in names_for(pr)]
         table = {(o, n, th): s.per_object[o] for th in t_hs for (mode, n), s in scores[(pr, th)].items()
                  if mode == "persistence" for o in s.per_object}
         title = ("Ours, `paper` protocol (Algorithm 2 as written; simulated lake)" if pr == "paper"
@@ -168,7 +174,9 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
           "and fold (validation windows of the training objects, never the test fold). At each lead: that model "
           f"and the lowest-RMSE baseline (the curve fit, a fitted physics law, among them), with {pct} block-"
           "bootstrap intervals, and the paired interval of their difference (negative: the learned model is "
-          "better).", "", "## The choice", "", *selection_lines(ratios, chosen, modes, labels), ""]
+          "better)." + (" The ridge correction is a baseline: the same physics corrected by a linear map of the "
+                        "networks' inputs, so a network beats it only by learning more than a linear correction."
+                        if ridge else ""), "", "## The choice", "", *selection_lines(ratios, chosen, modes, labels), ""]
     oracle = ["# The per-lead best learned model on the test set (optimistic)", "",
               "At each lead the lowest-RMSE learned model of either protocol, picked on the test set itself: a "
               "choice made after seeing the answers, so it flatters the learned models. The honest comparison "

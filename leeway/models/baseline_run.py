@@ -5,6 +5,9 @@
   training window: ``datasets.<name>.baselines.leeway_fit_by``) on every windows file but the
   text ablation's (the same windows);
 * current + a fixed wind fraction (``baselines.wind_fraction``; the rule of thumb, no fit), where set;
+* the ridge correction (:mod:`leeway.models.ridge`): the networks' physics plus a ridge regression
+  of its residual on the networks' numeric inputs, on the correction form's windows (the last main
+  protocol: ``forecast``), its penalty chosen on the networks' validation windows;
 * OpenDrift's Leeway with each object's category (its own ``opendrift_category`` or its kind's,
   ``opendrift``), on the main windows sets (not the split studies), run once per t_h for the
   protocols that share their test windows.
@@ -23,6 +26,7 @@ from leeway.data.windows import TEST
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.io.predictions import predictions_dataset
 from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES, RULE_BASELINES, baseline_folds, wind_fraction
+from leeway.models.ridge import RIDGE, RIDGE_LABEL
 from leeway.params import Params, ParamsError, params_hash
 
 log = logging.getLogger("leeway.models.baselines")
@@ -37,7 +41,12 @@ def baseline_names(p: Params, dataset: str) -> list[str]:
     """The baselines a dataset is scored beside, in the order of its tables."""
     d = p.dataset(dataset)
     return list(BASELINES) + (list(RULE_BASELINES) if d.baselines.wind_fraction is not None else []) + \
-        list(EXTERNAL_BASELINES)
+        [RIDGE] * ridge_runs(p, dataset) + list(EXTERNAL_BASELINES)
+
+
+def ridge_runs(p: Params, dataset: str) -> bool:
+    """Whether the dataset has the correction form's windows the ridge correction runs on."""
+    return p.dataset(dataset).folds.protocols[-1] == "forecast"
 
 
 def fit_groups(p: Params, dataset: str, ids: list[str]) -> np.ndarray | None:
@@ -64,7 +73,8 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
             raise ParamsError(f"params.yaml: opendrift.{kind} = {cat!r}: not an OpenDrift Leeway object category "
                               f"(e.g. {', '.join(list(known)[:4])}; see opendrift/models/OBJECTPROP.DAT)")
     category = {o.id: o.category(by_kind) for o in objects}
-    phash = params_hash({"seed": p.seed, "dataset": d.model_dump(), "opendrift": p.opendrift.model_dump()})
+    phash = params_hash({"seed": p.seed, "dataset": d.model_dump(), "opendrift": p.opendrift.model_dump(),
+                         "val_fraction": p.train.common.val_fraction})
     names = baseline_names(p, dataset)
     combos = [(th, pr) for th, pr in d.combos() if not pr.endswith("_notext")]
     last = d.folds.protocols[-1]
@@ -101,6 +111,10 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 write_dataset(out, opened["wind_fraction"] / f"{pr}_th{th}.nc", provenance("baselines", phash))
                 if pr == last:
                     summary[("wind_fraction", th)] = out
+            if RIDGE in names and pr == last:
+                out = ridge_predictions(p, dataset, windows_dir / f"{pr}_th{th}.nc", groups)
+                write_dataset(out, opened[RIDGE] / f"{pr}_th{th}.nc", provenance("baselines", phash))
+                summary[(RIDGE, th)] = out
         sites = TRACK_SITES if d.source.kind == "trajectories" else {}
         for th in d.windows.t_h:
             main = [pr for pr in d.folds.protocols]
@@ -130,3 +144,27 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 err = np.hypot(*np.moveaxis(o.prediction.values - o.truth.values[None], -1, 0))   # (mode, W, L)
                 log.info("%-18s t_h=%d: mean error at the first/last lead, hindcast forcing: %s m; persistence: %s m",
                          n, th, np.round(err[0].mean(0)[[0, -1]], 2).tolist(), np.round(err[-1].mean(0)[[0, -1]], 2).tolist())
+
+
+def ridge_predictions(p: Params, dataset: str, wfile: Path, groups: np.ndarray | None):
+    """The ridge correction's test forecasts of one forecast-protocol windows file, with its
+    penalties and validation figures per fold (:func:`leeway.models.ridge.ridge_folds`)."""
+    from leeway.models.drift.data import load_fold_data
+    from leeway.models.drift.run import WINDOW_VARS
+    from leeway.models.ridge import ridge_folds
+
+    ds = read_dataset(wfile, variables=WINDOW_VARS, dims=["window", "fold", "lead"])
+    d = load_fold_data(ds, p.train.common.val_fraction, groups)
+    r = ridge_folds(d)
+    log.info("%s %s: penalty per fold (relative; inf: the physics) %s; validation RMSE / physics' %s", wfile.name,
+             RIDGE, r["lambda"].tolist(),
+             np.round(r["validation_rmse_m"].mean(axis=1) / r["physics_validation_rmse_m"].mean(axis=1), 3).tolist())
+    return predictions_dataset(RIDGE, RIDGE_LABEL, ds, d.test_idx, r["preds"], {
+        "ridge_lambda": (("fold", "mode"), r["lambda"], "1",
+                         "ridge penalty chosen on the fold's validation windows, relative to the mean squared "
+                         "singular value of the training inputs (inf: no correction, the physics)"),
+        "validation_rmse_m": (("mode", "fold"), r["validation_rmse_m"], "m",
+                              "RMSE over the fold's validation windows and leads (the penalty chosen there)"),
+        "physics_validation_rmse_m": (("mode", "fold"), r["physics_validation_rmse_m"], "m",
+                                      "the physics' RMSE over the same validation windows")},
+                               seq2seq=True, uses_forcing=True)

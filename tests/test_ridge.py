@@ -1,0 +1,89 @@
+"""The ridge correction (the linear baseline on the networks' inputs): known answers, the physics
+when nothing linear helps, and the forecast contract."""
+
+import numpy as np
+import pytest
+from test_no_future import _fold0_test_start, chain, observations
+
+from leeway.models.drift.correction import rotate
+from leeway.models.drift.data import load_fold_data
+from leeway.models.ridge import LAMBDA_GRID, features, fit_ridge, ridge_folds, targets
+
+
+def test_fit_ridge_recovers_an_exactly_linear_map_and_chooses_the_smallest_penalty():
+    rng = np.random.default_rng(0)
+    x, xv = rng.normal(size=(400, 12)), rng.normal(size=(100, 12))
+    b, c = rng.normal(size=(12, 6)), rng.normal(size=6)
+    coef, icpt, lam, errs = fit_ridge(x, x @ b + c, xv, xv @ b + c, np.ones(6))
+    assert lam == LAMBDA_GRID[0] and len(errs) == len(LAMBDA_GRID) + 1
+    np.testing.assert_allclose(xv @ coef + icpt, xv @ b + c, atol=1e-4)
+
+
+def test_fit_ridge_falls_back_to_no_correction_when_validation_says_so():
+    rng = np.random.default_rng(1)
+    x, xv = rng.normal(size=(200, 5)), rng.normal(size=(80, 5))
+    coef, icpt, lam, errs = fit_ridge(x, rng.normal(size=(200, 4)), xv, np.zeros((80, 4)), np.ones(4))
+    assert coef is None and lam == np.inf and (icpt == 0).all()
+    assert errs[-1] == 0.0
+
+
+@pytest.fixture(scope="module")
+def fold_data():
+    return load_fold_data(chain(observations(), "forecast"), 0.3)
+
+
+def test_a_residual_linear_in_the_networks_inputs_is_forecast_to_round_off(fold_data):
+    """Truth = physics + a linear map of the networks' inputs (hindcast mode, wind frame, lead
+    scales) that the training windows identify (in the span of their inputs: the toy current is
+    piecewise constant, so the test windows see currents the training windows do not): the
+    ridge's hindcast test forecasts are the truth."""
+    d = fold_data
+    W, k, m = d.n_windows, 0, 0
+    every = np.arange(W)
+    x = features(d, k, every, m)
+    tr = np.unique(d.train_idx[k][d.train_idx[k] < W])
+    xc = x[tr] - x[tr].mean(axis=0)
+    _, s, vt = np.linalg.svd(xc, full_matrices=False)
+    span = vt[s > 1e-6 * s[0]]
+    beta = span.T @ span @ np.random.default_rng(2).normal(0, 0.02, (x.shape[1], d.l_d * 2))
+    corr = (x @ beta).reshape(W, d.l_d, 2) * d.physics["scale"][k][None, :, None]
+    d.y_out = (d.physics["base"][k, m] + rotate(corr, d.physics["rot"], inverse=True)).astype(np.float32)
+    np.testing.assert_allclose(targets(d, k, every, m), x @ beta, atol=1e-4)
+    r = ridge_folds(d)
+    truth = d.absolute(d.y_out[d.test_idx[k]], d.test_idx[k])
+    assert np.isfinite(r["lambda"][k, m]) and r["lambda"][k, m] <= 1e-4
+    np.testing.assert_allclose(r["preds"][k][m], truth, atol=1e-4)
+
+
+def test_the_ridge_is_the_physics_when_the_residual_is_the_physics_own():
+    """Truth = physics exactly in every fold and mode: no correction, the forecast is the physics."""
+    from leeway.models.drift.run import physics_of
+
+    d = load_fold_data(chain(observations(), "forecast"), 0.3)
+    d.y_out = d.physics["base"][0, 0].astype(np.float32)
+    r = ridge_folds(d)
+    np.testing.assert_allclose(r["preds"][0][0], physics_of(d, d.test_idx)[0][0], atol=1e-5)
+
+
+def test_the_ridge_sees_no_other_objects_future():
+    """Fold 0 holds out object a: the others' positions after a's first test window begins are
+    replaced and the ridge fitted again: a's test forecasts are bit-identical."""
+    obs = observations()
+    ref = chain(obs, "forecast")
+    start = _fold0_test_start(ref)
+    moved_obs = obs.copy(deep=True)
+    late = moved_obs.time.values > start
+    rng = np.random.default_rng(7)
+    for v in ("drift_east_m", "drift_north_m"):
+        moved_obs[v].values[late, 1:] += rng.normal(0, 5.0, moved_obs[v].values[late, 1:].shape)
+    moved = chain(moved_obs, "forecast")
+    assert not np.array_equal(moved.y_out.values, ref.y_out.values)
+    a, b = (ridge_folds(load_fold_data(ds, 0.2)) for ds in (ref, moved))
+    np.testing.assert_array_equal(a["preds"][0], b["preds"][0])
+    np.testing.assert_array_equal(a["lambda"][0], b["lambda"][0])
+
+
+def test_the_paper_protocol_has_no_physics_to_correct():
+    d = load_fold_data(chain(observations(), "paper"), 0.3)
+    with pytest.raises(ValueError, match="forecast protocol"):
+        ridge_folds(d)
