@@ -157,15 +157,17 @@ def main() -> int:
                 if (pr, mode, m) not in seen:
                     problems.append(f"reports/lake/drift_metrics.csv: no rows for {m}, {pr}, {mode} forcing")
 
-    # the ridge correction (a baseline of the correction form): the lake's forecast protocol
+    # the ridge correction (a baseline of the correction form): the lake's forecast protocol,
+    # and each object's own law + recent error (the main protocols)
     from leeway.models.ridge import RIDGE
-    for th in lake.windows.t_h:
-        f = Path(f"data/lake/baselines/{RIDGE}/forecast_th{th}.nc")
+    for th, pr, m in [(th, "forecast", RIDGE) for th in lake.windows.t_h] + \
+            [(th, pr, "recent_error_own") for th, pr in sorted(main)]:
+        f = Path(f"data/lake/baselines/{m}/{pr}_th{th}.nc")
         if not f.exists():
             problems.append(f"{f} missing")
         for mode in FORCING_MODES:
-            if ("forecast", mode, RIDGE) not in seen:
-                problems.append(f"reports/lake/drift_metrics.csv: no rows for {RIDGE}, forecast, {mode} forcing")
+            if (pr, mode, m) not in seen:
+                problems.append(f"reports/lake/drift_metrics.csv: no rows for {m}, {pr}, {mode} forcing")
 
     # the drifter set: every model (and its text ablation) and baseline x t_h x fold x mode
     from leeway.models.baseline_run import baseline_names

@@ -29,6 +29,7 @@ from leeway.evaluation.tables import (
     verdict_summary,
 )
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
+from leeway.models.baseline_run import OWN_LAW
 from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES
 from leeway.models.drift import MODELS
 from leeway.models.ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
@@ -65,12 +66,13 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     fp = protocols[-1]                 # the protocol of the correction form (the headline's)
     # the ridge correction (a baseline) corrects the correction form's physics: on fp's windows only
     ridge = [RIDGE] * (fp == "forecast")
-    names = models + list(BASELINES) + list(EXTERNAL_BASELINES)
-    all_baselines = list(BASELINES) + ridge + list(EXTERNAL_BASELINES)
+    own = list(OWN_LAW) * (d.folds.rule == "own_history")     # each object's own law (main protocols)
+    names = models + list(BASELINES) + own + list(EXTERNAL_BASELINES)
+    all_baselines = list(BASELINES) + own + ridge + list(EXTERNAL_BASELINES)
     kinds = {m: "learned" if m != "curve_fit" else "physics fit (baseline)" for m in models} | \
             {b: "baseline" for b in all_baselines}
     labels = {m: MODELS[m].label for m in models} | dict(BASELINES) | dict(EXTERNAL_BASELINES) | \
-        {RIDGE: RIDGE_LABEL}
+        {RIDGE: RIDGE_LABEL} | OWN_LAW
     nets = members(models)             # the ensemble's (forecast protocol only)
     if nets:
         kinds[ENSEMBLE], labels[ENSEMBLE] = "learned", ENSEMBLE_LABEL

@@ -5,6 +5,9 @@
   training window: ``datasets.<name>.baselines.leeway_fit_by``) on every windows file but the
   text ablation's (the same windows);
 * current + a fixed wind fraction (``baselines.wind_fraction``; the rule of thumb, no fit), where set;
+* each object's own fitted law + the persistence of its recent error (``recent_error_own``; a
+  dataset whose folds train on the held-out object's own history, the lake): the recent-error
+  baseline fitted on the held-out object's own training windows only, on the main windows sets;
 * the ridge correction (:mod:`leeway.models.ridge`): the networks' physics plus a ridge regression
   of its residual on the networks' numeric inputs, on the correction form's windows (the last main
   protocol: ``forecast``), its penalty chosen on the networks' validation windows;
@@ -25,7 +28,14 @@ from leeway.data.catalogue import load_catalogue
 from leeway.data.windows import TEST
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.io.predictions import predictions_dataset
-from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES, RULE_BASELINES, baseline_folds, wind_fraction
+from leeway.models.baselines import (
+    BASELINES,
+    EXTERNAL_BASELINES,
+    RULE_BASELINES,
+    baseline_folds,
+    recent_error_folds,
+    wind_fraction,
+)
 from leeway.models.ridge import RIDGE, RIDGE_LABEL
 from leeway.params import Params, ParamsError, params_hash
 
@@ -35,13 +45,20 @@ VARS = ["y_out", "origin", "role", "window_object", "window_start", "origin_time
 # OpenDrift's virtual sites for a drifter set's forecasts (per-segment frames): 2 deg apart, farther
 # than anything drifts in a day; forecasts chunked by day
 TRACK_SITES = {"spacing_deg": 2.0, "row": 60, "chunk_s": 86400.0}
+# where the held-out object's own early windows train (fold rule own_history): its own law
+OWN_LAW = {"recent_error_own": "Object's own fitted law + persistence of its recent error"}
 
 
 def baseline_names(p: Params, dataset: str) -> list[str]:
     """The baselines a dataset is scored beside, in the order of its tables."""
     d = p.dataset(dataset)
     return list(BASELINES) + (list(RULE_BASELINES) if d.baselines.wind_fraction is not None else []) + \
-        [RIDGE] * ridge_runs(p, dataset) + list(EXTERNAL_BASELINES)
+        list(OWN_LAW) * own_law_runs(p, dataset) + [RIDGE] * ridge_runs(p, dataset) + list(EXTERNAL_BASELINES)
+
+
+def own_law_runs(p: Params, dataset: str) -> bool:
+    """Whether the dataset's folds train on the held-out object's own history (its own law can be fitted)."""
+    return p.dataset(dataset).folds.rule == "own_history"
 
 
 def ridge_runs(p: Params, dataset: str) -> bool:
@@ -111,6 +128,18 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 write_dataset(out, opened["wind_fraction"] / f"{pr}_th{th}.nc", provenance("baselines", phash))
                 if pr == last:
                     summary[("wind_fraction", th)] = out
+            if "recent_error_own" in names and pr in d.folds.protocols:
+                # the recent-error baseline with every object a fit group of its own
+                c, idx_o, preds_o = recent_error_folds(ds, np.arange(len(ids)))
+                out = predictions_dataset("recent_error_own", OWN_LAW["recent_error_own"], ds, idx_o, preds_o, {
+                    "coefficient": (("fold", "recent_error_own_term"), c, "various",
+                                    "a_d (-), b_d (m/s), a_c (-), b_c (m/s), T (s), law (0: fitted, 1: category) per "
+                                    "fold, fitted on the held-out object's own training windows")},
+                                          seq2seq=True, uses_forcing=True)
+                write_dataset(out, opened["recent_error_own"] / f"{pr}_th{th}.nc", provenance("baselines", phash))
+                if pr == last:
+                    summary[("recent_error_own", th)] = out
+                log.info("%s_th%d recent_error_own per fold: %s", pr, th, np.round(c, 4).tolist())
             if RIDGE in names and pr == last:
                 out = ridge_predictions(p, dataset, windows_dir / f"{pr}_th{th}.nc", groups)
                 write_dataset(out, opened[RIDGE] / f"{pr}_th{th}.nc", provenance("baselines", phash))

@@ -1,5 +1,6 @@
-"""The ridge correction (the linear baseline on the networks' inputs): known answers, the physics
-when nothing linear helps, and the forecast contract."""
+"""The baselines that could take a network's credit: the ridge correction (the linear baseline on
+the networks' inputs: known answers, the physics when nothing linear helps, the forecast
+contract) and each object's own law + recent error (fitted on its own history only)."""
 
 import numpy as np
 import pytest
@@ -87,3 +88,24 @@ def test_the_paper_protocol_has_no_physics_to_correct():
     d = load_fold_data(chain(observations(), "paper"), 0.3)
     with pytest.raises(ValueError, match="forecast protocol"):
         ridge_folds(d)
+
+
+def test_each_objects_own_law_is_fitted_on_its_own_training_windows_only():
+    """recent_error with every object its own fit group: fold k's law and T come from object k's
+    own training windows; replacing the other objects' whole tracks leaves fold 0 bit-identical,
+    where the pooled recent-error baseline changes."""
+    from leeway.models.baselines import recent_error_folds
+
+    obs = observations()
+    ref = chain(obs, "forecast")
+    other = obs.copy(deep=True)
+    rng = np.random.default_rng(5)
+    for v in ("drift_east_m", "drift_north_m"):
+        other[v].values[:, 1:] = np.cumsum(rng.normal(0, 0.3, other[v].values[:, 1:].shape), axis=0)
+    moved = chain(other, "forecast")
+    own = [recent_error_folds(ds, np.arange(3)) for ds in (ref, moved)]
+    pooled = [recent_error_folds(ds) for ds in (ref, moved)]
+    np.testing.assert_array_equal(own[0][0][0], own[1][0][0])
+    np.testing.assert_array_equal(own[0][2][0], own[1][2][0])
+    assert not np.array_equal(pooled[0][0][0], pooled[1][0][0])
+    assert not np.array_equal(own[0][0][0], pooled[0][0][0])
