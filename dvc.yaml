@@ -380,6 +380,10 @@ stages:
             cache: false
         - reports/figures/${key}/evaluation:
             cache: false
+      metrics:
+        # the headline per forcing mode and t_h: `dvc metrics show`, `dvc metrics diff`, `dvc exp show`
+        - reports/metrics/${key}.json:
+            cache: false
 
 # `dvc plots show`: RMSE vs lead per protocol and t_h (one file each), one line per forecaster
 plots:

@@ -262,6 +262,10 @@ def test_headline_verdicts_on_known_differences():
     assert [r["verdict"] for r in rows] == ["learned better", "baseline better", "no significant difference"]
     assert all(r["baseline"].name == "b" for r in rows)            # the best baseline, not any
     assert verdict_summary(rows).startswith("a learned model beats the best baseline at 1 of 3 leads (1 s)")
+    from leeway.evaluation.tables import headline_metrics
+    assert headline_metrics(rows, "rmse_m") == {
+        "learned_better_leads": 1, "baseline_better_leads": 1, "leads": 3, "learned_rmse_m_1s": 0.5,
+        "baseline_rmse_m_1s": 1.0, "learned_rmse_m_3s": 1.0, "baseline_rmse_m_3s": 1.0}
 
 
 def test_the_learned_model_is_chosen_on_validation_figures(tmp_path):

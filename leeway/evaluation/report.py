@@ -27,7 +27,8 @@ TABLES = {
     "ablations.md": "split study: chronological vs random vs purged-random split of the held-out object (not our result)",
     "drift_metrics.csv": ("every drift metric in long form (protocol, mode, object, model, kind, t_h_s, lead_s, rmse_m, "
                           "interval, mae_m, mape_pct)"),
-    "metrics.json": "DVC metrics: mean RMSE over objects per protocol, t_h and model (`dvc metrics diff`)",
+    "scores.json": "mean RMSE over objects per protocol, t_h and model, and the headline's verdict counts (JSON); "
+                   "the headline's figures are the DVC metrics `reports/metrics/<dataset>.json` (`dvc metrics diff`)",
     "lead_time": "DVC plot data: RMSE vs lead, one CSV per protocol and t_h, one column per forecaster (`dvc plots show`)",
     "table_iii.md": "Table III: validation MSE/MAE of the coefficient CNNs, ours beside the paper's",
     "cfd_validation.md": "CFD validation of the finite-volume solver on the circular cylinder",

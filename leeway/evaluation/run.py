@@ -23,6 +23,7 @@ from leeway.evaluation.tables import (
     MODE_TEXT,
     ablation_table,
     finite_or_raise,
+    headline_metrics,
     headline_rows,
     headline_table,
     lead_table,
@@ -237,7 +238,10 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
           "headline": {mode: {f"th{th}": {"learned_better_leads": sum(r["verdict"] == "learned better" for r in summary[(mode, th)][0]),
                                           "baseline_better_leads": sum(r["verdict"] == "baseline better" for r in summary[(mode, th)][0]),
                                           "leads": len(summary[(mode, th)][0])} for th in t_hs} for mode in modes}}
-    atomic_write_text(R / "metrics.json", json.dumps(mj, indent=1) + "\n")
+    atomic_write_text(R / "scores.json", json.dumps(mj, indent=1) + "\n")
+    # the DVC metrics (dvc.yaml `metrics:`): the headline per forcing mode and t_h
+    hm = {mode: {f"th{th}": headline_metrics(summary[(mode, th)][0], "rmse_m") for th in t_hs} for mode in modes}
+    atomic_write_text(R.parent / "metrics" / f"{R.name}.json", json.dumps(hm, indent=1) + "\n")
     # DVC plot data: one file per protocol and t_h (persistence forcing), one column (line) per forecaster
     with atomic_directory(R / "lead_time") as pdir:
         for th in t_hs:

@@ -67,6 +67,21 @@ def headline_table(rows: list[dict], learned_names: dict[str, str], metric: str 
     return lines
 
 
+def headline_metrics(rows: list[dict], metric: str, lead_unit: tuple[str, float] = ("s", 1.0)) -> dict:
+    """The headline's figures as DVC metrics (numbers only): at how many leads the learned model or
+    the baseline is significantly better, and both forecasters' ``metric`` (its key, e.g. ``rmse_m``)
+    at the first and the last lead."""
+    if not rows:
+        return {}
+    out = {"learned_better_leads": sum(r["verdict"] == "learned better" for r in rows),
+           "baseline_better_leads": sum(r["verdict"] == "baseline better" for r in rows), "leads": len(rows)}
+    for r in (rows[0], rows[-1]):
+        at = f"{r['lead_s'] / lead_unit[1]:g}{lead_unit[0]}"
+        out[f"learned_{metric}_{at}"] = round(float(r["learned"].rmse[r["j"]]), 4)
+        out[f"baseline_{metric}_{at}"] = round(float(r["baseline"].rmse[r["j"]]), 4)
+    return out
+
+
 def verdict_summary(rows: list[dict], lead_unit: tuple[str, float] = ("s", 1.0)) -> str:
     """One sentence: at how many leads the learned model is better, the baseline better, neither."""
     n = len(rows)

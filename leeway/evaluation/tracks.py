@@ -3,7 +3,8 @@ the Liu-Weisberg skill per lead for every learned model (with and without the te
 and every baseline, intervals from :class:`~leeway.evaluation.bootstrap.Bootstrap` over whole
 tracks, the headline (the shared :func:`~leeway.evaluation.tables.headline_rows`: best learned
 vs best baseline per lead, paired intervals), the text ablation and the persistence-vs-physics
-sanity check -> ``lead_time.md/.csv``, ``headline.md``, ``text_ablation.md``, ``metrics.json``
+sanity check -> ``lead_time.md/.csv``, ``headline.md``, ``text_ablation.md``, ``scores.json``,
+the DVC metrics ``reports/metrics/<dataset>.json``
 and a figure.
 """
 
@@ -21,7 +22,7 @@ from leeway.evaluation.bootstrap import Bootstrap
 from leeway.evaluation.drift import Score
 from leeway.evaluation.selection import choose, selection_lines, validation_ratios
 from leeway.evaluation.separation import liu_weisberg, path_length_km, separation_km
-from leeway.evaluation.tables import FORCING_MODE_TEXT, headline_rows, headline_table, verdict_summary
+from leeway.evaluation.tables import FORCING_MODE_TEXT, headline_metrics, headline_rows, headline_table, verdict_summary
 from leeway.io import atomic_write_text, read_dataset
 from leeway.models.baselines import BASELINES, RULE_BASELINES
 from leeway.models.drift import MODELS
@@ -133,7 +134,7 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
     abl = [f"# Text ablation on {dataset}", "",
            "The multi-modal models trained again with the text embedding replaced by zeros (`forecast_notext`); "
            "difference = with text - without (km; negative: the text helps), paired track-bootstrap intervals.", ""]
-    metrics, figs = {}, {}
+    metrics, figs, dvc_metrics = {}, {}, {}
     names = forecasters(models, text_ablation, wind_fraction is not None)
     for th in t_h:
         sep, skill, lead_h, tracks = load_separations(windows, predictions, baselines, th, names)
@@ -172,6 +173,7 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
                 osum = verdict_summary(orows, HOURS)
                 oracle += [f"## t_h = {th / 3600:g} h, {MODE_TEXT[mode]}", "", osum[0].upper() + osum[1:] + ".", "",
                            *headline_table([r for r in orows if r["j"] in show], {}, "separation (km)", HOURS, 2), ""]
+                dvc_metrics.setdefault(mode, {})[f"th{th / 3600:g}h"] = headline_metrics(hrows, "sep_km", HOURS)
                 metrics[f"th{th}/{mode}/headline"] = {
                     "chosen": c, "learned_better_leads": sum(r["verdict"] == "learned better" for r in hrows),
                     "baseline_better_leads": sum(r["verdict"] == "baseline better" for r in hrows), "leads": len(hrows)}
@@ -204,7 +206,9 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
     atomic_write_text(reports / "headline.md", "\n".join(head) + "\n")
     atomic_write_text(reports / "headline_oracle.md", "\n".join(oracle) + "\n")
     atomic_write_text(reports / "text_ablation.md", "\n".join(abl) + "\n")
-    atomic_write_text(reports / "metrics.json", json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    atomic_write_text(reports / "scores.json", json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    # the DVC metrics (dvc.yaml `metrics:`): the headline per forcing mode and t_h
+    atomic_write_text(reports.parent / "metrics" / f"{reports.name}.json", json.dumps(dvc_metrics, indent=1) + "\n")
     log.info("\n%s", "\n".join(head))
 
 
