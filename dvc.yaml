@@ -1,9 +1,22 @@
 # The method of the paper, top to bottom. Each stage declares exactly the params it reads.
 stages:
+  check_params:
+    # the root: params.yaml validated before any stage runs, so a misspelt key is refused before DVC
+    # removes the outputs of the stages it would re-run (the same bytes for every valid file)
+    cmd: python stages/check_params.py --out data/params.checked
+    deps:
+      - stages/check_params.py
+      - leeway/params.py
+    params:
+      - params.yaml:
+    outs:
+      - data/params.checked
+
   simulate_experiment:
     # §II-A stand-in: the lake experiment simulated physically, written as raw instrument logs
     cmd: python stages/simulate_experiment.py --raw-dir data/raw/lake --truth data/truth/lake_truth.nc
     deps:
+      - data/params.checked        # params.yaml valid (check_params)
       - stages/simulate_experiment.py
       - leeway/data/lake/simulate.py
       - leeway/data/lake/instruments.py
@@ -26,6 +39,7 @@ stages:
     # §II-A: wind monitor volts, flow-probe readings, GPS fixes -> the observations contract (CF trajectories)
     cmd: python stages/ingest.py --out data/lake/observations.nc --figure reports/figures/observations.png
     deps:
+      - data/params.checked        # params.yaml valid (check_params)
       - stages/ingest.py
       - leeway/plots.py
       - leeway/data/lake/ingest.py
@@ -54,6 +68,7 @@ stages:
       python stages/geometries.py --mesh-dir data/cfd/meshes --out data/cfd/geometries.nc
       --montage reports/figures/geometries.png --mesh-figure reports/figures/mesh_domain.png
     deps:
+      - data/params.checked        # params.yaml valid (check_params)
       - stages/geometries.py
       - leeway/cfd/geometry.py
       - leeway/cfd/mesh.py
@@ -81,6 +96,7 @@ stages:
       --grid-table reports/cfd_grid_study.md --grid-figure reports/figures/cfd_grid_study.png
       --store data/cfd/store_validate --cdcl-figure reports/figures/cfd_cdcl.png
     deps:
+      - data/params.checked        # params.yaml valid (check_params)
       - stages/cfd_validate.py
       - leeway/plots.py
       - leeway/cfd
@@ -112,6 +128,7 @@ stages:
       python stages/cfd_label.py --geometries data/cfd/geometries.nc --mesh-dir data/cfd/meshes
       --out data/cfd/labels.nc --figure reports/figures/cfd_labels.png --store data/cfd/store_label
     deps:
+      - data/params.checked        # params.yaml valid (check_params)
       - stages/cfd_label.py
       - leeway/plots.py
       - leeway/cfd
@@ -135,6 +152,7 @@ stages:
       --weights data/coefficients --out data/coefficients/object_coefficients.nc
       --table reports/table_iii.md --metrics reports/coefficients.json --figures reports/figures
     deps:
+      - data/params.checked        # params.yaml valid (check_params)
       - stages/coefficients.py
       - leeway/plots.py
       - leeway/models/coefficients
@@ -169,6 +187,7 @@ stages:
       python stages/simulate_ocean.py --raw-dir data/raw/ocean --truth data/truth/ocean_truth.nc
       --figure reports/figures/ocean_set.png
     deps:
+      - data/params.checked        # params.yaml valid (check_params)
       - stages/simulate_ocean.py
       - leeway/data/drifters/simulate.py
       - leeway/data/catalogue.py
@@ -191,6 +210,7 @@ stages:
     # CF trajectory files -> the observations contract: the hourly grid, gaps splitting tracks, east/north per segment
     cmd: python stages/ingest_trajectories.py --dataset ocean --out data/ocean/observations.nc
     deps:
+      - data/params.checked        # params.yaml valid (check_params)
       - stages/ingest_trajectories.py
       - leeway/data/drifters/ingest.py
       - leeway/data/drifters/format.py
@@ -220,6 +240,7 @@ stages:
     do:
       cmd: python stages/windows.py --dataset ${key}
       deps:
+        - data/params.checked        # params.yaml valid (check_params)
         - stages/windows.py
         - leeway/data/windows.py
         - leeway/data/features.py
@@ -256,6 +277,7 @@ stages:
     do:
       cmd: python stages/baselines.py --dataset ${key}
       deps:
+        - data/params.checked        # params.yaml valid (check_params)
         - stages/baselines.py
         - leeway/models/baseline_run.py
         - leeway/models/baselines.py
@@ -287,6 +309,7 @@ stages:
       python stages/calibrate.py --windows data/lake/windows --out data/calibration/leeway_fit.nc
       --table reports/calibration.md --csv reports/calibration.csv --figure reports/figures/calibration.png
     deps:
+      - data/params.checked        # params.yaml valid (check_params)
       - stages/calibrate.py
       - leeway/evaluation/calibration.py
       - leeway/containment.py
@@ -322,6 +345,7 @@ stages:
       model: ${train.common.models}
     cmd: python stages/train.py --dataset ${item.dataset} --model ${item.model}
     deps:
+      - data/params.checked        # params.yaml valid (check_params)
       - stages/train.py
       - leeway/models/drift
       - leeway/params.py          # which combos and split studies a model trains (Dataset.combos, .trains)
@@ -355,6 +379,7 @@ stages:
     do:
       cmd: python stages/evaluate.py --dataset ${key} --profile profiles/paper.yaml
       deps:
+        - data/params.checked        # params.yaml valid (check_params)
         - stages/evaluate.py
         - leeway/evaluation
         - leeway/models/ensemble.py     # the ensemble of the networks

@@ -73,12 +73,40 @@ def main() -> int:
         git("reset", "-q", "HEAD~1")
         readme.write_text(text)
 
-    # changing an ingest param must invalidate ingest, never simulate_experiment
+    # changing a param re-runs check_params (the root: params.yaml valid) and the stages that read
+    # the key; check_params writes the same bytes, so it invalidates nothing else: left out below
+    def changed() -> dict:
+        status = json.loads(dvc("status", "--json") or "{}")
+        if "check_params" not in status:
+            problems.append(f"a params change did not make check_params stale: {sorted(status)}")
+        status.pop("check_params", None)
+        return status
+
+    # a misspelt key is refused by the root stage before DVC removes any other stage's outputs
     params = Path("params.yaml")
     original = params.read_text()
+    raw_ocean = sorted(p.name for p in Path("data/raw/ocean").iterdir())
+    try:
+        params.write_text(original.replace("\n      kind: trajectories\n", "\n      kind: trajectories\n      grid_phse: 0.5\n", 1))
+        if params.read_text() == original:
+            problems.append("check_pipeline: could not place a misspelt key under datasets.ocean.source")
+        bad = subprocess.run(["dvc", "repro", "ingest_trajectories"], capture_output=True, text=True)
+        if bad.returncode == 0 or "grid_phse" not in bad.stdout + bad.stderr:
+            problems.append("a misspelt key under datasets.ocean.source was not refused by name:\n"
+                            + (bad.stdout + bad.stderr)[-1500:])
+        if sorted(p.name for p in Path("data/raw/ocean").iterdir()) != raw_ocean:
+            problems.append("a misspelt params key cost data/raw/ocean its files")
+    finally:
+        params.write_text(original)
+    dvc("repro", "check_params")            # its output back, the same bytes: nothing else stale
+    status = json.loads(dvc("status", "--json") or "{}")
+    if status:
+        problems.append(f"after the refused key and a good params file again, stages {sorted(status)} are stale")
+
+    # changing an ingest param must invalidate ingest, never simulate_experiment
     try:
         params.write_text(original.replace("  max_gap_s: 5.0", "  max_gap_s: 6.0"))
-        status = json.loads(dvc("status", "--json") or "{}")
+        status = changed()
     finally:
         params.write_text(original)
     if "ingest" not in status or "simulate_experiment" in status:
@@ -87,7 +115,7 @@ def main() -> int:
     # changing the encoder length must invalidate the windows (and later) stages only
     try:
         params.write_text(original.replace("      encoder_length: 10", "      encoder_length: 12"))
-        status = json.loads(dvc("status", "--json") or "{}")
+        status = changed()
     finally:
         params.write_text(original)
     upstream = {"simulate_experiment", "ingest", "geometries", "cfd_validate", "cfd_label", "coefficients"}
@@ -99,7 +127,7 @@ def main() -> int:
     # predictions change; `dvc status` lists the stages whose own deps changed)
     try:
         params.write_text(original.replace("  rnn: {learning_rate: 0.001,", "  rnn: {learning_rate: 0.002,"))
-        status = json.loads(dvc("status", "--json") or "{}")
+        status = changed()
     finally:
         params.write_text(original)
     if sorted(status) != ["train@lake-rnn", "train@ocean-rnn"]:
@@ -108,7 +136,7 @@ def main() -> int:
     # one dataset's param: its stages only, never another dataset's
     try:
         params.write_text(original.replace("      wind_fraction: 0.03", "      wind_fraction: 0.035"))
-        status = json.loads(dvc("status", "--json") or "{}")
+        status = changed()
     finally:
         params.write_text(original)
     if sorted(status) != ["baselines@ocean", "evaluate@ocean"]:
@@ -117,7 +145,7 @@ def main() -> int:
 
     try:
         params.write_text(original.replace("\n  members: 100\n", "\n  members: 120\n"))
-        status = json.loads(dvc("status", "--json") or "{}")
+        status = changed()
     finally:
         params.write_text(original)
     if sorted(status) != ["calibrate"]:

@@ -103,3 +103,27 @@ def test_split_studies_train_the_named_networks_only(tmp_path):
         load_params(write(tmp_path, "datasets:\n  lake:\n    folds:\n      ablation_models: [lstm]\n"))
     # a network the split studies name but train.common.models leaves out is simply not trained
     load_params(write(tmp_path, "train:\n  common:\n    models: [curve_fit]\n"))
+
+
+def test_the_root_stage_refuses_a_misspelt_key_and_writes_the_same_bytes_for_any_valid_file(tmp_path):
+    """stages/check_params.py (every stage of dvc.yaml depends on its output): a misspelt key is
+    refused by name and nothing is written; two different valid files give the same bytes, so a
+    params change re-runs only the stages that read the changed key."""
+    import subprocess
+    import sys
+
+    root = REPO
+    text = (root / "params.yaml").read_text()
+    run = lambda params, out: subprocess.run([sys.executable, str(root / "stages" / "check_params.py"), "--params",
+                                              str(params), "--out", str(out)], cwd=root, capture_output=True,
+                                             text=True)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("\n      kind: trajectories\n", "\n      kind: trajectories\n      grid_phse: 0.5\n", 1))
+    r = run(bad, tmp_path / "bad.checked")
+    assert r.returncode == 1 and "datasets.ocean.source.grid_phse: unknown key" in r.stderr
+    assert not (tmp_path / "bad.checked").exists()
+    other = tmp_path / "other.yaml"
+    other.write_text(text.replace("\n  members: 100\n", "\n  members: 120\n", 1))
+    assert other.read_text() != text
+    assert run(root / "params.yaml", tmp_path / "a").returncode == 0 and run(other, tmp_path / "b").returncode == 0
+    assert (tmp_path / "a").read_bytes() == (tmp_path / "b").read_bytes()
