@@ -219,6 +219,7 @@ stages:
       - leeway/data/fields.py
       - leeway/data/forcing.py
       - leeway/data/readers.py
+      - leeway/data/grib.py
       - leeway/geo.py
       - leeway/wind.py
       - ${datasets.ocean.source.raw_dir}
@@ -283,9 +284,8 @@ stages:
         - leeway/models/baselines.py
         - leeway/models/opendrift_leeway.py
         - leeway/models/ridge.py              # the ridge correction, on the networks' inputs and physics:
-        - leeway/models/drift/data.py         # their fold data,
-        - leeway/models/drift/correction.py   # physics and decoder inputs,
-        - leeway/models/drift/run.py          # the windows' variables they read
+        - leeway/models/drift/data.py         # their fold data (the windows' variables they read),
+        - leeway/models/drift/correction.py   # physics and decoder inputs
         - leeway/objectprop.py
         - leeway/data/windows.py
         - leeway/data/catalogue.py

@@ -259,7 +259,8 @@ def build_parser() -> argparse.ArgumentParser:
     pfc.add_argument("--fix", help="last known position(s): CSV time,lat,lon or a CF trajectory netCDF")
     pfc.add_argument("--forcing", nargs="+", metavar="FILE",
                      help="wind and current forecast files as downloaded (ERA5, CMEMS, GFS, HYCOM, MET Norway or any CF "
-                          "netCDF; or a CSV time series): wind and current may be in different files and grids")
+                          "netCDF; GRIB2 such as ECMWF open data or GFS pgrb2; or a CSV time series): wind and current may be "
+                          "in different files and grids")
     pfc.add_argument("--wind-fallback", type=float, nargs=2, default=(0.0, 0.0), metavar=("EAST", "NORTH"),
                      help="the wind (m/s) when no --forcing file has one: a stated constant (default 0 0)")
     pfc.add_argument("--current-fallback", type=float, nargs=2, default=(0.0, 0.0), metavar=("EAST", "NORTH"),

@@ -312,6 +312,13 @@ def _sst_only(tmp):
     return tmp / "sst_only.nc"
 
 
+def _grib(kind):
+    def write(tmp):
+        from test_forecast_grib import bad_grib
+        return bad_grib(kind, tmp / "wind.grib2")
+    return write
+
+
 def _one_cell_far(tmp):
     import xarray as xr
 
@@ -429,6 +436,10 @@ CASES = [
      ["must be UTC and end in 'Z', or carry its UTC offset"]),
     ("forecast-name-with-a-path", forecast_case(extra=["--name", "../escape"]), ["--name '../escape'", "no path separator"]),
     ("forecast-forcing-supplies-nothing", forecast_case(forcing=_sst_only), ["sst_only.nc: no wind variables"]),
+    ("forecast-grib-ensemble-members", forecast_case(forcing=_grib("members")),
+     ["wind.grib2: u10/v10 come as 2 ensemble members", "grib_copy -w number=0"]),
+    ("forecast-grib-without-10m-wind", forecast_case(forcing=_grib("temperature only")),
+     ["wind.grib2: no wind variables: the GRIB messages hold 2t (heightAboveGround)"]),
     # coefficients predict (issue 27)
     ("coef-weights-garbage", coef_opt_case(garbage_weights=True), ["garbage.npz: not weights of lightweight_cnn"]),
     ("coef-unknown-model", coef_opt_case("--model", "resnet"), ["--model 'resnet'"]),

@@ -1,6 +1,6 @@
 """Wind and current forecasts for `leeway forecast`: point time series (CSV or netCDF) or gridded
 fields as the products come (:mod:`leeway.data.readers`: ERA5, CMEMS, GFS, HYCOM, MET Norway, any
-CF netCDF).
+CF netCDF, GRIB2 through :mod:`leeway.data.grib`).
 
 Every field becomes a :class:`leeway.data.fields.Field` on a regular (time, lat, lon) grid; a time series at a point is
 a grid of one latitude and one longitude (it applies wherever the object drifts). Values are in m/s,
@@ -86,9 +86,11 @@ def read_field(path: str | Path, what: str) -> Field:
         raise UsageError(f"{path}: no such forcing file")
     if path.suffix.lower() == ".csv":
         return _read_csv(path, what)
-    if path.suffix.lower() in (".nc", ".nc4", ".netcdf", ".cdf"):
+    from leeway.data.grib import is_grib
+
+    if path.suffix.lower() in (".nc", ".nc4", ".netcdf", ".cdf") or is_grib(path):
         return read_product(path, what)
-    raise UsageError(f"{path}: forcing must be a .csv time series or a netCDF (.nc) file")
+    raise UsageError(f"{path}: forcing must be a .csv time series, a netCDF (.nc) or a GRIB (.grib2) file")
 
 
 def _read_csv(path: Path, what: str) -> Field:

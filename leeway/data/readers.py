@@ -1,5 +1,6 @@
 """Wind and current as the products come: ERA5 (old and new CDS netCDF), CMEMS, GFS through NCSS,
-HYCOM, MET Norway's projected grids, or any CF netCDF -- read into one :class:`~leeway.data.forcing.Field`
+HYCOM, MET Norway's projected grids, any CF netCDF, or GRIB2 (ECMWF open data, GFS pgrb2: through
+:mod:`leeway.data.grib`, then as a netCDF file) -- read into one :class:`~leeway.data.forcing.Field`
 on a regular (time, lat, lon) grid in m/s, east/north.
 
 What is found how (as OpenDrift's readers and cf_xarray find it):
@@ -197,17 +198,21 @@ def _level(ds, u, dim: str, what: str, where: str) -> tuple[int, float, str]:
 
 
 def read_product(path: str | Path, what: str):
-    """The ``what`` ("wind" at 10 m, or "current" at the surface) of a netCDF product as a Field,
-    or a UsageError naming the file and what was expected."""
+    """The ``what`` ("wind" at 10 m, or "current" at the surface) of a netCDF product (or a GRIB
+    file, :mod:`leeway.data.grib`) as a Field, or a UsageError naming the file and what was expected."""
     import xarray as xr
 
+    from leeway.data.grib import is_grib, open_grib
 
     path = Path(path)
     where = str(path)
-    try:
-        ds = xr.open_dataset(path, decode_times=False, mask_and_scale=True)
-    except (OSError, ValueError) as exc:
-        raise UsageError(f"{path}: not a readable netCDF file ({str(exc)[:120]})") from None
+    if is_grib(path):               # GRIB2/GRIB1: the field's messages in a netCDF product's layout
+        ds = open_grib(path, what)
+    else:
+        try:
+            ds = xr.open_dataset(path, decode_times=False, mask_and_scale=True)
+        except (OSError, ValueError) as exc:
+            raise UsageError(f"{path}: not a readable netCDF file ({str(exc)[:120]})") from None
     with ds:
         found = find_components(ds, what)
         if found is None:

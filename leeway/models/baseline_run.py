@@ -178,8 +178,7 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
 def ridge_predictions(p: Params, dataset: str, wfile: Path, groups: np.ndarray | None):
     """The ridge correction's test forecasts of one forecast-protocol windows file, with its
     penalties and validation figures per fold (:func:`leeway.models.ridge.ridge_folds`)."""
-    from leeway.models.drift.data import load_fold_data
-    from leeway.models.drift.run import WINDOW_VARS
+    from leeway.models.drift.data import WINDOW_VARS, load_fold_data
     from leeway.models.ridge import ridge_folds
 
     ds = read_dataset(wfile, variables=WINDOW_VARS, dims=["window", "fold", "lead"])

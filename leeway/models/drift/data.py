@@ -22,6 +22,11 @@ import xarray as xr
 
 from leeway.data.windows import TEST, TRAIN
 
+# the windows' variables the fold data are built from (the train stage and the ridge correction read these)
+WINDOW_VARS = ["x_enc", "x_enc_aug", "forcing_lead", "forcing_integral", "y_out", "origin", "role",
+               "window_object", "window_start", "origin_time_s", "x_mean", "x_std", "y_mean", "y_std", "embedding",
+               "integral_origin", "elapsed_origin_s", "origin_velocity", "force_factor", "object_start", "track_enc"]
+
 
 @dataclass
 class FoldData:

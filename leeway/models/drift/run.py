@@ -19,14 +19,11 @@ from leeway.data.windows import FORCING_MODES
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.io.predictions import predictions_dataset
 from leeway.models.drift import MODELS
+from leeway.models.drift.data import WINDOW_VARS
 from leeway.params import Params, ParamsError, params_hash
 from leeway.plots import plot_curve_fit_coefficients, plot_training_curves, save_figure
 
 log = logging.getLogger("leeway.train")
-
-WINDOW_VARS = ["x_enc", "x_enc_aug", "forcing_lead", "forcing_integral", "y_out", "origin", "role",
-               "window_object", "window_start", "origin_time_s", "x_mean", "x_std", "y_mean", "y_std", "embedding",
-               "integral_origin", "elapsed_origin_s", "origin_velocity", "force_factor", "object_start", "track_enc"]
 
 
 def validation_rmse(data, preds: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
