@@ -220,6 +220,7 @@ stages:
       - leeway/data/forcing.py
       - leeway/data/readers.py
       - leeway/data/grib.py
+      - leeway/data/roms.py
       - leeway/geo.py
       - leeway/wind.py
       - ${datasets.ocean.source.raw_dir}

@@ -312,6 +312,11 @@ def _sst_only(tmp):
     return tmp / "sst_only.nc"
 
 
+def _roms_without_angle(tmp):
+    from test_forecast_products import roms
+    return roms(tmp / "roms.nc", 59.95, 4.3, drop=("angle",))
+
+
 def _grib(kind):
     def write(tmp):
         from test_forecast_grib import bad_grib
@@ -436,6 +441,8 @@ CASES = [
      ["must be UTC and end in 'Z', or carry its UTC offset"]),
     ("forecast-name-with-a-path", forecast_case(extra=["--name", "../escape"]), ["--name '../escape'", "no path separator"]),
     ("forecast-forcing-supplies-nothing", forecast_case(forcing=_sst_only), ["sst_only.nc: no wind variables"]),
+    ("forecast-roms-without-angle", forecast_case(forcing=_roms_without_angle),
+     ["roms.nc: ROMS u/v on staggered grids but no angle; expected"]),
     ("forecast-grib-ensemble-members", forecast_case(forcing=_grib("members")),
      ["wind.grib2: u10/v10 come as 2 ensemble members", "grib_copy -w number=0"]),
     ("forecast-grib-without-10m-wind", forecast_case(forcing=_grib("temperature only")),

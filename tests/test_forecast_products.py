@@ -230,6 +230,54 @@ def metno(path, lat0, lon0, dx=2500.0, n=(120, 100)):
     return path
 
 
+def roms(path, lat0, lon0, dx=2000.0, n=(70, 90), theta_deg=30.0, drop=()):
+    """MET Norway's Nordic-4km / NorKyst-800 ROMS layout: u on (ocean_time, s_rho, eta_u, xi_u), v on
+    (ocean_time, s_rho, eta_v, xi_v) in the grid's own directions (xi rotated ``theta_deg`` from
+    east), three s_rho levels (the surface one last, the deeper ones other currents), lat_rho/lon_rho,
+    angle, mask_rho with a small island, no standard names; ``drop``: variables left out."""
+    th = np.radians(theta_deg)
+    R = EARTH_RADIUS_M
+
+    def ll(i, j):        # rho-grid index (fractional for u/v points) -> lat, lon on a local plane
+        x, y = dx * (i - n[1] / 2), dx * (j - n[0] / 2)
+        e, nn = x * np.cos(th) - y * np.sin(th), x * np.sin(th) + y * np.cos(th)
+        return lat0 + np.degrees(nn / R), lon0 + np.degrees(e / (R * np.cos(np.radians(lat0))))
+
+    J, I = np.meshgrid(np.arange(n[0]), np.arange(n[1]), indexing="ij")
+    lat_r, lon_r = ll(I, J)
+    t = grid(lat0, lon0)[0]
+
+    def grid_components(i, j):
+        la, lo = ll(i, j)
+        e, nn = truth("current", t[:, None, None], la[None], lo[None], lat0, lon0)
+        e, nn = np.broadcast_to(e, (len(t),) + la.shape), np.broadcast_to(nn, (len(t),) + la.shape)
+        return e * np.cos(th) + nn * np.sin(th), -e * np.sin(th) + nn * np.cos(th)      # east/north -> xi/eta
+
+    ju, iu = np.meshgrid(np.arange(n[0]), np.arange(n[1] - 1) + 0.5, indexing="ij")
+    jv, iv = np.meshgrid(np.arange(n[0] - 1) + 0.5, np.arange(n[1]), indexing="ij")
+    u, _ = grid_components(iu, ju)
+    _, v = grid_components(iv, jv)
+    deep = lambda a: np.stack([a * 0 + 0.4, a * 0 - 0.3, a], axis=1)          # s_rho = -0.9, -0.5, -0.05
+    mask = np.ones(n)
+    mask[n[0] // 2 - 20: n[0] // 2 - 16, n[1] // 2 + 20: n[1] // 2 + 24] = 0.0   # an island off the drift
+    att = {"units": "meter second-1", "time": "ocean_time"}
+    ds = xr.Dataset({"u": (("ocean_time", "s_rho", "eta_u", "xi_u"), deep(u).astype(np.float32),
+                           {**att, "long_name": "u-momentum component"}),
+                     "v": (("ocean_time", "s_rho", "eta_v", "xi_v"), deep(v).astype(np.float32),
+                           {**att, "long_name": "v-momentum component"}),
+                     "angle": (("eta_rho", "xi_rho"), np.full(n, th), {"units": "radians",
+                                                                      "long_name": "angle between XI-axis and EAST"}),
+                     "mask_rho": (("eta_rho", "xi_rho"), mask, {"long_name": "mask on RHO-points"}),
+                     "lat_rho": (("eta_rho", "xi_rho"), lat_r, {"units": "degree_north"}),
+                     "lon_rho": (("eta_rho", "xi_rho"), lon_r, {"units": "degree_east"})},
+                    coords={"ocean_time": ("ocean_time", t, {"units": "seconds since 1970-01-01 00:00:00",
+                                                             "long_name": "time since initialization"}),
+                            "s_rho": ("s_rho", [-0.9, -0.5, -0.05], {"long_name": "S-coordinate at RHO-points",
+                                                                     "positive": "up"})})
+    ds.drop_vars(list(drop)).to_netcdf(path)
+    return path
+
+
 def gap_m(a, b):
     k = np.cos(np.deg2rad(a.lat))
     return float(np.max(EARTH_RADIUS_M * np.deg2rad(np.hypot(a.lat - b.lat, k * (np.mod(a.lon - b.lon + 180, 360) - 180)))))
@@ -246,6 +294,7 @@ CASES = {   # name: (wind writer, current writer, fix lat, lon, tolerance m)
     "gfs-ncss-10m-with-cmems": (gfs, cmems, 45.0, -30.0, 5.0),
     "gfs-ncss-100m-only": (lambda p, a, b: gfs(p, a, b, levels=(100.0,)), hycom, 45.0, -30.0, 5.0),
     "metno-lambert-grid-relative": (metno, cmems, 66.0, 3.0, 30.0),
+    "gfs-ncss-10m-with-roms-c-grid": (gfs, roms, 66.0, 3.0, 30.0),
     "gfs-100m-level-squeezed-to-a-scalar": (lambda p, a, b: squeezed(gfs(p, a, b, levels=(100.0,))), hycom, 45.0, -30.0,
                                             5.0),
 }
@@ -506,3 +555,24 @@ def test_scalar_levels_of_the_other_field_are_not_taken(tmp_path):
     ds.assign_coords(depth=((), 30.0, ds.depth.attrs)).to_netcdf(tmp_path / "deep.nc")
     with pytest.raises(UsageError, match="30 m deep"):
         read_forcing(tmp_path / "deep.nc")
+
+
+def test_a_roms_file_is_its_surface_current_east_north_and_a_roms_file_without_angle_is_refused(tmp_path):
+    """ROMS's staggered u/v averaged to rho points, the s_rho level nearest 0, rotated by angle: the
+    east/north current at the rho points equals the truth (linear in position, so the staggered
+    average is exact), the island is land; without angle or mask_rho, one line naming what is missing."""
+    lat0, lon0 = 66.0, 3.0
+    c = read_forcing(gfs(tmp_path / "g.nc", lat0, lon0), roms(tmp_path / "r.nc", lat0, lon0)).current
+    assert "ROMS u/v averaged to rho points, rotated to east/north by angle, s_rho level 2 (s = -0.05, the surface)" \
+        in c.note
+    T, Y, X = np.meshgrid(c.time, c.lat, c.lon, indexing="ij")
+    e, n = truth("current", T, Y, X, lat0, lon0)
+    sea = c.inside[None] & ~c.land[None] if c.land is not None else c.inside[None]
+    assert sea.mean() > 0.5 and c.land.sum() > 0
+    # the resampling onto lat/lon interpolates a field linear on the grid: exact but for the curvature
+    np.testing.assert_allclose(c.u[np.broadcast_to(sea, c.u.shape)], e[np.broadcast_to(sea, e.shape)], atol=2e-4)
+    np.testing.assert_allclose(c.v[np.broadcast_to(sea, c.v.shape)], n[np.broadcast_to(sea, n.shape)], atol=2e-4)
+    for gone in ("angle", "mask_rho"):
+        f = roms(tmp_path / f"no_{gone}.nc", lat0, lon0, drop=(gone,))
+        with pytest.raises(UsageError, match=rf"no_{gone}\.nc: ROMS u/v on staggered grids but no {gone}; expected"):
+            read_forcing(f)

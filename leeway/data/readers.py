@@ -1,5 +1,5 @@
 """Wind and current as the products come: ERA5 (old and new CDS netCDF), CMEMS, GFS through NCSS,
-HYCOM, MET Norway's projected grids, any CF netCDF, or GRIB2 (ECMWF open data, GFS pgrb2: through
+HYCOM, MET Norway's projected grids, ROMS output (:mod:`leeway.data.roms`), any CF netCDF, or GRIB2 (ECMWF open data, GFS pgrb2: through
 :mod:`leeway.data.grib`, then as a netCDF file) -- read into one :class:`~leeway.data.forcing.Field`
 on a regular (time, lat, lon) grid in m/s, east/north.
 
@@ -206,6 +206,7 @@ def read_product(path: str | Path, what: str):
 
     path = Path(path)
     where = str(path)
+    first_note = None
     if is_grib(path):               # GRIB2/GRIB1: the field's messages in a netCDF product's layout
         ds = open_grib(path, what)
     else:
@@ -213,6 +214,11 @@ def read_product(path: str | Path, what: str):
             ds = xr.open_dataset(path, decode_times=False, mask_and_scale=True)
         except (OSError, ValueError) as exc:
             raise UsageError(f"{path}: not a readable netCDF file ({str(exc)[:120]})") from None
+        from leeway.data.roms import is_roms, roms_current
+
+        if what == "current" and is_roms(ds):     # ROMS's staggered C-grid: to rho points, east/north
+            with ds:
+                ds, first_note = roms_current(ds, path)
     with ds:
         found = find_components(ds, what)
         if found is None:
@@ -229,7 +235,7 @@ def read_product(path: str | Path, what: str):
         tdim = _time_dim(ds, u, where)
         tc = ds[tdim]
         t = decode_time(tc.values, tc.attrs.get("units", ""), tc.attrs.get("calendar", ""), f"{path}: {tdim}")
-        notes = [f"{u.name}/{v.name}"]
+        notes = [f"{u.name}/{v.name}"] + ([first_note] if first_note else [])
         sel, height = {}, np.nan
         spatial, combine = [], []
         for d in u.dims:
@@ -242,7 +248,8 @@ def read_product(path: str | Path, what: str):
                 k, height, note = _level(ds, u, d, what, where)
                 sel[d] = k
                 notes.append(note)
-            elif c is None and d in ("x", "y", "X", "Y", "xc", "yc", "rlon", "rlat", "ni", "nj", "i", "j"):
+            elif c is None and d in ("x", "y", "X", "Y", "xc", "yc", "rlon", "rlat", "ni", "nj", "i", "j", "eta", "xi",
+                                     "eta_rho", "xi_rho"):
                 spatial.append(d)
             elif c is not None and (str(c.attrs.get("axis", "")).upper() in ("X", "Y")
                                     or str(c.attrs.get("standard_name", "")).startswith(("projection_", "grid_"))):

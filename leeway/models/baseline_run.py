@@ -188,9 +188,11 @@ def ridge_predictions(p: Params, dataset: str, wfile: Path, groups: np.ndarray |
              RIDGE, r["lambda"].tolist(),
              np.round(r["validation_rmse_m"].mean(axis=1) / r["physics_validation_rmse_m"].mean(axis=1), 3).tolist())
     return predictions_dataset(RIDGE, RIDGE_LABEL, ds, d.test_idx, r["preds"], {
-        "ridge_lambda": (("fold", "mode"), r["lambda"], "1",
+        "ridge_lambda": (("fold", "mode"), np.where(np.isfinite(r["lambda"]), r["lambda"], 0.0), "1",
                          "ridge penalty chosen on the fold's validation windows, relative to the mean squared "
-                         "singular value of the training inputs (inf: no correction, the physics)"),
+                         "singular value of the training inputs (0 where ridge_corrects is 0)"),
+        "ridge_corrects": (("fold", "mode"), np.isfinite(r["lambda"]).astype(np.int8), "1",
+                           "1: the ridge correction did best on validation; 0: no correction did, the physics kept"),
         "validation_rmse_m": (("mode", "fold"), r["validation_rmse_m"], "m",
                               "RMSE over the fold's validation windows and leads (the penalty chosen there)"),
         "physics_validation_rmse_m": (("mode", "fold"), r["physics_validation_rmse_m"], "m",
