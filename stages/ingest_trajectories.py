@@ -35,7 +35,7 @@ def main() -> None:
     min_samples = need * max(int(round(t / src.sample_interval_s)) for t in d.windows.t_h)
     ds = ingest_directory(src.raw_dir, [t.id for t in types], src.sample_interval_s, src.snap_tolerance_s,
                           min_samples, src.max_speed_mps, src.wind_power_law_beta, src.max_gap_s, src.grid_phase,
-                          src.max_dropped_fraction)
+                          src.max_dropped_fraction, dataset=args.dataset)
     used = {"source": src.model_dump(), "windows": d.windows.model_dump()}
     write_dataset(ds, out, provenance("ingest_trajectories", params_hash(used)))
     log.info("%s: %d tracks -> %d segments, %d samples (%.0f h, %d filled); |fix - grid time| median %.0f s, max %.0f s",

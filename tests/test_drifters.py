@@ -429,8 +429,8 @@ def test_hourly_tracks_off_the_hour_are_refused_on_the_utc_grid_and_ingested_who
     d.mkdir()
     for k in range(3):
         write_track(d / f"t{k}.nc", *track_arrays(50, k, 0.03, jitter=0.0, t_start=T0 + 32 * 60), f"type_{k}")
-    with pytest.raises(LogError, match=r"drop 150 of 150 fixes .*most off the grid.*set datasets.<name>.source.grid_phase: track"):
-        ingest(d, grid_phase="utc", max_dropped_fraction=0.25)
+    with pytest.raises(LogError, match=r"drop 150 of 150 fixes .*most off the grid.*set datasets.extra.source.grid_phase: track"):
+        ingest(d, grid_phase="utc", max_dropped_fraction=0.25, dataset="extra")      # the dataset's own name
     with caplog.at_level(logging.INFO, logger="leeway.data.drifters"):
         obs = ingest(d, grid_phase="track", max_dropped_fraction=0.25)
     assert obs.attrs["fixes_kept"] == obs.attrs["fixes_read"] == 150 and obs.attrs["tracks_kept"] == 3

@@ -53,13 +53,13 @@ def _at_grid(f, t, g, real, idx):
     return np.where(real[:, None], f[idx], np.stack([np.interp(g, t, f[:, j]) for j in range(2)], 1))
 
 
-def _why(t: Tally, tr: Track, dt: float, tol: float, grid_phase: str) -> str:
+def _why(t: Tally, tr: Track, dt: float, tol: float, grid_phase: str, key: str = "datasets.<name>") -> str:
     parts = []
     if t.off_grid:
         text = f"{t.off_grid} off the grid: no grid time within snap_tolerance_s = {tol:g} s"
         if grid_phase == "utc" and t.off_grid > 0.5 * (t.fixes - t.no_position):
             text += (f"; the fixes fall {track_phase(tr.t, dt) / 60:.0f} min after the grid times: "
-                     "datasets.<name>.source.grid_phase: track follows them")
+                     f"{key}.source.grid_phase: track follows them")
         parts.append(text)
     if t.short:
         parts.append(f"{t.short} in segments too short")
@@ -133,7 +133,7 @@ class Tally:
 
 
 def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: float, max_gap: float,
-             phase: float = 0.0, tally: Tally | None = None) -> list[Segment]:
+             phase: float = 0.0, tally: Tally | None = None, key: str = "datasets.<name>") -> list[Segment]:
     """The gap-free segments of one track on the grid ``phase + k dt`` (see the module docstring);
     ``tally`` counts what was used and dropped, and why."""
     grid = phase + np.arange(np.ceil((tr.t[0] - tol - phase) / dt), np.floor((tr.t[-1] + tol - phase) / dt) + 1) * dt
@@ -148,7 +148,7 @@ def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: floa
     if len(bad):
         i = int(bad[0]) + 1
         raise LogError(tr.source, i, f"track {tr.track_id}: fix {i} implies {sp[bad[0]]:.2f} m/s from the previous "
-                                     f"one, more than datasets.<name>.source.max_speed_mps = {max_speed:g}")
+                                     f"one, more than {key}.source.max_speed_mps = {max_speed:g}")
     # a grid time without a fix is filled between the fixes around it when they are <= max_gap apart
     after = np.clip(np.searchsorted(tr.t, grid, side="right"), 1, len(tr.t) - 1)
     span = tr.t[after] - tr.t[after - 1]
@@ -156,7 +156,7 @@ def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: floa
     filled = ~ok & inside & (span <= max_gap)
     if len(np.unique(near[ok])) != ok.sum():
         raise LogError(tr.source, None, f"track {tr.track_id}: one fix nearest two grid times; "
-                                        "source.snap_tolerance_s must be under half source.sample_interval_s (datasets.<name>)")
+                                        f"{key}.source.snap_tolerance_s must be under half {key}.source.sample_interval_s")
     out = []
     tally = tally if tally is not None else Tally()
     tally.fixes += tr.n_read or len(tr.t)
@@ -195,19 +195,21 @@ def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: floa
 
 def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: float, min_samples: int,
                      max_speed: float, beta: float, max_gap: float, grid_phase: str = "utc",
-                     max_dropped_fraction: float = 1.0) -> xr.Dataset:
+                     max_dropped_fraction: float = 1.0, dataset: str | None = None) -> xr.Dataset:
     """Every ``*.nc`` of ``raw_dir`` -> the ragged observations dataset (CF DSG contiguous ragged).
 
     ``grid_phase``: ``utc`` puts every track on the multiples of ``dt`` (on the hour); ``track`` on
     the phase of its first fix (:func:`track_phase`). Every track that loses fixes says how many and why
     (a log line), a summary line counts tracks and fixes kept and dropped, and the ingest fails
-    when it would drop more than ``max_dropped_fraction`` of the fixes, naming the main cause."""
+    when it would drop more than ``max_dropped_fraction`` of the fixes, naming the main cause.
+    ``dataset``: its name in params.yaml, which every message names (``datasets.<dataset>...``)."""
+    key = f"datasets.{dataset}" if dataset else "datasets.<name>"
     raw_dir = Path(raw_dir)
     files = sorted(raw_dir.glob("*.nc"))
     if not files:
-        raise LogError(raw_dir, None, "no *.nc drifter files (datasets.<name>.source.raw_dir)")
+        raise LogError(raw_dir, None, f"no *.nc drifter files ({key}.source.raw_dir)")
     if not 0 <= tol < dt / 2:
-        raise LogError(raw_dir, None, f"datasets.<name>.source.snap_tolerance_s = {tol:g} must be in [0, sample_interval_s / 2)")
+        raise LogError(raw_dir, None, f"{key}.source.snap_tolerance_s = {tol:g} must be in [0, sample_interval_s / 2)")
     segs: list[Segment] = []
     total, n_tracks, kept_tracks = Tally(), 0, 0
     fields = read_fields(raw_dir / "forcing")
@@ -222,13 +224,13 @@ def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: floa
                                         f"(types {types})")
             phase = track_phase(tr.t, dt) if grid_phase == "track" else 0.0
             mine = Tally()
-            got = segments(tr, dt, tol, min_samples, max_speed, max_gap, phase, mine)
+            got = segments(tr, dt, tol, min_samples, max_speed, max_gap, phase, mine, key)
             segs += got
             total += mine
             n_tracks += 1
             kept_tracks += bool(got)
             if mine.dropped:
-                why = _why(mine, tr, dt, tol, grid_phase)
+                why = _why(mine, tr, dt, tol, grid_phase, key)
                 log.info("%s: track %s: %d of %d fixes kept, %d dropped (%s)%s", f.name, tr.track_id, mine.used,
                          mine.fixes, mine.dropped, why, "" if got else "; the whole track dropped")
     log.info("%s: %d of %d tracks kept (%d segments); %d of %d fixes kept, %d dropped (%d off the grid, %d in "
@@ -237,12 +239,12 @@ def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: floa
     if total.fixes and total.dropped > max_dropped_fraction * total.fixes:
         main = max((("off the grid", total.off_grid), ("in too-short segments", total.short),
                     ("without a position", total.no_position)), key=lambda kv: kv[1])
-        hint = (" most fixes fall between grid times: set datasets.<name>.source.grid_phase: track (each track on its own phase)"
+        hint = (f" most fixes fall between grid times: set {key}.source.grid_phase: track (each track on its own phase)"
                 if main[0] == "off the grid" and grid_phase == "utc" else
-                " lower windows.encoder_length/decoder_length or raise datasets.<name>.source.max_gap_s"
+                f" lower {key}.windows.encoder_length/decoder_length or raise {key}.source.max_gap_s"
                 if main[0] == "in too-short segments" else "")
         raise LogError(raw_dir, None, f"the ingest would drop {total.dropped} of {total.fixes} fixes "
-                                      f"({total.dropped / total.fixes:.0%}; datasets.<name>.source.max_dropped_fraction = "
+                                      f"({total.dropped / total.fixes:.0%}; {key}.source.max_dropped_fraction = "
                                       f"{max_dropped_fraction:g}), most {main[0]} ({main[1]});{hint}")
     if not segs:
         raise LogError(raw_dir, None, f"no track holds a gap-free segment of {min_samples} samples")
