@@ -8,6 +8,7 @@ import json
 import subprocess
 import sys
 from dataclasses import replace
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -576,3 +577,42 @@ def test_a_roms_file_is_its_surface_current_east_north_and_a_roms_file_without_a
         f = roms(tmp_path / f"no_{gone}.nc", lat0, lon0, drop=(gone,))
         with pytest.raises(UsageError, match=rf"no_{gone}\.nc: ROMS u/v on staggered grids but no {gone}; expected"):
             read_forcing(f)
+
+
+def test_the_roms_current_agrees_with_opendrifts_roms_reader(tmp_path):
+    """OpenDrift's reader_ROMS_native as the oracle: the same ROMS file (with the vertical grid
+    OpenDrift needs: h, Cs_r, hc, Vtransform, mask_u/v), its current at 300 points inside the grid at
+    three of the file's times, against ours (bilinear on our lat/lon grid): within 1 mm/s."""
+    from opendrift.readers import reader_ROMS_native
+    from scipy.interpolate import RegularGridInterpolator
+
+    lat0, lon0 = 66.0, 3.0
+    f = roms(tmp_path / "r.nc", lat0, lon0)
+    with xr.open_dataset(f) as ds:
+        ds = ds.load()
+    n = ds.mask_rho.shape
+    ds["h"] = (("eta_rho", "xi_rho"), np.full(n, 100.0), {"units": "meter"})
+    ds["Cs_r"] = (("s_rho",), ds.s_rho.values)
+    ds["hc"], ds["Vtransform"] = ((), 10.0), ((), 2)
+    ds["mask_u"] = (("eta_u", "xi_u"), np.ones((n[0], n[1] - 1)))
+    ds["mask_v"] = (("eta_v", "xi_v"), np.ones((n[0] - 1, n[1])))
+    full = tmp_path / "r_full.nc"
+    ds.to_netcdf(full)
+    ours = read_forcing(gfs(tmp_path / "g.nc", lat0, lon0), full).current
+    od = reader_ROMS_native.Reader(str(full))
+    rng = np.random.default_rng(3)
+    # interior points of the rotated grid, away from its edges and the island
+    i, j = rng.uniform(8, n[1] - 8, 300), rng.uniform(8, n[0] - 8, 300)
+    island = (np.abs(j - (n[0] // 2 - 18)) < 6) & (np.abs(i - (n[1] // 2 + 22)) < 6)
+    i, j = i[~island], j[~island]
+    lat = RegularGridInterpolator((np.arange(n[0]), np.arange(n[1])), ds.lat_rho.values)(np.stack([j, i], 1))
+    lon = RegularGridInterpolator((np.arange(n[0]), np.arange(n[1])), ds.lon_rho.values)(np.stack([j, i], 1))
+    for k in (1, 6, 12):
+        t = ours.time[k]
+        x, y = od.lonlat2xy(lon, lat)
+        got = od.get_variables_interpolated_xy(["x_sea_water_velocity", "y_sea_water_velocity"],
+                                               time=datetime.fromtimestamp(t, UTC).replace(tzinfo=None),
+                                               x=x, y=y, z=np.zeros(len(x)))[0]
+        for name, a in (("x_sea_water_velocity", ours.u[k]), ("y_sea_water_velocity", ours.v[k])):
+            mine = RegularGridInterpolator((ours.lat, ours.lon), a)(np.stack([lat, lon], 1))
+            np.testing.assert_allclose(mine, np.asarray(got[name]), atol=1e-3, err_msg=f"{name} at time {k}")
