@@ -616,3 +616,45 @@ def test_the_roms_current_agrees_with_opendrifts_roms_reader(tmp_path):
         for name, a in (("x_sea_water_velocity", ours.u[k]), ("y_sea_water_velocity", ours.v[k])):
             mine = RegularGridInterpolator((ours.lat, ours.lon), a)(np.stack([lat, lon], 1))
             np.testing.assert_allclose(mine, np.asarray(got[name]), atol=1e-3, err_msg=f"{name} at time {k}")
+
+
+ORACLE = {   # layout: (writer, field, lat0, lon0, tolerance m/s against OpenDrift's reader_netCDF_CF_generic)
+    "twin": (lambda p, a, b: twin(p, "wind", a, b), "wind", 57.0, -20.0, 1e-5),
+    "era5-old": (era5_old, "wind", 57.0, -20.0, 1e-5),
+    "era5-new": (era5_new, "wind", 40.0, -40.0, 1e-5),
+    "cmems": (cmems, "current", 57.0, -20.0, 1e-5),
+    "hycom": (hycom, "current", 40.0, -40.0, 1e-5),
+    # OpenDrift rotates by the geodesic (WGS84) azimuth of a 10 m step along the grid's y axis; ours by
+    # the grid's x axis on the projection's own lat/lon, which is how the test's truth is made (1.7 mm/s)
+    "metno-lambert": (metno, "wind", 66.0, 3.0, 3e-3),
+}
+
+
+@pytest.mark.parametrize("layout", list(ORACLE))
+def test_each_netcdf_layout_agrees_with_opendrifts_cf_reader(layout, tmp_path):
+    """OpenDrift's reader_netCDF_CF_generic as the oracle: 200 points and two times of each layout
+    its reader opens, its vectors rotated to east/north by its own rotate_vectors, against ours."""
+    import logging
+
+    from opendrift.readers import reader_netCDF_CF_generic
+    from scipy.interpolate import RegularGridInterpolator
+
+    writer, what, lat0, lon0, tol = ORACLE[layout]
+    f = writer(tmp_path / "f.nc", lat0, lon0)
+    ours = getattr(read_forcing(f), what)
+    logging.getLogger("opendrift").setLevel(logging.ERROR)
+    od = reader_netCDF_CF_generic.Reader(str(f))
+    rng = np.random.default_rng(0)
+    half = (0.8, 1.5) if layout.startswith("metno") else (1.5, 2.0)
+    lat, lon = lat0 + rng.uniform(-half[0], half[0], 200), lon0 + rng.uniform(-half[1], half[1], 200)
+    names = ["x_wind", "y_wind"] if what == "wind" else ["x_sea_water_velocity", "y_sea_water_velocity"]
+    x, y = od.lonlat2xy(lon, lat)
+    for k in (2, 8):
+        got = od.get_variables_interpolated_xy(names, time=datetime.fromtimestamp(ours.time[k], UTC).replace(tzinfo=None),
+                                               x=x, y=y, z=np.zeros(len(x)))[0]
+        u, v = np.asarray(got[names[0]]), np.asarray(got[names[1]])
+        if not od.proj.crs.is_geographic:
+            u, v = od.rotate_vectors(x, y, u, v, od.proj, "+proj=latlong")
+        for a, b in ((ours.u[k], u), (ours.v[k], v)):
+            mine = RegularGridInterpolator((ours.lat, ours.lon), a)(np.stack([lat, lon], 1))
+            np.testing.assert_allclose(mine, b, atol=tol, err_msg=f"{layout} at time {k}")
