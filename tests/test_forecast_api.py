@@ -251,3 +251,25 @@ def test_the_stranding_summary_groups_members_by_stretch_of_coast(tmp_path):
     assert [f["geometry"]["type"] for f in strand] == ["MultiPoint", "MultiPoint"] and strand[0]["properties"]["members"] == 10
     assert len(strand[0]["geometry"]["coordinates"]) == 10 and len(strand[1]["geometry"]["coordinates"]) == 1
     assert paths["kml"].read_text().count("<name>stranding ") == 2
+
+
+def test_the_datum_is_never_on_land():
+    """Members afloat on both sides of the Isle of Wight (the Solent and the Channel): their median
+    lies on the island, so the datum is the afloat member nearest it, and the chart says so;
+    with --no-land (no coastline) the median stands."""
+    from leeway.forecast.chart import datum
+    from leeway.forecast.ensemble import EnsembleSettings
+    from leeway.forecast.land import on_land
+
+    t = T0 + np.arange(2) * 3600.0
+    lat = np.array([np.full(6, 50.7), [50.78, 50.79, 50.80, 50.55, 50.54, 50.53]])
+    lon = np.array([np.full(6, -1.3), [-1.30, -1.31, -1.29, -1.30, -1.31, -1.29]])
+    assert not on_land(lat[-1], lon[-1]).any() and on_land(np.median(lat[-1]), np.median(lon[-1]))[0]
+    res = ForecastResult(category("LIFE-RAFT-NB-2"), "raft", t, lat, lon, EnsembleSettings(members=6),
+                         Forcing(uniform(0, 0, "wind"), uniform(0, 0, "current")))
+    d_lat, d_lon, n, moved = datum(res)
+    assert moved and n == 6 and not on_land(d_lat, d_lon)[0]
+    assert (d_lat, d_lon) in set(zip(lat[-1], lon[-1])) and d_lat in (50.78, 50.55)
+    assert datum(res, land=False) == (float(np.median(lat[-1])), float(np.median(lon[-1])), 6, False)
+    labels = [t.get_text() for t in res.plot().axes[0].get_legend().get_texts()]
+    assert any("the afloat member nearest the median of 6, which is on land" in s for s in labels)

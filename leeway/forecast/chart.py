@@ -1,7 +1,8 @@
 """The forecast chart a planner acts on (``forecast.png``): land and coastline (GSHHG through
 roaring-landmask), a grid in degrees and minutes, a scale bar in km and nautical miles, north up,
 the members' tracks and end positions by status, the median track with its times, the 50 % and 90 %
-search areas at the end labelled in km2 and NM2, the datum (the median of the members afloat at the end)
+search areas at the end labelled in km2 and NM2, the datum (the median of the members afloat at the end,
+or the afloat member nearest it where the median is on land)
 and the last fix in degrees and decimal minutes, dated UTC time labels that do not pile up, and the legend
 below the chart, off the data. Sized for A4 (7.5 in wide)."""
 
@@ -44,14 +45,21 @@ def when(posix: float) -> str:
     return datetime.fromtimestamp(round(float(posix)), UTC).strftime("%d %b %H:%MZ")
 
 
-def datum(res) -> tuple[float, float, int]:
-    """(lat, lon, members) of the end's datum: the median position of the members still afloat
-    (active), or of all of them when none is."""
-    from leeway.forecast.land import ACTIVE
+def datum(res, land: bool = True) -> tuple[float, float, int, bool]:
+    """(lat, lon, members, moved) of the end's datum: the median position of the members still
+    afloat (active), or of all of them when none is. Members afloat around an island or in a bay
+    can have their median on land: then (with ``land``, the forecast's coastline) the datum is the
+    afloat member nearest that median, never a position on land, and ``moved`` says so."""
+    from leeway.forecast.land import ACTIVE, on_land
 
     afloat = res.status[-1] == ACTIVE
     sel = afloat if afloat.any() else np.ones_like(afloat)
-    return float(np.median(res.lat[-1, sel])), float(np.median(res.lon[-1, sel])), int(sel.sum())
+    lat, lon = float(np.median(res.lat[-1, sel])), float(np.median(res.lon[-1, sel]))
+    if not (land and afloat.any() and bool(on_land(lat, lon)[0])):
+        return lat, lon, int(sel.sum()), False
+    k = np.cos(np.deg2rad(lat))
+    i = np.flatnonzero(sel)[np.argmin(np.hypot(res.lat[-1, sel] - lat, k * (res.lon[-1, sel] - lon)))]
+    return float(res.lat[-1, i]), float(res.lon[-1, i]), int(sel.sum()), True
 
 
 def _ticks(lo: float, hi: float, n: int = 6) -> np.ndarray:
@@ -168,10 +176,12 @@ def plot_chart(res, land: bool = True):
         ax.annotate(f"{pct(sg['share'])} from +{(sg['first_s'] - res.time[0]) / 3600:g} h", (lo_c, la_c),
                     xytext=(6, 6), textcoords="offset points", fontsize=7.5, color="darkred", fontweight="bold", zorder=7,
                     bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75})
-    d_lat, d_lon, d_n = datum(res)
+    d_lat, d_lon, d_n, moved = datum(res, land)
     ax.plot(d_lon, d_lat, marker="D", color="gold", ms=8, mec="k", zorder=7, ls="none",
             label=f"datum +{_h(res):g} h {when(res.time[-1])}  {deg_dmin(d_lat, 'N', 'S')} "
-                  f"{deg_dmin(float(wrap_lon(d_lon)), 'E', 'W')} (median of {d_n} afloat)")
+                  f"{deg_dmin(float(wrap_lon(d_lon)), 'E', 'W')} "
+                  + (f"(the afloat member nearest the median of {d_n}, which is on land)" if moved else
+                     f"(median of {d_n} afloat)"))
     ax.plot(res.lon[0, 0], res.lat[0, 0], marker="*", color="tab:blue", ms=15, mec="k", zorder=7, ls="none",
             label=f"last fix {when(res.time[0])}  {deg_dmin(res.lat[0, 0], 'N', 'S')} "
                   f"{deg_dmin(float(wrap_lon(res.lon[0, 0])), 'E', 'W')}")
