@@ -317,6 +317,19 @@ def _roms_without_angle(tmp):
     return roms(tmp / "roms.nc", 59.95, 4.3, drop=("angle",))
 
 
+def _lambert_mapping_elsewhere(tmp):
+    """A MET Norway Lambert file whose grid_mapping was copied from another grid (false easting 400 km)."""
+    import xarray as xr
+    from test_forecast_products import metno
+
+    path = metno(tmp / "lambert_src.nc", 59.95, 4.3)
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    ds["projection_lambert"].attrs["false_easting"] = 400e3
+    ds.to_netcdf(tmp / "lambert.nc")
+    return tmp / "lambert.nc"
+
+
 def _grib(kind):
     def write(tmp):
         from test_forecast_grib import bad_grib
@@ -443,6 +456,9 @@ CASES = [
     ("forecast-forcing-supplies-nothing", forecast_case(forcing=_sst_only), ["sst_only.nc: no wind variables"]),
     ("forecast-roms-without-angle", forecast_case(forcing=_roms_without_angle),
      ["roms.nc: ROMS u/v on staggered grids but no angle; expected"]),
+    ("forecast-lat-lon-contradict-the-grid-mapping", forecast_case(forcing=_lambert_mapping_elsewhere),
+     ["lambert.nc: the file's 2-D latitude/longitude and its lambert_conformal_conic grid_mapping disagree",
+      "up to 399.7 km", "a cell is 2.50 km"]),
     ("forecast-grib-ensemble-members", forecast_case(forcing=_grib("members")),
      ["wind.grib2: u10/v10 come as 2 ensemble members", "grib_copy -w number=0"]),
     ("forecast-grib-without-10m-wind", forecast_case(forcing=_grib("temperature only")),

@@ -231,6 +231,43 @@ def metno(path, lat0, lon0, dx=2500.0, n=(120, 100)):
     return path
 
 
+ROTATED = {"grid_mapping_name": "rotated_latitude_longitude", "grid_north_pole_latitude": 40.0,
+           "grid_north_pole_longitude": -170.0, "north_pole_grid_longitude": 0.0, "earth_radius": 6371229.0}
+
+
+def rotated_pole(path, lat0, lon0, d=0.05, n=(120, 140)):
+    """A limited-area model on a rotated pole (COSMO, HARMONIE, the DMI and DWD regional runs): 1-D
+    rlat/rlon (grid_latitude/grid_longitude, degrees), 2-D lat/lon, a rotated_latitude_longitude
+    grid_mapping, 10 m wind along the rotated grid (grid_eastward_wind/grid_northward_wind)."""
+    import pyproj
+
+    crs = pyproj.CRS.from_cf(ROTATED)
+    to_r = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True)
+    to_ll = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
+    rx0, ry0 = to_r.transform(lon0, lat0)
+    rlon, rlat = rx0 + d * (np.arange(n[1]) - n[1] // 2), ry0 + d * (np.arange(n[0]) - n[0] // 2)
+    X, Y = np.meshgrid(rlon, rlat)
+    lon2, lat2 = to_ll.transform(X, Y)
+    lo1, la1 = to_ll.transform(X + 1e-5, Y)                  # the rotated x axis in east/north, exactly
+    a = np.arctan2(la1 - lat2, (np.mod(lo1 - lon2 + 180, 360) - 180) * np.cos(np.radians(lat2)))
+    t = grid(lat0, lon0)[0]
+    ue, vn = truth("wind", t[:, None, None], lat2[None], lon2[None], lat0, lon0)
+    ux, vy = ue * np.cos(a) + vn * np.sin(a), -ue * np.sin(a) + vn * np.cos(a)
+    att = {"units": "m s-1", "grid_mapping": "rotated_pole", "coordinates": "lon lat"}
+    ds = xr.Dataset({"U_10M": (("time", "rlat", "rlon"), ux.astype(np.float32),
+                               {**att, "standard_name": "grid_eastward_wind"}),
+                     "V_10M": (("time", "rlat", "rlon"), vy.astype(np.float32),
+                               {**att, "standard_name": "grid_northward_wind"}),
+                     "rotated_pole": ((), b"", ROTATED)},
+                    coords={"time": ("time", t, {"units": "seconds since 1970-01-01", "standard_name": "time"}),
+                            "rlon": ("rlon", rlon, {"standard_name": "grid_longitude", "units": "degrees"}),
+                            "rlat": ("rlat", rlat, {"standard_name": "grid_latitude", "units": "degrees"}),
+                            "lat": (("rlat", "rlon"), lat2, {"standard_name": "latitude", "units": "degrees_north"}),
+                            "lon": (("rlat", "rlon"), lon2, {"standard_name": "longitude", "units": "degrees_east"})})
+    ds.to_netcdf(path)
+    return path
+
+
 def roms(path, lat0, lon0, dx=2000.0, n=(70, 90), theta_deg=30.0, drop=()):
     """MET Norway's Nordic-4km / NorKyst-800 ROMS layout: u on (ocean_time, s_rho, eta_u, xi_u), v on
     (ocean_time, s_rho, eta_v, xi_v) in the grid's own directions (xi rotated ``theta_deg`` from
@@ -296,6 +333,7 @@ CASES = {   # name: (wind writer, current writer, fix lat, lon, tolerance m)
     "gfs-ncss-100m-only": (lambda p, a, b: gfs(p, a, b, levels=(100.0,)), hycom, 45.0, -30.0, 5.0),
     "metno-lambert-grid-relative": (metno, cmems, 66.0, 3.0, 30.0),
     "gfs-ncss-10m-with-roms-c-grid": (gfs, roms, 66.0, 3.0, 30.0),
+    "rotated-pole-grid-relative-with-cmems": (rotated_pole, cmems, 56.0, 4.0, 5.0),
     "gfs-100m-level-squeezed-to-a-scalar": (lambda p, a, b: squeezed(gfs(p, a, b, levels=(100.0,))), hycom, 45.0, -30.0,
                                             5.0),
 }
@@ -333,6 +371,22 @@ def test_the_products_say_what_was_read(tmp_path):
     assert g.current.land.sum() == 4 * 3 and g.wind.lon.min() >= -180 and g.wind.lon.max() < 180
     m = read_forcing(metno(tmp_path / "m.nc", 66.0, 3.0), cmems(tmp_path / "c2.nc", 66.0, 3.0)).wind
     assert "rotated to east/north" in m.note and "lambert_conformal_conic" in m.note and not m.inside.all()
+
+
+def test_a_rotated_pole_wind_is_the_exact_field_east_north(tmp_path):
+    """The rotated-pole grid resampled through its own grid_mapping and its grid-relative components
+    turned to east/north: the exact wind to 1e-4 m/s (float32 storage) at 300 points and 3 times."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    w = read_forcing(rotated_pole(tmp_path / "r.nc", 55.0, 10.0), cmems(tmp_path / "c.nc", 55.0, 10.0)).wind
+    assert "rotated_latitude_longitude" in w.note and "rotated to east/north" in w.note
+    rng = np.random.default_rng(1)
+    lat, lon = 55.0 + rng.uniform(-2.0, 2.0, 300), 10.0 + rng.uniform(-3.0, 3.0, 300)
+    for k in (0, 6, 12):
+        ue, vn = truth("wind", w.time[k], lat, lon, 55.0, 10.0)
+        for a, exact in ((w.u[k], ue), (w.v[k], vn)):
+            got = RegularGridInterpolator((w.lat, w.lon), a)(np.stack([lat, lon], 1))
+            np.testing.assert_allclose(got, exact, atol=1e-4)
 
 
 def test_a_uniform_current_on_a_file_with_land_lands_where_it_must(tmp_path):
@@ -627,6 +681,10 @@ ORACLE = {   # layout: (writer, field, lat0, lon0, tolerance m/s against OpenDri
     # OpenDrift rotates by the geodesic (WGS84) azimuth of a 10 m step along the grid's y axis; ours by
     # the grid's x axis on the projection's own lat/lon, which is how the test's truth is made (1.7 mm/s)
     "metno-lambert": (metno, "wind", 66.0, 3.0, 3e-3),
+    # OpenDrift lists grid_eastward_wind under its own name and its ob_tran CRS counts as geographic,
+    # so the test rotates its components itself (by OpenDrift's rotate_vectors); ours meet the exact
+    # field to 7e-6 m/s, OpenDrift's to 0.8 mm/s
+    "rotated-pole": (rotated_pole, "wind", 56.0, 4.0, 2e-3),
 }
 
 
@@ -645,15 +703,17 @@ def test_each_netcdf_layout_agrees_with_opendrifts_cf_reader(layout, tmp_path):
     logging.getLogger("opendrift").setLevel(logging.ERROR)
     od = reader_netCDF_CF_generic.Reader(str(f))
     rng = np.random.default_rng(0)
-    half = (0.8, 1.5) if layout.startswith("metno") else (1.5, 2.0)
+    half = (0.8, 1.5) if layout.startswith(("metno", "rotated")) else (1.5, 2.0)
     lat, lon = lat0 + rng.uniform(-half[0], half[0], 200), lon0 + rng.uniform(-half[1], half[1], 200)
     names = ["x_wind", "y_wind"] if what == "wind" else ["x_sea_water_velocity", "y_sea_water_velocity"]
+    if layout == "rotated-pole":
+        names = ["grid_eastward_wind", "grid_northward_wind"]
     x, y = od.lonlat2xy(lon, lat)
     for k in (2, 8):
         got = od.get_variables_interpolated_xy(names, time=datetime.fromtimestamp(ours.time[k], UTC).replace(tzinfo=None),
                                                x=x, y=y, z=np.zeros(len(x)))[0]
         u, v = np.asarray(got[names[0]]), np.asarray(got[names[1]])
-        if not od.proj.crs.is_geographic:
+        if not od.proj.crs.is_geographic or layout == "rotated-pole":
             u, v = od.rotate_vectors(x, y, u, v, od.proj, "+proj=latlong")
         for a, b in ((ours.u[k], u), (ours.v[k], v)):
             mine = RegularGridInterpolator((ours.lat, ours.lon), a)(np.stack([lat, lon], 1))

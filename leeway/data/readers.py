@@ -46,7 +46,7 @@ from leeway.data.fields import Field, normalise_lon, to_10m
 from leeway.errors import UsageError
 
 STANDARD = {
-    "wind": (("eastward_wind", "x_wind"), ("northward_wind", "y_wind")),
+    "wind": (("eastward_wind", "x_wind", "grid_eastward_wind"), ("northward_wind", "y_wind", "grid_northward_wind")),
     "current": (("eastward_sea_water_velocity", "surface_eastward_sea_water_velocity", "x_sea_water_velocity",
                  "sea_water_x_velocity"),
                 ("northward_sea_water_velocity", "surface_northward_sea_water_velocity", "y_sea_water_velocity",
@@ -62,7 +62,7 @@ CURRENT_NAMES = (("uo", "water_u", "uoe", "ucur", "u_current", "utotal", "uos", 
                  ("vo", "water_v", "von", "vcur", "v_current", "vtotal", "vos", "v_velocity", "surface_v"))
 NAMES = {"wind": WIND_NAMES, "current": CURRENT_NAMES}
 # names that say "along the grid's x/y axes" (rotated on a projected grid)
-GRID_RELATIVE = {"x_wind", "y_wind", "x_sea_water_velocity", "y_sea_water_velocity", "sea_water_x_velocity",
+GRID_RELATIVE = {"x_wind", "y_wind", "grid_eastward_wind", "grid_northward_wind", "x_sea_water_velocity", "y_sea_water_velocity", "sea_water_x_velocity",
                  "sea_water_y_velocity", "x_wind_10m", "y_wind_10m"}
 TO_MPS = {"m s-1": 1.0, "m/s": 1.0, "m s**-1": 1.0, "m.s-1": 1.0, "m s^-1": 1.0, "ms-1": 1.0, "meter second-1": 1.0,
           "meters/second": 1.0, "meter/second": 1.0, "meters second-1": 1.0, "metre/second": 1.0, "m sec-1": 1.0,
@@ -377,7 +377,7 @@ def _projected(ds, u, v, tdim, spatial, grid_relative, factors, t, where, notes)
     xc = ds[xdim] if xdim in ds.variables else None
     yc = ds[ydim] if ydim in ds.variables else None
     if gm and gm in ds.variables and xc is not None and yc is not None:
-        fi, fj = _fractional_indices(ds[gm].attrs, xc, yc, LO, LA, where)
+        fi, fj = _fractional_indices(ds[gm].attrs, xc, yc, LO, LA, lat2, lon2, where)
         inside = np.isfinite(fi) & np.isfinite(fj)
         notes.append(f"resampled from the {ds[gm].attrs.get('grid_mapping_name', gm)} grid onto {len(la)} x {len(lo)} "
                      "lat/lon cells")
@@ -401,7 +401,7 @@ def _rotate(u, v, lat2, lon2):
     return u * c - v * s, u * s + v * c
 
 
-def _fractional_indices(gm_attrs, xc, yc, LO, LA, where):
+def _fractional_indices(gm_attrs, xc, yc, LO, LA, lat2, lon2, where):
     """Fractional (row, column) of lon/lat points on the projected grid of ``gm_attrs`` (CF)."""
     import pyproj
 
@@ -414,11 +414,40 @@ def _fractional_indices(gm_attrs, xc, yc, LO, LA, where):
     x, y = tr.transform(LO, LA)
     xs = np.asarray(xc.values, float) * LENGTH_TO_M.get(str(xc.attrs.get("units", "m")).strip().lower(), 1.0)
     ys = np.asarray(yc.values, float) * LENGTH_TO_M.get(str(yc.attrs.get("units", "m")).strip().lower(), 1.0)
+    _agrees(crs, xs, ys, lat2, lon2, gm_attrs.get("grid_mapping_name", "?"), where)
     fj = np.interp(x, xs, np.arange(len(xs)), left=np.nan, right=np.nan) if xs[-1] > xs[0] else \
         np.interp(x, xs[::-1], np.arange(len(xs))[::-1], left=np.nan, right=np.nan)
     fi = np.interp(y, ys, np.arange(len(ys)), left=np.nan, right=np.nan) if ys[-1] > ys[0] else \
         np.interp(y, ys[::-1], np.arange(len(ys))[::-1], left=np.nan, right=np.nan)
     return fi, fj
+
+
+def _agrees(crs, xs, ys, lat2, lon2, name, where):
+    """Refuse a file whose 2-D latitude/longitude and grid_mapping place its cells apart by more than
+    one cell: resampling through the mapping would move the field by that much (a wrong earth radius,
+    a wrong false easting, a mapping copied from another grid)."""
+    import pyproj
+
+    ky, kx = max(1, len(ys) // 60), max(1, len(xs) // 60)          # at most ~60 x 60 cells checked
+    X, Y = np.meshgrid(xs[::kx], ys[::ky])
+    lo, la = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True).transform(X, Y)
+    la2, lo2 = lat2[::ky, ::kx], lon2[::ky, ::kx]
+    gap = _km(la, lo, la2, lo2)
+    cell = float(np.nanmedian(_km(lat2[:-1, :-1], lon2[:-1, :-1], lat2[1:, 1:], lon2[1:, 1:]))) / np.sqrt(2.0)
+    worst = float(np.nanmax(gap)) if np.isfinite(gap).any() else np.inf
+    if not worst <= max(cell, 1e-3):
+        raise UsageError(f"{where}: the file's 2-D latitude/longitude and its {name} grid_mapping disagree: the "
+                         f"mapping puts cells up to {worst:.1f} km from the coordinates' positions (a cell is "
+                         f"{cell:.2f} km); expected them to agree within a cell: check the mapping's parameters "
+                         "(earth radius or ellipsoid, origin, false easting/northing) or drop the grid_mapping "
+                         "attribute so the 2-D coordinates alone are used")
+
+
+def _km(la1, lo1, la2, lo2):
+    """Great-circle distance (km) between points on the sphere (haversine: exact at short range)."""
+    p1, p2, dl = np.radians(la1), np.radians(la2), np.radians(lo2 - lo1)
+    h = np.sin(0.5 * (p2 - p1)) ** 2 + np.cos(p1) * np.cos(p2) * np.sin(0.5 * dl) ** 2
+    return 2.0 * 6371.0 * np.arcsin(np.sqrt(np.clip(h, 0.0, 1.0)))
 
 
 def _bilinear(a, fi, fj):
