@@ -48,7 +48,7 @@ def main() -> None:
                                            name=f"datasets.{args.dataset}.windows", category_laws=laws)
             ds.attrs["coefficient_source"] = "; ".join(f"{o.id}: {s}" for o, s in zip(objects, source))
             write_dataset(ds, out / f"{pr}_th{th}.nc", provenance("windows", phash))
-            per = {o.id: int((ds.window_object.values == j).sum()) for j, o in enumerate(objects)}
+            per = {str(o): int((ds.window_object.values == j).sum()) for j, o in enumerate(ds.object.values)}
             log.info("%s_th%d: %d windows (%s) of %d tracks, leads %g-%g s", pr, th, ds.sizes["window"], per,
                      len(np.unique(ds.window_segment.values)), ds.lead.values[0], ds.lead.values[-1])
     tracks, _ = observation_tracks(obs, objects, coef, w.velocity_window_s, w.velocity_polyorder)

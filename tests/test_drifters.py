@@ -2,6 +2,7 @@
 the simulator) through ingest -> windows -> a model -> evaluate; bad files; gaps; causality;
 the Liu-Weisberg score; the simulator's leeway balance."""
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -157,6 +158,39 @@ def test_a_directory_of_cf_files_runs_through_ingest_windows_a_model_and_evaluat
     sep_fit = separation_km(np.concatenate(base, axis=1)[0], truth, seg, lat0, lon0)
     stay = separation_km(np.broadcast_to(ds.origin.values[w][:, None], truth.shape), truth, seg, lat0, lon0)
     assert sep_fit[:, -1].mean() < 0.7 * stay[:, -1].mean()
+
+
+def test_a_type_with_no_tracks_makes_no_fold_and_one_type_left_is_refused_by_key(directory, caplog):
+    """Folds from what is there: a fourth catalogue type no file holds is logged and makes no fold
+    (its coefficients, law and embedding leave with it); windows of one type only under
+    leave_type_out are refused naming datasets.<name>.folds.rule."""
+    import logging
+
+    from leeway.errors import ParamsError
+
+    obs = ingest(directory)
+    cat = types() + [types()[0].model_copy(update={"id": "type_3", "name": "Type 3"})]
+    emb = np.random.default_rng(0).normal(size=(4, 384)).astype(np.float32)
+    coef = np.array([[1.0, 0.0], [1.0, 0.1], [1.0, 0.2], [1.3, 0.3]])
+    laws = np.arange(16.0).reshape(4, 4)
+    with caplog.at_level(logging.INFO, logger="leeway"):
+        ds = windows_from_observations(obs, cat, coef, emb, LTO, name="datasets.extra.windows", category_laws=laws)
+    assert "1 of 4 catalogue object types hold no window (type_3): they make no fold" in caplog.text
+    assert list(ds.fold.values) == list(ds.object.values) == ["type_0", "type_1", "type_2"]
+    assert ds.sizes["object"] == ds.embedding.shape[0] == ds.force_factor.shape[0] == 3
+    np.testing.assert_array_equal(ds.category_law.values, laws[:3])
+    np.testing.assert_array_equal(ds.type_cd.values, coef[:3, 0])
+    ref = windows_from_observations(obs, types(), coef[:3], emb[:3], LTO, category_laws=laws[:3])
+    for v in ("role", "x_enc", "y_out", "window_object", "x_mean", "y_std", "embedding", "force_factor"):
+        np.testing.assert_array_equal(ds[v].values, ref[v].values, err_msg=v)
+    solo = directory.parent / "solo"
+    solo.mkdir()
+    for f in ("t00.nc", "t01.nc"):
+        shutil.copy(directory / f, solo / f)
+    one = ingest(solo)
+    with pytest.raises(ParamsError, match=r"datasets\.extra\.folds\.rule = leave_type_out needs windows of two or "
+                                          r"more object types; at t_h = 3600 s only \['type_0'\]"):
+        windows_from_observations(one, cat, coef, emb, LTO, name="datasets.extra.windows")
 
 
 def test_a_long_gap_splits_a_track_and_short_segments_are_dropped(tmp_path, caplog):

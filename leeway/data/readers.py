@@ -62,8 +62,8 @@ CURRENT_NAMES = (("uo", "water_u", "uoe", "ucur", "u_current", "utotal", "uos", 
                  ("vo", "water_v", "von", "vcur", "v_current", "vtotal", "vos", "v_velocity", "surface_v"))
 NAMES = {"wind": WIND_NAMES, "current": CURRENT_NAMES}
 # names that say "along the grid's x/y axes" (rotated on a projected grid)
-GRID_RELATIVE = {"x_wind", "y_wind", "grid_eastward_wind", "grid_northward_wind", "x_sea_water_velocity", "y_sea_water_velocity", "sea_water_x_velocity",
-                 "sea_water_y_velocity", "x_wind_10m", "y_wind_10m"}
+GRID_RELATIVE = {"x_wind", "y_wind", "grid_eastward_wind", "grid_northward_wind", "x_sea_water_velocity",
+                 "y_sea_water_velocity", "sea_water_x_velocity", "sea_water_y_velocity", "x_wind_10m", "y_wind_10m"}
 TO_MPS = {"m s-1": 1.0, "m/s": 1.0, "m s**-1": 1.0, "m.s-1": 1.0, "m s^-1": 1.0, "ms-1": 1.0, "meter second-1": 1.0,
           "meters/second": 1.0, "meter/second": 1.0, "meters second-1": 1.0, "metre/second": 1.0, "m sec-1": 1.0,
           "cm s-1": 0.01, "cm/s": 0.01, "knots": 0.514444, "knot": 0.514444, "kt": 0.514444, "kn": 0.514444,

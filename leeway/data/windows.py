@@ -56,7 +56,7 @@ step: p = 399 (paper) = 15 numeric + 384 embedding is assembled at batch time.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import xarray as xr
@@ -307,8 +307,25 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
     cat = lambda k, dtype=None: np.concatenate([p[k] for p in parts]).astype(dtype or np.float64)
     obj, start, own = cat("obj", np.int32), cat("start", np.int64), cat("own", np.int8)
     x_enc, y_dec, y_out = cat("x_enc", np.float32), cat("y_dec", np.float32), cat("y_out", np.float32)
-    if spec.folds == "leave_type_out" and len(set(obj.tolist())) < 2:
-        raise ParamsError(f"windows of only {len(set(obj.tolist()))} object type(s): leave-one-type-out needs two or more")
+    present = np.unique(obj)
+    if spec.folds == "leave_type_out" and len(present) < 2:
+        key = name.removesuffix(".windows") + ".folds.rule" if name.endswith(".windows") else "folds.rule"
+        raise ParamsError(f"{key} = leave_type_out needs windows of two or more object types; at t_h = {t_h} s only "
+                          f"{[ids[j] for j in present]} hold any (of the catalogue's {len(ids)})")
+    if len(present) < len(ids):
+        # a type with no usable track makes no fold (an empty fold would score nothing and train on all)
+        empty = [ids[j] for j in range(len(ids)) if j not in set(present.tolist())]
+        log.info("%s t_h=%d: %d of %d catalogue object types hold no window (%s): they make no fold",
+                 name, t_h, len(empty), len(ids), ", ".join(empty))
+        remap = np.full(len(ids), -1, np.int32)
+        remap[present] = np.arange(len(present), dtype=np.int32)
+        obj = remap[obj]
+        tracks = [replace(tr, obj=int(remap[tr.obj])) for tr in tracks if remap[tr.obj] >= 0]
+        ids = [ids[j] for j in present]
+        embedding, force_factor = np.asarray(embedding)[present], np.asarray(force_factor)[present]
+        first_dim = lambda dims: dims if isinstance(dims, str) else (dims[0] if dims else None)
+        extra = {k: ((v[0], np.asarray(v[1])[present], *v[2:]) if first_dim(v[0]) == "object" else v)
+                 for k, v in (extra or {}).items()}
     role = np.where(obj[None, :] == np.arange(len(ids))[:, None], own[None, :], TRAIN).astype(np.int8)
     if spec.folds == "own_history":
         role = purge_concurrent(role, obj, cat("t0"), l_e, l_d, t_h, name)
