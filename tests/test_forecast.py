@@ -133,7 +133,7 @@ def test_bad_forecast_inputs_are_refused_clearly(case, tmp_path, capsys):
     expect = ""
     if case == "no-wind-variables":            # nor current: a file that supplies neither (one alone is a fallback)
         ds = ds.drop_vars(["x_wind", "y_wind", "uo", "vo"])
-        expect = "looked for standard_name eastward_wind/x_wind and northward_wind/y_wind"
+        expect = "looked for standard_name eastward_wind/x_wind/grid_eastward_wind and northward_wind/y_wind/grid_northward_wind"
     elif case == "window-not-covered":
         extra += ["--hours", "30"]
         expect = "not the forecast window"

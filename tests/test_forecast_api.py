@@ -2,6 +2,7 @@
 files; refusals that name the request's fields; the CLI a shell over ``run``; the track-corrected
 (recent-error) forecast against its known answer."""
 
+import json
 import re
 from dataclasses import replace
 
@@ -273,3 +274,57 @@ def test_the_datum_is_never_on_land():
     assert datum(res, land=False) == (float(np.median(lat[-1])), float(np.median(lon[-1])), 6, False)
     labels = [t.get_text() for t in res.plot().axes[0].get_legend().get_texts()]
     assert any("the afloat member nearest the median of 6, which is on land" in s for s in labels)
+
+
+def test_search_areas_hold_the_members_afloat_and_only_the_sea(tmp_path):
+    """Members afloat in the Solent and the Channel on both sides of the Isle of Wight, 40 stranded on
+    it: the 90 % area is the ellipse of the members afloat (the stranded left out), less the island
+    and the mainland under it; its km2 are the ellipse's share at sea (Monte Carlo over the ellipse
+    against the GSHHG mask: within 0.02), its inside is at sea but for the raster's edge cells; with
+    fewer than 3 afloat, the area holds all members (the coast to search); the outputs carry it."""
+    from shapely import contains_xy
+
+    from leeway.forecast.areas import containment, with_areas
+    from leeway.forecast.ensemble import EnsembleSettings
+    from leeway.forecast.land import STRANDED, on_land
+
+    rng = np.random.default_rng(0)
+    la = np.r_[rng.normal(50.775, 0.008, 200), rng.normal(50.55, 0.01, 200)]
+    lo = rng.uniform(-1.45, -1.15, 400)
+    sea = ~on_land(la, lo)
+    isle = (np.full(40, 50.67), np.linspace(-1.45, -1.15, 40))
+    assert on_land(*isle).all() and sea.sum() > 300
+    lat = np.array([np.full(sea.sum() + 40, 50.7), np.r_[la[sea], isle[0]]])
+    lon = np.array([np.full(sea.sum() + 40, -1.3), np.r_[lo[sea], isle[1]]])
+    status = np.zeros(lat.shape, np.uint8)
+    status[1, sea.sum():] = STRANDED
+    res = ForecastResult(category("LIFE-RAFT-NB-2"), "raft", T0 + np.arange(2) * 3600.0, lat, lon,
+                         EnsembleSettings(members=lat.shape[1]), Forcing(uniform(0, 0, "wind"), uniform(0, 0, "current")),
+                         status=status)
+    with_areas(res, sea=True)
+    poly, km2 = res.areas[-1][0.9]
+    whole, whole_km2 = containment(la[sea], lo[sea], 0.9)                # the afloat members' ellipse, land and all
+    assert res.area_basis[-1] == f"{sea.sum()} members afloat, sea only"
+    x = rng.uniform(whole.bounds[0], whole.bounds[2], 100_000)
+    y = rng.uniform(whole.bounds[1], whole.bounds[3], 100_000)
+    inside = contains_xy(whole, x, y)
+    share = 1.0 - on_land(y[inside], x[inside]).mean()
+    assert 0.3 < share < 0.8 and abs(km2 / whole_km2 - share) < 0.02, (km2, whole_km2, share)
+    clipped = contains_xy(poly, x, y)
+    assert on_land(y[clipped], x[clipped]).mean() < 0.02 and clipped.sum() < inside.sum()
+    assert res.areas[-1][0.5][1] < km2
+    # without land the ellipse stands; with too few afloat the area of all members, unclipped
+    assert with_areas(replace(res), sea=False).areas[-1][0.9][1] == pytest.approx(whole_km2)
+    few = replace(res, status=np.where(np.arange(lat.shape[1]) >= 2, STRANDED, 0)[None].repeat(2, 0).astype(np.uint8))
+    with_areas(few, sea=True)
+    assert few.area_basis[-1] == f"all {lat.shape[1]} members (only 2 afloat: the coast to search)"
+    assert few.areas[-1][0.9][1] == pytest.approx(containment(lat[-1], lon[-1], 0.9)[1])
+    paths = res.write(tmp_path / "out")
+    gj = json.loads(paths["geojson"].read_text())
+    area = [f for f in gj["features"] if f["properties"]["kind"] == "search_area" and f["properties"]["containment"] == 0.9]
+    assert area[0]["geometry"]["type"] == "MultiPolygon" and "sea only" in area[0]["properties"]["members"]
+    assert paths["kml"].read_text().count("90 % area") >= 2                    # one placemark per piece at sea
+    with xr.open_dataset(paths["nc"]) as ds:
+        assert "its sea only" in ds.area_90_km2.attrs["long_name"] and ds.area_90_km2.values[-1] == pytest.approx(km2)
+        assert "sea only" in ds.attrs["search_area_members"]
+    assert "search areas at the end: of" in res.summary()

@@ -1,5 +1,6 @@
-"""Search areas from an ensemble: per output time, the polygon (lon/lat) of the ensemble's
-containment ellipse for a given fraction (:mod:`leeway.containment`)."""
+"""Search areas from an ensemble: per output time, the polygon (lon/lat) of the containment ellipse
+of the members afloat for a given fraction (:mod:`leeway.containment`), clipped to the sea where the
+forecast has land; and the stretches of coast the stranded members reached."""
 
 from __future__ import annotations
 
@@ -24,26 +25,92 @@ def _geodetic(e, n, lat0, lon0):
     return lat, lon
 
 
-def containment(lat: np.ndarray, lon: np.ndarray, fraction: float):
-    """(polygon in lon/lat as a shapely Polygon, its area in km2) holding ``fraction`` of the members
-    (M,): the ensemble's Mahalanobis ellipse of :func:`leeway.containment.ellipses` (at least 1 m across)."""
-    from shapely.geometry import Polygon
+MIN_AFLOAT = 3             # fewer members afloat than this: the area of all of them (the coast to search)
+LAND_CELLS = 200           # the land raster under an area: at most this many cells per axis ...
+LAND_CELL_M = 100.0        # ... and no finer than GSHHG's full resolution
+
+
+def containment(lat: np.ndarray, lon: np.ndarray, fraction: float, sea: bool = False):
+    """(polygon in lon/lat as a shapely geometry, its area in km2) holding ``fraction`` of the members
+    (M,): the ensemble's Mahalanobis ellipse of :func:`leeway.containment.ellipses` (at least 1 m across);
+    with ``sea``, the ellipse less the GSHHG land under it (a Polygon with holes or a MultiPolygon)
+    and its km2 of sea only."""
+    return _containment(lat, lon, (fraction,), sea)[fraction]
+
+
+def _containment(lat, lon, fractions, sea):
+    import shapely
+    from shapely.geometry import MultiPolygon, Polygon
     from shapely.geometry.polygon import orient
 
     lat0, lon0 = float(np.median(lat)), float(np.median(lon))
     e, n = _local(lat, lon, lat0, lon0)
-    region = ellipses(np.stack([e, n], 1)[None], fraction)
-    if area_m2(region)[0] < np.pi * 0.25:           # members (nearly) on one point: a disc 1 m across
-        region = (region[0], np.eye(2)[None] * 0.25, np.ones(1))
-    ee, nn = outline(region)[0].T
-    la, lo = _geodetic(ee, nn, lat0, lon0)
-    return orient(Polygon(np.stack([lo, la], 1)), 1.0), float(area_m2(region)[0]) / 1e6
+    regions, polys = {}, {}
+    for q in fractions:
+        region = ellipses(np.stack([e, n], 1)[None], q)
+        if area_m2(region)[0] < np.pi * 0.25:           # members (nearly) on one point: a disc 1 m across
+            region = (region[0], np.eye(2)[None] * 0.25, np.ones(1))
+        regions[q], polys[q] = region, Polygon(outline(region)[0])
+    land = _land_under(polys[max(fractions)].bounds, lat0, lon0) if sea else None
+    out = {}
+    for q in fractions:
+        km2, geom = float(area_m2(regions[q])[0]) / 1e6, polys[q]
+        if land is not None and geom.intersects(land):
+            sea_part = geom.difference(land)
+            km2 *= sea_part.area / geom.area               # the exact ellipse's km2 times its share at sea
+            geom = sea_part
+        geom = shapely.transform(geom, lambda xy: np.stack(_geodetic(xy[:, 0], xy[:, 1], lat0, lon0)[::-1], 1))
+        if geom.geom_type == "MultiPolygon":
+            geom = MultiPolygon([orient(g, 1.0) for g in geom.geoms])
+        elif geom.geom_type != "Polygon":              # a sliver cut to lines and points by the land: its polygons
+            geom = MultiPolygon([orient(g, 1.0) for g in getattr(geom, "geoms", []) if g.geom_type == "Polygon"])
+        out[q] = (orient(geom, 1.0) if geom.geom_type == "Polygon" else geom, km2)
+    return out
 
 
-def with_areas(res):
+def _land_under(bounds, lat0, lon0):
+    """The GSHHG land inside ``bounds`` (local east/north metres about lat0, lon0) as a shapely
+    geometry in the same metres, from a raster of at most LAND_CELLS cells per axis (None: no land)."""
+    from shapely import box, union_all
+
+    from leeway.forecast.land import on_land
+
+    e0, n0, e1, n1 = bounds
+    pad = 0.02 * max(e1 - e0, n1 - n0, 1.0)
+    e0, n0, e1, n1 = e0 - pad, n0 - pad, e1 + pad, n1 + pad
+    nx = int(np.clip(np.ceil((e1 - e0) / LAND_CELL_M), 8, LAND_CELLS))
+    ny = int(np.clip(np.ceil((n1 - n0) / LAND_CELL_M), 8, LAND_CELLS))
+    de, dn = (e1 - e0) / nx, (n1 - n0) / ny
+    E, N = np.meshgrid(e0 + (np.arange(nx) + 0.5) * de, n0 + (np.arange(ny) + 0.5) * dn)
+    la, lo = _geodetic(E, N, lat0, lon0)
+    wet = ~on_land(la, lo)
+    if wet.all():
+        return None
+    boxes = []
+    for i, row in enumerate(~wet):                  # each row's runs of land cells as one box
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], row.astype(np.int8), [0]])))
+        for a, b in zip(edges[::2], edges[1::2]):
+            boxes.append(box(e0 + a * de, n0 + i * dn, e0 + b * de, n0 + (i + 1) * dn))
+    return union_all(boxes).simplify(0.5 * max(de, dn))    # the raster's stairs cut to diagonals
+
+
+def with_areas(res, sea: bool = False):
     """``res`` (a :class:`leeway.forecast.result.ForecastResult`) with the 50 % and 90 % search areas
-    of every output time after the fix."""
-    res.areas = [{q: containment(res.lat[k], res.lon[k], q) for q in LEVELS} if k else {} for k in range(len(res.time))]
+    of every output time after the fix: from the members still afloat (stranded ones left out; all of
+    them where fewer than :data:`MIN_AFLOAT` are afloat, marking the coast to search), and with
+    ``sea`` (the forecast's land on) clipped to the sea, their km2 the sea's."""
+    from leeway.forecast.land import STRANDED
+
+    res.areas, res.area_basis = [{}], [""]
+    for k in range(1, len(res.time)):
+        afloat = res.status[k] != STRANDED
+        if afloat.sum() >= MIN_AFLOAT:
+            basis = f"{int(afloat.sum())} members afloat" + (", sea only" if sea else "")
+            res.areas.append(_containment(res.lat[k, afloat], res.lon[k, afloat], LEVELS, sea))
+        else:
+            basis = f"all {res.members} members (only {int(afloat.sum())} afloat: the coast to search)"
+            res.areas.append(_containment(res.lat[k], res.lon[k], LEVELS, False))
+        res.area_basis.append(basis)
     return res
 
 

@@ -89,6 +89,8 @@ def extent(res, pad: float = 0.15):
 
 def plot_chart(res, land: bool = True):
     from matplotlib.colors import ListedColormap
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path
     from matplotlib.ticker import FixedLocator, FuncFormatter
 
     from leeway.forecast.land import OUTSIDE, STRANDED, on_land
@@ -133,10 +135,18 @@ def plot_chart(res, land: bool = True):
     if len(res.areas) > 1:
         for q, colour in ((0.9, "tab:orange"), (0.5, "tab:red")):
             poly, km2 = res.areas[-1][q]
-            x, y = poly.exterior.xy
-            ax.fill(x, y, color=colour, alpha=0.15, zorder=3)
-            ax.plot(x, y, color=colour, lw=1.8, zorder=4,
-                    label=f"{int(q * 100)} % area +{_h(res):g} h: {km2:.3g} km² ({km2 / KM2_PER_NM2:.3g} NM²)")
+            sea = "sea " if "sea only" in (res.area_basis[-1] if res.area_basis else "") else ""
+            parts = [g for g in (poly.geoms if hasattr(poly, "geoms") else [poly]) if not g.is_empty]
+            if not parts:
+                continue
+            for i, part in enumerate(parts):          # the area at sea: its land cut out (holes, pieces)
+                ax.add_patch(PathPatch(Path.make_compound_path(*[Path(np.asarray(r.coords)) for r in
+                                                                 [part.exterior, *part.interiors]]),
+                                       facecolor=colour, alpha=0.15, lw=0, zorder=3))
+                x, y = part.exterior.xy
+                ax.plot(x, y, color=colour, lw=1.8, zorder=4, label=None if i else (
+                    f"{int(q * 100)} % area +{_h(res):g} h: {km2:.3g} km² {sea}({km2 / KM2_PER_NM2:.3g} NM²)"))
+            x, y = max(parts, key=lambda g: g.area).exterior.xy
             top = int(np.argmax(y))
             ax.annotate(f"{int(q * 100)} %: {km2:.3g} km² / {km2 / KM2_PER_NM2:.3g} NM²", (x[top], y[top]),
                         xytext=(0, 4), textcoords="offset points", ha="center", va="bottom", fontsize=8,

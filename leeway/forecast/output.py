@@ -66,8 +66,10 @@ def trajectory_dataset(res) -> xr.Dataset:
             "median_lat": ("time", med_lat, A("degrees_north", "ensemble median latitude", standard_name="latitude")),
             "median_lon": ("time", wrap_lon(med_lon), A("degrees_east", "ensemble median longitude",
                                                         standard_name="longitude")),
-            "area_50_km2": ("time", _areas(res, 0.5), A("km2", "area holding 50 % of the members (0 at the fix)")),
-            "area_90_km2": ("time", _areas(res, 0.9), A("km2", "area holding 90 % of the members (0 at the fix)")),
+            "area_50_km2": ("time", _areas(res, 0.5), A("km2", f"area holding 50 % of the members afloat{_sea(res)} "
+                                                               "(0 at the fix)")),
+            "area_90_km2": ("time", _areas(res, 0.9), A("km2", f"area holding 90 % of the members afloat{_sea(res)} "
+                                                               "(0 at the fix)")),
         },
         coords={
             "trajectory": ("trajectory", np.arange(m, dtype=np.int32),
@@ -106,12 +108,17 @@ def trajectory_dataset(res) -> xr.Dataset:
         "drift_model": res.model,
         "members_active": counts["active"], "members_stranded": counts["stranded"],
         "stranding": "; ".join(ln.strip() for ln in res.stranding_lines()) or "none",
+        "search_area_members": res.area_basis[-1] if len(res.area_basis) > 1 else "none",
         "members_outside_domain": counts["outside_domain"],
         "forcing_wind": res.forcing.wind.extent(), "forcing_current": res.forcing.current.extent(),
         "stage": "leeway forecast", "params_hash": inputs_hash(res), "leeway_version": __version__,
         **{f"law_{k}": (v if isinstance(v, (int, float, str)) else str(v)) for k, v in res.info.items()},
     })
     return ds
+
+
+def _sea(res) -> str:
+    return ", its sea only (the land cut out)" if any("sea only" in b for b in res.area_basis) else ""
 
 
 def _areas(res, q):
@@ -185,6 +192,7 @@ def geojson(res) -> dict:
         for q, (poly, km2) in areas.items():
             feats.append({"type": "Feature", "geometry": _geometry(_split(poly)),
                           "properties": {"kind": "search_area", "containment": q, "time": iso[k],
+                                         "members": res.area_basis[k] if k < len(res.area_basis) else "",
                                          "area_km2": round(float(km2), 6), "area_nm2": round(float(km2) / KM2_PER_NM2, 6)}})
     for s in res.stranding()["segments"]:        # where on the coast the members stranded: their positions
         geom = {"type": "MultiPoint", "coordinates": [[float(wrap_lon(lo)), la] for la, lo in s["positions"]]}
@@ -219,7 +227,8 @@ def write_kml(res, path: Path) -> None:
         for p in (geom.geoms if hasattr(geom, "geoms") else [geom]):
             pol = kml.newpolygon(name=f"{int(q * 100)} % area +{_hours(res):g} h: {km2:.3g} km2 "
                                       f"({km2 / KM2_PER_NM2:.3g} NM2)",
-                                 outerboundaryis=[(float(x), float(y)) for x, y in p.exterior.coords])
+                                 outerboundaryis=[(float(x), float(y)) for x, y in p.exterior.coords],
+                                 innerboundaryis=[[(float(x), float(y)) for x, y in r.coords] for r in p.interiors])
             pol.style.linestyle.color = colours.get(q, simplekml.Color.red)
             pol.style.linestyle.width = 2
             pol.style.polystyle.color = simplekml.Color.changealphaint(50, colours.get(q, simplekml.Color.red))

@@ -69,7 +69,7 @@ def forecast(category_: LeewayCategory, fixes, forcing: Forcing, duration_s: flo
     la, lo, st = run.lat[::every], run.lon[::every], run.status[::every]
     times = t0 + np.arange(la.shape[0]) * output_s
     return with_areas(ForecastResult(category_, object_id, times, la, lo, settings, forcing, model=model,
-                                     info=dict(info or {}), status=st))
+                                     info=dict(info or {}), status=st), sea=land)
 
 
 def check_at_sea(lat0: float, lon0: float, where: str = "") -> None:

@@ -30,6 +30,7 @@ class ForecastResult:
     settings: EnsembleSettings
     forcing: Forcing
     areas: list = field(default_factory=list)   # per output time: {level: (Polygon lon/lat, km2)}
+    area_basis: list = field(default_factory=list)   # per output time: which members the areas hold, sea only or not
     model: str = "table"
     info: dict = field(default_factory=dict)    # where the law came from (fitted fold, new object's CNN, residual...)
     status: np.ndarray | None = None            # (K, M) uint8 status codes; None: all active
@@ -169,6 +170,8 @@ class ForecastResult:
                  f"         {self.forcing.current.extent()}",
                  f"members at the end: {c['active']} active, {c['stranded']} stranded, {c['outside_domain']} left "
                  "the forcing domain"]
+        if len(self.area_basis) > 1 and self.area_basis[-1]:
+            lines.append(f"search areas at the end: of {self.area_basis[-1]}")
         lines += self.stranding_lines()
         if paths:
             lines.append(f"wrote {', '.join(str(p) for p in paths.values())}")
