@@ -210,6 +210,7 @@ datasets:                      # every dataset the windows, train, baselines and
       ablation_t_h: [1]
       ablation_models: [mm_attention_sts_lstm]   # the paper's model runs the split studies (paper profile: every network)
       purge_block: 4           # blocks per object in paper_purged, half of them train
+      purge_km: null           # leave_type_out only (own_history purges concurrent windows in time already)
       text_ablation: false
     scoring:                   # Table IV: RMSE/MAE/MAPE in metres, block-bootstrap intervals
       metric: rmse_m
@@ -222,6 +223,7 @@ datasets:                      # every dataset the windows, train, baselines and
       leeway_fit_by: kind      # a planner's leeway table per category
       wind_fraction: null
       opendrift_members: 10
+      opendrift: true          # OpenDrift's Leeway as a baseline (false: off; the tables say so)
   ocean:                       # any drifter dataset: CF trajectory files (README: the drifter format)
     source:
       kind: trajectories
@@ -243,6 +245,7 @@ datasets:                      # every dataset the windows, train, baselines and
       velocity_polyorder: 1
     folds:
       rule: leave_type_out
+      purge_km: 50.0           # another type's window within 50 km of a test window, at the same time: unused
       protocols: [forecast]
       train_fraction: 0.5
       ablations: []
@@ -261,3 +264,4 @@ datasets:                      # every dataset the windows, train, baselines and
       leeway_fit_by: all
       wind_fraction: 0.03
       opendrift_members: 10
+      opendrift: true          # OpenDrift's Leeway as a baseline (false: off; the tables say so)

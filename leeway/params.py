@@ -357,6 +357,10 @@ class Folds(_Section):
     purge_block: int = knob(4, "blocks per object of the paper_purged split (half train, half test, at random)",
                             "blocks", ge=2, le=1000)
     text_ablation: bool = knob(False, "also train every text model with the embedding removed (forecast_notext)")
+    purge_km: float | None = knob(
+        None, "leave_type_out: another type's training window whose origin lies within this distance of a test "
+        "window's while their spans overlap in time is not used (types released together share the water); null: "
+        "no purge", "km", ge=0)
 
     @model_validator(mode="after")
     def _consistent(self) -> Folds:
@@ -364,6 +368,9 @@ class Folds(_Section):
             raise ValueError(f"protocols must be distinct names from [paper, forecast], got {self.protocols}")
         if len(set(self.ablations)) != len(self.ablations):
             raise ValueError(f"ablations must be distinct, got {self.ablations}")
+        if self.purge_km is not None and self.rule != "leave_type_out":
+            raise ValueError("purge_km purges other types' concurrent windows: it needs rule leave_type_out "
+                             "(own_history purges concurrent windows in time already)")
         if self.ablations and self.rule != "own_history":
             raise ValueError("ablations split the held-out object's own windows: they need rule own_history")
         v = self.ablation_t_h
@@ -404,6 +411,7 @@ class DatasetBaselines(_Section):
                                        "-", ge=0, le=0.2)
     opendrift_members: int = knob(10, "OpenDrift Leeway elements per forecast (even: half each side of downwind)",
                                   "-", ge=2, le=1000)
+    opendrift: bool = knob(True, "run OpenDrift's Leeway as a baseline (false: off, and the tables say so)")
 
 
 class LakeSource(_Section):

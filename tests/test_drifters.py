@@ -193,6 +193,50 @@ def test_a_type_with_no_tracks_makes_no_fold_and_one_type_left_is_refused_by_key
         windows_from_observations(one, cat, coef, emb, LTO, name="datasets.extra.windows")
 
 
+def test_leave_type_out_purges_other_types_drifting_in_the_same_water_at_the_same_time(directory, caplog):
+    """Types released together (the fixture's tracks start at one place and time): under
+    purge_km, a training window of another type is unused exactly when its origin lies within
+    purge_km of a test window's origin and their spans overlap in time (brute force over every
+    pair); with null, no purge; a distance that leaves a fold no training window is refused by key."""
+    import logging
+
+    from leeway.data.windows import UNUSED
+    from leeway.errors import ParamsError
+    from leeway.geo import LocalFrame
+
+    obs = ingest(directory)
+    emb = np.zeros((3, 384), np.float32)
+    coef = np.array([[1.0, 0.0], [1.0, 0.1], [1.0, 0.2]])
+    base = windows_from_observations(obs, types(), coef, emb, LTO)
+    spec = protocol_spec("forecast", "leave_type_out", 3600, 6, 12, purge_km=5.0)
+    with caplog.at_level(logging.INFO, logger="leeway"):
+        ds = windows_from_observations(obs, types(), coef, emb, spec, name="datasets.extra.windows")
+    seg = ds.window_segment.values
+    lat = np.empty(ds.sizes["window"])
+    lon = np.empty(ds.sizes["window"])
+    for s_i in np.unique(seg):
+        f = LocalFrame(float(ds.segment_origin_lat.values[s_i]), float(ds.segment_origin_lon.values[s_i]))
+        lat[seg == s_i], lon[seg == s_i], _ = f.to_geodetic(*ds.origin.values[seg == s_i].T)
+    t0, span = ds.origin_time_s.values, (6 - 1 + 12) * 3600.0
+    k_lat = np.deg2rad(lat)
+    purged_total = 0
+    for k in range(3):
+        test = np.flatnonzero(base.role.values[k] == TEST)
+        other = np.flatnonzero((base.role.values[k] == TRAIN) & (ds.window_object.values != k))
+        d_km = 6371.0 * np.deg2rad(np.hypot(lat[other, None] - lat[None, test],
+                                            np.cos(k_lat[other, None]) * (lon[other, None] - lon[None, test])))
+        expect = ((d_km < 5.0) & (np.abs(t0[other, None] - t0[None, test]) < span)).any(axis=1)
+        got = ds.role.values[k][other] == UNUSED
+        assert (got == expect).mean() > 0.99 and 0 < got.sum() < len(other), (got.sum(), expect.sum())
+        purged_total += int(got.sum())
+        assert (ds.role.values[k][base.role.values[k] == TEST] == TEST).all()        # the test set is untouched
+    assert f"{purged_total} training windows (summed over folds) of other types within 5 km" in caplog.text
+    assert ds.attrs["purge_km"] == 5.0 and "within 5 km" in ds.attrs["folds"]
+    with pytest.raises(ParamsError, match=r"datasets\.extra\.folds\.purge_km = 20000: fold 0 keeps no training"):
+        windows_from_observations(obs, types(), coef, emb, protocol_spec("forecast", "leave_type_out", 3600, 6, 12,
+                                                                          purge_km=20000.0), name="datasets.extra.windows")
+
+
 def test_a_long_gap_splits_a_track_and_short_segments_are_dropped(tmp_path, caplog):
     write_track(tmp_path / "a.nc", *track_arrays(90, 1, 0.03, gap=(40, 45)))
     obs = ingest(tmp_path)
@@ -452,6 +496,23 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
     assert "No neural model" in head and "Sanity check" in head      # the curve fit is physics: a baseline
     assert (work / "reports" / "figures" / "ocean" / "evaluation" / "lead_time_th3600.png").stat().st_size > 10_000
     assert (work / "reports" / "figures" / "ocean" / "model_inputs.png").is_file()
+    # again with a fourth catalogue type no file holds and OpenDrift switched off: the type makes no
+    # fold in any stage, OpenDrift writes nothing, and the tables say it is off
+    cat["objects"].append({**cat["objects"][0], "id": "type_3", "name": "Type 3"})
+    (work / "catalogue.yaml").write_text(yaml.safe_dump(cat))
+    d["baselines"]["opendrift"] = False
+    (work / "params.yaml").write_text(yaml.safe_dump(p))
+    for cmd in (["windows.py", "--dataset", "ocean"], ["train.py", "--dataset", "ocean", "--model", "curve_fit"],
+                ["baselines.py", "--dataset", "ocean"], ["evaluate.py", "--dataset", "ocean"]):
+        r = run(*cmd)
+        assert r.returncode == 0, f"{cmd[0]}: {r.stderr[-2000:]}"
+        if cmd[0] == "windows.py":
+            assert "1 of 4 catalogue object types hold no window (type_3): they make no fold" in r.stderr
+    rows = list(csv.DictReader((work / "reports" / "ocean" / "lead_time.csv").open()))
+    assert {r["forecaster"] for r in rows} == names - {"opendrift_leeway"}
+    assert not (work / "data" / "ocean" / "baselines" / "opendrift_leeway").exists()
+    assert "OpenDrift's Leeway is off for this dataset (`datasets.ocean.baselines.opendrift: false`)" in \
+        (work / "reports" / "ocean" / "headline.md").read_text()
 
 
 def test_hourly_tracks_off_the_hour_are_refused_on_the_utc_grid_and_ingested_whole_on_their_own(tmp_path, caplog):

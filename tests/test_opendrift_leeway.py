@@ -51,3 +51,35 @@ def test_a_dataset_of_more_windows_than_sites_on_the_globe_runs_with_sites_reuse
     # no wind: the current and the category's leeway offsets (their random part up to ~0.13 m/s for
     # a mean of 2 elements) carry each window; another window's current would be >= 0.5 m/s off
     np.testing.assert_allclose(east, speed * L * t_h, atol=0.2 * L * t_h)
+
+
+def test_one_virtual_clock_gives_the_forecasts_of_the_origin_times_and_an_escaped_window_runs_again(caplog):
+    """Windows at scattered origin times (each its own phase on the t_h grid) on one virtual clock
+    (one run per mode) forecast as when each is seeded at its own time (one run per phase); a window
+    whose current takes it out of its 0.01-degree site's cell is found and run again at 0.02 degrees,
+    its drift the current's."""
+    import logging
+
+    from leeway.models.opendrift_leeway import leeway_forecasts
+
+    W, L, t_h = 30, 5, 60.0
+    rng = np.random.default_rng(0)
+    origin_t = 1e6 + 60.0 * np.arange(W) + 7.0 * (np.arange(W) % 5)   # 5 phases on the 60 s grid
+    forcing = np.zeros((W, 2, L, 4))
+    forcing[:, :, :, 0] = rng.uniform(2, 8, W)[:, None, None]     # wind east
+    forcing[:, :, :, 3] = rng.uniform(-0.3, 0.3, W)[:, None, None]
+    forcing[7, :, :, 2] = 3.0                                    # window 7: 3 m/s east, 900 m in 300 s
+    origin = rng.normal(0, 100, (W, 2))
+    lead = np.arange(1, L + 1) * t_h
+    with caplog.at_level(logging.INFO, logger="leeway"):
+        common = leeway_forecasts(origin, origin_t, forcing, ["LIFE-RAFT-NB-2"] * W, lead, t_h, members=40, seed=2)
+    assert "1 of 30 windows drifted out of their 0.01-degree site; run again at 0.02 degrees" in caplog.text
+    own = leeway_forecasts(origin, origin_t, forcing, ["LIFE-RAFT-NB-2"] * W, lead, t_h, members=40, seed=2,
+                           clock="origin")
+    d_c, d_o = common - origin[None, :, None], own - origin[None, :, None]
+    others = np.delete(d_c[0, :, -1, 0], 7)                       # the wind's leeway alone: 20-100 m east
+    assert 900.0 + 0.5 * others.min() < d_c[0, 7, -1, 0] < 900.0 + 1.5 * others.max()
+    # the same forecasts up to the 40 members' random leeway (~10 m here), with no bias between the clocks
+    gap = np.hypot(*(d_c - d_o).transpose(3, 0, 1, 2))[..., -1]
+    assert np.median(gap) < 0.3 * np.median(others) and abs(np.mean((d_c - d_o)[..., -1, 0])) < 3.0, \
+        (np.median(gap), np.median(others), np.mean((d_c - d_o)[..., -1, 0]))

@@ -56,6 +56,8 @@ def test_cross_field_ranges(tmp_path):
         load_params(write(tmp_path, "experiment:\n  wind_speed_min_mps: 3.0\n  wind_speed_max_mps: 2.0\n"))
     with pytest.raises(ParamsError, match="wind_direction_reference"):
         load_params(write(tmp_path, "ingest:\n  wind_direction_reference: grid\n"))
+    with pytest.raises(ParamsError, match="datasets.lake.folds = .*purge_km purges .* it needs rule leave_type_out"):
+        load_params(write(tmp_path, "datasets:\n  lake:\n    folds:\n      purge_km: 50.0\n"))
 
 
 def test_not_yaml_and_not_a_mapping(tmp_path):

@@ -185,6 +185,7 @@ class Track:
     current: np.ndarray            # (N, 2) m/s
     velocity: np.ndarray           # (N, 2) causal velocity estimate (m/s)
     real: np.ndarray | None = None  # (N,) True at an observed fix; origins are real fixes only
+    frame: tuple[float, float] | None = None   # (lat, lon) of the east/north frame's origin (drifter segments)
 
 
 @dataclass(frozen=True)
@@ -205,6 +206,7 @@ class WindowSpec:
     stream: int = 5                # the dataset's augmentation stream
     text: bool = True              # False: the embedding replaced by zeros (the text ablation)
     short_track: str = "error"     # a track too short for one window: error, or skip (logged)
+    purge_km: float | None = None  # leave_type_out: other types' training windows this close to a test one, in time too, unused
 
     def __post_init__(self):
         if self.t_h < 1 or self.encoder_length < 1 or self.decoder_length < 1:
@@ -234,7 +236,14 @@ def _cut_track(tr: Track, stride: int, spec: WindowSpec, j_stream: int) -> dict 
     rng = np.random.default_rng([spec.seed, 11, spec.t_h, j_stream, _protocol_stream(spec.protocol)])
     own = own_roles(starts, len(x), l_e, l_d, spec.folds, spec.train_fraction, rng, spec.purge_block)
     enc_idx = starts[:, None] + np.arange(l_e)
-    return {"obj": np.full(len(starts), tr.obj), "start": starts, "x_enc": x_enc, "y_dec": y_dec, "y_out": y_out,
+    if tr.frame is not None:                      # the origin fix on the globe (the purge in space)
+        from leeway.geo import LocalFrame
+
+        lat0, lon0, _ = LocalFrame(*tr.frame).to_geodetic(tr.y[o_full, 0], tr.y[o_full, 1])
+    else:
+        lat0 = lon0 = np.full(len(starts), np.nan)
+    return {"lat0": lat0, "lon0": lon0, "obj": np.full(len(starts), tr.obj), "start": starts, "x_enc": x_enc,
+            "y_dec": y_dec, "y_out": y_out,
             "origin": origin, "own": own, "forcing": forcing, "integral": integral, "integral_origin": cum[o_full],
             "elapsed_origin": tr.t[o_full] - tr.t[0], "track": y[enc_idx], "v0": tr.velocity[o_full],
             "t0": tr.t[o_full], "n": len(x),
@@ -264,6 +273,43 @@ def purge_concurrent(role: np.ndarray, obj: np.ndarray, t0: np.ndarray, l_e: int
     if dropped:
         log.info("%s t_h=%d: %d training windows (summed over folds) of other objects overlap a fold's test period "
                  "in time: not used (purged)", name, t_h, dropped)
+    return role
+
+
+def purge_nearby(role: np.ndarray, obj: np.ndarray, t0: np.ndarray, lat: np.ndarray, lon: np.ndarray, l_e: int,
+                 l_d: int, t_h: float, km: float, name: str = "windows") -> np.ndarray:
+    """Roles with every other type's training window whose origin lies within ``km`` of a test
+    window's origin while their spans (first encoder fix to last target) overlap in time set unused.
+
+    Under ``leave_type_out`` a real campaign releases several types together: a window of another
+    type drifting in the same water at the same time carries the held-out type's weather, currents
+    and forcing errors, so "an unseen type" would be trained on its own test period."""
+    from scipy.spatial import cKDTree
+
+    if not np.isfinite(lat).all():
+        return role
+    role = role.copy()
+    p = np.radians(np.stack([lat, lon], 1))
+    xyz = np.stack([np.cos(p[:, 0]) * np.cos(p[:, 1]), np.cos(p[:, 0]) * np.sin(p[:, 1]), np.sin(p[:, 0])], 1)
+    chord = 2.0 * np.sin(0.5 * km / 6371.0)
+    span = (l_e - 1 + l_d) * t_h
+    dropped = 0
+    for k in range(role.shape[0]):
+        test = np.flatnonzero(role[k] == TEST)
+        train = np.flatnonzero((role[k] == TRAIN) & (obj != k))
+        if not len(test) or not len(train):
+            continue
+        near = cKDTree(xyz[test]).query_ball_point(xyz[train], chord)
+        hit = np.array([bool(len(nb)) and bool(np.any(np.abs(t0[test[nb]] - t0[w]) < span - 1e-6))
+                        for w, nb in zip(train, near)])
+        role[k, train[hit]] = UNUSED
+        dropped += int(hit.sum())
+        if not (role[k] == TRAIN).any():
+            raise ParamsError(f"{name.removesuffix('.windows')}.folds.purge_km = {km:g}: fold {k} keeps no training "
+                              "window (every other type drifted within that distance of its test windows); expected "
+                              "a smaller distance or null")
+    log.info("%s t_h=%d: %d training windows (summed over folds) of other types within %g km of a test window while "
+             "their spans overlap in time: not used (purged)", name, t_h, dropped, km)
     return role
 
 
@@ -329,6 +375,8 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
     role = np.where(obj[None, :] == np.arange(len(ids))[:, None], own[None, :], TRAIN).astype(np.int8)
     if spec.folds == "own_history":
         role = purge_concurrent(role, obj, cat("t0"), l_e, l_d, t_h, name)
+    elif spec.purge_km is not None:
+        role = purge_nearby(role, obj, cat("t0"), cat("lat0"), cat("lon0"), l_e, l_d, t_h, spec.purge_km, name)
 
     rng = np.random.default_rng([spec.seed, spec.stream, t_h])
     x_aug = (x_enc * (1.0 + rng.uniform(-spec.augment, spec.augment, x_enc.shape))).astype(np.float32)
@@ -353,7 +401,9 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
     fold_text = {"own_history": f"hold out object k; train on the others and on the first {spec.train_fraction:g} "
                                 "of its own history", "random": "hold out object k; its own windows split at random",
                  "purged": f"hold out object k; its own windows in {spec.purge_block} blocks, half training, purged",
-                 "leave_type_out": "hold out object type k entirely"}[spec.folds]
+                 "leave_type_out": "hold out object type k entirely" + (
+                     f"; other types' training windows within {spec.purge_km:g} km of a test window while their spans "
+                     "overlap in time not used" if spec.purge_km is not None else "")}[spec.folds]
     ds = xr.Dataset(
         {
             "x_enc": (("window", "step", "feature"), x_enc, A("various", "encoder inputs X^e (numeric part)")),
@@ -414,7 +464,8 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
                "decoder_length": l_d, "augment": spec.augment, "fold_rule": spec.folds, "folds": fold_text,
                "p": n_feat + emb.shape[1],
                **({"train_fraction": spec.train_fraction} if spec.folds != "leave_type_out" else {}),
-               **({"purge_block": spec.purge_block} if spec.folds == "purged" else {})},
+               **({"purge_block": spec.purge_block} if spec.folds == "purged" else {}),
+               **({"purge_km": spec.purge_km} if spec.purge_km is not None else {})},
     )
     return ds
 
@@ -461,7 +512,7 @@ def obs_seconds(obs: xr.Dataset) -> np.ndarray:
 
 
 def protocol_spec(protocol: str, folds: str, t_h: int, l_e: int, l_d: int, augment: float = 0.05, seed: int = 0,
-                  train_fraction: float = 0.5, purge_block: int = 40) -> WindowSpec:
+                  train_fraction: float = 0.5, purge_block: int = 40, purge_km: float | None = None) -> WindowSpec:
     """The :class:`WindowSpec` of a windows set named ``protocol`` under a dataset's fold rule
     ``folds``: ``paper`` / ``forecast`` (the inputs), ``forecast_notext`` (the text ablation),
     ``paper_random`` / ``paper_purged`` (split studies of the held-out object's own windows)."""
@@ -478,7 +529,8 @@ def protocol_spec(protocol: str, folds: str, t_h: int, l_e: int, l_d: int, augme
     # the random streams and the short-track rule of the two builders this one replaced (results unchanged)
     stream, short = (5, "error") if folds == "own_history" else (13, "skip")
     return WindowSpec(protocol, t_h, l_e, l_d, inputs, rule, train_fraction, purge_block, augment, seed, stream=stream,
-                      text=not protocol.endswith("_notext"), short_track=short)
+                      text=not protocol.endswith("_notext"), short_track=short,
+                      purge_km=purge_km if rule == "leave_type_out" else None)
 
 
 def observation_tracks(obs: xr.Dataset, objects: list, coef: np.ndarray, velocity_window_s: float,
@@ -504,7 +556,8 @@ def observation_tracks(obs: xr.Dataset, objects: list, coef: np.ndarray, velocit
         cur = np.stack([obs.current_east_mps.values[rows], obs.current_north_mps.values[rows]], 1)
         vel = np.stack([causal_velocity(y[:, c], dt, velocity_window_s, velocity_polyorder) for c in range(2)], 1)
         x = table_i_rows(wind, cur, vel, k[j][None], t - t[0], objects[j].mass_kg, objects[j].submersion_rate)
-        tracks.append(Track(j, t, x, y, wind, cur, vel, obs.real_fix.values[rows] == 1))
+        tracks.append(Track(j, t, x, y, wind, cur, vel, obs.real_fix.values[rows] == 1,
+                            (float(obs.origin_lat.values[s_i]), float(obs.origin_lon.values[s_i]))))
     return tracks, k
 
 

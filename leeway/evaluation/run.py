@@ -31,7 +31,7 @@ from leeway.evaluation.tables import (
 )
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
 from leeway.models.baseline_run import OWN_LAW
-from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES
+from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES, OPENDRIFT_OFF, external_baselines
 from leeway.models.drift import MODELS
 from leeway.models.ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
 from leeway.models.ridge import RIDGE, RIDGE_LABEL
@@ -68,8 +68,9 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     # the ridge correction (a baseline) corrects the correction form's physics: on fp's windows only
     ridge = [RIDGE] * (fp == "forecast")
     own = list(OWN_LAW) * (d.folds.rule == "own_history")     # each object's own law (main protocols)
-    names = models + list(BASELINES) + own + list(EXTERNAL_BASELINES)
-    all_baselines = list(BASELINES) + own + ridge + list(EXTERNAL_BASELINES)
+    external = list(external_baselines(d.baselines.opendrift))
+    names = models + list(BASELINES) + own + external
+    all_baselines = list(BASELINES) + own + ridge + external
     kinds = {m: "learned" if m != "curve_fit" else "physics fit (baseline)" for m in models} | \
             {b: "baseline" for b in all_baselines}
     labels = {m: MODELS[m].label for m in models} | dict(BASELINES) | dict(EXTERNAL_BASELINES) | \
@@ -179,7 +180,8 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
           "bootstrap intervals, and the paired interval of their difference (negative: the learned model is "
           "better)." + (" The ridge correction is a baseline: the same physics corrected by a linear map of the "
                         "networks' inputs, so a network beats it only by learning more than a linear correction."
-                        if ridge else ""), "", "## The choice", "", *selection_lines(ratios, chosen, modes, labels), ""]
+                        if ridge else "") + ("" if external else " " + OPENDRIFT_OFF.format(dataset=dataset)),
+          "", "## The choice", "", *selection_lines(ratios, chosen, modes, labels), ""]
     oracle = ["# The per-lead best learned model on the test set (optimistic)", "",
               "At each lead the lowest-RMSE learned model of either protocol, picked on the test set itself: a "
               "choice made after seeing the answers, so it flatters the learned models. The honest comparison "
@@ -264,7 +266,7 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
             tracks = {}
             for k, (oid, _) in enumerate(obj_list):
                 tr = {}
-                for m in [m for m in TRAJECTORY_MODELS if m in models] + ["opendrift_leeway", "persistence_ls"]:
+                for m in [m for m in TRAJECTORY_MODELS if m in models] + external + ["persistence_ls"]:
                     ds = loaded[m]
                     sel = ds.fold_index.values == k
                     order = np.argsort(ds.origin_time_s.values[sel])

@@ -24,7 +24,7 @@ from leeway.evaluation.selection import choose, selection_lines, validation_rati
 from leeway.evaluation.separation import liu_weisberg, path_length_km, separation_km
 from leeway.evaluation.tables import FORCING_MODE_TEXT, headline_metrics, headline_rows, headline_table, verdict_summary
 from leeway.io import atomic_write_text, read_dataset
-from leeway.models.baselines import BASELINES, RULE_BASELINES
+from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES, OPENDRIFT_OFF, RULE_BASELINES
 from leeway.models.drift import MODELS
 from leeway.models.ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
 from leeway.models.ridge import RIDGE, RIDGE_LABEL
@@ -39,11 +39,12 @@ HOURS = ("h", 3600.0)
 MODE_TEXT = FORCING_MODE_TEXT["product"]
 
 
-def forecasters(models: list[str], text_ablation: bool, rule: bool = True) -> dict[str, tuple[str, str, str]]:
+def forecasters(models: list[str], text_ablation: bool, rule: bool = True,
+                opendrift: bool = True) -> dict[str, tuple[str, str, str]]:
     """name -> (label, kind, windows protocol) of every forecaster a drifter set scores (``rule``:
-    with the wind-fraction rule of thumb)."""
+    with the wind-fraction rule of thumb; ``opendrift``: with OpenDrift's Leeway)."""
     names = {n: (lab, "baseline", "forecast") for n, lab in TRACK_BASELINES.items()
-             if rule or n not in RULE_BASELINES}
+             if (rule or n not in RULE_BASELINES) and (opendrift or n not in EXTERNAL_BASELINES)}
     for m in models:     # the curve fit is a fitted physics law: a baseline (its predictions are the train stage's)
         names[m] = (MODELS[m].label, "learned" if MODELS[m].neural else "baseline", "forecast")
         if MODELS[m].text and text_ablation:
@@ -98,7 +99,7 @@ def _score(name: str, label: str, kind: str, lead_s: np.ndarray, values: np.ndar
 
 def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: Path, figures: Path, *,
                     t_h: list[int], models: list[str], text_ablation: bool, wind_fraction: float | None, samples: int,
-                    confidence: float, seed: int, dataset: str, source: str) -> None:
+                    confidence: float, seed: int, dataset: str, source: str, opendrift: bool = True) -> None:
     """Score every forecaster of a drifter set (learned models' predictions under ``predictions``,
     baselines' under ``baselines``) and write its reports under ``reports``, its figures under
     ``figures``."""
@@ -135,7 +136,9 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
            "The multi-modal models trained again with the text embedding replaced by zeros (`forecast_notext`); "
            "difference = with text - without (km; negative: the text helps), paired track-bootstrap intervals.", ""]
     metrics, figs, dvc_metrics = {}, {}, {}
-    names = forecasters(models, text_ablation, wind_fraction is not None)
+    names = forecasters(models, text_ablation, wind_fraction is not None, opendrift)
+    if not opendrift:
+        head[2] += " " + OPENDRIFT_OFF.format(dataset=dataset.removeprefix("dataset "))
     for th in t_h:
         sep, skill, lead_h, tracks = load_separations(windows, predictions, baselines, th, names)
         boot = Bootstrap.over_tracks(tracks, samples, confidence, [seed, 97])

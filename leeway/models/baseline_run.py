@@ -19,6 +19,7 @@
 from __future__ import annotations
 
 import logging
+import shutil
 from contextlib import ExitStack
 from pathlib import Path
 
@@ -33,6 +34,7 @@ from leeway.models.baselines import (
     EXTERNAL_BASELINES,
     RULE_BASELINES,
     baseline_folds,
+    external_baselines,
     recent_error_folds,
     wind_fraction,
 )
@@ -53,7 +55,8 @@ def baseline_names(p: Params, dataset: str) -> list[str]:
     """The baselines a dataset is scored beside, in the order of its tables."""
     d = p.dataset(dataset)
     return list(BASELINES) + (list(RULE_BASELINES) if d.baselines.wind_fraction is not None else []) + \
-        list(OWN_LAW) * own_law_runs(p, dataset) + [RIDGE] * ridge_runs(p, dataset) + list(EXTERNAL_BASELINES)
+        list(OWN_LAW) * own_law_runs(p, dataset) + [RIDGE] * ridge_runs(p, dataset) + \
+        list(external_baselines(d.baselines.opendrift))
 
 
 def own_law_runs(p: Params, dataset: str) -> bool:
@@ -102,7 +105,7 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
         for th, pr in combos:
             ds = read_dataset(windows_dir / f"{pr}_th{th}.nc", variables=VARS, dims=["window", "fold", "mode"])
             ids = [str(o) for o in ds.object.values]
-            if ids != [o.id for o in objects]:
+            if ids != [o.id for o in objects if o.id in ids]:      # the catalogue's, less types without a window
                 raise ParamsError(f"{windows_dir}/{pr}_th{th}.nc: objects {ids}, the catalogue has {[o.id for o in objects]}")
             loaded[(th, pr)] = ds
             groups = fit_groups(p, dataset, ids)
@@ -145,7 +148,7 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 write_dataset(out, opened[RIDGE] / f"{pr}_th{th}.nc", provenance("baselines", phash))
                 summary[(RIDGE, th)] = out
         sites = TRACK_SITES if d.source.kind == "trajectories" else {}
-        for th in d.windows.t_h:
+        for th in d.windows.t_h if d.baselines.opendrift else []:
             main = [pr for pr in d.folds.protocols]
             ds = loaded[(th, main[0])]
             idx = [np.flatnonzero(ds.role.values[k] == TEST) for k in range(ds.sizes["fold"])]
@@ -173,6 +176,11 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 err = np.hypot(*np.moveaxis(o.prediction.values - o.truth.values[None], -1, 0))   # (mode, W, L)
                 log.info("%-18s t_h=%d: mean error at the first/last lead, hindcast forcing: %s m; persistence: %s m",
                          n, th, np.round(err[0].mean(0)[[0, -1]], 2).tolist(), np.round(err[-1].mean(0)[[0, -1]], 2).tolist())
+    # the folders of baselines this run no longer makes (one switched off): gone, as DVC would remove them
+    every = set(BASELINES) | set(RULE_BASELINES) | set(OWN_LAW) | {RIDGE} | set(EXTERNAL_BASELINES)
+    for stale in sorted(n for n in every - set(names) if (out_dir / n).is_dir()):
+        shutil.rmtree(out_dir / stale)
+        log.info("%s: removed (the %s baseline is not run under these params)", out_dir / stale, stale)
 
 
 def ridge_predictions(p: Params, dataset: str, wfile: Path, groups: np.ndarray | None):

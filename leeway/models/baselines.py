@@ -57,6 +57,13 @@ BASELINES = {
 RECENT_S = 3600.0          # the recent-error baseline's "recent": the last hour of fixes (at most l_e)
 # baselines computed by their own stage, on the main splits only (not the split studies)
 EXTERNAL_BASELINES = {"opendrift_leeway": "OpenDrift Leeway"}
+OPENDRIFT_OFF = ("OpenDrift's Leeway is off for this dataset (`datasets.{dataset}.baselines.opendrift: false`): "
+                 "it is not among the baselines below.")
+
+
+def external_baselines(opendrift: bool) -> dict[str, str]:
+    """The baselines run by another program (OpenDrift's Leeway), unless switched off."""
+    return dict(EXTERNAL_BASELINES) if opendrift else {}
 # the classic rule of thumb, no fit (the drifter sets' sanity baseline)
 RULE_BASELINES = {"wind_fraction": "Current + fixed wind fraction (no fit)"}
 
