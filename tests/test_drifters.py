@@ -475,6 +475,7 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
     d["folds"]["text_ablation"] = False
     d["scoring"]["bootstrap_samples"] = 50
     d["baselines"]["opendrift_members"] = 2
+    d["folds"]["purge_km"] = None        # the fixture's types start side by side: a 50-km purge leaves no training
     p["train"]["common"]["models"] = ["curve_fit"]
     (work / "params.yaml").write_text(yaml.safe_dump(p))
     run = lambda *a: subprocess.run([sys.executable, str(ROOT / "stages" / a[0]), *a[1:]], cwd=work,
