@@ -268,6 +268,44 @@ def rotated_pole(path, lat0, lon0, d=0.05, n=(120, 140)):
     return path
 
 
+POLAR = {"grid_mapping_name": "polar_stereographic", "straight_vertical_longitude_from_pole": 70.0,
+         "latitude_of_projection_origin": 90.0, "standard_parallel": 60.0, "false_easting": 0.0,
+         "false_northing": 0.0, "semi_major_axis": 6378273.0, "semi_minor_axis": 6356889.449}
+
+
+def polar(path, lat0, lon0, dx=4000.0, n=(90, 110)):
+    """An Arctic ocean model on a polar stereographic grid (OpenDrift's Arctic20 and MET Norway's
+    Barents/Arctic models): 1-D X/Y in km, 2-D lat/lon, the surface current along the grid's axes
+    (x_sea_water_velocity/y_sea_water_velocity), its vertical longitude 70 E, far from the fix's."""
+    import pyproj
+
+    crs = pyproj.CRS.from_cf(POLAR)
+    to_xy = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True)
+    to_ll = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
+    x0, y0 = to_xy.transform(lon0, lat0)
+    x = x0 + dx * (np.arange(n[1]) - n[1] // 2)
+    y = y0 + dx * (np.arange(n[0]) - n[0] // 2)
+    X, Y = np.meshgrid(x, y)
+    lon2, lat2 = to_ll.transform(X, Y)
+    lo1, la1 = to_ll.transform(X + 1.0, Y)
+    a = np.arctan2(la1 - lat2, (lo1 - lon2) * np.cos(np.radians(lat2)))
+    t = grid(lat0, lon0)[0]
+    ue, vn = truth("current", t[:, None, None], lat2[None], lon2[None], lat0, lon0)
+    ue, vn = np.broadcast_to(ue, (len(t),) + lat2.shape), np.broadcast_to(vn, (len(t),) + lat2.shape)
+    ux, vy = ue * np.cos(a) + vn * np.sin(a), -ue * np.sin(a) + vn * np.cos(a)
+    att = {"units": "m/s", "grid_mapping": "projection_stere", "coordinates": "lon lat"}
+    ds = xr.Dataset({"u": (("time", "Y", "X"), ux.astype(np.float32), {**att, "standard_name": "x_sea_water_velocity"}),
+                     "v": (("time", "Y", "X"), vy.astype(np.float32), {**att, "standard_name": "y_sea_water_velocity"}),
+                     "projection_stere": ((), 0, POLAR)},
+                    coords={"time": ("time", t, {"units": "seconds since 1970-01-01", "standard_name": "time"}),
+                            "X": ("X", x / 1000.0, {"standard_name": "projection_x_coordinate", "units": "km"}),
+                            "Y": ("Y", y / 1000.0, {"standard_name": "projection_y_coordinate", "units": "km"}),
+                            "lat": (("Y", "X"), lat2, {"standard_name": "latitude", "units": "degrees_north"}),
+                            "lon": (("Y", "X"), lon2, {"standard_name": "longitude", "units": "degrees_east"})})
+    ds.to_netcdf(path)
+    return path
+
+
 def roms(path, lat0, lon0, dx=2000.0, n=(70, 90), theta_deg=30.0, drop=()):
     """MET Norway's Nordic-4km / NorKyst-800 ROMS layout: u on (ocean_time, s_rho, eta_u, xi_u), v on
     (ocean_time, s_rho, eta_v, xi_v) in the grid's own directions (xi rotated ``theta_deg`` from
@@ -685,6 +723,8 @@ ORACLE = {   # layout: (writer, field, lat0, lon0, tolerance m/s against OpenDri
     # so the test rotates its components itself (by OpenDrift's rotate_vectors); ours meet the exact
     # field to 7e-6 m/s, OpenDrift's to 0.8 mm/s
     "rotated-pole": (rotated_pole, "wind", 56.0, 4.0, 2e-3),
+    # an ellipsoid (semi-axes) and km axes: OpenDrift 3.5e-5 m/s off the exact field, ours 1.7e-7
+    "polar-stereographic": (polar, "current", 75.0, 20.0, 1e-4),
 }
 
 
@@ -703,7 +743,7 @@ def test_each_netcdf_layout_agrees_with_opendrifts_cf_reader(layout, tmp_path):
     logging.getLogger("opendrift").setLevel(logging.ERROR)
     od = reader_netCDF_CF_generic.Reader(str(f))
     rng = np.random.default_rng(0)
-    half = (0.8, 1.5) if layout.startswith(("metno", "rotated")) else (1.5, 2.0)
+    half = (0.8, 1.5) if layout.startswith(("metno", "rotated", "polar")) else (1.5, 2.0)
     lat, lon = lat0 + rng.uniform(-half[0], half[0], 200), lon0 + rng.uniform(-half[1], half[1], 200)
     names = ["x_wind", "y_wind"] if what == "wind" else ["x_sea_water_velocity", "y_sea_water_velocity"]
     if layout == "rotated-pole":
