@@ -459,13 +459,15 @@ def test_the_lake_ingest_writes_the_observations_contract_and_one_builder_serves
 def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_path):
     """The stage scripts themselves, on the directory written above, as dvc.yaml runs them for a
     dataset: ingest_trajectories -> windows -> train (curve fit) -> baselines (OpenDrift included)
-    -> evaluate, every artifact in the dataset's own place (data/ocean/..., reports/ocean/)."""
+    -> evaluate, every artifact in the dataset's own place (data/ocean/..., reports/ocean/), with a
+    catalogue type that no file holds (no fold); then baselines and evaluate with OpenDrift off."""
     import csv
 
     import yaml
     work = tmp_path / "work"
     work.mkdir()
     cat = {"objects": [t.model_dump(exclude_none=True) for t in types()]}
+    cat["objects"].append({**cat["objects"][0], "id": "type_3", "name": "Type 3"})    # no file holds it
     (work / "catalogue.yaml").write_text(yaml.safe_dump(cat))
     p = yaml.safe_load((ROOT / "params.yaml").read_text())
     d = p["datasets"]["ocean"]
@@ -485,6 +487,8 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
                 ["evaluate.py", "--dataset", "ocean"]):
         r = run(*cmd)
         assert r.returncode == 0, f"{cmd[0]}: {r.stderr[-2000:]}"
+        if cmd[0] == "windows.py":      # the type without a track makes no fold in any stage
+            assert "1 of 4 catalogue object types hold no window (type_3): they make no fold" in r.stderr
     rows = list(csv.DictReader((work / "reports" / "ocean" / "lead_time.csv").open()))
     names = {r["forecaster"] for r in rows}
     assert names == {"curve_fit", "persistence_naive", "persistence_ls", "leeway_fit", "recent_error", "wind_fraction",
@@ -497,18 +501,13 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
     assert "No neural model" in head and "Sanity check" in head      # the curve fit is physics: a baseline
     assert (work / "reports" / "figures" / "ocean" / "evaluation" / "lead_time_th3600.png").stat().st_size > 10_000
     assert (work / "reports" / "figures" / "ocean" / "model_inputs.png").is_file()
-    # again with a fourth catalogue type no file holds and OpenDrift switched off: the type makes no
-    # fold in any stage, OpenDrift writes nothing, and the tables say it is off
-    cat["objects"].append({**cat["objects"][0], "id": "type_3", "name": "Type 3"})
-    (work / "catalogue.yaml").write_text(yaml.safe_dump(cat))
+    # again with OpenDrift switched off: the baselines and evaluate stages alone re-run, OpenDrift's
+    # folder goes, and the tables say it is off
     d["baselines"]["opendrift"] = False
     (work / "params.yaml").write_text(yaml.safe_dump(p))
-    for cmd in (["windows.py", "--dataset", "ocean"], ["train.py", "--dataset", "ocean", "--model", "curve_fit"],
-                ["baselines.py", "--dataset", "ocean"], ["evaluate.py", "--dataset", "ocean"]):
+    for cmd in (["baselines.py", "--dataset", "ocean"], ["evaluate.py", "--dataset", "ocean"]):
         r = run(*cmd)
         assert r.returncode == 0, f"{cmd[0]}: {r.stderr[-2000:]}"
-        if cmd[0] == "windows.py":
-            assert "1 of 4 catalogue object types hold no window (type_3): they make no fold" in r.stderr
     rows = list(csv.DictReader((work / "reports" / "ocean" / "lead_time.csv").open()))
     assert {r["forecaster"] for r in rows} == names - {"opendrift_leeway"}
     assert not (work / "data" / "ocean" / "baselines" / "opendrift_leeway").exists()
