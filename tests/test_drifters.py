@@ -202,7 +202,7 @@ def test_leave_type_out_purges_other_types_drifting_in_the_same_water_at_the_sam
 
     from leeway.data.windows import UNUSED
     from leeway.errors import ParamsError
-    from leeway.geo import LocalFrame
+    from leeway.evaluation.separation import to_lonlat
 
     obs = ingest(directory)
     emb = np.zeros((3, 384), np.float32)
@@ -211,12 +211,8 @@ def test_leave_type_out_purges_other_types_drifting_in_the_same_water_at_the_sam
     spec = protocol_spec("forecast", "leave_type_out", 3600, 6, 12, purge_km=5.0)
     with caplog.at_level(logging.INFO, logger="leeway"):
         ds = windows_from_observations(obs, types(), coef, emb, spec, name="datasets.extra.windows")
-    seg = ds.window_segment.values
-    lat = np.empty(ds.sizes["window"])
-    lon = np.empty(ds.sizes["window"])
-    for s_i in np.unique(seg):
-        f = LocalFrame(float(ds.segment_origin_lat.values[s_i]), float(ds.segment_origin_lon.values[s_i]))
-        lat[seg == s_i], lon[seg == s_i], _ = f.to_geodetic(*ds.origin.values[seg == s_i].T)
+    lon, lat = to_lonlat(ds.origin.values.astype(float), ds.window_segment.values, ds.segment_origin_lat.values,
+                         ds.segment_origin_lon.values)
     t0, span = ds.origin_time_s.values, (6 - 1 + 12) * 3600.0
     k_lat = np.deg2rad(lat)
     purged_total = 0

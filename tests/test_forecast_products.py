@@ -195,12 +195,12 @@ LAMBERT = {"grid_mapping_name": "lambert_conformal_conic", "standard_parallel": 
            "longitude_of_central_meridian": 15.0, "latitude_of_projection_origin": 63.3, "earth_radius": 6371000.0}
 
 
-def metno(path, lat0, lon0, dx=2500.0, n=(120, 100)):
-    """MET Norway (MEPS/AROME-Arctic style): a Lambert grid, 2-D lat/lon, x_wind_10m/y_wind_10m
-    relative to the grid (standard_name x_wind/y_wind), a height0 axis of one 10 m level."""
+def projected_grid(mapping, lat0, lon0, dx, n):
+    """The (x, y) axes (m) of a CF projection centred on the fix, its 2-D lat/lon and the angle of
+    its x axis from east, from a 1 m step along x (exact, independent of the reader's way)."""
     import pyproj
 
-    crs = pyproj.CRS.from_cf(LAMBERT)
+    crs = pyproj.CRS.from_cf(mapping)
     to_xy = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True)
     to_ll = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
     x0, y0 = to_xy.transform(lon0, lat0)
@@ -208,9 +208,14 @@ def metno(path, lat0, lon0, dx=2500.0, n=(120, 100)):
     y = y0 + dx * (np.arange(n[0]) - n[0] // 2)
     X, Y = np.meshgrid(x, y)
     lon2, lat2 = to_ll.transform(X, Y)
-    # the grid's x axis direction in east/north, from a 1 m step (exact, independent of the reader's way)
     lo1, la1 = to_ll.transform(X + 1.0, Y)
-    a = np.arctan2(la1 - lat2, (lo1 - lon2) * np.cos(np.radians(lat2)))
+    return x, y, lat2, lon2, np.arctan2(la1 - lat2, (lo1 - lon2) * np.cos(np.radians(lat2)))
+
+
+def metno(path, lat0, lon0, dx=2500.0, n=(120, 100)):
+    """MET Norway (MEPS/AROME-Arctic style): a Lambert grid, 2-D lat/lon, x_wind_10m/y_wind_10m
+    relative to the grid (standard_name x_wind/y_wind), a height0 axis of one 10 m level."""
+    x, y, lat2, lon2, a = projected_grid(LAMBERT, lat0, lon0, dx, n)
     t = grid(lat0, lon0)[0]
     ue, vn = truth("wind", t[:, None, None], lat2[None], lon2[None], lat0, lon0)
     ux, vy = ue * np.cos(a) + vn * np.sin(a), -ue * np.sin(a) + vn * np.cos(a)     # east/north -> grid x/y
@@ -277,18 +282,7 @@ def polar(path, lat0, lon0, dx=4000.0, n=(90, 110)):
     """An Arctic ocean model on a polar stereographic grid (OpenDrift's Arctic20 and MET Norway's
     Barents/Arctic models): 1-D X/Y in km, 2-D lat/lon, the surface current along the grid's axes
     (x_sea_water_velocity/y_sea_water_velocity), its vertical longitude 70 E, far from the fix's."""
-    import pyproj
-
-    crs = pyproj.CRS.from_cf(POLAR)
-    to_xy = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True)
-    to_ll = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
-    x0, y0 = to_xy.transform(lon0, lat0)
-    x = x0 + dx * (np.arange(n[1]) - n[1] // 2)
-    y = y0 + dx * (np.arange(n[0]) - n[0] // 2)
-    X, Y = np.meshgrid(x, y)
-    lon2, lat2 = to_ll.transform(X, Y)
-    lo1, la1 = to_ll.transform(X + 1.0, Y)
-    a = np.arctan2(la1 - lat2, (lo1 - lon2) * np.cos(np.radians(lat2)))
+    x, y, lat2, lon2, a = projected_grid(POLAR, lat0, lon0, dx, n)
     t = grid(lat0, lon0)[0]
     ue, vn = truth("current", t[:, None, None], lat2[None], lon2[None], lat0, lon0)
     ue, vn = np.broadcast_to(ue, (len(t),) + lat2.shape), np.broadcast_to(vn, (len(t),) + lat2.shape)
