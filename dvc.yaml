@@ -35,33 +35,6 @@ stages:
       - data/raw/lake
       - data/truth/lake_truth.nc
 
-  ingest:
-    # §II-A: wind monitor volts, flow-probe readings, GPS fixes -> the observations contract (CF trajectories)
-    cmd: python stages/ingest.py --out data/lake/observations.nc --figure reports/figures/observations.png
-    deps:
-      - data/params.checked        # params.yaml valid (check_params)
-      - stages/ingest.py
-      - leeway/plots.py
-      - leeway/data/lake/ingest.py
-      - leeway/data/lake/formats.py
-      - leeway/data/observations.py
-      - leeway/utc.py
-      - leeway/geo.py
-      - leeway/wind.py
-      - leeway/data/catalogue.py
-      - data/objects.yaml
-      - ${ingest.raw_dir}
-    params:
-      - site
-      - instruments
-      - ingest
-      - datasets.lake.catalogue
-    outs:
-      - data/lake/observations.nc
-    plots:
-      - reports/figures/observations.png:
-          cache: false
-
   geometries:
     # §II-B.1: seeded random primitives of six families -> gmsh meshes + 128x128 images
     cmd: >-
@@ -206,35 +179,50 @@ stages:
       - reports/figures/ocean_set.png:
           cache: false
 
-  ingest_trajectories:
-    # CF trajectory files -> the observations contract: the hourly grid, gaps splitting tracks, east/north per segment
-    cmd: python stages/ingest_trajectories.py --dataset ocean --out data/ocean/observations.nc
-    deps:
-      - data/params.checked        # params.yaml valid (check_params)
-      - stages/ingest_trajectories.py
-      - leeway/data/drifters/ingest.py
-      - leeway/data/drifters/format.py
-      - leeway/data/observations.py
-      - leeway/data/catalogue.py
-      - leeway/data/fields.py
-      - leeway/data/forcing.py
-      - leeway/data/readers.py
-      - leeway/data/grib.py
-      - leeway/data/roms.py
-      - leeway/geo.py
-      - leeway/wind.py
-      - ${datasets.ocean.source.raw_dir}
-      - ${datasets.ocean.catalogue}
-    params:
-      - datasets.ocean.source
-      - datasets.ocean.catalogue
-      - datasets.ocean.windows.t_h
-      - datasets.ocean.windows.encoder_length
-      - datasets.ocean.windows.decoder_length
-    outs:
-      - data/ocean/observations.nc
-
   # ---- every dataset (params.yaml `datasets`): one definition each, run per dataset ----
+  ingest:
+    # §II-A and beyond: the dataset's raw files (datasets.<name>.source.raw_dir) -> the observations contract (CF
+    # trajectories), by the source's kind: a lake's instrument logs (wind monitor volts, flow probe, GPS; Eq. 1) or
+    # CF trajectory files on the hourly grid (gaps splitting tracks). One definition for both kinds declares the
+    # params of both: a lake-only knob re-runs a trajectory ingest too (a second; the same bytes, nothing after it)
+    foreach: ${datasets}
+    do:
+      cmd: python stages/ingest.py --dataset ${key}
+      deps:
+        - data/params.checked        # params.yaml valid (check_params)
+        - stages/ingest.py
+        - leeway/plots.py
+        - leeway/data/lake/ingest.py
+        - leeway/data/lake/formats.py
+        - leeway/data/drifters/ingest.py
+        - leeway/data/drifters/format.py
+        - leeway/data/observations.py
+        - leeway/data/catalogue.py
+        - leeway/data/fields.py
+        - leeway/data/forcing.py
+        - leeway/data/readers.py
+        - leeway/data/grib.py
+        - leeway/data/roms.py
+        - leeway/utc.py
+        - leeway/geo.py
+        - leeway/wind.py
+        - ${item.source.raw_dir}
+        - ${item.catalogue}
+      params:
+        - site
+        - instruments
+        - ingest
+        - datasets.${key}.source
+        - datasets.${key}.catalogue
+        - datasets.${key}.windows.t_h              # a trajectory segment is kept when it holds one window
+        - datasets.${key}.windows.encoder_length
+        - datasets.${key}.windows.decoder_length
+      outs:
+        - data/${key}/observations.nc
+      plots:
+        - reports/figures/${key}/observations.png:
+            cache: false
+
   windows:
     # §II-C, §III-A, Algorithm 2: Table I features per track, C_D/C_L (given or the CNN's), text embeddings,
     # windows per t_h and protocol under the dataset's fold rule
@@ -254,12 +242,13 @@ stages:
         - leeway/objectprop.py
         - leeway/plots.py
         - data/${key}/observations.nc
-        - data/coefficients
         - ${item.catalogue}
+        - ${item.coefficients_from}     # data/coefficients (the CNN, so the CFD) or the catalogue (cd, cl given)
       params:
         - seed
         - opendrift                   # the category of an object without its own (by kind)
         - datasets.${key}.catalogue
+        - datasets.${key}.coefficients_from
         - datasets.${key}.windows
         - datasets.${key}.folds
         - geometries.image_pixels

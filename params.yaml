@@ -50,8 +50,7 @@ experiment:                    # the simulated lake experiment (stage simulate_e
   probe_speed_resolution_ftps: 0.1
   probe_direction_sigma_deg: 4.0
 
-ingest:                        # raw logs -> observations.nc (stage ingest)
-  raw_dir: data/raw/lake       # point this at your own logs (formats: README)
+ingest:                        # a lake dataset's raw logs -> observations.nc (stage ingest@<name>; the logs: its source.raw_dir)
   magnetic_declination_deg: 2.6
   wind_direction_reference: magnetic
   power_law_beta: 0.10
@@ -193,8 +192,11 @@ ocean:                         # the synthetic ocean drifter set (stage simulate
   model_current_noise_time_h: 12.0
 datasets:                      # every dataset the windows, train, baselines and evaluate stages run on (one each)
   lake:                        # the (simulated) lake experiment of the paper
-    source: {kind: lake}       # its instrument logs: stages simulate_experiment, ingest (knobs: ingest)
+    source:                    # its instrument logs (stage simulate_experiment writes them; knobs: ingest)
+      kind: lake
+      raw_dir: data/raw/lake   # point this at your own logs (formats: docs/data.md)
     catalogue: data/objects.yaml
+    coefficients_from: data/coefficients   # C_D/C_L: the coefficient CNN (or the catalogue, if it gives cd and cl)
     windows:                   # Algorithm 2
       t_h: [1, 3, 5, 10]
       encoder_length: 10
@@ -236,6 +238,7 @@ datasets:                      # every dataset the windows, train, baselines and
       max_dropped_fraction: 0.25   # the ingest fails when it would drop more of the fixes than this
       wind_power_law_beta: 0.11
     catalogue: data/ocean/catalogue.yaml
+    coefficients_from: data/coefficients   # three types give silhouettes, not cd/cl: the CNN (so the CFD) is on the path
     windows:
       t_h: [3600]
       encoder_length: 6

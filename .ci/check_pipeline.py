@@ -63,10 +63,10 @@ def main() -> int:
     readme.write_text(text + "\n")
     git("-c", "user.name=ci", "-c", "user.email=ci@localhost", "commit", "-q", "-m", "ci: README only", "README.md")
     try:
-        dvc("repro", "-f", "-s", "ingest")
+        dvc("repro", "-f", "-s", "ingest@lake")
         status = json.loads(dvc("status", "--json") or "{}")
         if status:
-            problems.append(f"early cut-off: after a README-only commit and a forced `dvc repro -f -s ingest`, "
+            problems.append(f"early cut-off: after a README-only commit and a forced `dvc repro -f -s ingest@lake`, "
                             f"stages {sorted(status)} are stale (an artifact's bytes depend on the commit?)")
     finally:
         # HEAD and the index back; the working tree (this run's dvc.lock and reports) untouched
@@ -90,7 +90,7 @@ def main() -> int:
         params.write_text(original.replace("\n      kind: trajectories\n", "\n      kind: trajectories\n      grid_phse: 0.5\n", 1))
         if params.read_text() == original:
             problems.append("check_pipeline: could not place a misspelt key under datasets.ocean.source")
-        bad = subprocess.run(["dvc", "repro", "ingest_trajectories"], capture_output=True, text=True)
+        bad = subprocess.run(["dvc", "repro", "ingest@ocean"], capture_output=True, text=True)
         if bad.returncode == 0 or "grid_phse" not in bad.stdout + bad.stderr:
             problems.append("a misspelt key under datasets.ocean.source was not refused by name:\n"
                             + (bad.stdout + bad.stderr)[-1500:])
@@ -109,8 +109,8 @@ def main() -> int:
         status = changed()
     finally:
         params.write_text(original)
-    if "ingest" not in status or "simulate_experiment" in status:
-        problems.append(f"changing ingest.max_gap_s changed stages {sorted(status)}; expected ingest "
+    if "ingest@lake" not in status or "simulate_experiment" in status:
+        problems.append(f"changing ingest.max_gap_s changed stages {sorted(status)}; expected ingest@lake "
                         "(and its dependents) but not simulate_experiment")
     # changing the encoder length must invalidate the windows (and later) stages only
     try:
@@ -118,7 +118,8 @@ def main() -> int:
         status = changed()
     finally:
         params.write_text(original)
-    upstream = {"simulate_experiment", "ingest", "geometries", "cfd_validate", "cfd_label", "coefficients"}
+    # (ingest@lake declares the window lengths for its trajectory twin: it re-runs to the same bytes, cut off there)
+    upstream = {"simulate_experiment", "geometries", "cfd_validate", "cfd_label", "coefficients"}
     if "windows@lake" not in status or upstream & set(status) or any(s.endswith("ocean") for s in status):
         problems.append(f"changing datasets.lake.windows.encoder_length changed stages {sorted(status)}; expected "
                         "the lake's windows stage (and later) only")

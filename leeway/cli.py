@@ -36,7 +36,7 @@ def _ingest(args) -> None:
 
     p = load_params(args.params)
     objects = load_catalogue(args.objects)
-    obs = ingest(args.raw_dir, objects, p.site, p.instruments, p.ingest)
+    obs = ingest(args.raw_dir, objects, p.site, p.instruments, p.ingest, key="the RAW_DIR argument")
     write_dataset(obs, args.out, provenance("leeway ingest", params_hash(p.ingest)))
     print(f"{args.out}: {obs.sizes['time']} samples x {obs.sizes['object']} objects")
 

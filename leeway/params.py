@@ -21,6 +21,7 @@ from leeway.errors import ParamsError
 from leeway.registry import MODELS, VARIANTS
 
 DEFAULT_PATH = Path("params.yaml")
+CNN_COEFFICIENTS = "data/coefficients"   # the coefficients stage's output: the CNN weights and the lake objects' C_D/C_L
 
 
 def knob(default: Any, help: str, units: str = "-", **constraints: Any) -> Any:
@@ -145,8 +146,6 @@ class Experiment(_Section):
 class Ingest(_Section):
     """Turning raw instrument logs into ``observations.nc``."""
 
-    raw_dir: str = knob("data/raw/lake", "directory holding wind.csv, flow_probe.csv, gps_<id>.nmea",
-                        min_length=1)
     magnetic_declination_deg: float = knob(
         2.6, "declination used to rotate magnetic bearings to true north, east positive", "deg",
         ge=-30, le=30)
@@ -171,6 +170,14 @@ class Ingest(_Section):
     on_short_record: str = knob(
         "error", "a record that starts late or stops early by more than max_record_mismatch_s: error "
         "(refuse) or warn (log which record and how much of the others is cut)", pattern="^(error|warn)$")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _raw_dir_moved(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "raw_dir" in data:
+            raise ValueError(f"no raw_dir here (it was {data['raw_dir']!r}): it moved to datasets.<name>.source.raw_dir, "
+                             "where every dataset names its raw files")
+        return data
 
 
 def _check_window(t_avg_start: float, t_end: float) -> None:
@@ -414,17 +421,25 @@ class DatasetBaselines(_Section):
     opendrift: bool = knob(True, "run OpenDrift's Leeway as a baseline (false: off, and the tables say so)")
 
 
-class LakeSource(_Section):
-    """The lake experiment's instrument logs (stages simulate_experiment, ingest; knobs: ``ingest``)."""
+# no default: dvc.yaml's ingest@<name> depends on ${item.source.raw_dir}, which DVC reads from the file itself
+def _raw_dir() -> Any:
+    return Field(description="directory of the dataset's raw files (the ingest@<name> stage reads it)", min_length=1)
 
-    kind: Literal["lake"] = knob("lake", "a lake experiment's raw instrument logs (ingest.raw_dir)")
+
+class LakeSource(_Section):
+    """A lake experiment's instrument logs (stage ingest@<name>; the processing knobs: ``ingest``,
+    ``site``, ``instruments``; stage simulate_experiment writes the simulated ones)."""
+
+    kind: Literal["lake"] = knob("lake", "a lake experiment's raw instrument logs: wind.csv, flow_probe.csv, "
+                                 "gps_<id>.nmea (docs/data.md)")
+    raw_dir: str = _raw_dir()
 
 
 class TrajectorySource(_Section):
-    """A directory of CF trajectory files put on a regular grid (stage ingest_trajectories)."""
+    """A directory of CF trajectory files put on a regular grid (stage ingest@<name>)."""
 
     kind: Literal["trajectories"] = knob("trajectories", "CF trajectory files (README: the drifter format)")
-    raw_dir: str = knob("data/raw/ocean", "directory of CF trajectory files", min_length=1)
+    raw_dir: str = _raw_dir()
     sample_interval_s: float = knob(3600.0, "grid the tracks are put on", "s", ge=60, le=86400)
     snap_tolerance_s: float = knob(600.0, "a fix this close to a grid time stands for it (else a gap)", "s", ge=0)
     max_gap_s: float = knob(7200.0, "grid times between fixes at most this far apart are filled; a longer gap "
@@ -442,13 +457,29 @@ class Dataset(_Section):
     """One dataset of the pipeline: its source, catalogue, windows, folds, scoring and baselines
     (stages windows@, train@, baselines@, evaluate@ run once per dataset)."""
 
-    source: LakeSource | TrajectorySource = Field(LakeSource(), discriminator="kind",
-                                                  description="where the observations come from")
+    source: LakeSource | TrajectorySource = Field(discriminator="kind", description="where the observations come from")
     catalogue: str = knob("data/objects.yaml", "the object catalogue (ids the tracks' object_type names)", min_length=1)
+    # no default, as raw_dir: dvc.yaml's windows@<name> depends on ${item.coefficients_from}
+    coefficients_from: str = Field(
+        description=f"where the objects' C_D/C_L come from, and so what windows@<name> depends on: {CNN_COEFFICIENTS} "
+        "(the coefficients stage's CNN on the catalogue's silhouettes, trained on the CFD labels) or the catalogue "
+        "itself when every object gives cd and cl (then no CFD stage lies on the dataset's path)", min_length=1)
     windows: WindowSpecParams = WindowSpecParams()
     folds: Folds = Folds()
     scoring: Scoring = Scoring()
     baselines: DatasetBaselines = DatasetBaselines()
+
+    @model_validator(mode="after")
+    def _coefficients_from_known(self) -> Dataset:
+        if self.coefficients_from.rstrip("/") not in (CNN_COEFFICIENTS, self.catalogue):
+            raise ValueError(f"coefficients_from = {self.coefficients_from!r}: expected {CNN_COEFFICIENTS} (the "
+                             f"coefficient CNN) or the dataset's catalogue {self.catalogue!r} (every object gives cd "
+                             "and cl)")
+        return self
+
+    def coefficients_given(self) -> bool:
+        """Whether the catalogue gives every object's C_D/C_L (no CNN, no CFD, on this dataset's path)."""
+        return self.coefficients_from.rstrip("/") != CNN_COEFFICIENTS
 
     @model_validator(mode="after")
     def _scoring_fits_the_source(self) -> Dataset:
@@ -477,13 +508,14 @@ class Dataset(_Section):
 
 def _default_datasets() -> dict[str, Dataset]:
     lake = Dataset(
-        source=LakeSource(), catalogue="data/objects.yaml",
+        source=LakeSource(raw_dir="data/raw/lake"), catalogue="data/objects.yaml", coefficients_from=CNN_COEFFICIENTS,
         windows=WindowSpecParams(),
         folds=Folds(rule="own_history", protocols=["paper", "forecast"], ablations=["paper_random", "paper_purged"],
                     ablation_t_h=[1]),
         scoring=Scoring(), baselines=DatasetBaselines(leeway_fit_by="kind"))
     ocean = Dataset(
-        source=TrajectorySource(), catalogue="data/ocean/catalogue.yaml",
+        source=TrajectorySource(raw_dir="data/raw/ocean"), catalogue="data/ocean/catalogue.yaml",
+        coefficients_from=CNN_COEFFICIENTS,
         windows=WindowSpecParams(t_h=[3600], encoder_length=6, decoder_length=24, velocity_window_s=10800.0),
         folds=Folds(rule="leave_type_out", protocols=["forecast"], text_ablation=True),
         scoring=Scoring(metric="separation_km", resampling="tracks"),
@@ -854,11 +886,9 @@ def check_paths(p: Params, path: str | Path = DEFAULT_PATH, dvc_yaml: str | Path
         for stage in (yaml.safe_load(spec.read_text()) or {}).get("stages", {}).values():
             for out in stage.get("outs", []) or []:
                 made.add(str(next(iter(out)) if isinstance(out, dict) else out).rstrip("/"))
-    paths = [("ingest.raw_dir", p.ingest.raw_dir)]
+    paths = []
     for name, d in p.datasets.items():
-        paths.append((f"datasets.{name}.catalogue", d.catalogue))
-        if d.source.kind == "trajectories":
-            paths.append((f"datasets.{name}.source.raw_dir", d.source.raw_dir))
+        paths += [(f"datasets.{name}.catalogue", d.catalogue), (f"datasets.{name}.source.raw_dir", d.source.raw_dir)]
     for key, value in paths:
         if value.rstrip("/") in made or not (spec.is_file() or Path(value).is_absolute()):
             continue

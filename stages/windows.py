@@ -14,7 +14,7 @@ from leeway.data.embeddings import embed
 from leeway.data.windows import observation_tracks, protocol_spec, windows_from_observations
 from leeway.io import atomic_directory, provenance, read_dataset, write_dataset
 from leeway.models.baselines import category_laws
-from leeway.models.coefficients.predict import catalogue_coefficients, cnn_predictor
+from leeway.models.coefficients.predict import catalogue_coefficients, coefficient_cnn
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_model_inputs, save_figure
 from leeway.stage import run_stage
@@ -25,14 +25,13 @@ log = logging.getLogger("leeway.windows")
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--dataset", required=True)
-    ap.add_argument("--weights", default="data/coefficients/lightweight_cnn.npz")
     args = ap.parse_args()
     p = load_params()
     d, at = p.dataset(args.dataset), DatasetPaths(args.dataset)
     obs = read_dataset(at.observations, variables=["east_m", "north_m", "wind_east_mps", "rowSize", "object_type",
                                                    "real_fix", "origin_lat", "origin_lon"], dims=["obs", "trajectory"])
     objects = load_catalogue(d.catalogue, f"datasets.{args.dataset}.catalogue")
-    coef, source, _ = catalogue_coefficients(objects, p, cnn_predictor(args.weights, p, objects))
+    coef, source, _ = catalogue_coefficients(objects, p, coefficient_cnn(d, objects, p, args.dataset))
     for o, c, s in zip(objects, coef, source):
         log.info("%s: C_D %.3f, C_L %.3f (%s)", o.id, c[0], c[1], s)
     emb = embed([o.description for o in objects])

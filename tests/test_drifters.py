@@ -317,7 +317,7 @@ def test_the_ingest_stage_writes_nothing_on_a_bad_file_and_leaves_inputs_alone(t
     p["datasets"]["ocean"]["catalogue"] = str(ROOT / "data/ocean/catalogue.yaml")
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(p))
     out = tmp_path / "obs.nc"
-    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest_trajectories.py"), "--out", str(out)], cwd=tmp_path,
+    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest.py"), "--dataset", "ocean", "--out", str(out)], cwd=tmp_path,
                        capture_output=True, text=True)
     assert r.returncode == 1
     assert "bad.nc: track bad: object type 'no_such_type' not in the catalogue" in r.stderr
@@ -452,40 +452,70 @@ def test_the_lake_ingest_writes_the_observations_contract_and_one_builder_serves
     assert np.array_equal(w_new.origin_time_s.values - w_new.elapsed_origin_s.values, np.full(w_new.sizes["window"], t[0]))
 
 
-def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_path):
-    """The stage scripts themselves, on the directory written above, as dvc.yaml runs them for a
-    dataset: ingest_trajectories -> windows -> train (curve fit) -> baselines (OpenDrift included)
-    -> evaluate, every artifact in the dataset's own place (data/ocean/..., reports/ocean/), with a
-    catalogue type that no file holds (no fold); then baselines and evaluate with OpenDrift off."""
+def _dvc_workspace(work: Path, params: dict) -> None:
+    """A DVC project in ``work`` as a user's clone holds it: dvc.yaml, the stages, the package, the
+    profiles, the shipped catalogues and ``params``."""
+    import yaml
+    work.mkdir(exist_ok=True)
+    for name in ("dvc.yaml", "pyproject.toml"):
+        shutil.copy(ROOT / name, work / name)
+    for name in ("stages", "leeway", "profiles"):
+        shutil.copytree(ROOT / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
+    for f in ("objects.yaml", "ocean/catalogue.yaml"):
+        (work / "data" / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(REPO_DATA / f, work / "data" / f)
+    (work / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    r = subprocess.run([str(Path(sys.executable).parent / "dvc"), "init", "--no-scm", "-q"], cwd=work, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+def _dvc_repro(work: Path, target: str) -> list[str]:
+    """``dvc repro target`` in ``work``; the stages it ran, in order."""
+    import os
+    import re
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"}
+    r = subprocess.run([str(Path(sys.executable).parent / "dvc"), "repro", target], cwd=work, capture_output=True,
+                       text=True, timeout=900, env=env)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
+    return re.findall(r"Running stage '([^']+)'", r.stdout)
+
+
+def test_a_third_dataset_is_a_params_entry_and_runs_to_its_headline_without_cfd(directory, tmp_path):
+    """As docs/data.md's recipe says: a user's CF trajectory files under data/raw/extra, a catalogue
+    that gives every type's cd and cl (and one type that no file holds: no fold), and one params
+    entry, `datasets.extra`; then `dvc repro evaluate@extra` runs the dataset's own stages, ingest to
+    headline, and no CFD or CNN stage, every artifact in the dataset's own place. Then OpenDrift
+    switched off: only the baselines and evaluate re-run, its folder goes, the tables say it is off."""
     import csv
 
     import yaml
     work = tmp_path / "work"
-    work.mkdir()
     cat = {"objects": [t.model_dump(exclude_none=True) for t in types()]}
     cat["objects"].append({**cat["objects"][0], "id": "type_3", "name": "Type 3"})    # no file holds it
-    (work / "catalogue.yaml").write_text(yaml.safe_dump(cat))
     p = yaml.safe_load((ROOT / "params.yaml").read_text())
-    d = p["datasets"]["ocean"]
-    d["source"]["raw_dir"] = str(directory)
-    d["catalogue"] = "catalogue.yaml"
+    d = p["datasets"]["extra"] = yaml.safe_load(yaml.safe_dump(p["datasets"]["ocean"]))
+    d["source"]["raw_dir"] = "data/raw/extra"
+    d["catalogue"] = d["coefficients_from"] = "data/extra/catalogue.yaml"     # cd and cl given: no CNN
     d["windows"]["decoder_length"] = 12
     d["folds"]["text_ablation"] = False
     d["scoring"]["bootstrap_samples"] = 50
     d["baselines"]["opendrift_members"] = 2
     d["folds"]["purge_km"] = None        # the fixture's types start side by side: a 50-km purge leaves no training
     p["train"]["common"]["models"] = ["curve_fit"]
-    (work / "params.yaml").write_text(yaml.safe_dump(p))
-    run = lambda *a: subprocess.run([sys.executable, str(ROOT / "stages" / a[0]), *a[1:]], cwd=work,
-                                    capture_output=True, text=True, timeout=600)
-    for cmd in (["ingest_trajectories.py", "--dataset", "ocean"], ["windows.py", "--dataset", "ocean"],
-                ["train.py", "--dataset", "ocean", "--model", "curve_fit"], ["baselines.py", "--dataset", "ocean"],
-                ["evaluate.py", "--dataset", "ocean"]):
-        r = run(*cmd)
-        assert r.returncode == 0, f"{cmd[0]}: {r.stderr[-2000:]}"
-        if cmd[0] == "windows.py":      # the type without a track makes no fold in any stage
-            assert "1 of 4 catalogue object types hold no window (type_3): they make no fold" in r.stderr
-    rows = list(csv.DictReader((work / "reports" / "ocean" / "lead_time.csv").open()))
+    _dvc_workspace(work, p)
+    shutil.copytree(directory, work / "data" / "raw" / "extra")
+    (work / "data" / "extra").mkdir(parents=True)
+    (work / "data" / "extra" / "catalogue.yaml").write_text(yaml.safe_dump(cat))
+
+    ran = _dvc_repro(work, "evaluate@extra")
+    assert sorted(ran) == ["baselines@extra", "check_params", "evaluate@extra", "ingest@extra",
+                           "train@extra-curve_fit", "windows@extra"], ran
+    assert not (work / "data" / "cfd").exists() and not (work / "data" / "coefficients").exists()
+    w = xr.open_dataset(work / "data" / "extra" / "windows" / "forecast_th3600.nc")
+    assert w.sizes["fold"] == 3                               # the type without a track makes no fold
+    assert w.attrs["coefficient_source"].count("given") == 4
+    w.close()
+    rows = list(csv.DictReader((work / "reports" / "extra" / "lead_time.csv").open()))
     names = {r["forecaster"] for r in rows}
     assert names == {"curve_fit", "persistence_naive", "persistence_ls", "leeway_fit", "recent_error", "wind_fraction",
                      "ridge_correction", "opendrift_leeway"}
@@ -493,22 +523,24 @@ def test_the_drifter_stages_run_end_to_end_on_a_users_directory(directory, tmp_p
     for r in rows:
         assert float(r["sep_lo_km"]) <= float(r["sep_km"]) <= float(r["sep_hi_km"])
         assert 0 <= float(r["skill"]) <= 1
-    head = (work / "reports" / "ocean" / "headline.md").read_text()
+    head = (work / "reports" / "extra" / "headline.md").read_text()
     assert "No neural model" in head and "Sanity check" in head      # the curve fit is physics: a baseline
-    assert (work / "reports" / "figures" / "ocean" / "evaluation" / "lead_time_th3600.png").stat().st_size > 10_000
-    assert (work / "reports" / "figures" / "ocean" / "model_inputs.png").is_file()
-    # again with OpenDrift switched off: the baselines and evaluate stages alone re-run, OpenDrift's
-    # folder goes, and the tables say it is off
+    figs = work / "reports" / "figures" / "extra"
+    assert (figs / "evaluation" / "lead_time_th3600.png").stat().st_size > 10_000
+    assert (figs / "model_inputs.png").is_file() and (figs / "observations.png").is_file()
+    metrics = yaml.safe_load((work / "reports" / "metrics" / "extra.json").read_text())
+    best = min((r for r in rows if r["kind"] == "baseline" and r["mode"] == "hindcast" and r["lead_h"] == "12"),
+               key=lambda r: float(r["sep_km"]))        # no network: the metrics are the best baseline's
+    assert metrics["hindcast"]["th1h"]["baseline_sep_km_12h"] == pytest.approx(float(best["sep_km"]), abs=1e-4)
+
     d["baselines"]["opendrift"] = False
-    (work / "params.yaml").write_text(yaml.safe_dump(p))
-    for cmd in (["baselines.py", "--dataset", "ocean"], ["evaluate.py", "--dataset", "ocean"]):
-        r = run(*cmd)
-        assert r.returncode == 0, f"{cmd[0]}: {r.stderr[-2000:]}"
-    rows = list(csv.DictReader((work / "reports" / "ocean" / "lead_time.csv").open()))
+    (work / "params.yaml").write_text(yaml.safe_dump(p, sort_keys=False))
+    assert sorted(_dvc_repro(work, "evaluate@extra")) == ["baselines@extra", "check_params", "evaluate@extra"]
+    rows = list(csv.DictReader((work / "reports" / "extra" / "lead_time.csv").open()))
     assert {r["forecaster"] for r in rows} == names - {"opendrift_leeway"}
-    assert not (work / "data" / "ocean" / "baselines" / "opendrift_leeway").exists()
-    assert "OpenDrift's Leeway is off for this dataset (`datasets.ocean.baselines.opendrift: false`)" in \
-        (work / "reports" / "ocean" / "headline.md").read_text()
+    assert not (work / "data" / "extra" / "baselines" / "opendrift_leeway").exists()
+    assert "OpenDrift's Leeway is off for this dataset (`datasets.extra.baselines.opendrift: false`)" in \
+        (work / "reports" / "extra" / "headline.md").read_text()
 
 
 def test_hourly_tracks_off_the_hour_are_refused_on_the_utc_grid_and_ingested_whole_on_their_own(tmp_path, caplog):
@@ -622,9 +654,9 @@ def test_a_stage_that_cannot_write_its_output_says_so_in_one_line(out, tmp_path)
         write_track(raw / f"t{k}.nc", *track_arrays(40, k, 0.03), "life_raft_nb")
     _stage_params(tmp_path, raw, decoder_length=12)
     env = {k: v for k, v in __import__("os").environ.items() if k != "DVC_STAGE"}
-    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest_trajectories.py"), "--out", out], cwd=tmp_path,
+    r = subprocess.run([sys.executable, str(ROOT / "stages/ingest.py"), "--dataset", "ocean", "--out", out], cwd=tmp_path,
                        capture_output=True, text=True, env=env)
-    err = [ln for ln in r.stderr.splitlines() if "leeway ingest_trajectories" in ln]
+    err = [ln for ln in r.stderr.splitlines() if "leeway ingest:" in ln]
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr[-2000:]
     assert len(err) == 1 and "nothing of this run was kept" in err[0] and "DVC" not in r.stderr, r.stderr[-1000:]
 
@@ -644,9 +676,9 @@ def test_a_stage_that_runs_out_of_room_for_its_output_says_so_in_one_line(tmp_pa
     limited = ("import resource, runpy, signal, sys; signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
                "resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096)); sys.argv = sys.argv[1:]; "
                "runpy.run_path(sys.argv[0], run_name='__main__')")
-    r = subprocess.run([sys.executable, "-c", limited, str(ROOT / "stages/ingest_trajectories.py"), "--out", str(out)],
+    r = subprocess.run([sys.executable, "-c", limited, str(ROOT / "stages/ingest.py"), "--dataset", "ocean", "--out", str(out)],
                        cwd=tmp_path, capture_output=True, text=True)
-    err = [ln for ln in r.stderr.splitlines() if "leeway ingest_trajectories" in ln]
+    err = [ln for ln in r.stderr.splitlines() if "leeway ingest:" in ln]
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr[-2000:]
     assert len(err) == 1 and "writing a netCDF file failed" in err[0] and "nothing of this run was kept" in err[0]
     assert not out.exists() and not list(tmp_path.glob(".obs.nc.*"))

@@ -126,7 +126,7 @@ def test_stage_fails_cleanly_and_writes_nothing(tmp_path, raw_copy):
                                       .replace("raw_dir: data/raw/lake", f"raw_dir: {raw_copy}"))
     edit_line(raw_copy / "wind.csv", 30, lambda ln: ln[:-3] + "x\n")
     before = {f.name: f.read_bytes() for f in raw_copy.iterdir()}
-    proc = subprocess.run([sys.executable, str(REPO / "stages" / "ingest.py")], cwd=work,
+    proc = subprocess.run([sys.executable, str(REPO / "stages" / "ingest.py"), "--dataset", "lake"], cwd=work,
                           capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(REPO)})
     assert proc.returncode == 1
     assert "leeway ingest: error:" in proc.stderr and "wind.csv:30" in proc.stderr

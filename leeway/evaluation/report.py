@@ -8,7 +8,7 @@ from pathlib import Path
 from leeway.io import atomic_write_text
 
 FIGURES = {
-    "observations.png": "ingested lake observations: drift tracks in local east/north, 10-m wind and current",
+    "observations.png": "the ingested observations: tracks in their local east/north frames, 10-m wind and current",
     "cfd_validation.png": "CFD validation: circular-cylinder C_D, C_L histories and Strouhal vs published bands",
     "cfd_labels.png": "CFD labels: C_D and C_L of the sweep geometries",
     "geometries.png": "the sweep geometries as rasterised for the CNN",

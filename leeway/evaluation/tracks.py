@@ -180,6 +180,10 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
                 metrics[f"th{th}/{mode}/headline"] = {
                     "chosen": c, "learned_better_leads": sum(r["verdict"] == "learned better" for r in hrows),
                     "baseline_better_leads": sum(r["verdict"] == "baseline better" for r in hrows), "leads": len(hrows)}
+            elif base:      # no network to choose: the metrics are the best baseline's (lowest at the last lead)
+                b = min(base.values(), key=lambda v: v.rmse[-1])
+                dvc_metrics.setdefault(mode, {})[f"th{th / 3600:g}h"] = {
+                    f"baseline_sep_km_{lead_h[j]:g}h": round(float(b.rmse[j]), 4) for j in (0, len(lead_h) - 1)}
             if mode != "hindcast":
                 continue
             if "wind_fraction" in table:

@@ -266,3 +266,19 @@ def ingest_directory(raw_dir: str | Path, types: list[str], dt: float, tol: floa
         "fixes_dropped_off_grid": total.off_grid, "fixes_dropped_short_segments": total.short,
         "fixes_dropped_no_position": total.no_position}, frame_note="the segment's first fix")
     return ds
+
+
+def ingest_source(source, types: list[str], windows, dataset: str) -> xr.Dataset:
+    """A dataset's trajectory source (``datasets.<dataset>.source``) -> the observations contract,
+    keeping the segments long enough for one window (``windows``: encoder + decoder steps at the
+    longest t_h), with a summary log line."""
+    need = windows.encoder_length + windows.decoder_length
+    min_samples = need * max(int(round(t / source.sample_interval_s)) for t in windows.t_h)
+    ds = ingest_directory(source.raw_dir, types, source.sample_interval_s, source.snap_tolerance_s, min_samples,
+                          source.max_speed_mps, source.wind_power_law_beta, source.max_gap_s, source.grid_phase,
+                          source.max_dropped_fraction, dataset=dataset)
+    log.info("datasets.%s: %d tracks -> %d segments, %d samples (%.0f h, %d filled); |fix - grid time| median %.0f s, "
+             "max %.0f s", dataset, len(set(ds.track_id.values)), ds.sizes["trajectory"], ds.sizes["obs"],
+             ds.sizes["obs"] * source.sample_interval_s / 3600, int((ds.real_fix.values == 0).sum()),
+             np.median(np.abs(ds.fix_offset_s.values)), np.abs(ds.fix_offset_s.values).max())
+    return ds

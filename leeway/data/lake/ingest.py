@@ -149,11 +149,12 @@ def _check_overlap(wind_path: Path, wt: np.ndarray, tracks: list, params: Ingest
 
 
 def ingest(raw_dir: str | Path, objects: list[CatalogueObject], site: Site, instruments: Instruments,
-           params: Ingest) -> xr.Dataset:
-    """Parse every log in ``raw_dir`` into the observations contract (one trajectory per object)."""
+           params: Ingest, key: str = "datasets.<name>.source.raw_dir") -> xr.Dataset:
+    """Parse every log in ``raw_dir`` (the param ``key``) into the observations contract (one
+    trajectory per object)."""
     raw_dir = Path(raw_dir)
     if not raw_dir.is_dir():
-        raise LogError(raw_dir, None, "raw log directory not found (param ingest.raw_dir)")
+        raise LogError(raw_dir, None, f"raw log directory not found (param {key})")
     wt, we, wn, wfrom = read_wind(raw_dir / "wind.csv", instruments, params)
     ct, ce, cn = read_current(raw_dir / "flow_probe.csv", params)
     frame = LocalFrame(site.origin_lat_deg, site.origin_lon_deg, site.lake_height_m)

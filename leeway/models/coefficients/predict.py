@@ -4,11 +4,14 @@ pipeline draws the catalogue objects."""
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
 
 from leeway.errors import ParamsError
+
+log = logging.getLogger("leeway.coefficients")
 
 
 def silhouette_image(src: str | Path, params, size: float = 1.0, angle: float = 0.0) -> np.ndarray:
@@ -125,3 +128,22 @@ def cnn_predictor(weights: str | Path, params, objects: list, model_name: str = 
             state["extra"] = load_weights(state["model"], weights)
         return predict(state["model"], x, state["extra"]["mean"], state["extra"]["std"])
     return run
+
+
+def coefficient_cnn(dataset, objects: list, params, name: str):
+    """The CNN predictor a dataset's objects without C_D/C_L use (``datasets.<name>.coefficients_from``):
+    the coefficients stage's weights, or none when the catalogue is to give every coefficient, in which
+    case an object without cd/cl is refused by key before any work."""
+    from leeway.params import CNN_COEFFICIENTS
+
+    need = [o.id for o in objects if o.cd is None]
+    if dataset.coefficients_given():
+        if need:
+            raise ParamsError(f"datasets.{name}.coefficients_from = {dataset.coefficients_from!r} (the catalogue): "
+                              f"objects {need} give no cd and cl; give them, or set it to {CNN_COEFFICIENTS} (the "
+                              "coefficient CNN on their silhouettes)")
+        return None
+    if not need:
+        log.info("datasets.%s: every object gives cd and cl; `coefficients_from: %s` would keep the CNN and the CFD "
+                 "off this dataset's path", name, dataset.catalogue)
+    return cnn_predictor(Path(dataset.coefficients_from) / "lightweight_cnn.npz", params, objects)
