@@ -400,12 +400,40 @@ stages:
         - reports/metrics/${key}.json:
             cache: false
 
-# `dvc plots show`: RMSE vs lead per protocol and t_h (one file each), one line per forecaster
+# `dvc plots show`: error vs lead per dataset, protocol or forcing mode and t_h (one file each), one line per
+# forecaster (the lake's paper protocol has no correction baselines, ensemble or ridge: a list of its own)
 plots:
-  - reports/lake/lead_time:
+  - lake_forecast_protocol:
       x: lead_s
-      y: [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm, mm_sts_transformer,
-          persistence_naive, persistence_ls, leeway_fit, opendrift_leeway]
+      y:
+        reports/lake/lead_time/forecast_th1.csv: &lake_forecast [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm,
+          mm_sts_transformer, ensemble, persistence_naive, persistence_ls, leeway_fit, recent_error, recent_error_own,
+          ridge_correction, opendrift_leeway]
+        reports/lake/lead_time/forecast_th3.csv: *lake_forecast
+        reports/lake/lead_time/forecast_th5.csv: *lake_forecast
+        reports/lake/lead_time/forecast_th10.csv: *lake_forecast
       x_label: lead time (s)
       y_label: RMSE (m)
+      template: linear
+  - lake_paper_protocol:
+      x: lead_s
+      y:
+        reports/lake/lead_time/paper_th1.csv: &lake_paper [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm,
+          mm_sts_transformer, persistence_naive, persistence_ls, leeway_fit, recent_error, recent_error_own,
+          opendrift_leeway]
+        reports/lake/lead_time/paper_th3.csv: *lake_paper
+        reports/lake/lead_time/paper_th5.csv: *lake_paper
+        reports/lake/lead_time/paper_th10.csv: *lake_paper
+      x_label: lead time (s)
+      y_label: RMSE (m)
+      template: linear
+  - ocean_separation:
+      x: lead_h
+      y:
+        reports/ocean/lead_time/hindcast_th3600.csv: &ocean [curve_fit, rnn, tcn, sts_lstm, mm_attention_sts_lstm,
+          mm_sts_transformer, ensemble, persistence_naive, persistence_ls, leeway_fit, recent_error, wind_fraction,
+          ridge_correction, opendrift_leeway]
+        reports/ocean/lead_time/persistence_th3600.csv: *ocean
+      x_label: lead time (h)
+      y_label: separation (km)
       template: linear

@@ -523,6 +523,12 @@ def test_a_third_dataset_is_a_params_entry_and_runs_to_its_headline_without_cfd(
     for r in rows:
         assert float(r["sep_lo_km"]) <= float(r["sep_km"]) <= float(r["sep_hi_km"])
         assert 0 <= float(r["skill"]) <= 1
+    for mode in ("hindcast", "persistence"):     # the DVC plot data: a column per forecaster, the same numbers
+        wide = list(csv.DictReader((work / "reports" / "extra" / "lead_time" / f"{mode}_th3600.csv").open()))
+        assert len(wide) == 12 and set(wide[0]) == names | {"lead_h"}
+        for r in rows:
+            if r["mode"] == mode:
+                assert wide[int(r["lead_h"]) - 1][r["forecaster"]] == r["sep_km"]
     head = (work / "reports" / "extra" / "headline.md").read_text()
     assert "No neural model" in head and "Sanity check" in head      # the curve fit is physics: a baseline
     figs = work / "reports" / "figures" / "extra"

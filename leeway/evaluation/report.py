@@ -29,7 +29,8 @@ TABLES = {
                           "interval, mae_m, mape_pct)"),
     "scores.json": "mean RMSE over objects per protocol, t_h and model, and the headline's verdict counts (JSON); "
                    "the headline's figures are the DVC metrics `reports/metrics/<dataset>.json` (`dvc metrics diff`)",
-    "lead_time": "DVC plot data: RMSE vs lead, one CSV per protocol and t_h, one column per forecaster (`dvc plots show`)",
+    "lead_time": ("DVC plot data: RMSE (lake) or separation (drifter sets) vs lead, one CSV per protocol or forcing "
+                  "mode and t_h, one column per forecaster (`dvc plots show`)"),
     "table_iii.md": "Table III: validation MSE/MAE of the coefficient CNNs, ours beside the paper's",
     "cfd_validation.md": "CFD validation of the finite-volume solver on the circular cylinder",
     "coefficients.json": "DVC metrics of the coefficient CNNs",

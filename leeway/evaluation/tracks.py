@@ -23,7 +23,7 @@ from leeway.evaluation.drift import Score
 from leeway.evaluation.selection import choose, selection_lines, validation_ratios
 from leeway.evaluation.separation import liu_weisberg, path_length_km, separation_km
 from leeway.evaluation.tables import FORCING_MODE_TEXT, headline_metrics, headline_rows, headline_table, verdict_summary
-from leeway.io import atomic_write_text, read_dataset
+from leeway.io import atomic_directory, atomic_write_text, read_dataset
 from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES, OPENDRIFT_OFF, RULE_BASELINES
 from leeway.models.drift import MODELS
 from leeway.models.ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
@@ -208,6 +208,15 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
                                f"{d[i]:+.2f} [{dlo[i]:+.2f}, {dhi[i]:+.2f}] |")
                 abl.append("")
         save_figure(_figure(figs, th), figures / f"lead_time_th{th}.png")
+    # DVC plot data (dvc.yaml `plots:`): separation vs lead, one file per forcing mode and t_h, a column per forecaster
+    with atomic_directory(reports / "lead_time") as pdir:
+        for (th, mode), (table, lead_h) in figs.items():
+            buf = io.StringIO()
+            cw = csv.writer(buf, lineterminator="\n")
+            cw.writerow(["lead_h", *table])
+            for j, L in enumerate(lead_h):
+                cw.writerow([f"{L:g}", *(f"{s.rmse[j]:.4f}" for s, _ in table.values())])
+            (pdir / f"{mode}_th{th}.csv").write_text(buf.getvalue())
     atomic_write_text(reports / "lead_time.md", "\n".join(lines) + "\n")
     atomic_write_text(reports / "lead_time.csv", rows.getvalue())
     atomic_write_text(reports / "headline.md", "\n".join(head) + "\n")
