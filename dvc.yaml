@@ -20,7 +20,7 @@ stages:
       - stages/simulate_experiment.py
       - leeway/data/lake/simulate.py
       - leeway/data/lake/instruments.py
-      - leeway/data/lake/formats.py
+      - leeway/data/readers/lake_logs.py
       - leeway/drag.py
       - leeway/geo.py
       - leeway/wind.py
@@ -193,16 +193,16 @@ stages:
         - stages/ingest.py
         - leeway/plots.py
         - leeway/data/lake/ingest.py
-        - leeway/data/lake/formats.py
+        - leeway/data/readers/lake_logs.py
         - leeway/data/drifters/ingest.py
-        - leeway/data/drifters/format.py
+        - leeway/data/readers/drifter_tracks.py
         - leeway/data/observations.py
         - leeway/data/catalogue.py
         - leeway/data/fields.py
-        - leeway/data/forcing.py
-        - leeway/data/readers.py
-        - leeway/data/grib.py
-        - leeway/data/roms.py
+        - leeway/data/readers/forcing.py
+        - leeway/data/readers/products.py
+        - leeway/data/readers/grib.py
+        - leeway/data/readers/roms.py
         - leeway/utc.py
         - leeway/geo.py
         - leeway/wind.py
@@ -239,7 +239,7 @@ stages:
         - leeway/drag.py
         - leeway/models/coefficients
         - leeway/models/baselines.py    # the objects' category laws (category_laws)
-        - leeway/objectprop.py
+        - leeway/leeway_table.py
         - leeway/plots.py
         - data/${key}/observations.nc
         - ${item.catalogue}
@@ -276,7 +276,7 @@ stages:
         - leeway/models/ridge.py              # the ridge correction, on the networks' inputs and physics:
         - leeway/models/drift/data.py         # their fold data (the windows' variables they read),
         - leeway/models/drift/correction.py   # physics and decoder inputs
-        - leeway/objectprop.py
+        - leeway/leeway_table.py
         - leeway/data/windows.py
         - leeway/data/catalogue.py
         - leeway/io/predictions.py
@@ -303,7 +303,7 @@ stages:
       - stages/calibrate.py
       - leeway/evaluation/calibration.py
       - leeway/containment.py
-      - leeway/objectprop.py
+      - leeway/leeway_table.py
       - leeway/models/baselines.py
       - leeway/data/windows.py
       - leeway/data/catalogue.py
@@ -372,7 +372,7 @@ stages:
         - data/params.checked        # params.yaml valid (check_params)
         - stages/evaluate.py
         - leeway/evaluation
-        - leeway/models/ensemble.py     # the ensemble of the networks
+        - leeway/models/network_ensemble.py     # the ensemble of the networks
         - leeway/models/ridge.py        # the ridge correction's name and label
         - leeway/models/baselines.py
         - leeway/models/baseline_run.py

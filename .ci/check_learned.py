@@ -13,9 +13,9 @@ import numpy as np
 import xarray as xr
 
 from leeway.data.catalogue import load_catalogue
-from leeway.data.forcing import Field, Forcing
+from leeway.data.readers.forcing import Field, Forcing
 from leeway.forecast.learned import learned_forecast
-from leeway.models.ensemble import ENSEMBLE, members
+from leeway.models.network_ensemble import ENSEMBLE, members
 from leeway.params import load_params
 
 

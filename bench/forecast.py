@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from leeway.data.forcing import read_forcing
+from leeway.data.readers.forcing import read_forcing
 from leeway.forecast import read_fixes
-from leeway.forecast.ensemble import EARTH_RADIUS_M, EnsembleSettings, leeway_ensemble
-from leeway.objectprop import category
+from leeway.forecast.trajectory_ensemble import EARTH_RADIUS_M, EnsembleSettings, leeway_ensemble
+from leeway.leeway_table import category
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "data" / "examples"
 CAT = "LIFE-RAFT-NB-2"

@@ -130,7 +130,7 @@ def _forecast(args) -> None:
     from leeway.forecast import RequestError, run
     from leeway.forecast.output import check_targets, write_all
     from leeway.forecast.request import CLI_FLAGS
-    from leeway.objectprop import load_categories
+    from leeway.leeway_table import load_categories
 
     if args.list_categories:
         for key, c in load_categories().items():

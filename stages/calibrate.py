@@ -10,7 +10,7 @@ import numpy as np
 from leeway.data.catalogue import load_catalogue
 from leeway.evaluation.calibration import calibrate, calibration_dataset, markdown
 from leeway.io import atomic_write_text, provenance, read_dataset, write_dataset
-from leeway.objectprop import category
+from leeway.leeway_table import category
 from leeway.params import ParamsError, load_params, params_hash
 from leeway.plots import plot_calibration, save_figure
 from leeway.progress import track

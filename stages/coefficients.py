@@ -5,12 +5,11 @@ import logging
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
 from leeway.data.catalogue import load_catalogue
 from leeway.io import atomic_write_text, provenance, read_dataset, write_dataset
-from leeway.models.coefficients.cnn import LABELS, PAPER_TABLE_III
 from leeway.models.coefficients.predict import catalogue_coefficients
+from leeway.models.coefficients.report import object_coefficients_dataset, table_iii
 from leeway.models.coefficients.train import TrainConfig, check_images, save_weights, split, train
 from leeway.params import load_params, params_hash
 from leeway.plots import plot_cnn_curves, plot_cnn_scatter, plot_object_coefficients, save_figure
@@ -45,40 +44,13 @@ def main() -> None:
         log.info("%s: val MSE %.4f, MAE %.4f (best epoch %d of %d)", variant, res.metrics["val_mse"],
                  res.metrics["val_mae"], res.metrics["best_epoch"], res.metrics["epochs_run"])
 
-    lines = ["# Table III: validation-set performance of the coefficient CNNs", "",
-             f"Ours: {len(train_idx)} training / {len(val_idx)} validation images of the simulated CFD "
-             f"dataset ({len(x)} geometries, Re = {p.cfd_label.reynolds:g} x size, Mach {p.cfd.mach}). "
-             "MSE and MAE in coefficient units over both outputs (C_D, C_L).",
-             "Paper: 179 geometries, its own CFD labels. The two are different datasets: compare "
-             "the ranking, not the numbers.", "",
-             "| Model | MSE (ours) | MAE (ours) | MSE (paper) | MAE (paper) |", "|---|---|---|---|---|"]
-    for v, res in results.items():
-        pm, pa = PAPER_TABLE_III[v]
-        lines.append(f"| {LABELS[v]} | {res.metrics['val_mse']:.4f} | {res.metrics['val_mae']:.4f} "
-                     f"| {pm:.4f} | {pa:.4f} |")
+    lines = table_iii(results, len(train_idx), len(val_idx), p)
     atomic_write_text(a.table, "\n".join(lines) + "\n")
 
     objects = load_catalogue()
     pred, source, imgs = catalogue_coefficients(objects, p, results["lightweight_cnn"].predict)
     pred = pred.astype(np.float32)              # the CNN's precision, as the features read it
-    attrs = lambda u, n: {"units": u, "long_name": n}
-    ds = xr.Dataset(
-        {
-            "cd": ("object", pred[:, 0], attrs("1", "drag coefficient C_D (given, or predicted by the lightweight CNN)")),
-            "cl": ("object", pred[:, 1], attrs("1", "lift coefficient C_L (given, or predicted by the lightweight CNN)")),
-            "source": ("object", np.array(source, dtype=object), attrs("1", "where the pair came from")),
-            "cd_air": ("object", pred[:, 0], attrs("1", "C_D used for the air forces (= cd, as in the paper)")),
-            "cl_air": ("object", pred[:, 1], attrs("1", "C_L used for the air forces (= cl, as in the paper)")),
-            "cd_water": ("object", pred[:, 0], attrs("1", "C_D used for the water forces (= cd, as in the paper)")),
-            "cl_water": ("object", pred[:, 1], attrs("1", "C_L used for the water forces (= cl, as in the paper)")),
-            "image": (("object", "y", "x"), imgs, attrs("1", "silhouette image given to the CNN, 255 = body")),
-        },
-        coords={"object": ("object", [o.id for o in objects], attrs("1", "object identifier")),
-                "y": ("y", geo.y.values, dict(geo.y.attrs)), "x": ("x", geo.x.values, dict(geo.x.attrs))},
-        attrs={"model": "lightweight_cnn", "object_size_lref": c.object_size_lref,
-               "object_angle_deg": c.object_angle_deg,
-               "note": "the paper uses the same coefficients for air and water; so do we by default"},
-    )
+    ds = object_coefficients_dataset(objects, pred, source, imgs, geo.y, geo.x, c)
     used = {"seed": p.seed, "coefficients": c.model_dump(), "labels": labels.attrs.get("params_hash", "")}
     write_dataset(ds, a.out, provenance("coefficients", params_hash(used)))
     metrics = {v: r.metrics for v, r in results.items()}

@@ -5,10 +5,9 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
 from leeway.cfd.case import mesh_spec
-from leeway.cfd.geometry import CHARACTERISTIC_LENGTH, outline, random_shapes, rasterise
+from leeway.cfd.geometry import geometries_dataset, outline, random_shapes, rasterise
 from leeway.cfd.mesh import MeshError, generate_mesh, read_mesh
 from leeway.io import atomic_directory, provenance, write_dataset
 from leeway.params import load_params, params_hash
@@ -44,28 +43,7 @@ def main() -> None:
             images.append(rasterise(outline(shape), g.image_pixels, g.image_extent))
     if not rows:
         raise MeshError("every geometry failed to mesh")
-    px = (np.arange(g.image_pixels) + 0.5) / g.image_pixels * g.image_extent - g.image_extent / 2
-    attrs = lambda u, n: {"units": u, "long_name": n}
-    ds = xr.Dataset(
-        {
-            "family": ("geometry", [s.family for _, s, _ in rows], attrs("1", "shape family")),
-            "size": ("geometry", [s.size for _, s, _ in rows], attrs("L_ref", "characteristic length c")),
-            "angle_deg": ("geometry", [s.angle_deg for _, s, _ in rows],
-                          attrs("degree", "orientation to the free stream, counter-clockwise")),
-            "aspect": ("geometry", [s.aspect for _, s, _ in rows], attrs("1", "minor/major extent ratio")),
-            "n_cells": ("geometry", np.array([n for *_, n in rows], np.int32), attrs("1", "mesh cells")),
-            "mesh_file": ("geometry", [f"{name}.msh" for name, *_ in rows], attrs("1", "mesh file in data/cfd/meshes")),
-            "image": (("geometry", "y", "x"), np.stack(images),
-                      attrs("1", "grayscale silhouette, 255 = body; row 0 is the top (largest y)")),
-        },
-        coords={
-            "geometry": ("geometry", [name for name, *_ in rows], attrs("1", "geometry identifier")),
-            "y": ("y", px[::-1], attrs("L_ref", "image row centre")),
-            "x": ("x", px, attrs("L_ref", "image column centre")),
-        },
-        attrs={"characteristic_length": "; ".join(f"{k}: {v}" for k, v in CHARACTERISTIC_LENGTH.items()),
-               "failed": "; ".join(failed) or "none"},
-    )
+    ds = geometries_dataset(rows, images, failed, g.image_pixels, g.image_extent)
     used = {"seed": p.seed, "geometries": g.model_dump(), "mesh": p.cfd.mesh.model_dump()}
     write_dataset(ds, a.out, provenance("geometries", params_hash(used)))
     from leeway.cfd.geometry import Shape

@@ -20,7 +20,7 @@ import pytest
 from conftest import REPO
 
 from leeway.cli import main
-from leeway.data.lake.formats import nmea_checksum
+from leeway.data.readers.lake_logs import nmea_checksum
 
 PARAMS = REPO / "params.yaml"
 OUT = "out"

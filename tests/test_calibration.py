@@ -8,8 +8,8 @@ import xarray as xr
 from leeway.containment import area_m2, ellipses, inside, outline
 from leeway.data.windows import FORCING_MODES, INTEGRANDS, TEST, TRAIN, integrands
 from leeway.evaluation.calibration import ENSEMBLES, LEVELS, calibrate, draw, members, residual_spread
+from leeway.leeway_table import category, fitted_category
 from leeway.models.baselines import leeway_folds
-from leeway.objectprop import category, fitted_category
 
 TRUE = dict(coef=np.array([0.03, 0.02, 0.01, -0.005]), fix=0.3, sigma=(0.02, 0.015))
 

@@ -12,9 +12,9 @@ import pytest
 import xarray as xr
 
 from leeway.data.catalogue import CatalogueObject, load_catalogue
-from leeway.data.drifters.format import read_tracks
 from leeway.data.drifters.ingest import ingest_directory
 from leeway.data.drifters.simulate import leeway_velocity
+from leeway.data.readers.drifter_tracks import read_tracks
 from leeway.data.windows import TEST, TRAIN, protocol_spec, windows_from_observations
 from leeway.errors import LogError, ParamsError
 from leeway.evaluation.bootstrap import Bootstrap

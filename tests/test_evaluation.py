@@ -193,8 +193,8 @@ def test_the_recent_error_baseline_takes_the_category_laws_where_they_beat_the_f
     """Two objects drifting with different laws: one law fitted over both cannot follow either, their
     own category laws are exact, so the fold takes them (law 1) and its hindcast is the truth. Category
     laws that are wrong (no leeway at all) lose to a law that fits (law 0)."""
+    from leeway.leeway_table import category
     from leeway.models.baselines import category_law, displacement, recent_error_folds
-    from leeway.objectprop import category
 
     l1, l2 = (0.03, 0.01, 0.02, -0.005), (0.01, 0.05, -0.01, 0.02)
     ds, other = _windows_on_a_line("forecast", l1), _windows_on_a_line("forecast", l2)
@@ -306,7 +306,7 @@ def test_the_ensemble_is_scored_on_the_mean_of_its_members_validation_forecasts(
     an error naming the file set."""
     from leeway.errors import ArtifactError
     from leeway.evaluation.selection import choose, validation_ratios
-    from leeway.models.ensemble import ensemble_predictions
+    from leeway.models.network_ensemble import ensemble_predictions
 
     rng = np.random.default_rng(5)
     truth, fold = rng.normal(0, 50, (8, 3, 2)), np.repeat([0, 1], 4)

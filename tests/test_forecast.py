@@ -10,11 +10,11 @@ import xarray as xr
 from conftest import REPO
 
 from leeway.cli import main
-from leeway.data.forcing import Field, Forcing, read_forcing
+from leeway.data.readers.forcing import Field, Forcing, read_forcing
 from leeway.errors import UsageError
 from leeway.forecast import forecast, read_fixes
-from leeway.forecast.ensemble import EARTH_RADIUS_M, EnsembleSettings
-from leeway.objectprop import LeewayCategory, category, load_categories
+from leeway.forecast.trajectory_ensemble import EARTH_RADIUS_M, EnsembleSettings
+from leeway.leeway_table import LeewayCategory, category, load_categories
 
 EX = REPO / "data" / "examples"
 T0 = 1.7e9
@@ -285,7 +285,7 @@ def test_bad_model_choices_are_refused_clearly(case, tmp_path, capsys):
 
 
 def test_the_ensemble_does_not_depend_on_how_its_steps_are_chunked():
-    from leeway.forecast.ensemble import leeway_ensemble
+    from leeway.forecast.trajectory_ensemble import leeway_ensemble
 
     f = read_forcing(EX / "forcing_grid.nc")
     t, lat, lon = read_fixes(EX / "fix.csv")
@@ -333,7 +333,7 @@ def test_bad_learned_forecasts_are_refused_clearly(case, tmp_path, capsys, monke
 def test_a_regular_axis_finds_its_cells_by_arithmetic_as_searchsorted_does():
     import jax.numpy as jnp
 
-    from leeway.forecast.ensemble import _axis_weights, _regular
+    from leeway.forecast.trajectory_ensemble import _axis_weights, _regular
 
     axis = np.round(np.arange(59.65, 60.26, 0.1), 3)
     grid = jnp.asarray(axis)

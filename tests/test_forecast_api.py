@@ -12,10 +12,10 @@ import xarray as xr
 from conftest import REPO
 
 from leeway.cli import main
-from leeway.data.forcing import Field, Forcing
+from leeway.data.readers.forcing import Field, Forcing
 from leeway.forecast import Fixes, ForecastRequest, ForecastResult, NewObject, RequestError, run
-from leeway.forecast.ensemble import EARTH_RADIUS_M
-from leeway.objectprop import category
+from leeway.forecast.trajectory_ensemble import EARTH_RADIUS_M
+from leeway.leeway_table import category
 
 EX = REPO / "data" / "examples"
 T0 = 1.7e9
@@ -137,8 +137,8 @@ def test_recent_error_adds_the_decaying_residual_of_the_track_exactly(T_hours):
     """Current 0.1 m/s east, no wind, the object seen drifting at 0.3 m/s east for an hour: r0 = 0.2 m/s
     east; each Euler step of dt adds r0 exp(-k dt / T) dt to the physics (to round-off), and the
     displacement tends to r0 T (1 - exp(-tau / T)) as dt -> 0."""
-    from leeway.forecast.ensemble import EnsembleSettings
     from leeway.forecast.physics import recent_error
+    from leeway.forecast.trajectory_ensemble import EnsembleSettings
 
     f = Forcing(uniform(0.0, 0.0, "wind"), uniform(0.1, 0.0, "current"))
     s = EnsembleSettings(members=4, dt_s=600.0, wind_error_mps=0.0, current_error_mps=0.0, seed=2)
@@ -219,10 +219,10 @@ def test_the_stranding_summary_groups_members_by_stretch_of_coast(tmp_path):
     """Ten members stranded along 3 km of one coast from +1 h, five on a point 20 km away at +2 h, five
     afloat: two stretches, largest first, with their shares, ends and first and median times; in the
     summary, the netCDF, the GeoJSON and the KML."""
-    from leeway.forecast.ensemble import EnsembleSettings
     from leeway.forecast.land import ACTIVE, STRANDED
     from leeway.forecast.physics import with_areas
-    from leeway.objectprop import category
+    from leeway.forecast.trajectory_ensemble import EnsembleSettings
+    from leeway.leeway_table import category
 
     t = T0 + np.arange(4) * 3600.0
     k = np.cos(np.deg2rad(60.0))
@@ -259,8 +259,8 @@ def test_the_datum_is_never_on_land():
     lies on the island, so the datum is the afloat member nearest it, and the chart says so;
     with --no-land (no coastline) the median stands."""
     from leeway.forecast.chart import datum
-    from leeway.forecast.ensemble import EnsembleSettings
     from leeway.forecast.land import on_land
+    from leeway.forecast.trajectory_ensemble import EnsembleSettings
 
     t = T0 + np.arange(2) * 3600.0
     lat = np.array([np.full(6, 50.7), [50.78, 50.79, 50.80, 50.55, 50.54, 50.53]])
@@ -285,8 +285,8 @@ def test_search_areas_hold_the_members_afloat_and_only_the_sea(tmp_path):
     from shapely import contains_xy
 
     from leeway.forecast.areas import containment, with_areas
-    from leeway.forecast.ensemble import EnsembleSettings
     from leeway.forecast.land import STRANDED, on_land
+    from leeway.forecast.trajectory_ensemble import EnsembleSettings
 
     rng = np.random.default_rng(0)
     la = np.r_[rng.normal(50.775, 0.008, 200), rng.normal(50.55, 0.01, 200)]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from test_forecast_products import S, cmems, fields, gap_m, grid, hycom, run, twin
 
-from leeway.data.forcing import read_forcing
+from leeway.data.readers.forcing import read_forcing
 from leeway.errors import UsageError
 from leeway.wind import power_law
 

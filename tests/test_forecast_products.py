@@ -17,11 +17,11 @@ import xarray as xr
 from conftest import REPO
 
 from leeway.cli import main
-from leeway.data.forcing import read_forcing
+from leeway.data.readers.forcing import read_forcing
 from leeway.errors import UsageError
 from leeway.forecast import forecast
-from leeway.forecast.ensemble import EARTH_RADIUS_M, EnsembleSettings
-from leeway.objectprop import category
+from leeway.forecast.trajectory_ensemble import EARTH_RADIUS_M, EnsembleSettings
+from leeway.leeway_table import category
 from leeway.utc import parse_utc
 
 T0 = parse_utc("2024-06-15T12:00:00Z")

@@ -60,7 +60,7 @@ def test_the_error_module_is_a_leaf():
 
 
 def test_every_user_error_is_one_family():
-    from leeway.data.lake.formats import LogError
+    from leeway.data.readers.lake_logs import LogError
     from leeway.errors import USER_ERRORS, LeewayError
     from leeway.io import ArtifactError
     from leeway.params import ParamsError
@@ -133,7 +133,7 @@ def test_the_import_graph_is_layered_so_it_has_no_circle():
 
 
 # the forecast package top-down: a module imports only those before it (docs/api.md, "The modules")
-FORECAST_ORDER = ["units", "request", "fixes", "land", "examples", "areas", "ensemble", "chart", "output", "result",
+FORECAST_ORDER = ["units", "request", "fixes", "land", "examples", "areas", "trajectory_ensemble", "chart", "output", "result",
                   "laws", "opendrift_run", "physics", "learned", "api", "__init__"]
 
 

@@ -7,8 +7,8 @@ import sys
 import pytest
 from conftest import REPO
 
-from leeway.data.lake.formats import LogError, nmea_checksum
 from leeway.data.lake.ingest import ingest
+from leeway.data.readers.lake_logs import LogError, nmea_checksum
 
 
 def run_ingest(raw, params, objects):

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from leeway.data.lake.formats import FT_TO_M, parse_utc, read_nmea_track, rmc_sentence
 from leeway.data.lake.ingest import ingest
 from leeway.data.lake.instruments import write_raw_logs
 from leeway.data.lake.simulate import simulate
+from leeway.data.readers.lake_logs import FT_TO_M, parse_utc, read_nmea_track, rmc_sentence
 
 
 @pytest.fixture(scope="module")

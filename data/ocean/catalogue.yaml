@@ -1,4 +1,4 @@
-# Object types of the synthetic ocean drifter set (drifters.catalogue; format: leeway/data/drifters/catalogue.py).
+# Object types of the synthetic ocean drifter set (datasets.ocean.catalogue; format: leeway/data/catalogue.py).
 #   air_area_m2 (A_a) and water_area_fraction (A_w / A_a): the areas the wind and the water act on
 #     (a drogue adds water area); cd/cl given directly, or silhouette_m (plan view, metres) for the
 #     coefficient CNN of the coefficients stage.

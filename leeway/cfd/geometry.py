@@ -122,3 +122,32 @@ def rasterise(polygon: np.ndarray, pixels: int = 128, extent: float = 2.5,
     img = Image.new("L", (n, n), 0)
     ImageDraw.Draw(img).polygon(xy, fill=255)
     return np.asarray(img.resize((pixels, pixels), Image.Resampling.BOX), dtype=np.uint8)
+
+
+def geometries_dataset(rows: list, images: list, failed: list[str], pixels: int, extent: float):
+    """The meshed geometries (``rows`` = [(name, Shape, cells)]) with their ``pixels``-square images
+    of side ``extent`` and the "name: reason" of those that failed to mesh: ``geometries.nc``."""
+    import xarray as xr
+
+    px = (np.arange(pixels) + 0.5) / pixels * extent - extent / 2
+    attrs = lambda u, n: {"units": u, "long_name": n}
+    return xr.Dataset(
+        {
+            "family": ("geometry", [s.family for _, s, _ in rows], attrs("1", "shape family")),
+            "size": ("geometry", [s.size for _, s, _ in rows], attrs("L_ref", "characteristic length c")),
+            "angle_deg": ("geometry", [s.angle_deg for _, s, _ in rows],
+                          attrs("degree", "orientation to the free stream, counter-clockwise")),
+            "aspect": ("geometry", [s.aspect for _, s, _ in rows], attrs("1", "minor/major extent ratio")),
+            "n_cells": ("geometry", np.array([n for *_, n in rows], np.int32), attrs("1", "mesh cells")),
+            "mesh_file": ("geometry", [f"{name}.msh" for name, *_ in rows], attrs("1", "mesh file in data/cfd/meshes")),
+            "image": (("geometry", "y", "x"), np.stack(images),
+                      attrs("1", "grayscale silhouette, 255 = body; row 0 is the top (largest y)")),
+        },
+        coords={
+            "geometry": ("geometry", [name for name, *_ in rows], attrs("1", "geometry identifier")),
+            "y": ("y", px[::-1], attrs("L_ref", "image row centre")),
+            "x": ("x", px, attrs("L_ref", "image column centre")),
+        },
+        attrs={"characteristic_length": "; ".join(f"{k}: {v}" for k, v in CHARACTERISTIC_LENGTH.items()),
+               "failed": "; ".join(failed) or "none"},
+    )

@@ -12,6 +12,8 @@ import os
 import traceback
 from dataclasses import dataclass
 
+import numpy as np
+
 from leeway.cfd.geometry import Shape
 from leeway.params import Cfd
 from leeway.progress import Progress
@@ -141,3 +143,47 @@ def run_sweep(tasks: list[Task], cfg: Cfd, scheduler_address: str = "", n_worker
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+SCALARS = ("cd_mean", "cd_std", "cl_mean", "cl_std", "cl_amplitude", "strouhal", "converged",
+           "run_time_s", "n_cells", "steps", "jacobians")
+
+
+def histories(datasets) -> dict:
+    """Every case's C_D/C_L history, padded with NaN to the longest (steady: per pseudo-step)."""
+    n = max(ds.sizes["time"] for ds in datasets)
+
+    def pad(name):
+        out = np.full((len(datasets), n), np.nan)
+        for i, ds in enumerate(datasets):
+            v = ds.time.values if name == "time" else ds[name].values
+            out[i, : v.size] = v
+        return out
+
+    doc = {"time": ("1", "time t/t* (unsteady) or pseudo-step (steady) of the history sample"),
+           "cd": ("1", "instantaneous drag coefficient history"),
+           "cl": ("1", "instantaneous lift coefficient history")}
+    return {f"{k}_history" if k != "time" else "history_time":
+            (("geometry", "sample"), pad(k), {"units": u, "long_name": d, "allow_nan": 1})
+            for k, (u, d) in doc.items()}
+
+
+def labels_dataset(geo, tasks: list[Task], results: list[dict], cfg: Cfd):
+    """(labels, indices of the solved cases, "name: reason" of the failed) from a sweep's ``results``
+    over the geometries ``geo`` (failed cases excluded; every case failing is an error)."""
+    ok = [i for i, r in enumerate(results) if r["ok"]]
+    failed = [f"{results[i]['name']}: {results[i]['reason']}" for i in range(len(results)) if i not in ok]
+    if not ok:
+        raise RuntimeError("every CFD case failed: " + "; ".join(failed))
+    sel = geo.isel(geometry=ok)
+    data = {k: np.array([float(results[i]["dataset"][k]) for i in ok]) for k in SCALARS}
+    ds = sel[["family", "size", "angle_deg", "aspect"]].copy()
+    ds["reynolds"] = ("geometry", np.array([tasks[i].reynolds for i in ok]),
+                      {"units": "1", "long_name": "Reynolds number u_inf c / nu"})
+    for k in SCALARS:
+        src = results[ok[0]]["dataset"][k]
+        ds[k] = ("geometry", data[k].astype(src.dtype), dict(src.attrs))
+    ds = ds.assign(histories([results[i]["dataset"] for i in ok]))
+    ds.attrs = {"failed": "; ".join(failed) or "none", "mach": cfg.mach,
+                "averaging_window": f"t/t* = {cfg.t_avg_start:g} to {cfg.t_end:g}"}
+    return ds, ok, failed

@@ -1,5 +1,5 @@
 """The object catalogue: the lake's objects (``data/objects.yaml``) and a drifter set's object
-types (``drifters.catalogue``) are one kind of thing, read by one loader.
+types (``datasets.<name>.catalogue``) are one kind of thing, read by one loader.
 
 Each entry: ``id`` (file names; what a track's ``object_type`` names), ``name``, ``kind``
 (inflatable / rigid / person), ``description`` (the text the sentence transformer embeds),
@@ -72,7 +72,7 @@ class CatalogueObject(BaseModel):
         """A category of OpenDrift's Leeway table (read as data), checked here, not by a later stage."""
         if key is None:
             return key
-        from leeway.objectprop import load_categories
+        from leeway.leeway_table import load_categories
 
         keys = list(load_categories())
         if key not in keys:

@@ -1,6 +1,6 @@
 """The forcing a drift model reads: a horizontal vector field (wind at 10 m, or the surface current)
 on a (time, lat, lon) grid, and the pair of them. The bottom of the forcing layer: the readers of
-the products (:mod:`leeway.data.readers`) and of the series (:mod:`leeway.data.forcing`) make these,
+the products (:mod:`leeway.data.readers.products`) and of the series (:mod:`leeway.data.readers.forcing`) make these,
 and import this module; it imports neither."""
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ class Field:
     global_lon: bool = False            # the longitudes go round the globe
     note: str = ""                      # what was read: variables, level, rotation, resampling
     site: tuple | None = None           # (lat, lon) of a one-cell grid: a point series with a known place
-    fallback: bool = False              # no file supplied it: a stated constant (leeway.data.forcing.constant_field)
+    fallback: bool = False              # no file supplied it: a stated constant (leeway.data.readers.forcing.constant_field)
 
     @property
     def gridded(self) -> bool:

@@ -1,4 +1,5 @@
-"""Encoder/decoder windows and leave-one-object-out folds (paper §III-A, Algorithm 2, §IV-B).
+"""Encoder/decoder windows and their folds, for every dataset (paper §III-A, Algorithm 2, §IV-B):
+leave one object (the lake) or one object type (a drifter set) out.
 
 Per object the numeric features are down-sampled by ``[::t_h]`` and cut into windows
 (Eqs. inseq, outseq, tf):
@@ -33,7 +34,9 @@ embeddings and force factors, and a :class:`WindowSpec` naming the inputs and th
 objects and on part of object k (the windows that end within its first ``train_fraction``; test:
 those that start after; windows straddling the boundary are used by neither); ``random`` and
 ``purged`` split object k's own windows as above; ``leave_type_out`` tests on every window of
-type k and trains on the other types alone.  A track's origins are observed fixes only (a sample
+type k and trains on the other types alone, less their windows within ``purge_km`` of a test
+window at an overlapping time (:func:`purge_nearby`: drifters released together share the water).
+A track's origins are observed fixes only (a sample
 filled across a gap is never an origin), and ``window_start`` counts on one axis per object with
 a gap of l_e + l_d between its tracks, so the trainers' validation slice never shares a sample
 with a training window.  Under ``own_history`` the other objects' windows whose targets reach

@@ -2,7 +2,7 @@
 position falls inside their 50 % and 90 % containment areas, per lead (a reliability table).
 
 Two ensembles, both of the leeway law of ``leeway forecast`` (current + downwind and crosswind
-leeway linear in U10, :class:`leeway.objectprop.LeewayCategory`), both strictly causal (the forcing
+leeway linear in U10, :class:`leeway.leeway_table.LeewayCategory`), both strictly causal (the forcing
 after the origin enters through a named forcing-forecast mode, ``hindcast`` or ``persistence``):
 
 * ``leeway_fit`` -- the coefficients of the ``leeway_fit`` baseline (fitted per fold on the
@@ -29,8 +29,8 @@ import xarray as xr
 
 from leeway.containment import area_m2, ellipses, inside
 from leeway.data.windows import FORCING_MODES, INTEGRANDS, TEST, TRAIN
+from leeway.leeway_table import LeewayCategory, fitted_category
 from leeway.models.baselines import displacement, fit_leeway, leeway_forecast, leeway_regressors
-from leeway.objectprop import LeewayCategory, fitted_category
 
 LEVELS = (0.5, 0.9)
 ENSEMBLES = {"leeway_fit": "Leeway fit, fitted spread", "leeway_table": "OpenDrift table category"}

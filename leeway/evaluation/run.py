@@ -33,7 +33,7 @@ from leeway.io import atomic_directory, atomic_write_text, read_dataset
 from leeway.models.baseline_run import OWN_LAW
 from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES, OPENDRIFT_OFF, external_baselines
 from leeway.models.drift import MODELS
-from leeway.models.ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
+from leeway.models.network_ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
 from leeway.models.ridge import RIDGE, RIDGE_LABEL
 from leeway.params import Params
 from leeway.plots import plot_lead_time, plot_trajectories, save_figure

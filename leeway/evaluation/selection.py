@@ -22,7 +22,7 @@ import numpy as np
 from leeway.errors import ArtifactError
 from leeway.io import read_dataset
 from leeway.models.drift import MODELS
-from leeway.models.ensemble import ENSEMBLE, members, same_windows
+from leeway.models.network_ensemble import ENSEMBLE, members, same_windows
 
 VALIDATION_VARS = ["validation_rmse_m", "physics_validation_rmse_m"]
 ENSEMBLE_VARS = ["validation_prediction", "validation_truth", "validation_window_index", "validation_fold_index",

@@ -26,7 +26,7 @@ from leeway.evaluation.tables import FORCING_MODE_TEXT, headline_metrics, headli
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
 from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES, OPENDRIFT_OFF, RULE_BASELINES
 from leeway.models.drift import MODELS
-from leeway.models.ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
+from leeway.models.network_ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
 from leeway.models.ridge import RIDGE, RIDGE_LABEL
 from leeway.plots import save_figure
 

@@ -11,14 +11,14 @@ track-corrected form, OpenDrift), :mod:`~leeway.forecast.laws` (the object's law
 :mod:`~leeway.forecast.request`, the ensemble, land and areas.
 """
 
-from leeway.data.forcing import Forcing, read_forcing
+from leeway.data.readers.forcing import Forcing, read_forcing
 from leeway.forecast.api import run
-from leeway.forecast.ensemble import EnsembleSettings
 from leeway.forecast.fixes import read_fixes
 from leeway.forecast.laws import object_category
 from leeway.forecast.physics import forecast
 from leeway.forecast.request import Fixes, ForecastRequest, NewObject, RequestError
 from leeway.forecast.result import FORCING_MODE, ForecastResult
+from leeway.forecast.trajectory_ensemble import EnsembleSettings
 
 __all__ = ["FORCING_MODE", "EnsembleSettings", "Fixes", "Forcing", "ForecastRequest", "ForecastResult", "NewObject",
            "RequestError", "forecast", "object_category", "read_fixes", "read_forcing", "run"]

@@ -9,14 +9,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from leeway.data.forcing import Forcing, read_forcing
-from leeway.forecast.ensemble import EnsembleSettings
+from leeway.data.readers.forcing import Forcing, read_forcing
 from leeway.forecast.fixes import load_fixes
 from leeway.forecast.laws import resolve_object
 from leeway.forecast.learned import learned_ensemble
 from leeway.forecast.physics import check_at_sea, forecast, recent_error
 from leeway.forecast.request import ForecastRequest, fld
 from leeway.forecast.result import ForecastResult
+from leeway.forecast.trajectory_ensemble import EnsembleSettings
 
 
 def settings_of(req: ForecastRequest) -> EnsembleSettings:

@@ -27,7 +27,7 @@ import numpy as np
 
 from leeway.errors import UsageError
 from leeway.forecast.request import ForecastRequest, RequestError, fld
-from leeway.objectprop import LeewayCategory, category, fitted_category, load_categories
+from leeway.leeway_table import LeewayCategory, category, fitted_category, load_categories
 
 CALIBRATION = Path("data/calibration/leeway_fit.nc")
 

@@ -33,10 +33,10 @@ import numpy as np
 import xarray as xr
 
 from leeway.forecast.areas import with_areas
-from leeway.forecast.ensemble import field_at
 from leeway.forecast.request import RequestError, fld
 from leeway.forecast.result import ForecastResult
-from leeway.objectprop import LeewayCategory
+from leeway.forecast.trajectory_ensemble import field_at
+from leeway.leeway_table import LeewayCategory
 
 WINDOWS, MODELS_DIR, PREDICTIONS = Path("data/lake/windows"), Path("data/lake/models"), Path("data/lake/predictions")
 COEFFICIENTS = Path("data/coefficients/object_coefficients.nc")
@@ -99,8 +99,8 @@ def plan(model: str, object_id: str, fixes: tuple, duration_s: float, params, ob
          artifacts: Artifacts = Artifacts()) -> Plan:
     """Check the model, t_h, object, duration and track against the pipeline, and find its artifacts."""
     from leeway.models.drift import MODELS
-    from leeway.models.ensemble import ENSEMBLE
-    from leeway.models.ensemble import members as ensemble_members
+    from leeway.models.network_ensemble import ENSEMBLE
+    from leeway.models.network_ensemble import members as ensemble_members
 
     if model == ENSEMBLE:
         nets = ensemble_members(params.train.common.models)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from leeway.errors import UsageError
-from leeway.objectprop import LeewayCategory
+from leeway.leeway_table import LeewayCategory
 
 
 def _opendrift_axes(f, lat0: float, lon0: float):
@@ -57,15 +57,15 @@ def _cf_forcing_file(forcing, path: Path, lat0: float, lon0: float) -> None:
 def opendrift_ensemble(forcing, cat: LeewayCategory, lat0: float, lon0: float, t0: float, n_steps: int, settings,
                        land: bool = True):
     """OpenDrift's Leeway: positions (n_steps + 1, M) in degrees at t0 + k dt_s (longitudes
-    continuous about the fix) and statuses (:class:`leeway.forecast.ensemble.Ensemble`)."""
+    continuous about the fix) and statuses (:class:`leeway.forecast.trajectory_ensemble.Ensemble`)."""
     import logging
     from datetime import UTC, datetime, timedelta
 
     from opendrift.models.leeway import Leeway
     from opendrift.readers import reader_netCDF_CF_generic
 
-    from leeway.forecast.ensemble import Ensemble
     from leeway.forecast.land import ACTIVE, OUTSIDE, STRANDED
+    from leeway.forecast.trajectory_ensemble import Ensemble
 
     if cat.std_mode != "table":
         raise UsageError("--model opendrift runs OpenDrift's own table categories; give a catalogue --object or "

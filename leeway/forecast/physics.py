@@ -1,6 +1,6 @@
 """The physics ensemble: the operational leeway model (downwind and crosswind leeway linear in the
 10 m wind, plus the current) run as a seeded JAX ensemble with land and domain status
-(:mod:`leeway.forecast.ensemble`, :mod:`leeway.forecast.land`), or OpenDrift's Leeway on the same
+(:mod:`leeway.forecast.trajectory_ensemble`, :mod:`leeway.forecast.land`), or OpenDrift's Leeway on the same
 forcing (:mod:`leeway.forecast.opendrift_run`); and the track-corrected forecast: the same physics
 plus the decaying persistence of its recent error (:func:`recent_error`), the strongest
 non-learned forecaster of the pipeline's tables (``recent_error`` in :mod:`leeway.models.baselines`).
@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from leeway.data.forcing import Field, Forcing
+from leeway.data.readers.forcing import Field, Forcing
 from leeway.forecast.areas import with_areas
-from leeway.forecast.ensemble import EnsembleSettings, field_at, leeway_ensemble
 from leeway.forecast.request import RequestError, fld
 from leeway.forecast.result import ForecastResult
-from leeway.objectprop import LeewayCategory
+from leeway.forecast.trajectory_ensemble import EnsembleSettings, field_at, leeway_ensemble
+from leeway.leeway_table import LeewayCategory
 
 ENGINES = ("table", "leeway-fit", "opendrift")   # the law runs in our ensemble (table, leeway-fit) or OpenDrift's
 RECENT_S = 3600.0                   # the recent track: the fixes of the last hour before the last fix (at least two)

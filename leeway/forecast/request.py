@@ -2,7 +2,7 @@
 
 A :class:`ForecastRequest` holds the object (a catalogue id, a leeway category, or a
 :class:`NewObject` described by silhouette, text and areas), the fixes (a file or arrays), the
-forcing (files as downloaded, or an already-read :class:`leeway.data.forcing.Forcing`), the
+forcing (files as downloaded, or an already-read :class:`leeway.data.readers.forcing.Forcing`), the
 duration and output step, the ensemble settings, land on or off and the drift model.
 :meth:`ForecastRequest.validate` checks every value before anything is read or computed; a
 :class:`RequestError` names the field (``hours``, ``new_object.air_area_m2``, ...) so that a Python
@@ -97,7 +97,7 @@ class ForecastRequest:
 
     ``fixes``: a CSV ``time,lat,lon`` or CF trajectory netCDF, or arrays (:class:`Fixes` or a
     ``(time, lat, lon)`` tuple, POSIX s UTC). ``forcing``: one or more files as downloaded (wind and
-    current may come in different files), or a :class:`leeway.data.forcing.Forcing`.
+    current may come in different files), or a :class:`leeway.data.readers.forcing.Forcing`.
     ``model``: ``table``, ``leeway-fit``, ``opendrift``, ``recent-error`` (:data:`PHYSICS_MODELS`)
     or a learned model of the pipeline (``rnn``, ..., ``ensemble``)."""
 

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from leeway.data.forcing import Forcing
-from leeway.forecast.ensemble import EnsembleSettings
+from leeway.data.readers.forcing import Forcing
 from leeway.forecast.land import STATUS_MEANINGS, STRANDED
+from leeway.forecast.trajectory_ensemble import EnsembleSettings
 from leeway.forecast.units import KM2_PER_NM2
-from leeway.objectprop import LeewayCategory
+from leeway.leeway_table import LeewayCategory
 
 FORCING_MODE = "forcing-forecast"   # the forcing files *are* the forecast: nothing after the last fix but them
 

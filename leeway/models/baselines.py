@@ -111,7 +111,7 @@ def per_window(ds: xr.Dataset, c: np.ndarray) -> np.ndarray:
 
 
 def category_law(cat) -> np.ndarray:
-    """(a_d, b_d, a_c, b_c) of a leeway category (:class:`leeway.objectprop.LeewayCategory`) in this
+    """(a_d, b_d, a_c, b_c) of a leeway category (:class:`leeway.leeway_table.LeewayCategory`) in this
     module's law: its downwind line, and the mean of its two crosswind sides (the crosswind leeway
     expected of an object as likely on either tack), to the right of downwind (OpenDrift's
     positive crosswind points left)."""
@@ -129,7 +129,7 @@ def category_laws(objects: list, p) -> np.ndarray | None:
     import logging
 
     from leeway.errors import ParamsError
-    from leeway.objectprop import category
+    from leeway.leeway_table import category
 
     by_kind = {"inflatable": p.opendrift.inflatable, "rigid": p.opendrift.rigid}
     try:

@@ -1,6 +1,6 @@
 """Drifter datasets: CF trajectory files of any number of tracks, with model forcing along them.
 
-* :mod:`leeway.data.drifters.format` -- the documented input format (one CF trajectory netCDF per
+* :mod:`leeway.data.readers.drifter_tracks` -- the documented input format (one CF trajectory netCDF per
   track, or a CF DSG file holding many) and its validation;
 * :mod:`leeway.data.drifters.ingest` -- tracks onto a regular time grid, gaps splitting them, east/north
   about each segment's own first fix: the ragged observations contract;

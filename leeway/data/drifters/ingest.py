@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from leeway.data.drifters.format import Track, read_tracks
 from leeway.data.observations import Trajectory, observations_dataset
+from leeway.data.readers.drifter_tracks import Track, read_tracks
 from leeway.errors import LogError
 from leeway.geo import LocalFrame
 
@@ -71,7 +71,7 @@ def _why(t: Tally, tr: Track, dt: float, tol: float, grid_phase: str, key: str =
 def read_fields(folder: Path) -> dict:
     """Gridded CF wind and current fields of ``folder/*.nc`` (by standard_name, as `leeway forecast`
     reads them): {"wind": [Field, ...], "current": [...]}."""
-    from leeway.data.forcing import read_field
+    from leeway.data.readers.forcing import read_field
     from leeway.errors import UsageError
 
     out = {"wind": [], "current": []}

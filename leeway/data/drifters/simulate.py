@@ -26,6 +26,7 @@ The truth (true forcing and positions every ``dt_s``) goes to a separate file fo
 
 from __future__ import annotations
 
+import logging
 from datetime import datetime
 
 import numpy as np
@@ -33,6 +34,8 @@ import xarray as xr
 
 from leeway.drag import RHO_AIR, RHO_WATER
 from leeway.geo import LocalFrame
+
+log = logging.getLogger("leeway.ocean")
 
 M2_H = 12.4206
 OMEGA = 7.2921e-5
@@ -179,3 +182,43 @@ def track_file(fixes: dict, otype: str, tid: str) -> xr.Dataset:
 
 def epoch_seconds(iso: str) -> float:
     return datetime.fromisoformat(iso.replace("Z", "+00:00")).timestamp()
+
+
+def truth_dataset(truths: list, types: list, hidden: dict) -> xr.Dataset:
+    """The truth of the synthetic set (true forcing, positions, leeway on the simulator's steps, the
+    hidden coefficients) from ``truths`` = [(track id, type id, truth, fixes)], for the figures; the
+    forecaster never reads it."""
+    A = lambda u, nm: {"units": u, "long_name": nm}
+    st = lambda key, j: np.stack([tr[2][key][:, j] for tr in truths])
+    return xr.Dataset(
+        {"wind_east_mps": (("track", "time"), st("wind", 0), A("m s-1", "true 10 m wind, east")),
+         "wind_north_mps": (("track", "time"), st("wind", 1), A("m s-1", "true 10 m wind, north")),
+         "current_east_mps": (("track", "time"), st("current", 0), A("m s-1", "true surface current, east")),
+         "current_north_mps": (("track", "time"), st("current", 1), A("m s-1", "true surface current, north")),
+         "leeway_east_mps": (("track", "time"), st("leeway", 0), A("m s-1", "true leeway (object - current), east")),
+         "leeway_north_mps": (("track", "time"), st("leeway", 1), A("m s-1", "true leeway, north")),
+         "east_m": (("track", "time"), st("pos", 0), A("m", "true position east of the release")),
+         "north_m": (("track", "time"), st("pos", 1), A("m", "true position north of the release")),
+         "release_lat": ("track", np.array([tr[2]["lat0"] for tr in truths]), A("degrees_north", "release latitude")),
+         "release_lon": ("track", np.array([tr[2]["lon0"] for tr in truths]), A("degrees_east", "release longitude")),
+         "object_type": ("track", np.array([tr[1] for tr in truths], dtype=object), A("1", "catalogue type")),
+         "hidden_cd_air": ("type", np.array([hidden[t.id][0] for t in types]), A("1", "hidden true air C_D")),
+         "hidden_cd_water": ("type", np.array([hidden[t.id][1] for t in types]), A("1", "hidden true water C_D")),
+         "hidden_cl_abs": ("type", np.array([hidden[t.id][2] for t in types]), A("1", "hidden true |C_L|"))},
+        coords={"track": ("track", [tr[0] for tr in truths], A("1", "track identifier")),
+                "type": ("type", [t.id for t in types], A("1", "catalogue type")),
+                "time": ("time", truths[0][2]["t"], A("seconds since 1970-01-01T00:00:00Z", "time (UTC)"))},
+        attrs={"note": "the truth of the synthetic ocean set; the forecaster never reads this file"})
+
+
+def log_forcing_errors(truths: list) -> None:
+    """Log the forcing model's errors at the fixes (what the README states): wind and current RMS and mean."""
+    werr, cerr = [], []
+    for _, _, truth, fixes in truths:
+        at = [np.stack([np.interp(fixes["t"], truth["t"], truth[k][:, j]) for j in range(2)], 1) for k in ("wind", "current")]
+        werr.append(fixes["wind"] - at[0])
+        cerr.append(fixes["current"] - at[1])
+    werr, cerr = np.concatenate(werr), np.concatenate(cerr)
+    log.info("forcing model errors at the fixes: wind RMS %.2f m/s (mean %s), current RMS %.3f m/s (mean %s); "
+             "%d tracks, %d fixes", np.sqrt((werr ** 2).sum(1).mean()), np.round(werr.mean(0), 2).tolist(),
+             np.sqrt((cerr ** 2).sum(1).mean()), np.round(cerr.mean(0), 3).tolist(), len(truths), len(werr))

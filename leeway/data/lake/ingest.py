@@ -28,8 +28,8 @@ import numpy as np
 import xarray as xr
 
 from leeway.data.catalogue import CatalogueObject
-from leeway.data.lake.formats import FT_TO_M, PROBE_HEADER, WIND_HEADER, LogError, format_utc, read_csv_log, read_nmea_track
 from leeway.data.observations import Trajectory, observations_dataset
+from leeway.data.readers.lake_logs import FT_TO_M, PROBE_HEADER, WIND_HEADER, LogError, format_utc, read_csv_log, read_nmea_track
 from leeway.geo import LocalFrame, bearing_to_vector
 from leeway.params import Ingest, Instruments, Site
 from leeway.wind import power_law

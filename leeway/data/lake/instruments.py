@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from leeway.data.catalogue import CatalogueObject
-from leeway.data.lake.formats import FT_TO_M, parse_utc, rmc_sentence, write_nmea, write_probe_csv, write_wind_csv
 from leeway.data.lake.simulate import LakeRun, _ou
+from leeway.data.readers.lake_logs import FT_TO_M, parse_utc, rmc_sentence, write_nmea, write_probe_csv, write_wind_csv
 from leeway.geo import LocalFrame, vector_to_bearing
 from leeway.params import Experiment, Instruments, Site
 

@@ -3,7 +3,7 @@
 The paper's measurements are not public.  This module integrates the motion of the five
 objects under the air and water drag and lift of §II-C, with hidden "true" coefficients,
 in a wind that gusts and turns, a slowly varying current and wind chop, and then writes
-what the instruments would have logged (see :mod:`leeway.data.lake.formats`).
+what the instruments would have logged (see :mod:`leeway.data.readers.lake_logs`).
 
 Physics, per object (x = east, y = north):
 

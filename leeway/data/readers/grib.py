@@ -2,7 +2,7 @@
 GFS ``pgrb2`` files (``UGRD``/``VGRD`` at 10 m above ground), a national weather service's wind.
 
 :func:`open_grib` turns the file's messages of one field into the layout of a CF netCDF product, so
-that :func:`leeway.data.readers.read_product` finds, checks and converts it exactly as it does a
+that :func:`leeway.data.readers.products.read_product` finds, checks and converts it exactly as it does a
 netCDF file (the same level choice, power law, units, longitudes, land and plausibility checks):
 
 * **which messages**: wind is the u/v pair (``standard_name`` eastward/northward_wind, as ecCodes

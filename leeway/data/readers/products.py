@@ -1,6 +1,7 @@
 """Wind and current as the products come: ERA5 (old and new CDS netCDF), CMEMS, GFS through NCSS,
-HYCOM, MET Norway's projected grids, ROMS output (:mod:`leeway.data.roms`), any CF netCDF, or GRIB2 (ECMWF open data, GFS pgrb2: through
-:mod:`leeway.data.grib`, then as a netCDF file) -- read into one :class:`~leeway.data.forcing.Field`
+HYCOM, MET Norway's projected grids, ROMS output (:mod:`leeway.data.readers.roms`), any CF netCDF,
+or GRIB2 (ECMWF open data, GFS pgrb2: through :mod:`leeway.data.readers.grib`, then as a netCDF
+file) -- read into one :class:`~leeway.data.fields.Field`
 on a regular (time, lat, lon) grid in m/s, east/north.
 
 What is found how (as OpenDrift's readers and cf_xarray find it):
@@ -199,10 +200,10 @@ def _level(ds, u, dim: str, what: str, where: str) -> tuple[int, float, str]:
 
 def read_product(path: str | Path, what: str):
     """The ``what`` ("wind" at 10 m, or "current" at the surface) of a netCDF product (or a GRIB
-    file, :mod:`leeway.data.grib`) as a Field, or a UsageError naming the file and what was expected."""
+    file, :mod:`leeway.data.readers.grib`) as a Field, or a UsageError naming the file and what was expected."""
     import xarray as xr
 
-    from leeway.data.grib import is_grib, open_grib
+    from leeway.data.readers.grib import is_grib, open_grib
 
     path = Path(path)
     where = str(path)
@@ -214,7 +215,7 @@ def read_product(path: str | Path, what: str):
             ds = xr.open_dataset(path, decode_times=False, mask_and_scale=True)
         except (OSError, ValueError) as exc:
             raise UsageError(f"{path}: not a readable netCDF file ({str(exc)[:120]})") from None
-        from leeway.data.roms import is_roms, roms_current
+        from leeway.data.readers.roms import is_roms, roms_current
 
         if what == "current" and is_roms(ds):     # ROMS's staggered C-grid: to rho points, east/north
             with ds:

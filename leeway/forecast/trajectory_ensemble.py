@@ -4,7 +4,7 @@ own downwind and crosswind leeway, under forcing errors, all members advanced to
 Per member, as OpenDrift's Leeway (and the USCG SAROPS model it follows) draws them: the crosswind
 side (right or left of downwind, even odds), a downwind perturbation ``r_dw ~ N(0, 1)`` (redrawn
 while the downwind slope would turn negative) and a crosswind one ``r_cw ~ N(0, 1)``; with the
-category's coefficients (:meth:`leeway.objectprop.LeewayCategory.coefficients`: slope, offset and
+category's coefficients (:meth:`leeway.leeway_table.LeewayCategory.coefficients`: slope, offset and
 their spreads)::
 
     DWL = (dw_slope + r_dw dw_slope_std) U10 + dw_offset + r_dw dw_offset_std        [m/s]
@@ -28,9 +28,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from leeway.data.forcing import Field, Forcing
+from leeway.data.readers.forcing import Field, Forcing
 from leeway.geo import EARTH_RADIUS_M  # noqa: E402,F401  (re-exported)
-from leeway.objectprop import LeewayCategory
+from leeway.leeway_table import LeewayCategory
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ Nordic-4km, most regional ocean models' files as they are served.
 ROMS stores the current's components on their own grids, ``u`` on ``(eta_u, xi_u)`` between rho
 points along xi, ``v`` on ``(eta_v, xi_v)`` between rho points along eta, in the grid's own
 directions, over terrain-following ``s_rho`` levels, with no standard names.  :func:`roms_current`
-turns that into a CF product's layout, so that :func:`leeway.data.readers.read_product` resamples,
+turns that into a CF product's layout, so that :func:`leeway.data.readers.products.read_product` resamples,
 fills land and checks it as it does a projected netCDF grid:
 
 * **to rho points**: u averaged over its two neighbours along xi, v along eta (ROMS's own

@@ -1,6 +1,6 @@
 """Wind and current forecasts for `leeway forecast`: point time series (CSV or netCDF) or gridded
-fields as the products come (:mod:`leeway.data.readers`: ERA5, CMEMS, GFS, HYCOM, MET Norway, any
-CF netCDF, GRIB2 through :mod:`leeway.data.grib`).
+fields as the products come (:mod:`leeway.data.readers.products`: ERA5, CMEMS, GFS, HYCOM, MET Norway, any
+CF netCDF, GRIB2 through :mod:`leeway.data.readers.grib`).
 
 Every field becomes a :class:`leeway.data.fields.Field` on a regular (time, lat, lon) grid; a time series at a point is
 a grid of one latitude and one longitude (it applies wherever the object drifts). Values are in m/s,
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from leeway.data.fields import MAX_SITE_DISTANCE_M, Field, Forcing, to_10m  # noqa: F401  (the forcing's types, re-exported)
-from leeway.data.readers import MAX_SPEED_MPS, read_product
+from leeway.data.readers.products import MAX_SPEED_MPS, read_product
 from leeway.errors import UsageError
 from leeway.utc import parse_utc
 
@@ -86,7 +86,7 @@ def read_field(path: str | Path, what: str) -> Field:
         raise UsageError(f"{path}: no such forcing file")
     if path.suffix.lower() == ".csv":
         return _read_csv(path, what)
-    from leeway.data.grib import is_grib
+    from leeway.data.readers.grib import is_grib
 
     if path.suffix.lower() in (".nc", ".nc4", ".netcdf", ".cdf") or is_grib(path):
         return read_product(path, what)
