@@ -109,3 +109,60 @@ def test_each_objects_own_law_is_fitted_on_its_own_training_windows_only():
     np.testing.assert_array_equal(own[0][2][0], own[1][2][0])
     assert not np.array_equal(pooled[0][0][0], pooled[1][0][0])
     assert not np.array_equal(own[0][0][0], pooled[0][0][0])
+
+
+def test_an_exact_m2_and_inertial_residual_is_forecast_to_round_off(tmp_path):
+    """Drifters moving with a mean velocity plus an M2 tidal and an inertial oscillation of their own
+    (each track its amplitudes and phases), in no wind and no current: every law is zero, the residual
+    is exactly the harmonic model, so the fit of the six encoder fixes (penalty 0, chosen on the
+    training windows) forecasts the whole 12-h decoder to round-off, in both forcing modes."""
+    from test_drifters import T0, H, types, write_track
+
+    from leeway.data.drifters.ingest import ingest_directory
+    from leeway.data.windows import FORCING_MODES, protocol_spec, windows_from_observations
+    from leeway.geo import LocalFrame
+    from leeway.models.harmonic import M2_PERIOD_S, frequencies, harmonic_folds
+
+    rng = np.random.default_rng(4)
+    w_m2, w_f = frequencies(np.array([50.0]))[0]
+    assert w_m2 == pytest.approx(2 * np.pi / M2_PERIOD_S) and w_f == pytest.approx(1.117e-4, rel=1e-3)
+    t = T0 + np.arange(60) * H
+    for j in range(3):
+        for k in range(2):
+            m, a, b = rng.normal(0, 0.1, 2), rng.normal(0, 0.1, (2, 2)), rng.normal(0, 0.1, (2, 2))
+            s = t - t[0]
+            pos = m * s[:, None] + sum((a[i] * np.sin(w * s)[:, None] + b[i] * (1 - np.cos(w * s))[:, None]) / w
+                                       for i, w in enumerate((w_m2, w_f)))
+            lat, lon, _ = LocalFrame(50.0, -20.0 + 5 * (2 * j + k)).to_geodetic(pos[:, 0], pos[:, 1])
+            write_track(tmp_path / f"t{j}{k}.nc", t, lat, lon, np.zeros((60, 2)), np.zeros((60, 2)), f"type_{j}")
+    obs = ingest_directory(tmp_path, [o.id for o in types()], H, 600.0, 18, 5.0, 0.11, 2 * H)
+    emb = np.zeros((3, 384), np.float32)
+    ds = windows_from_observations(obs, types(), np.ones((3, 2)), emb,
+                                   protocol_spec("forecast", "leave_type_out", 3600, 6, 12))
+    chosen, idx, preds = harmonic_folds(ds)
+    # no penalty and no decay of the mean: the exact model wins on the training windows
+    assert (chosen[:, :, 0] == 0).all() and np.isinf(chosen[:, :, 1]).all()
+    for k in range(ds.sizes["fold"]):
+        truth = ds.origin.values[idx[k]][:, None] + ds.y_out.values[idx[k]]
+        for mode in range(len(FORCING_MODES)):
+            # the windows store positions in float32 (2 mm at 27 km) and the five-interval fit amplifies
+            # that round-off (condition number ~2e3; exact in float64: the test below)
+            err = np.abs(preds[k][mode] - truth)
+            assert np.median(err) < 0.5 and err.max() < 10.0, (np.median(err), err.max())
+
+
+def test_the_harmonic_fit_of_exact_interval_displacements_is_exact_in_float64():
+    """The fit and extrapolation alone, in float64: five hourly intervals of a mean + M2 + inertial
+    velocity (exactly integrated) give the next 24 h of positions to micrometres."""
+    from leeway.models.harmonic import fit_residual, frequencies, interval_basis, residual_displacement
+
+    rng = np.random.default_rng(5)
+    w, H = frequencies(np.array([42.0])), 3600.0
+    m, a, b = rng.normal(0, 0.1, 2), rng.normal(0, 0.1, (2, 2)), rng.normal(0, 0.1, (2, 2))
+    pos = lambda s: m * s[:, None] + sum((a[i] * np.sin(x * s)[:, None] + b[i] * (1 - np.cos(x * s))[:, None]) / x
+                                         for i, x in enumerate(w[0]))
+    x = pos(np.arange(-5, 1) * H)
+    t1 = -H * np.arange(4, -1, -1.0)
+    beta = fit_residual(interval_basis(w, (t1 - H)[None], t1[None]), np.diff(x, axis=0)[None], 0.0)
+    tau = np.arange(1, 25) * H
+    np.testing.assert_allclose(x[-1] + residual_displacement(beta, w, tau, np.inf)[0], pos(tau), atol=1e-4)

@@ -518,7 +518,7 @@ def test_a_third_dataset_is_a_params_entry_and_runs_to_its_headline_without_cfd(
     rows = list(csv.DictReader((work / "reports" / "extra" / "lead_time.csv").open()))
     names = {r["forecaster"] for r in rows}
     assert names == {"curve_fit", "persistence_naive", "persistence_ls", "leeway_fit", "recent_error", "wind_fraction",
-                     "ridge_correction", "opendrift_leeway"}
+                     "ridge_correction", "recent_harmonic", "opendrift_leeway"}
     assert len(rows) == len(names) * 2 * 12                  # every forecaster, forcing mode and lead
     for r in rows:
         assert float(r["sep_lo_km"]) <= float(r["sep_km"]) <= float(r["sep_hi_km"])

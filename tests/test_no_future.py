@@ -10,12 +10,13 @@ import pytest
 import xarray as xr
 
 from leeway.data.features import build_features, centred_velocity
-from leeway.data.windows import TEST, TRAIN, windows_from_features
+from leeway.data.windows import FORCING_MODES, TEST, TRAIN, windows_from_features
 from leeway.models.baselines import leeway_forecast, persistence, recent_error_forecast
 from leeway.models.drift import MODELS, curve_fit
 from leeway.models.drift.checkpoint import init_stack
 from leeway.models.drift.data import load_fold_data
 from leeway.models.drift.inference import predict_folds
+from leeway.models.harmonic import harmonic_forecast
 
 N, T_H, L_E, L_D = 240, 2, 4, 3
 IDS = ("a", "b", "c")
@@ -100,6 +101,9 @@ def forecasts(ds, ref, w):
     out["curve_fit"] = curve_fit.forecast(ds, c, np.array([w]))[:, 0]
     out["leeway_fit"] = leeway_forecast(ds, np.array([0.03, 0.01, 0.005, -0.002]), np.array([w]))[:, 0]
     out["recent_error"] = recent_error_forecast(ds, np.array([0.03, 0.01, 0.005, -0.002]), 20.0, np.array([w]))[:, 0]
+    for lam, T in ((0.01, 20.0), (np.inf, np.inf)):        # harmonics fitted to the encoder; the mean alone
+        out[f"recent_harmonic_{lam}"] = np.stack([harmonic_forecast(ds, np.array([0.03, 0.01, 0.005, -0.002]), lam, T,
+                                                                    np.array([w]), m, lat=50.0)[0] for m in FORCING_MODES])
     out["persistence_ls"] = persistence(ds, True)[w][None]
     out["persistence_naive"] = persistence(ds, False)[w][None]
     return out
@@ -116,7 +120,7 @@ def test_no_observation_after_the_origin_reaches_any_forecast(protocol):
     ref = chain(obs, protocol)
     w, t0 = origin_window(ref)
     base = forecasts(ref, ref, w)
-    assert len(base) == 10
+    assert len(base) == 12
     for what in ("track", "forcing"):
         moved = chain(perturb_after(obs, t0, what), protocol)
         np.testing.assert_array_equal(moved.x_enc.values[w], ref.x_enc.values[w])
@@ -128,7 +132,7 @@ def test_no_observation_after_the_origin_reaches_any_forecast(protocol):
             np.testing.assert_array_equal(got[name][modes], f[modes], err_msg=f"{name}: {what} after t0 leaked")
     # the hindcast mode does use the forcing after the origin (it is a labelled perfect forecast)
     moved = forecasts(chain(perturb_after(obs, t0, "forcing"), protocol), ref, w)
-    for name in ("leeway_fit", "recent_error", "curve_fit", "rnn", "tcn"):     # rolled / integrated over the forcing
+    for name in ("leeway_fit", "recent_error", "recent_harmonic_0.01", "curve_fit", "rnn", "tcn"):     # rolled / integrated
         assert not np.array_equal(moved[name][0], base[name][0]), f"{name} ignores the hindcast forcing"
 
 

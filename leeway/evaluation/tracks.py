@@ -26,13 +26,14 @@ from leeway.evaluation.tables import FORCING_MODE_TEXT, headline_metrics, headli
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
 from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES, OPENDRIFT_OFF, RULE_BASELINES
 from leeway.models.drift import MODELS
+from leeway.models.harmonic import HARMONIC, HARMONIC_LABEL
 from leeway.models.network_ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
 from leeway.models.ridge import RIDGE, RIDGE_LABEL
 from leeway.plots import save_figure
 
 log = logging.getLogger("leeway.evaluate")
 # every baseline of a drifter set, in the order of its tables
-TRACK_BASELINES = dict(BASELINES) | dict(RULE_BASELINES) | {RIDGE: RIDGE_LABEL} | \
+TRACK_BASELINES = dict(BASELINES) | dict(RULE_BASELINES) | {RIDGE: RIDGE_LABEL, HARMONIC: HARMONIC_LABEL} | \
     {"opendrift_leeway": "OpenDrift Leeway (type's category)"}
 SHOW_H = [1, 2, 3, 6, 9, 12, 18, 24]
 HOURS = ("h", 3600.0)
@@ -123,8 +124,9 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
             "One learned model per forcing mode, chosen before the test fold is scored: the network (physics plus a "
             "learned correction) of lowest validation RMSE relative to the physics', over every fold (validation "
             "windows of the training types, never the held-out type). At each lead: that model and the baseline of "
-            "lowest mean separation (the curve fit, a fitted physics law, and the ridge correction, the same physics "
-            f"corrected by a linear map of the networks' inputs, among them), with {pct} track-bootstrap intervals, "
+            "lowest mean separation (the curve fit, a fitted physics law; the ridge correction, the same physics "
+            "corrected by a linear map of the networks' inputs; and the physics plus its recent error extrapolated with "
+            f"fitted M2 and inertial harmonics, among them), with {pct} track-bootstrap intervals, "
             "and the paired interval of their difference (negative: the learned model is better).", "",
             "## The choice", "", *selection_lines(ratios, chosen, list(MODE_TEXT), labels),
             ""]

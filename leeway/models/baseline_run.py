@@ -11,6 +11,8 @@
 * the ridge correction (:mod:`leeway.models.ridge`): the networks' physics plus a ridge regression
   of its residual on the networks' numeric inputs, on the correction form's windows (the last main
   protocol: ``forecast``), its penalty chosen on the networks' validation windows;
+* a drifter set's physics + its recent error with fitted M2 and inertial harmonics
+  (:mod:`leeway.models.harmonic`, ``recent_harmonic``), on the main windows sets;
 * OpenDrift's Leeway with each object's category (its own ``opendrift_category`` or its kind's,
   ``opendrift``), on the main windows sets (not the split studies), run once per t_h for the
   protocols that share their test windows.
@@ -38,12 +40,14 @@ from leeway.models.baselines import (
     recent_error_folds,
     wind_fraction,
 )
+from leeway.models.harmonic import HARMONIC, HARMONIC_LABEL, harmonic_folds
 from leeway.models.ridge import RIDGE, RIDGE_LABEL
 from leeway.params import Params, ParamsError, params_hash
 
 log = logging.getLogger("leeway.models.baselines")
 VARS = ["y_out", "origin", "role", "window_object", "window_start", "origin_time_s", "track_enc",
         "forcing_integral", "forcing_lead"]
+HARMONIC_VARS = ["x_enc", "window_segment", "segment_origin_lat"]    # the encoder's forcing, each window's latitude
 # OpenDrift's virtual sites for a drifter set's forecasts (per-segment frames): 2 deg apart, farther
 # than anything drifts in a day; forecasts chunked by day
 TRACK_SITES = {"spacing_deg": 2.0, "row": 60, "chunk_s": 86400.0}
@@ -56,7 +60,13 @@ def baseline_names(p: Params, dataset: str) -> list[str]:
     d = p.dataset(dataset)
     return list(BASELINES) + (list(RULE_BASELINES) if d.baselines.wind_fraction is not None else []) + \
         list(OWN_LAW) * own_law_runs(p, dataset) + [RIDGE] * ridge_runs(p, dataset) + \
-        list(external_baselines(d.baselines.opendrift))
+        [HARMONIC] * harmonic_runs(p, dataset) + list(external_baselines(d.baselines.opendrift))
+
+
+def harmonic_runs(p: Params, dataset: str) -> bool:
+    """Whether the dataset is a drifter set at SAR horizons (hours), where tides and inertial
+    oscillations are in the residual (a lake's seconds-long windows see neither)."""
+    return p.dataset(dataset).source.kind == "trajectories"
 
 
 def own_law_runs(p: Params, dataset: str) -> bool:
@@ -103,7 +113,8 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
         opened = {n: stack.enter_context(atomic_directory(out_dir / n)) for n in names}
         loaded = {}
         for th, pr in combos:
-            ds = read_dataset(windows_dir / f"{pr}_th{th}.nc", variables=VARS, dims=["window", "fold", "mode"])
+            ds = read_dataset(windows_dir / f"{pr}_th{th}.nc", variables=VARS + HARMONIC_VARS * (HARMONIC in names),
+                              dims=["window", "fold", "mode"])
             ids = [str(o) for o in ds.object.values]
             if ids != [o.id for o in objects if o.id in ids]:      # the catalogue's, less types without a window
                 raise ParamsError(f"{windows_dir}/{pr}_th{th}.nc: objects {ids}, the catalogue has {[o.id for o in objects]}")
@@ -143,6 +154,19 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 if pr == last:
                     summary[("recent_error_own", th)] = out
                 log.info("%s_th%d recent_error_own per fold: %s", pr, th, np.round(c, 4).tolist())
+            if HARMONIC in names and pr in d.folds.protocols:
+                chosen, idx_h, preds_h = harmonic_folds(ds, groups)
+                out = predictions_dataset(HARMONIC, HARMONIC_LABEL, ds, idx_h, preds_h, {
+                    "harmonic_lambda": (("fold", "mode"), np.where(np.isfinite(chosen[..., 0]), chosen[..., 0], -1.0),
+                                        "1", "ridge penalty of the harmonic amplitudes chosen on the fold's training "
+                                        "windows, relative to the mean squared basis entry (-1: no harmonics)"),
+                    "mean_decay_s": (("fold", "mode"), np.where(np.isfinite(chosen[..., 1]), chosen[..., 1], 0.0), "s",
+                                     "decay time T of the mean residual, chosen there (0: it persists)")},
+                                          seq2seq=True, uses_forcing=True)
+                write_dataset(out, opened[HARMONIC] / f"{pr}_th{th}.nc", provenance("baselines", phash))
+                if pr == last:
+                    summary[(HARMONIC, th)] = out
+                log.info("%s_th%d %s (lambda, T s) per fold and mode: %s", pr, th, HARMONIC, chosen.tolist())
             if RIDGE in names and pr == last:
                 out = ridge_predictions(p, dataset, windows_dir / f"{pr}_th{th}.nc", groups)
                 write_dataset(out, opened[RIDGE] / f"{pr}_th{th}.nc", provenance("baselines", phash))
@@ -177,7 +201,7 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 log.info("%-18s t_h=%d: mean error at the first/last lead, hindcast forcing: %s m; persistence: %s m",
                          n, th, np.round(err[0].mean(0)[[0, -1]], 2).tolist(), np.round(err[-1].mean(0)[[0, -1]], 2).tolist())
     # the folders of baselines this run no longer makes (one switched off): gone, as DVC would remove them
-    every = set(BASELINES) | set(RULE_BASELINES) | set(OWN_LAW) | {RIDGE} | set(EXTERNAL_BASELINES)
+    every = set(BASELINES) | set(RULE_BASELINES) | set(OWN_LAW) | {RIDGE, HARMONIC} | set(EXTERNAL_BASELINES)
     for stale in sorted(n for n in every - set(names) if (out_dir / n).is_dir()):
         shutil.rmtree(out_dir / stale)
         log.info("%s: removed (the %s baseline is not run under these params)", out_dir / stale, stale)
