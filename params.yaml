@@ -208,7 +208,7 @@ datasets:                      # every dataset the windows, train, baselines and
       rule: own_history        # ... trained on the other objects and the first half of its own record
       protocols: [paper, forecast]
       train_fraction: 0.5
-      ablations: [paper_random, paper_purged]   # split studies of the paper's Table IV (labelled so)
+      ablations: [paper_random, paper_purged, paper_random_clock]   # split studies of Table IV (labelled so)
       ablation_t_h: [1]
       ablation_models: [mm_attention_sts_lstm]   # the paper's model runs the split studies (paper profile: every network)
       purge_block: 4           # blocks per object in paper_purged, half of them train

@@ -355,8 +355,9 @@ class Folds(_Section):
                                                         "inputs: paper (Algorithm 2) and forecast (with the track)")
     train_fraction: float = knob(0.5, "own_history: fraction of the held-out object's record used for training",
                                  "-", gt=0, lt=1)
-    ablations: list[Literal["paper_random", "paper_purged"]] = knob(
-        [], "own_history: split studies of the paper's Table IV: paper_random, paper_purged")
+    ablations: list[Literal["paper_random", "paper_purged", "paper_random_clock"]] = knob(
+        [], "own_history: split studies of the paper's Table IV: paper_random, paper_purged, paper_random_clock "
+        "(paper_random's split, the networks reading the shared clock)")
     ablation_t_h: list[int] = knob([], "time horizons of the split studies", "s")
     ablation_models: list[str] = knob(
         [], "networks the split studies train (empty: every network of train.common.models); the curve fit, whose "
@@ -510,7 +511,7 @@ def _default_datasets() -> dict[str, Dataset]:
     lake = Dataset(
         source=LakeSource(raw_dir="data/raw/lake"), catalogue="data/objects.yaml", coefficients_from=CNN_COEFFICIENTS,
         windows=WindowSpecParams(),
-        folds=Folds(rule="own_history", protocols=["paper", "forecast"], ablations=["paper_random", "paper_purged"],
+        folds=Folds(rule="own_history", protocols=["paper", "forecast"], ablations=["paper_random", "paper_purged", "paper_random_clock"],
                     ablation_t_h=[1]),
         scoring=Scoring(), baselines=DatasetBaselines(leeway_fit_by="kind"))
     ocean = Dataset(

@@ -347,3 +347,25 @@ def test_cross_fitted_weights_score_each_half_with_the_other_halfs_weights():
     np.testing.assert_allclose(out[0, first], (base + 0.5 * c)[0, first], atol=1e-9)   # weighted as the second half says
     np.testing.assert_allclose(out[0, ~first], (base + c)[0, ~first], atol=1e-9)       # weighted as the first half says
     assert correction_weights([base + c], [base], [truth])[0, 0, 0] < 1                # fitted on both: in between
+
+
+def test_the_clock_study_is_the_random_split_with_the_clock_as_an_input():
+    """paper_random_clock: paper_random's windows, roles and augmentation exactly; the fold data keep
+    the clock (time_s) as an input, and a one-step network rolls forward with the clock advancing."""
+    from test_no_future import chain, observations
+
+    from leeway.models.drift.checkpoint import init_stack
+    from leeway.models.drift.data import CLOCK, load_fold_data
+    from leeway.models.drift.inference import predict_folds
+
+    obs = observations()
+    plain, clock = chain(obs, "paper_random"), chain(obs, "paper_random_clock")
+    for v in ("role", "x_enc", "x_enc_aug", "y_out"):
+        np.testing.assert_array_equal(plain[v].values, clock[v].values)
+    dp, dc = load_fold_data(plain, 0.2), load_fold_data(clock, 0.2)
+    i = list(clock.feature.values).index(CLOCK)
+    assert dc.x.shape[-1] == dp.x.shape[-1] + 1
+    np.testing.assert_array_equal(dc.x[..., i], clock.x_enc.values[..., i].tolist() + clock.x_enc_aug.values[..., i].tolist())
+    graphdef, params, rest = init_stack("rnn", dc.x.shape[-1], dc.l_d, [1, 2, 3], 384, dc.correction)
+    preds = predict_folds("rnn", graphdef, (params, rest), dc, chunk=8)
+    assert all(np.isfinite(p).all() for p in preds)

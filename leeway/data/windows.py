@@ -26,6 +26,10 @@ Splits (``protocol``):
   ``purge_block`` equal blocks of consecutive windows, half of them (at random) training, and
   every test window closer than l_e + l_d steps to a training window dropped: a random split
   without shared samples.
+* ``paper_random_clock`` (ablation) -- the ``paper_random`` windows and split exactly, but the
+  networks also read the clock ``time_s`` (time since the record's start), which the lake's objects
+  share: with it a network can look up where a neighbouring training window of the same object
+  was at that time.  What the paper's Table IV numbers plausibly need (a study, never our result).
 
 One builder serves every dataset (:func:`build_windows`): a source gives its **tracks** (the
 lake's object records, a drifter set's track segments, :class:`Track`), its catalogue's
@@ -70,8 +74,11 @@ from leeway.errors import ArtifactError, ParamsError
 log = logging.getLogger("leeway.data.windows")
 
 PROTOCOLS = ("paper", "forecast")
-ABLATIONS = ("paper_random", "paper_purged")
-INPUTS = {"paper": "paper", "forecast": "forecast", "paper_random": "paper", "paper_purged": "paper"}
+ABLATIONS = ("paper_random", "paper_purged", "paper_random_clock")
+INPUTS = {"paper": "paper", "forecast": "forecast", "paper_random": "paper", "paper_purged": "paper",
+          "paper_random_clock": "paper"}
+# the split studies whose networks also read the shared clock (time_s), and the split each copies
+CLOCK_PROTOCOLS = {"paper_random_clock": "paper_random"}
 FORCING_MODES = ("hindcast", "persistence")
 FORCING = ("wind_east_mps", "wind_north_mps", "current_east_mps", "current_north_mps")
 # quantities whose integrals after the origin the physics baselines and the curve fit use
@@ -93,7 +100,8 @@ FOLD_RULES = ("own_history", "random", "purged", "leave_type_out")
 # protocol -> (inputs, fold rule): the lake's protocols and the drifter sets' are input choices and
 # fold rules of one builder, not two code paths
 PROTOCOL_RULES = {"paper": ("paper", "own_history"), "forecast": ("forecast", "own_history"),
-                  "paper_random": ("paper", "random"), "paper_purged": ("paper", "purged")}
+                  "paper_random": ("paper", "random"), "paper_purged": ("paper", "purged"),
+                  "paper_random_clock": ("paper", "random")}
 
 
 def own_roles(starts: np.ndarray, n: int, l_e: int, l_d: int, rule: str, train_fraction: float,
@@ -317,6 +325,7 @@ def purge_nearby(role: np.ndarray, obj: np.ndarray, t0: np.ndarray, lat: np.ndar
 
 
 def _protocol_stream(protocol: str) -> int:
+    protocol = CLOCK_PROTOCOLS.get(protocol, protocol)     # the clock study: the same coin flips as its split
     return list(INPUTS).index(protocol) if protocol in INPUTS else len(INPUTS)
 
 

@@ -223,7 +223,10 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
           "`paper_random`: its windows split by a seeded coin flip, so overlapping neighbours (sharing 9 of 10 "
           "target steps) sit on both sides. `paper_purged`: the held-out object's windows in "
           f"{d.folds.purge_block} blocks, half of them training at random, and every test window closer than "
-          "l_e + l_d steps to a training window dropped." + (
+          "l_e + l_d steps to a training window dropped. `paper_random_clock`: `paper_random`'s windows and split "
+          "exactly, but the networks also read the clock (time since the record's start, which the objects share), "
+          "as the paper's inputs do: with it a network can look up where a training neighbour of the held-out "
+          "window was at that time." + (
               f" The networks run the split studies only where `folds.ablation_models` names them "
               f"({', '.join(labels[m] for m in d.folds.ablation_models)}); the others are in Table IV."
               if d.folds.ablation_models else ""), "",

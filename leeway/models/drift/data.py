@@ -8,7 +8,8 @@ window (they share samples) are dropped, so validation never sees a training sam
 windows are the held-out object's windows after its split.
 
 The encoder inputs leave out ``time_s``: time since a track's first sample is a clock the lake's
-objects share (they start together), not a property of the drift.  In the forecast protocol the
+objects share (they start together), not a property of the drift (the split study
+``paper_random_clock`` puts it back, to show what it does).  In the forecast protocol the
 fold data also carry the physics each network corrects, and the inputs are in each window's wind
 frame (:mod:`leeway.models.drift.correction`).
 """
@@ -20,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from leeway.data.windows import TEST, TRAIN
+from leeway.data.windows import CLOCK_PROTOCOLS, TEST, TRAIN
 
 # the windows' variables the fold data are built from (the train stage and the ridge correction read these)
 WINDOW_VARS = ["x_enc", "x_enc_aug", "forcing_lead", "forcing_integral", "y_out", "origin", "role",
@@ -133,9 +134,10 @@ def validation_sizes(ds: xr.Dataset, val_fraction: float) -> int:
 CLOCK = "time_s"       # the input left out of the networks' encoder (a shared clock on the lake)
 
 
-def input_columns(features) -> np.ndarray:
-    """Indices of the encoder features the networks read: every one but the clock."""
-    return np.array([i for i, f in enumerate(features) if str(f) != CLOCK])
+def input_columns(features, clock: bool = False) -> np.ndarray:
+    """Indices of the encoder features the networks read: every one but the clock (with ``clock``,
+    the split study ``paper_random_clock``: every one)."""
+    return np.array([i for i, f in enumerate(features) if clock or str(f) != CLOCK])
 
 
 def wind_frame_stats(x: np.ndarray, role: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -166,7 +168,7 @@ def load_fold_data(ds: xr.Dataset, val_fraction: float, groups: np.ndarray | Non
         train_idx.append(np.concatenate([tr, tr + w]))
         val_idx.append(va)
         test_idx.append(te)
-    cols = input_columns(ds.feature.values)
+    cols = input_columns(ds.feature.values, clock=ds.attrs["protocol"] in CLOCK_PROTOCOLS)
     x = np.concatenate([ds.x_enc.values, ds.x_enc_aug.values])[..., cols].astype(np.float32)
     x_mean, x_std = ds.x_mean.values[:, cols], ds.x_std.values[:, cols]
     physics = dec = None

@@ -33,7 +33,6 @@ from leeway.models.drift.data import CLOCK, FoldData
 MAX_SPEED = 3.0      # m/s: a predicted step (forecast inputs) and the velocity its forces use are clipped to this
 INPUTS = tuple(f for f in NUMERIC_FEATURES if f != CLOCK)        # the networks' numeric inputs
 I_CLOCK = NUMERIC_FEATURES.index(CLOCK)
-I_MASS, I_GAMMA = (INPUTS.index(n) for n in ("mass_kg", "submersion_rate"))
 
 
 def decode(model, x, emb, l_d: int, feed=None):
@@ -138,7 +137,9 @@ def roll(model, batcher: Batcher, a, st, idx, obj, mode):
     fl = a["fl"][idx, mode]                               # (B, l_d, 4)
     kf = a["kf"][obj]
     last = numeric[:, -1]
-    mass, gamma = last[:, I_MASS], last[:, I_GAMMA]
+    clock = numeric.shape[-1] == len(NUMERIC_FEATURES)    # the split study that reads the clock (time_s)
+    names = NUMERIC_FEATURES if clock else INPUTS
+    mass, gamma = last[:, names.index("mass_kg")], last[:, names.index("submersion_rate")]
     dt = a["dt"]
     tc = (jnp.arange(x.shape[1]) - (x.shape[1] - 1) / 2) * dt        # centred times of the l_e positions
     cur = jnp.zeros((x.shape[0], 2), x.dtype)
@@ -156,8 +157,12 @@ def roll(model, batcher: Batcher, a, st, idx, obj, mode):
                 # paper inputs predict absolute drift tens of metres off, whose step-to-step
                 # differences are no motion estimate: the causal velocity observed at t0, held
                 vel = a["v0"][idx]
-            row = table_i_rows(fl[:, k - 1, :2], fl[:, k - 1, 2:], vel, kf, 0.0, mass, gamma, xp=jnp)
-            row = jnp.concatenate([row[:, :I_CLOCK], row[:, I_CLOCK + 1:]], axis=-1)      # no clock input
+            if clock:      # the record's clock at the lead: the origin's + k steps (known at the origin)
+                row = table_i_rows(fl[:, k - 1, :2], fl[:, k - 1, 2:], vel, kf, last[:, I_CLOCK] + k * dt, mass,
+                                   gamma, xp=jnp)
+            else:
+                row = table_i_rows(fl[:, k - 1, :2], fl[:, k - 1, 2:], vel, kf, 0.0, mass, gamma, xp=jnp)
+                row = jnp.concatenate([row[:, :I_CLOCK], row[:, I_CLOCK + 1:]], axis=-1)      # no clock input
             numeric = jnp.concatenate([numeric[:, 1:], row[:, None].astype(x.dtype)], axis=1)
         feats = jnp.concatenate([numeric, track - cur[:, None]], axis=-1) if n_track else numeric
         xz, e = batcher.inputs(a, st, feats, obj)
