@@ -23,9 +23,10 @@ def run_stage(name: str, main: Callable[[], None]) -> None:
         main()
     except USER_ERRORS as exc:
         print(f"leeway {name}: error: {exc}", file=sys.stderr)
-        if os.environ.get("DVC_STAGE"):          # run by dvc repro (DVC sets it), not by hand
+        stage = os.environ.get("DVC_STAGE")      # run by dvc repro (DVC sets it: e.g. ingest@ocean), not by hand
+        if stage:
             print(f"leeway {name}: DVC removed this stage's previous outputs before running it; "
-                  f"`dvc checkout {name}` restores them from the cache", file=sys.stderr)
+                  f"`dvc checkout {stage}` restores them from the cache", file=sys.stderr)
         sys.exit(1)
     except KeyboardInterrupt:
         print(f"leeway {name}: interrupted; outputs are written atomically, so none of this run's is in place",

@@ -317,10 +317,12 @@ def test_the_ingest_stage_writes_nothing_on_a_bad_file_and_leaves_inputs_alone(t
     p["datasets"]["ocean"]["catalogue"] = str(ROOT / "data/ocean/catalogue.yaml")
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(p))
     out = tmp_path / "obs.nc"
+    env = {**__import__("os").environ, "DVC_STAGE": "ingest@ocean"}        # as dvc repro runs it
     r = subprocess.run([sys.executable, str(ROOT / "stages/ingest.py"), "--dataset", "ocean", "--out", str(out)], cwd=tmp_path,
-                       capture_output=True, text=True)
+                       capture_output=True, text=True, env=env)
     assert r.returncode == 1
     assert "bad.nc: track bad: object type 'no_such_type' not in the catalogue" in r.stderr
+    assert "`dvc checkout ingest@ocean` restores them" in r.stderr            # the stage's own name
     assert not out.exists() and not list(tmp_path.glob("*.tmp*"))
     assert {f.name: f.read_bytes() for f in raw.iterdir()} == before
 
