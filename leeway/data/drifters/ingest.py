@@ -3,7 +3,9 @@
 Every track is put on the grid of multiples of ``sample_interval_s`` (UTC, on the hour for 3600 s):
 a grid time takes the fix nearest to it within ``snap_tolerance_s`` (its position and forcing),
 and a grid time with no such fix is missing.  A missing grid time between two fixes at most
-``max_gap_s`` apart is *filled* by linear interpolation between them (flagged ``real_fix = 0``);
+``max_gap_s`` apart on the grid (the grid times nearest them: a fix's jitter about its hour does
+not turn one missing hourly fix into a longer gap) is *filled* by linear interpolation between them
+(flagged ``real_fix = 0``);
 a longer gap **splits the track**: each run of grid times with fixes or fills, starting and
 ending on a fix, is a segment, and segments shorter than ``min_samples`` are dropped (logged).
 Positions are east/north metres about each segment's own first fix
@@ -149,9 +151,11 @@ def segments(tr: Track, dt: float, tol: float, min_samples: int, max_speed: floa
         i = int(bad[0]) + 1
         raise LogError(tr.source, i, f"track {tr.track_id}: fix {i} implies {sp[bad[0]]:.2f} m/s from the previous "
                                      f"one, more than {key}.source.max_speed_mps = {max_speed:g}")
-    # a grid time without a fix is filled between the fixes around it when they are <= max_gap apart
+    # a grid time without a fix is filled between the fixes around it when they are <= max_gap apart on the
+    # grid (the grid times nearest them), so that a fix's jitter does not make one missing fix a longer gap
     after = np.clip(np.searchsorted(tr.t, grid, side="right"), 1, len(tr.t) - 1)
-    span = tr.t[after] - tr.t[after - 1]
+    on_grid = lambda tt: np.round((tt - phase) / dt) * dt
+    span = on_grid(tr.t[after]) - on_grid(tr.t[after - 1])
     inside = (tr.t[after - 1] <= grid) & (grid <= tr.t[after])
     filled = ~ok & inside & (span <= max_gap)
     if len(np.unique(near[ok])) != ok.sum():
