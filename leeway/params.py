@@ -369,6 +369,10 @@ class Folds(_Section):
         None, "leave_type_out: another type's training window whose origin lies within this distance of a test "
         "window's while their spans overlap in time is not used (types released together share the water); null: "
         "no purge", "km", ge=0)
+    validation: Literal["slice", "type"] = knob(
+        "slice", "what the networks stop early and are chosen on: slice (the last train.common.val_fraction of each "
+        "training object's windows) or type (leave_type_out: nested, fold k validates on the next type, which it "
+        "never trains on, as the test; needs three or more types)")
 
     @model_validator(mode="after")
     def _consistent(self) -> Folds:
@@ -379,6 +383,9 @@ class Folds(_Section):
         if self.purge_km is not None and self.rule != "leave_type_out":
             raise ValueError("purge_km purges other types' concurrent windows: it needs rule leave_type_out "
                              "(own_history purges concurrent windows in time already)")
+        if self.validation == "type" and self.rule != "leave_type_out":
+            raise ValueError("validation = type holds out another object type for validation: it needs rule "
+                             "leave_type_out (own_history validates on the last slice of each object's training part)")
         if self.ablations and self.rule != "own_history":
             raise ValueError("ablations split the held-out object's own windows: they need rule own_history")
         v = self.ablation_t_h
@@ -443,8 +450,8 @@ class TrajectorySource(_Section):
     raw_dir: str = _raw_dir()
     sample_interval_s: float = knob(3600.0, "grid the tracks are put on", "s", ge=60, le=86400)
     snap_tolerance_s: float = knob(600.0, "a fix this close to a grid time stands for it (else a gap)", "s", ge=0)
-    max_gap_s: float = knob(7200.0, "grid times between fixes at most this far apart are filled; a longer gap "
-                            "splits the track", "s", ge=0)
+    max_gap_s: float = knob(7200.0, "grid times between fixes at most this far apart (on the grid: the grid times "
+                            "nearest them) are filled; a longer gap splits the track", "s", ge=0)
     max_speed_mps: float = knob(5.0, "plausibility: a fix implying more from its predecessor is refused", "m/s", gt=0)
     grid_phase: Literal["utc", "track"] = knob("utc", "utc: grid times are multiples of sample_interval_s (on the "
                                                "hour); track: each track's grid follows its own first fix's phase")
@@ -601,6 +608,9 @@ class Ocean(_Section):
     """The synthetic ocean drifter set (stage simulate_ocean): truth, fixes and the forecaster's modelled forcing."""
 
     tracks_per_type: int = knob(8, "tracks of every catalogue type", "-", ge=1, le=200)
+    released_together: int = knob(0, "joint releases: track k < this of every type starts within 1 km of the "
+                                  "others, in the same water and forcing (a campaign's types side by side)", "-",
+                                  ge=0, le=200)
     duration_h: float = knob(120.0, "length of every track", "h", gt=12, le=2000)
     dt_s: float = knob(600.0, "integration step of the truth", "s", gt=0, le=3600)
     start_utc: str = knob("2025-03-01T00:00:00Z", "UTC start of the tracks (ISO 8601, ends in Z)",
@@ -645,6 +655,9 @@ class Ocean(_Section):
 
     @model_validator(mode="after")
     def _ranges_ordered(self) -> Ocean:
+        if self.released_together > self.tracks_per_type:
+            raise ValueError(f"ocean.released_together = {self.released_together}: at most ocean.tracks_per_type = "
+                             f"{self.tracks_per_type} (track k < released_together of every type is a joint release)")
         for name in ("lat_range", "lon_range", "wind_speed_range", "current_speed_range", "tide_amp_range",
                      "inertial_amp_range", "cd_range", "outage_h"):
             lo, hi = getattr(self, name)

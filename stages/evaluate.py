@@ -31,7 +31,8 @@ def main() -> None:
                     t_h=list(d.windows.t_h), models=list(p.train.common.models), text_ablation=d.folds.text_ablation,
                     wind_fraction=d.baselines.wind_fraction, samples=sc.bootstrap_samples, confidence=sc.confidence,
                     seed=p.seed, dataset=f"dataset {args.dataset}",
-                    source=f"Dataset `{args.dataset}` (catalogue `{d.catalogue}`)", opendrift=d.baselines.opendrift)
+                    source=f"Dataset `{args.dataset}` (catalogue `{d.catalogue}`)", opendrift=d.baselines.opendrift,
+                    validation=d.folds.validation)
 
 
 if __name__ == "__main__":

@@ -5,11 +5,18 @@ forcing along them) and the truth (true forcing, positions, leeway every ``ocean
 ``--truth`` for figures; ``--figure`` shows the tracks and the forcing model's errors.
 """
 
-import numpy as np
 
 from leeway.data.catalogue import load_catalogue
 from leeway.data.drifters.plots import plot_ocean_set
-from leeway.data.drifters.simulate import epoch_seconds, hidden_coefficients, log_forcing_errors, simulate_track, track_file, truth_dataset
+from leeway.data.drifters.simulate import (
+    epoch_seconds,
+    hidden_coefficients,
+    log_forcing_errors,
+    simulate_track,
+    track_file,
+    track_streams,
+    truth_dataset,
+)
 from leeway.io import atomic_directory, provenance, write_dataset
 from leeway.params import load_params, params_hash
 from leeway.plots import save_figure
@@ -29,8 +36,8 @@ def main() -> None:
     jobs = [(j, t, k) for j, t in enumerate(types) for k in range(oc.tracks_per_type)]
     with atomic_directory(a.raw_dir) as raw:
         for j, t, k in track(jobs, "simulate ocean tracks", "track"):
-            rng = np.random.default_rng([p.seed, 41, j, k])
-            truth, fixes = simulate_track(rng, t, hidden[t.id], oc, epoch)
+            rng, water = track_streams(p.seed, j, k, oc.released_together)
+            truth, fixes = simulate_track(rng, t, hidden[t.id], oc, epoch, water)
             tid = f"{t.id}_{k:02d}"
             write_dataset(track_file(fixes, t.id, tid), raw / f"{tid}.nc", provenance("simulate_ocean", phash))
             truths.append((tid, t.id, truth, fixes))

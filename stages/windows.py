@@ -42,7 +42,7 @@ def main() -> None:
     with atomic_directory(at.windows) as out:
         for th, pr in d.combos():
             spec = protocol_spec(pr, f.rule, th, w.encoder_length, w.decoder_length, w.augment_noise, p.seed,
-                                 f.train_fraction, f.purge_block, f.purge_km)
+                                 f.train_fraction, f.purge_block, f.purge_km, f.validation)
             ds = windows_from_observations(obs, objects, coef, emb, spec, w.velocity_window_s, w.velocity_polyorder,
                                            name=f"datasets.{args.dataset}.windows", category_laws=laws)
             ds.attrs["coefficient_source"] = "; ".join(f"{o.id}: {s}" for o, s in zip(objects, source))

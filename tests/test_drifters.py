@@ -127,7 +127,7 @@ def test_a_directory_of_cf_files_runs_through_ingest_windows_a_model_and_evaluat
     obs = ingest(directory)
     assert obs.attrs["featureType"] == "trajectory" and obs.sizes["trajectory"] == 8
     assert int(obs.rowSize.sum()) == obs.sizes["obs"]
-    assert (obs.real_fix.values == 0).sum() == 2            # the one-fix gaps, filled and flagged
+    assert (obs.real_fix.values == 0).sum() == 3            # the one-fix gaps, filled and flagged (max_gap on the grid)
     # the knots-at-4-m track reads back as the m/s-at-10-m wind of the others
     t1 = read_tracks(directory / "t11.nc")[0]
     ref = track_arrays(70, 11, 0.025)
@@ -138,7 +138,7 @@ def test_a_directory_of_cf_files_runs_through_ingest_windows_a_model_and_evaluat
     assert ds.sizes["fold"] == 3 and ds.lead.values[-1] == 12 * H
     # a filled fix is never an origin, and a target at one is flagged (not scored along tracks)
     filled = ds.target_observed.values == 0
-    assert 0 < filled.sum() <= 2 * 12                        # each of the two filled fixes, at most once per lead
+    assert 0 < filled.sum() <= 3 * 12                        # each of the three filled fixes, at most once per lead
     for k in range(3):       # leave one type out: the held-out type only in the test, all others in training
         held = ds.window_object.values == k
         assert (ds.role.values[k][held] == TEST).all() and (ds.role.values[k][~held] == TRAIN).all()
@@ -233,6 +233,102 @@ def test_leave_type_out_purges_other_types_drifting_in_the_same_water_at_the_sam
                                                                           purge_km=20000.0), name="datasets.extra.windows")
 
 
+def _near_pairs(ds, a, b, km):
+    """Which windows ``b`` lie within ``km`` of a window ``a`` while their spans overlap in time (brute force)."""
+    from leeway.evaluation.separation import to_lonlat
+
+    lon, lat = to_lonlat(ds.origin.values.astype(float), ds.window_segment.values, ds.segment_origin_lat.values,
+                         ds.segment_origin_lon.values)
+    t0, span = ds.origin_time_s.values, (6 - 1 + 12) * 3600.0
+    if not len(a) or not len(b):
+        return np.zeros(len(b), bool)
+    d_km = 6371.0 * np.deg2rad(np.hypot(lat[b, None] - lat[None, a],
+                                        np.cos(np.deg2rad(lat[b, None])) * (lon[b, None] - lon[None, a])))
+    return ((d_km < km) & (np.abs(t0[b, None] - t0[None, a]) < span)).any(axis=1)
+
+
+def test_nested_leave_type_out_validates_on_a_type_the_fold_never_trains_on(directory, caplog):
+    """validation = type: fold k's validation windows are type k + 1's, which the fold never trains
+    on (nor do its statistics see them), the test set is unchanged, and the trainers stop early and
+    choose on exactly those windows; with purge_km a validation window near a test window and a
+    training window near either are unused (brute force); fewer than three types are refused by key."""
+    import logging
+
+    from leeway.data.windows import UNUSED, VALID, validation_types
+    from leeway.models.drift.data import fold_splits
+
+    obs = ingest(directory)
+    emb = np.zeros((3, 384), np.float32)
+    coef = np.array([[1.0, 0.0], [1.0, 0.1], [1.0, 0.2]])
+    base = windows_from_observations(obs, types(), coef, emb, LTO)
+    nested = windows_from_observations(obs, types(), coef, emb, protocol_spec("forecast", "leave_type_out", 3600, 6,
+                                                                              12, validation="type"))
+    obj, x = nested.window_object.values, nested.x_enc.values
+    for k, (tr, va) in enumerate(fold_splits(nested, 0.3)):
+        role = nested.role.values[k]
+        assert np.array_equal(role == TEST, base.role.values[k] == TEST)
+        assert set(obj[va]) == {(k + 1) % 3} and np.array_equal(va, np.flatnonzero(role == VALID))
+        assert set(obj[tr]) == {(k + 2) % 3} and np.array_equal(tr, np.flatnonzero(role == TRAIN))
+        np.testing.assert_allclose(nested.x_mean.values[k], x[tr].reshape(-1, x.shape[-1]).mean(0), rtol=1e-5,
+                                   atol=1e-5)
+    assert nested.attrs["validation"] == "type" and "validates on type k + 1" in nested.attrs["folds"]
+    # the slice rule (the default) is what it was: validation from the training types' last windows
+    tr, va = fold_splits(base, 0.3)[0]
+    assert set(obj[va]) == {1, 2} and not set(tr) & set(va)
+
+    spec = protocol_spec("forecast", "leave_type_out", 3600, 6, 12, purge_km=5.0, validation="type")
+    with caplog.at_level(logging.INFO, logger="leeway"):
+        ds = windows_from_observations(obs, types(), coef, emb, spec, name="datasets.extra.windows")
+    assert "validation windows (summed over folds) within 5 km of a test window" in caplog.text
+    for k in range(3):
+        role, before = ds.role.values[k], nested.role.values[k]
+        test, valid, train = (np.flatnonzero(role == c) for c in (TEST, VALID, TRAIN))
+        dropped_valid = np.flatnonzero((before == VALID) & (role == UNUSED))
+        assert len(dropped_valid) and _near_pairs(ds, test, dropped_valid, 5.0).mean() > 0.99
+        assert _near_pairs(ds, test, valid, 5.0).mean() < 0.01
+        assert _near_pairs(ds, np.concatenate([test, valid]), train, 5.0).mean() < 0.01
+    with pytest.raises(ParamsError, match=r"datasets\.extra\.folds\.validation = type needs windows of three or more "
+                                          r"object types"):
+        validation_types(base.role.values[:2], obj, ["type_0", "type_1"], "datasets.extra.windows")
+
+
+def test_joint_releases_share_the_water_and_the_purge_removes_them_from_the_other_types_folds(tmp_path):
+    """ocean.released_together: track k < it of every type starts within 1 km of the others in the
+    same true and modelled forcing; the rest each in their own water.  Written as files and
+    windowed under leave_type_out with a 50-km purge, the co-released tracks' windows leave the
+    other types' folds (the purge changes those folds) and the independent tracks' do not."""
+    from leeway.data.drifters.simulate import RELEASE_RADIUS_M, epoch_seconds, simulate_track, track_file, track_streams
+    from leeway.data.windows import UNUSED
+    from leeway.params import Ocean
+
+    oc = Ocean(tracks_per_type=2, released_together=1, duration_h=48.0, outage_probability=0.0)
+    cat, epoch = types(), epoch_seconds(oc.start_utc)
+    out = {}
+    for j, t in enumerate(cat):
+        for k in range(2):
+            rng, water = track_streams(7, j, k, oc.released_together)
+            out[j, k] = simulate_track(rng, t, (1.0, 1.0, 0.1 * j), oc, epoch, water)
+            track_file(out[j, k][1], t.id, f"{t.id}_{k}").to_netcdf(tmp_path / f"{t.id}_{k}.nc")
+    frame = LocalFrame(out[0, 0][0]["lat0"], out[0, 0][0]["lon0"])
+    for j in (1, 2):
+        np.testing.assert_array_equal(out[j, 0][0]["wind"], out[0, 0][0]["wind"])        # one water
+        np.testing.assert_array_equal(out[j, 0][0]["current"], out[0, 0][0]["current"])
+        e, n, _ = frame.to_enu(out[j, 0][0]["lat0"], out[j, 0][0]["lon0"])
+        assert np.hypot(e, n) < 2 * RELEASE_RADIUS_M
+        assert not np.array_equal(out[j, 0][0]["leeway"], out[0, 0][0]["leeway"])         # its own leeway
+        assert not np.allclose(out[j, 1][0]["wind"], out[0, 1][0]["wind"])                 # independent water
+    obs = ingest(tmp_path, min_samples=20)
+    emb, coef = np.zeros((3, 384), np.float32), np.array([[1.0, 0.0], [1.0, 0.1], [1.0, 0.2]])
+    spec = protocol_spec("forecast", "leave_type_out", 3600, 6, 12, purge_km=50.0)
+    ds = windows_from_observations(obs, cat, coef, emb, spec)
+    track_of = np.array([str(x) for x in ds.segment_track.values])[ds.window_segment.values]
+    joint = np.char.endswith(track_of.astype(str), "_0")
+    for k in range(3):
+        other = ds.window_object.values != k
+        assert (ds.role.values[k][other & joint] == UNUSED).all()
+        assert (ds.role.values[k][other & ~joint] == TRAIN).all()
+
+
 def test_a_long_gap_splits_a_track_and_short_segments_are_dropped(tmp_path, caplog):
     write_track(tmp_path / "a.nc", *track_arrays(90, 1, 0.03, gap=(40, 45)))
     obs = ingest(tmp_path)
@@ -244,6 +340,23 @@ def test_a_long_gap_splits_a_track_and_short_segments_are_dropped(tmp_path, capl
     caplog.set_level("INFO", logger="leeway.data.drifters")
     obs = ingest(tmp_path, min_samples=42)
     assert list(obs.rowSize.values) == [45] and "dropped" in caplog.text
+
+
+def test_max_gap_is_measured_on_the_grid_so_jittered_fixes_around_one_missing_hour_are_filled(tmp_path):
+    """One missing hourly fix between fixes jittered 5 min away from it (7,800 s apart in time,
+    two grid steps apart on the grid) is filled under max_gap_s = 7,200; two missing hours are a
+    longer gap, split, however close the jitter brings the fixes (6,600 s apart)."""
+    t, lat, lon, wind, cur = track_arrays(70, 2, 0.03, gap=(40, 41), jitter=0.0)
+    t[39] -= 300.0
+    t[40] += 300.0                                       # the fix after the missing hour (index 41 before the gap)
+    write_track(tmp_path / "a.nc", t, lat, lon, wind, cur)
+    obs = ingest(tmp_path)
+    assert list(obs.rowSize.values) == [70] and obs.real_fix.values[40] == 0 and obs.real_fix.values.sum() == 69
+    t, lat, lon, wind, cur = track_arrays(70, 2, 0.03, gap=(40, 42), jitter=0.0)
+    t[39] += 300.0
+    t[40] -= 300.0
+    write_track(tmp_path / "a.nc", t, lat, lon, wind, cur)
+    assert list(ingest(tmp_path, min_samples=20).rowSize.values) == [40, 28]
 
 
 def test_windows_see_nothing_after_the_origin(tmp_path):

@@ -84,7 +84,8 @@ FORCING = ("wind_east_mps", "wind_north_mps", "current_east_mps", "current_north
 # quantities whose integrals after the origin the physics baselines and the curve fit use
 INTEGRANDS = ("current", "wind", "wind_unit", "wind_cross", "wind_unit_cross")
 TRACK_FEATURES = ("track_east_rel_m", "track_north_rel_m")
-UNUSED, TRAIN, TEST = 0, 1, 2
+UNUSED, TRAIN, TEST, VALID = 0, 1, 2, 3
+VALIDATION_RULES = ("slice", "type")
 
 
 def integrands(wind: np.ndarray, current: np.ndarray) -> np.ndarray:
@@ -218,6 +219,7 @@ class WindowSpec:
     text: bool = True              # False: the embedding replaced by zeros (the text ablation)
     short_track: str = "error"     # a track too short for one window: error, or skip (logged)
     purge_km: float | None = None  # leave_type_out: other types' training windows this close to a test one, in time too, unused
+    validation: str = "slice"      # slice: the trainers' last slice of each training type; type: another type held out
 
     def __post_init__(self):
         if self.t_h < 1 or self.encoder_length < 1 or self.decoder_length < 1:
@@ -227,6 +229,9 @@ class WindowSpec:
             raise ValueError(f"windows inputs {self.inputs!r}; expected one of {PROTOCOLS}")
         if self.folds not in FOLD_RULES:
             raise ValueError(f"unknown fold rule {self.folds!r}; expected one of {FOLD_RULES}")
+        if self.validation not in VALIDATION_RULES or (self.validation == "type" and self.folds != "leave_type_out"):
+            raise ValueError(f"validation {self.validation!r} under fold rule {self.folds!r}; expected one of "
+                             f"{VALIDATION_RULES} (type: leave_type_out only)")
 
 
 def _cut_track(tr: Track, stride: int, spec: WindowSpec, j_stream: int) -> dict | None:
@@ -294,7 +299,10 @@ def purge_nearby(role: np.ndarray, obj: np.ndarray, t0: np.ndarray, lat: np.ndar
 
     Under ``leave_type_out`` a real campaign releases several types together: a window of another
     type drifting in the same water at the same time carries the held-out type's weather, currents
-    and forcing errors, so "an unseen type" would be trained on its own test period."""
+    and forcing errors, so "an unseen type" would be trained on its own test period.  With a held-out
+    validation type (``VALID``) the same rule keeps validation looking like the test: a validation
+    window near a test window is unused (it would carry the test's water into the model choice), then
+    a training window near a test or a validation window."""
     from scipy.spatial import cKDTree
 
     if not np.isfinite(lat).all():
@@ -304,23 +312,51 @@ def purge_nearby(role: np.ndarray, obj: np.ndarray, t0: np.ndarray, lat: np.ndar
     xyz = np.stack([np.cos(p[:, 0]) * np.cos(p[:, 1]), np.cos(p[:, 0]) * np.sin(p[:, 1]), np.sin(p[:, 0])], 1)
     chord = 2.0 * np.sin(0.5 * km / 6371.0)
     span = (l_e - 1 + l_d) * t_h
-    dropped = 0
+
+    def near(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Which windows ``b`` lie within ``km`` of a window ``a`` while their spans overlap in time."""
+        if not len(a) or not len(b):
+            return np.zeros(len(b), bool)
+        nbs = cKDTree(xyz[a]).query_ball_point(xyz[b], chord)
+        return np.array([bool(len(nb)) and bool(np.any(np.abs(t0[a[nb]] - t0[w]) < span - 1e-6))
+                         for w, nb in zip(b, nbs)])
+
+    key = f"{name.removesuffix('.windows')}.folds.purge_km = {km:g}"
+    dropped = {VALID: 0, TRAIN: 0}
     for k in range(role.shape[0]):
         test = np.flatnonzero(role[k] == TEST)
-        train = np.flatnonzero((role[k] == TRAIN) & (obj != k))
-        if not len(test) or not len(train):
+        if not len(test):
             continue
-        near = cKDTree(xyz[test]).query_ball_point(xyz[train], chord)
-        hit = np.array([bool(len(nb)) and bool(np.any(np.abs(t0[test[nb]] - t0[w]) < span - 1e-6))
-                        for w, nb in zip(train, near)])
-        role[k, train[hit]] = UNUSED
-        dropped += int(hit.sum())
-        if not (role[k] == TRAIN).any():
-            raise ParamsError(f"{name.removesuffix('.windows')}.folds.purge_km = {km:g}: fold {k} keeps no training "
-                              "window (every other type drifted within that distance of its test windows); expected "
-                              "a smaller distance or null")
+        had_valid = bool((role[k] == VALID).any())
+        for code, against in ((VALID, (TEST,)), (TRAIN, (TEST, VALID))):
+            b = np.flatnonzero((role[k] == code) & (obj != k))
+            hit = near(np.flatnonzero(np.isin(role[k], against)), b)
+            role[k, b[hit]] = UNUSED
+            dropped[code] += int(hit.sum())
+        for code, what in ((TRAIN, "training"), (VALID, "validation")):
+            if (code == TRAIN or had_valid) and not (role[k] == code).any():
+                raise ParamsError(f"{key}: fold {k} keeps no {what} window (every other type drifted within that "
+                                  "distance of its test windows); expected a smaller distance or null")
     log.info("%s t_h=%d: %d training windows (summed over folds) of other types within %g km of a test window while "
-             "their spans overlap in time: not used (purged)", name, t_h, dropped, km)
+             "their spans overlap in time: not used (purged)", name, t_h, dropped[TRAIN], km)
+    if dropped[VALID]:
+        log.info("%s t_h=%d: %d validation windows (summed over folds) within %g km of a test window while their spans "
+                 "overlap in time: not used (purged)", name, t_h, dropped[VALID], km)
+    return role
+
+
+def validation_types(role: np.ndarray, obj: np.ndarray, ids: list[str], name: str = "windows") -> np.ndarray:
+    """Roles with a nested leave-type-out validation: in fold k the windows of the next type
+    (k + 1 mod K) become ``VALID``, so the trainers stop early and the model is chosen on a type
+    the fold never trains on, as the test is.  Needs three or more types (test, validation, train)."""
+    if len(ids) < 3:
+        raise ParamsError(f"{name.removesuffix('.windows')}.folds.validation = type needs windows of three or more "
+                          f"object types (test, validation and training); only {ids} hold any")
+    role = role.copy()
+    for k in range(role.shape[0]):
+        role[k, (obj == (k + 1) % len(ids)) & (role[k] == TRAIN)] = VALID
+    log.info("%s: nested leave-type-out validation, fold k validates on type k + 1: %s", name,
+             ", ".join(f"{ids[k]} on {ids[(k + 1) % len(ids)]}" for k in range(role.shape[0])))
     return role
 
 
@@ -387,7 +423,9 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
     role = np.where(obj[None, :] == np.arange(len(ids))[:, None], own[None, :], TRAIN).astype(np.int8)
     if spec.folds == "own_history":
         role = purge_concurrent(role, obj, cat("t0"), l_e, l_d, t_h, name)
-    elif spec.purge_km is not None:
+    if spec.validation == "type":
+        role = validation_types(role, obj, ids, name)
+    if spec.folds != "own_history" and spec.purge_km is not None:
         role = purge_nearby(role, obj, cat("t0"), cat("lat0"), cat("lon0"), l_e, l_d, t_h, spec.purge_km, name)
 
     rng = np.random.default_rng([spec.seed, spec.stream, t_h])
@@ -415,7 +453,8 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
                  "purged": f"hold out object k; its own windows in {spec.purge_block} blocks, half training, purged",
                  "leave_type_out": "hold out object type k entirely" + (
                      f"; other types' training windows within {spec.purge_km:g} km of a test window while their spans "
-                     "overlap in time not used" if spec.purge_km is not None else "")}[spec.folds]
+                     "overlap in time not used" if spec.purge_km is not None else "")
+                 + ("; fold k validates on type k + 1 (nested)" if spec.validation == "type" else "")}[spec.folds]
     ds = xr.Dataset(
         {
             "x_enc": (("window", "step", "feature"), x_enc, A("various", "encoder inputs X^e (numeric part)")),
@@ -445,7 +484,8 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
             "target_observed": (("window", "lead"), cat("target_real", np.int8),
                                 A("1", "1 where the target is an observed fix, 0 where the ingest filled it (not scored "
                                        "along tracks)")),
-            "role": (("fold", "window"), role, A("1", "0 unused (straddles the split), 1 train, 2 test")),
+            "role": (("fold", "window"), role, A("1", "0 unused (straddles the split or purged), 1 train, 2 test, "
+                                                          "3 validation (a held-out type)")),
             "x_mean": (("fold", "feature"), x_mean, A("various", "encoder input mean of the fold's training windows")),
             "x_std": (("fold", "feature"), x_std, A("various", "encoder input std of the fold's training windows")),
             "y_mean": (("fold", "xy"), y_mean, A("m", "target mean of the fold's training windows")),
@@ -477,7 +517,8 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
                "p": n_feat + emb.shape[1],
                **({"train_fraction": spec.train_fraction} if spec.folds != "leave_type_out" else {}),
                **({"purge_block": spec.purge_block} if spec.folds == "purged" else {}),
-               **({"purge_km": spec.purge_km} if spec.purge_km is not None else {})},
+               **({"purge_km": spec.purge_km} if spec.purge_km is not None else {}),
+               **({"validation": "type"} if spec.validation == "type" else {})},
     )
     return ds
 
@@ -524,7 +565,8 @@ def obs_seconds(obs: xr.Dataset) -> np.ndarray:
 
 
 def protocol_spec(protocol: str, folds: str, t_h: int, l_e: int, l_d: int, augment: float = 0.05, seed: int = 0,
-                  train_fraction: float = 0.5, purge_block: int = 40, purge_km: float | None = None) -> WindowSpec:
+                  train_fraction: float = 0.5, purge_block: int = 40, purge_km: float | None = None,
+                  validation: str = "slice") -> WindowSpec:
     """The :class:`WindowSpec` of a windows set named ``protocol`` under a dataset's fold rule
     ``folds``: ``paper`` / ``forecast`` (the inputs), ``forecast_notext`` (the text ablation),
     ``paper_random`` / ``paper_purged`` (split studies of the held-out object's own windows)."""
@@ -542,7 +584,8 @@ def protocol_spec(protocol: str, folds: str, t_h: int, l_e: int, l_d: int, augme
     stream, short = (5, "error") if folds == "own_history" else (13, "skip")
     return WindowSpec(protocol, t_h, l_e, l_d, inputs, rule, train_fraction, purge_block, augment, seed, stream=stream,
                       text=not protocol.endswith("_notext"), short_track=short,
-                      purge_km=purge_km if rule == "leave_type_out" else None)
+                      purge_km=purge_km if rule == "leave_type_out" else None,
+                      validation=validation if rule == "leave_type_out" else "slice")
 
 
 def observation_tracks(obs: xr.Dataset, objects: list, coef: np.ndarray, velocity_window_s: float,

@@ -1,6 +1,9 @@
 """The synthetic ocean drifter set: a seeded simulation written in the documented drifter format.
 
-Per track (``ocean.tracks_per_type`` of every catalogue type, each in its own patch of ocean):
+Per track (``ocean.tracks_per_type`` of every catalogue type; the first ``ocean.released_together``
+of each type are joint releases -- track k of every type started within 1 km of the others in one
+water, the same true and modelled forcing, as a campaign releases several types together -- and
+the rest each in its own patch of ocean):
 
 * **true wind**: a weather-scale 10 m wind (mean speed and direction of the track, two synoptic
   oscillations of ~``synoptic_period_h``) plus gusts (Ornstein-Uhlenbeck, ``gust_sigma_mps``,
@@ -39,6 +42,7 @@ log = logging.getLogger("leeway.ocean")
 
 M2_H = 12.4206
 OMEGA = 7.2921e-5
+RELEASE_RADIUS_M = 1000.0      # the objects of a joint release start within this distance of each other
 
 
 def ou(rng, n, dt, sigma, tau, dims=2):
@@ -81,16 +85,22 @@ def hidden_coefficients(types, oc, seed):
             for t in types}
 
 
-def simulate_track(rng, otype, coef, oc, epoch_s):
-    """One track: truth every dt_s and the file's fixes with modelled forcing (dicts of arrays)."""
+def simulate_track(rng, otype, coef, oc, epoch_s, env=None):
+    """One track: truth every dt_s and the file's fixes with modelled forcing (dicts of arrays).
+
+    ``env`` draws the water (release point, true wind and current, the forcing model's errors) and
+    ``rng`` the object (its drag spread, jibes, release offset, fixes); the tracks of a joint
+    release share one ``env`` stream: they start within ``RELEASE_RADIUS_M`` of each other in the same
+    water, as a campaign releases several types together.  ``env=None``: the track's own water."""
+    env = rng if env is None else env
     dt, n = oc.dt_s, int(round(oc.duration_h * 3600 / oc.dt_s)) + 1
     t = np.arange(n) * dt
-    lat0 = rng.uniform(*oc.lat_range)
-    lon0 = rng.uniform(*oc.lon_range)
+    lat0 = env.uniform(*oc.lat_range)
+    lon0 = env.uniform(*oc.lon_range)
     f = 2 * OMEGA * np.sin(np.deg2rad(lat0))
     # true wind: mean + two synoptic oscillations + gusts
-    U = rng.uniform(*oc.wind_speed_range)
-    wdir = rng.uniform(0, 360)
+    U = env.uniform(*oc.wind_speed_range)
+    wdir = env.uniform(0, 360)
     mean_w = U * np.array([np.sin(np.deg2rad(wdir)), np.cos(np.deg2rad(wdir))])
 
     def synoptic(tt):
@@ -100,27 +110,33 @@ def simulate_track(rng, otype, coef, oc, epoch_s):
             out += oc.synoptic_amp_mps * np.stack([np.cos(2 * np.pi * tt / P + rng_syn[k, 1]),
                                                     np.sin(2 * np.pi * tt / P + rng_syn[k, 2])], 1) / np.sqrt(2)
         return out
-    rng_syn = np.column_stack([rng.uniform(0.7, 1.3, 2), rng.uniform(0, 2 * np.pi, 2), rng.uniform(0, 2 * np.pi, 2)])
-    gust = ou(rng, n, dt, oc.gust_sigma_mps, oc.gust_time_h * 3600)
+    rng_syn = np.column_stack([env.uniform(0.7, 1.3, 2), env.uniform(0, 2 * np.pi, 2), env.uniform(0, 2 * np.pi, 2)])
+    gust = ou(env, n, dt, oc.gust_sigma_mps, oc.gust_time_h * 3600)
     wind = mean_w + synoptic(t) + gust
     # true current: mean + M2 ellipse + inertial + Ekman + unresolved
-    cs, cdir = rng.uniform(*oc.current_speed_range), rng.uniform(0, 360)
+    cs, cdir = env.uniform(*oc.current_speed_range), env.uniform(0, 360)
     mean_c = cs * np.array([np.sin(np.deg2rad(cdir)), np.cos(np.deg2rad(cdir))])
-    A_t = rng.uniform(*oc.tide_amp_range)
-    minor, orient, ph_t = rng.uniform(-0.5, 0.5), rng.uniform(0, 180), rng.uniform(0, 2 * np.pi)
+    A_t = env.uniform(*oc.tide_amp_range)
+    minor, orient, ph_t = env.uniform(-0.5, 0.5), env.uniform(0, 180), env.uniform(0, 2 * np.pi)
     w_t = 2 * np.pi / (M2_H * 3600)
 
     def tide(tt, phase_err=0.0, amp=1.0):
         ph = w_t * (tt - phase_err) + ph_t
         return amp * rot(np.stack([A_t * np.cos(ph), A_t * minor * np.sin(ph)], 1), orient)
-    A_i, ph_i = rng.uniform(*oc.inertial_amp_range), rng.uniform(0, 2 * np.pi)
+    A_i, ph_i = env.uniform(*oc.inertial_amp_range), env.uniform(0, 2 * np.pi)
 
     def inertial(tt, frac=1.0, phase=0.0):
         ph = -f * tt + ph_i + phase                       # clockwise in the northern hemisphere
         return frac * A_i * np.stack([np.cos(ph), np.sin(ph)], 1)
     ekman = lambda w: oc.ekman_factor * rot(w, -45.0)
-    unresolved = ou(rng, n, dt, oc.unresolved_sigma_mps, oc.unresolved_time_h * 3600)
+    unresolved = ou(env, n, dt, oc.unresolved_sigma_mps, oc.unresolved_time_h * 3600)
     current = mean_c + tide(t) + inertial(t) + ekman(wind) + unresolved
+    # the forcing model's errors: drawn once for the water, on the hour (read at each track's fix times)
+    hours = np.arange(0, oc.duration_h * 3600 + 1e-6, 3600.0)
+    wind_noise = ou(env, len(hours), 3600.0, oc.model_wind_noise_mps, oc.model_wind_noise_time_h * 3600)
+    err_dir = env.uniform(0, 2 * np.pi)
+    inertial_err = env.uniform(-1, 1) * oc.model_inertial_phase_error_deg * np.pi / 180
+    current_noise = ou(env, len(hours), 3600.0, oc.model_current_noise_mps, oc.model_current_noise_time_h * 3600)
     # the object: current + leeway from the hidden coefficients, lift side switched by jibes
     cda, cdw, cl = coef
     spread = lambda: 1 + oc.coefficient_spread * rng.uniform(-1, 1)
@@ -133,8 +149,12 @@ def simulate_track(rng, otype, coef, oc, epoch_s):
     u = leeway_velocity(wind - current, np.full(n, ka), np.full(n, kw), c_l / cda, c_l / cdw)
     vel = current + u
     pos = np.concatenate([np.zeros((1, 2)), np.cumsum(0.5 * (vel[1:] + vel[:-1]) * dt, axis=0)])
+    if env is not rng:                                  # a joint release: this object's own spot near the others
+        r, a = RELEASE_RADIUS_M * np.sqrt(rng.random()), rng.uniform(0, 2 * np.pi)
+        lat0, lon0, _ = LocalFrame(lat0, lon0).to_geodetic(r * np.cos(a), r * np.sin(a))
+        lat0, lon0 = float(lat0), float(lon0)
     # fixes: hourly with jitter, dropouts and outages, GPS noise
-    nominal = np.arange(0, oc.duration_h * 3600 + 1e-6, 3600.0)
+    nominal = hours
     tf = nominal + np.clip(rng.normal(0, oc.fix_jitter_s, len(nominal)), -3 * oc.fix_jitter_s, 3 * oc.fix_jitter_s)
     tf = np.clip(tf, 0, t[-1])
     keep = rng.random(len(tf)) >= oc.fix_dropout
@@ -143,24 +163,27 @@ def simulate_track(rng, otype, coef, oc, epoch_s):
         keep &= ~((nominal >= a * 3600) & (nominal < (a + rng.uniform(*oc.outage_h)) * 3600))
     keep[0] = True
     tf = tf[keep]
-    at = lambda x: np.stack([np.interp(tf, t, x[:, j]) for j in range(x.shape[1])], 1)
+    at = lambda x, tt=t: np.stack([np.interp(tf, tt, x[:, j]) for j in range(x.shape[1])], 1)
     fix = at(pos) + rng.normal(0, oc.gps_sigma_m, (len(tf), 2))
     frame = LocalFrame(lat0, lon0)
     flat, flon, _ = frame.to_geodetic(fix[:, 0], fix[:, 1])
     # the forecaster's forcing: a model of the truth with the stated errors
     wind_model = rot(mean_w + synoptic(tf - oc.model_wind_timing_error_h * 3600), oc.model_wind_dir_bias_deg)
-    wind_model = (1 + oc.model_wind_speed_bias) * wind_model + ou(rng, len(tf), 3600.0, oc.model_wind_noise_mps,
-                                                                    oc.model_wind_noise_time_h * 3600)
-    err_dir = rng.uniform(0, 2 * np.pi)
+    wind_model = (1 + oc.model_wind_speed_bias) * wind_model + at(wind_noise, hours)
     cur_model = (mean_c + oc.model_mean_current_error_mps * np.array([np.cos(err_dir), np.sin(err_dir)])
                  + tide(tf, oc.model_tide_phase_error_h * 3600, 1 + oc.model_tide_amp_error)
-                 + inertial(tf, oc.model_inertial_fraction, rng.uniform(-1, 1) * oc.model_inertial_phase_error_deg
-                            * np.pi / 180) + ekman(wind_model)
-                 + ou(rng, len(tf), 3600.0, oc.model_current_noise_mps, oc.model_current_noise_time_h * 3600))
+                 + inertial(tf, oc.model_inertial_fraction, inertial_err) + ekman(wind_model) + at(current_noise, hours))
     truth = {"t": epoch_s + t, "wind": wind, "current": current, "velocity": vel, "pos": pos,
              "leeway": u, "lat0": lat0, "lon0": lon0}
     fixes = {"t": epoch_s + tf, "lat": flat, "lon": flon, "wind": wind_model, "current": cur_model}
     return truth, fixes
+
+
+def track_streams(seed: int, j: int, k: int, released_together: int):
+    """(object, water) random streams of track k of type j: the first ``released_together`` tracks
+    of every type are joint releases (track k of each type in one water), the rest each in its own."""
+    obj = np.random.default_rng([seed, 41, j, k])
+    return obj, (np.random.default_rng([seed, 42, k]) if k < released_together else None)
 
 
 def track_file(fixes: dict, otype: str, tid: str) -> xr.Dataset:

@@ -2,10 +2,12 @@
 
 Each fold k holds out object k.  Its training pool is the fold's training windows and their
 augmented copies (the ``x_enc_aug`` of the windows stage: index ``i + W`` is the noisy copy of
-window ``i``); its validation slice, for early stopping, is the last ``val_fraction`` of every
-training object's training windows in time, and the training windows that overlap a validation
-window (they share samples) are dropped, so validation never sees a training sample.  Test
-windows are the held-out object's windows after its split.
+window ``i``); its validation set, for early stopping and the model choice, is the last
+``val_fraction`` of every training object's training windows in time, and the training windows
+that overlap a validation window (they share samples) are dropped, so validation never sees a
+training sample -- or, where the windows stage held a validation type out (``VALID`` roles,
+nested leave-type-out), that type's windows, so validation is an unseen type as the test is.
+Test windows are the held-out object's windows after its split.
 
 The encoder inputs leave out ``time_s``: time since a track's first sample is a clock the lake's
 objects share (they start together), not a property of the drift (the split study
@@ -21,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from leeway.data.windows import CLOCK_PROTOCOLS, TEST, TRAIN
+from leeway.data.windows import CLOCK_PROTOCOLS, TEST, TRAIN, VALID
 
 # the windows' variables the fold data are built from (the train stage and the ridge correction read these)
 WINDOW_VARS = ["x_enc", "x_enc_aug", "forcing_lead", "forcing_integral", "y_out", "origin", "role",
@@ -114,12 +116,16 @@ def validation_split(role_k: np.ndarray, obj: np.ndarray, start: np.ndarray, val
 
 
 def fold_splits(ds: xr.Dataset, val_fraction: float) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Per fold, (train, validation) window indices (:func:`validation_split`); a fold without a
-    validation slice (too few windows) validates on its training windows."""
+    """Per fold, (train, validation) window indices: the windows stage's held-out validation type
+    where it set one (``VALID``), else :func:`validation_split`; a fold without a validation slice
+    (too few windows) validates on its training windows."""
     span = int(ds.attrs["encoder_length"]) + int(ds.attrs["decoder_length"])
     role, obj, start = ds.role.values, ds.window_object.values, ds.window_start.values
     out = []
     for k in range(role.shape[0]):
+        if (role[k] == VALID).any():
+            out.append((np.flatnonzero(role[k] == TRAIN), np.flatnonzero(role[k] == VALID)))
+            continue
         tr, va = validation_split(role[k], obj, start, val_fraction, span)
         out.append((tr, va if len(va) else tr))
     return out
