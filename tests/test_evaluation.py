@@ -377,3 +377,25 @@ def test_a_target_the_ingest_held_is_not_scored_on_the_lake():
     np.testing.assert_allclose(clean.rmse[2], np.sqrt(np.mean((pred - truth)[keep, 2] ** 2)))
     assert scored.rmse[2] > 50 and scored.per_object["a"]["rmse_m"] > 50
     np.testing.assert_array_equal(scored.rmse[:2], clean.rmse[:2])     # the other leads: untouched
+
+
+def test_the_headline_per_type_table_is_each_types_own_mean_against_the_rows_baseline():
+    """A model better on type a and much worse on type b (whose windows dominate the mean) shows as
+    lower on 1 of 2 types at every lead, with each type's own means."""
+    from types import SimpleNamespace
+
+    from leeway.evaluation.tracks import per_type_lines
+
+    lead_h = np.arange(1, 25, dtype=float)
+    obj = np.array([0, 0, 1])
+    model = np.stack([np.full(24, 1.0), np.full(24, 3.0), np.full(24, 20.0)])
+    base = np.stack([np.full(24, 2.0), np.full(24, 2.0), np.full(24, 5.0)])
+    sep = {("persistence", "tcn"): model, ("persistence", "recent_error"): base}
+    rows = [{"baseline": SimpleNamespace(name="recent_error", label="Recent error")} for _ in lead_h]
+    lines = per_type_lines(sep, "persistence", "tcn", rows, obj, ["a", "b"], lead_h, {"tcn": "TCN"})
+    assert "| a (2) | 2.00 / 2.00 | 2.00 / 2.00 | 2.00 / 2.00 |" in lines
+    assert "| b (1) | 20.00 / 5.00 | 20.00 / 5.00 | 20.00 / 5.00 |" in lines
+    sep[("persistence", "tcn")] = np.stack([np.full(24, 1.0), np.full(24, 1.0), np.full(24, 20.0)])
+    lines = per_type_lines(sep, "persistence", "tcn", rows, obj, ["a", "b"], lead_h, {"tcn": "TCN"})
+    assert "| a (2) | 1.00 / 2.00 (lower) | 1.00 / 2.00 (lower) | 1.00 / 2.00 (lower) |" in lines
+    assert "lower on 1 of 2 types at 6 h, 1 of 2 types at 12 h, 1 of 2 types at 24 h." in lines[-2]

@@ -56,12 +56,13 @@ def forecasters(models: list[str], text_ablation: bool, rule: bool = True,
 
 
 def load_separations(windows: Path, predictions: Path, baselines: Path, th: int, names: dict
-                     ) -> tuple[dict, dict, np.ndarray, np.ndarray]:
-    """({(mode, name): separation (W, L) km}, the same for the skill, lead (h), track of every window);
+                     ) -> tuple[dict, dict, np.ndarray, np.ndarray, np.ndarray, list[str]]:
+    """({(mode, name): separation (W, L) km}, the same for the skill, lead (h), track and object of every
+    window, the object ids);
     the ensemble's forecast is the mean of its members' (the networks among ``names``)."""
     w = read_dataset(windows / f"forecast_th{th}.nc", variables=["window_segment", "segment_origin_lat",
                                                                  "segment_origin_lon", "segment_track", "origin",
-                                                                 "target_observed"])
+                                                                 "target_observed", "window_object"])
     filled = w.target_observed.values == 0          # a target the ingest filled across a gap: not scored
     if filled.any():
         log.info("forecast_th%d: %d of %d targets are filled positions, not observed fixes: not scored",
@@ -88,7 +89,32 @@ def load_separations(windows: Path, predictions: Path, baselines: Path, th: int,
             s = separation_km(ds.prediction.values[k][order], truth, seg, lat0, lon0)
             sep[(str(mode), n)] = np.where(filled, np.nan, s)
             skill[(str(mode), n)] = np.where(filled, np.nan, liu_weisberg(s, path))
-    return sep, skill, lead_h, tracks
+    return sep, skill, lead_h, tracks, w.window_object.values, [str(o) for o in w.object.values]
+
+
+def per_type_lines(sep: dict, mode: str, chosen: str, rows: list[dict], obj: np.ndarray, types: list[str],
+                   lead_h: np.ndarray, labels: dict) -> list[str]:
+    """The headline's comparison per held-out type (each fold's test windows): at a few leads the mean
+    separation of the chosen model and of the headline's best baseline at that lead, so that a mean
+    over the types that one type dominates is seen as such."""
+    leads = [j for j, L in enumerate(lead_h) if round(L) in (6, 12, 24)] or [len(lead_h) - 1]
+    base = {j: rows[j]["baseline"] for j in leads}
+    head = " | ".join(f"{lead_h[j]:g} h: chosen / {base[j].label}" for j in leads)
+    out = [f"Per held-out type (mean separation in km over its test windows, no intervals; the baseline is the "
+           f"headline's best at that lead), {labels[chosen]}:", "", f"| Held-out type (windows) | {head} |",
+           "|---|" + "---|" * len(leads)]
+    wins = {j: 0 for j in leads}
+    for o, oid in enumerate(types):
+        m = obj == o
+        cells = []
+        for j in leads:
+            a, b = np.nanmean(sep[(mode, chosen)][m, j]), np.nanmean(sep[(mode, base[j].name)][m, j])
+            wins[j] += int(a < b)
+            cells.append(f"{a:.2f} / {b:.2f}" + (" (lower)" if a < b else ""))
+        out.append(f"| {oid} ({int(m.sum())}) | " + " | ".join(cells) + " |")
+    out += ["", "The chosen model's mean is lower on " + ", ".join(f"{wins[j]} of {len(types)} types at {lead_h[j]:g} h"
+                                                              for j in leads) + ".", ""]
+    return out
 
 
 def _score(name: str, label: str, kind: str, lead_s: np.ndarray, values: np.ndarray, boot: Bootstrap) -> Score:
@@ -100,7 +126,8 @@ def _score(name: str, label: str, kind: str, lead_s: np.ndarray, values: np.ndar
 
 def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: Path, figures: Path, *,
                     t_h: list[int], models: list[str], text_ablation: bool, wind_fraction: float | None, samples: int,
-                    confidence: float, seed: int, dataset: str, source: str, opendrift: bool = True) -> None:
+                    confidence: float, seed: int, dataset: str, source: str, opendrift: bool = True,
+                    validation: str = "slice") -> None:
     """Score every forecaster of a drifter set (learned models' predictions under ``predictions``,
     baselines' under ``baselines``) and write its reports under ``reports``, its figures under
     ``figures``."""
@@ -122,9 +149,11 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
     labels = {m: MODELS[m].label for m in models} | {ENSEMBLE: ENSEMBLE_LABEL}
     head = [f"# {title} headline: the learned model chosen on validation data vs the best baseline", "",
             "One learned model per forcing mode, chosen before the test fold is scored: the network (physics plus a "
-            "learned correction) of lowest validation RMSE relative to the physics', over every fold (validation "
-            "windows of the training types, never the held-out type). At each lead: that model and the baseline of "
-            "lowest mean separation (the curve fit, a fitted physics law; the ridge correction, the same physics "
+            "learned correction) of lowest validation RMSE relative to the physics', over every fold ("
+            + ("validation windows of another held-out type, never trained on, never the test type"
+               if validation == "type" else "validation windows of the training types, never the held-out type")
+            + "). At each lead: that model and the baseline of lowest mean separation (the curve fit, a fitted "
+            "physics law; the ridge correction, the same physics "
             "corrected by a linear map of the networks' inputs; and the physics plus its recent error extrapolated with "
             f"fitted M2 and inertial harmonics, among them), with {pct} track-bootstrap intervals, "
             "and the paired interval of their difference (negative: the learned model is better).", "",
@@ -142,7 +171,7 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
     if not opendrift:
         head[2] += " " + OPENDRIFT_OFF.format(dataset=dataset.removeprefix("dataset "))
     for th in t_h:
-        sep, skill, lead_h, tracks = load_separations(windows, predictions, baselines, th, names)
+        sep, skill, lead_h, tracks, obj, types = load_separations(windows, predictions, baselines, th, names)
         boot = Bootstrap.over_tracks(tracks, samples, confidence, [seed, 97])
         lead_s = lead_h * 3600
         show = [i for i, L in enumerate(lead_h) if round(L) in SHOW_H] or list(range(len(lead_h)))
@@ -173,7 +202,8 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
                 hrows = headline_rows({c: table[c][0]}, base, confidence)
                 summary = verdict_summary(hrows, HOURS)
                 head += [f"## t_h = {th / 3600:g} h, {MODE_TEXT[mode]}", "", summary[0].upper() + summary[1:] + ".", "",
-                         *headline_table(hrows, {c: f"{labels[c]} (chosen)"}, "separation (km)", HOURS, 2), ""]
+                         *headline_table(hrows, {c: f"{labels[c]} (chosen)"}, "separation (km)", HOURS, 2), "",
+                         *per_type_lines(sep, mode, c, hrows, obj, types, lead_h, labels)]
                 orows = headline_rows(learned, base, confidence)
                 osum = verdict_summary(orows, HOURS)
                 oracle += [f"## t_h = {th / 3600:g} h, {MODE_TEXT[mode]}", "", osum[0].upper() + osum[1:] + ".", "",
