@@ -153,6 +153,7 @@ calibration:                   # 50/90 % search areas of leeway ensembles on the
   members: 100
 ocean:                         # the synthetic ocean drifter set (stage simulate_ocean)
   tracks_per_type: 8
+  released_together: 2         # joint releases: track 0 and 1 of every type start side by side in one water
   duration_h: 120.0
   dt_s: 600.0
   start_utc: "2025-03-01T00:00:00Z"
@@ -213,6 +214,7 @@ datasets:                      # every dataset the windows, train, baselines and
       ablation_models: [mm_attention_sts_lstm]   # the paper's model runs the split studies (paper profile: every network)
       purge_block: 4           # blocks per object in paper_purged, half of them train
       purge_km: null           # leave_type_out only (own_history purges concurrent windows in time already)
+      validation: slice        # early stopping and the model choice on the last val_fraction of each object's training part
       text_ablation: false
     scoring:                   # Table IV: RMSE/MAE/MAPE in metres, block-bootstrap intervals
       metric: rmse_m
@@ -248,6 +250,7 @@ datasets:                      # every dataset the windows, train, baselines and
       velocity_polyorder: 1
     folds:
       rule: leave_type_out
+      validation: type         # nested: fold k stops early and chooses on type k + 1, never trained on
       purge_km: 50.0           # another type's window within 50 km of a test window, at the same time: unused
       protocols: [forecast]
       train_fraction: 0.5

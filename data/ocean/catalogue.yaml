@@ -50,3 +50,51 @@ objects:
     water_area_fraction: 0.35
     opendrift_category: SKIFF-2
     silhouette_m: [[-2.0, -0.7], [1.0, -0.7], [1.6, -0.45], [2.0, 0.0], [1.6, 0.45], [1.0, 0.7], [-2.0, 0.7]]
+  - id: life_raft_sb_canopy
+    name: Life raft, shallow ballast, canopy, no drogue
+    kind: inflatable
+    description: >-
+      Four-person life raft with shallow ballast pockets and a closed canopy, no sea anchor; the
+      canopy catches the wind and the pockets hold it only part way.
+    mass_kg: 45.0
+    air_area_m2: 1.8
+    water_area_fraction: 1.2
+    opendrift_category: LIFE-RAFT-SB-7
+    cd: 1.05
+    cl: 0.10
+  - id: person_survival_suit
+    name: Person in the water, survival suit
+    kind: person
+    description: >-
+      Person in the water in an insulated survival suit, floating face up on the back with the
+      chest, arms and legs near the surface.
+    mass_kg: 85.0
+    air_area_m2: 0.25
+    water_area_fraction: 3.5
+    opendrift_category: PIW-4
+    cd: 1.1
+    cl: 0.15
+  - id: sea_kayak
+    name: Sea kayak with a person on the aft deck
+    kind: rigid
+    description: >-
+      Plastic sea kayak, its paddler out of the cockpit lying on the aft deck; long and narrow, it
+      turns across the wind and slides sideways.
+    mass_kg: 110.0
+    air_area_m2: 0.7
+    water_area_fraction: 0.8
+    opendrift_category: PERSON-POWERED-VESSEL-1
+    cd: 0.9
+    cl: 0.25
+  - id: sport_boat
+    name: Sport boat, no canvas, modified V-hull
+    kind: rigid
+    description: >-
+      Six-metre open fibreglass sport boat with a modified V-hull and no canvas, adrift with the
+      engine off, riding high with a large freeboard.
+    mass_kg: 900.0
+    air_area_m2: 4.5
+    water_area_fraction: 0.3
+    opendrift_category: SPORT-BOAT
+    cd: 1.2
+    cl: 0.2
