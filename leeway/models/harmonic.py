@@ -147,12 +147,13 @@ def window_latitudes(ds: xr.Dataset) -> np.ndarray:
 
 
 def harmonic_forecast(ds: xr.Dataset, c: np.ndarray, lam: float, T: float, idx: np.ndarray, mode: str,
-                      lat: np.ndarray | None = None) -> np.ndarray:
+                      lat: np.ndarray | None = None, residuals: tuple | None = None) -> np.ndarray:
     """(n, l_d, 2) absolute forecasts of windows ``idx`` under ``mode``: the law ``c`` ((4,) or per
-    window (W, 4)) plus its encoder residual's fit (penalty ``lam``, mean decay ``T``) extrapolated."""
+    window (W, 4)) plus its encoder residual's fit (penalty ``lam``, mean decay ``T``) extrapolated;
+    ``residuals``: :func:`encoder_residuals` of that law and mode, when the caller has them."""
     cw = per_window(ds, c)
     w = frequencies(window_latitudes(ds) if lat is None else np.broadcast_to(lat, (ds.sizes["window"],)))[idx]
-    d, t0, t1 = encoder_residuals(ds, cw, mode)
+    d, t0, t1 = encoder_residuals(ds, cw, mode) if residuals is None else residuals
     beta = fit_residual(interval_basis(w, t0[idx], t1[idx]), d[idx], lam)
     phys = leeway_forecast(ds, cw, idx)[FORCING_MODES.index(mode)]
     return phys + residual_displacement(beta, w, ds.lead.values.astype(float), T)
@@ -188,7 +189,7 @@ def harmonic_folds(ds: xr.Dataset, groups: np.ndarray | None = None, lat: np.nda
                     if best is None or err < best[0]:
                         best = (err, lam, float(T))
             per_mode.append(best[1:])
-            out.append(harmonic_forecast(ds, cw, best[1], best[2], idx[k], mode, lat))
+            out.append(harmonic_forecast(ds, cw, best[1], best[2], idx[k], mode, lat, (d, t0, t1)))
         chosen.append(per_mode)
         preds.append(np.stack(out).astype(np.float32))
     return np.array(chosen, dtype=float), idx, preds
