@@ -39,7 +39,10 @@ objects and on part of object k (the windows that end within its first ``train_f
 those that start after; windows straddling the boundary are used by neither); ``random`` and
 ``purged`` split object k's own windows as above; ``leave_type_out`` tests on every window of
 type k and trains on the other types alone, less their windows within ``purge_km`` of a test
-window at an overlapping time (:func:`purge_nearby`: drifters released together share the water).
+window at an overlapping time (:func:`purge_nearby`: drifters released together share the water);
+with ``validation = "type"`` (nested leave-type-out, :func:`validation_types`) type k + 1's windows
+are fold k's validation (role ``VALID``), never trained on, and the purge keeps them away from the
+test and the training windows away from them.
 A track's origins are observed fixes only (a sample
 filled across a gap is never an origin), and ``window_start`` counts on one axis per object with
 a gap of l_e + l_d between its tracks, so the trainers' validation slice never shares a sample
