@@ -1,12 +1,10 @@
 """The README's quick-start commands run as written (those that need neither pipeline outputs nor
 minutes); the others are run by CI (`make repro`, `dvc repro`) or need the trained weights."""
 
-import os
 import re
 import shlex
 import shutil
 import subprocess
-import sys
 
 import pytest
 from conftest import REPO
@@ -42,18 +40,21 @@ def _outputs(cmd: str) -> list[str]:
 
 
 @pytest.mark.parametrize("cmd", CHEAP, ids=[" ".join(c.split()[1:3]) + f" #{i}" for i, c in enumerate(CHEAP)])
-def test_a_cheap_quick_start_command_runs_as_written(cmd, tmp_path):
+def test_a_cheap_quick_start_command_runs_as_written(cmd, tmp_path, monkeypatch, capsys):
     """Each command of the block that needs neither pipeline outputs nor minutes, in a folder laid out as
     the repository (one test each, so that the workers share them); the README's CF check runs on the
-    forecast it names."""
+    forecast it names.  The command's words go to the console script's own entry point
+    (``leeway.cli.main``) in this process, so that the commands share one start-up (imports, the land
+    mask, compiled programs); the console script as a program is run by tests/test_bad_input_corpus.py."""
+    from leeway.cli import main
+
     shutil.copy(REPO / "params.yaml", tmp_path / "params.yaml")
     shutil.copytree(REPO / "profiles", tmp_path / "profiles")
     shutil.copytree(REPO / "data" / "examples", tmp_path / "data" / "examples")
     shutil.copy(REPO / "data" / "objects.yaml", tmp_path / "data" / "objects.yaml")
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    argv = [sys.executable, "-m", "leeway.cli", *shlex.split(cmd)[1:]]
-    proc = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=300)
-    assert proc.returncode == 0, f"README command failed: {cmd}\n{proc.stderr[-2000:]}"
+    monkeypatch.chdir(tmp_path)
+    rc = main(shlex.split(cmd)[1:])
+    assert rc == 0, f"README command failed: {cmd}\n{capsys.readouterr().err[-2000:]}"
     outs = _outputs(cmd)
     for out in outs:
         assert (tmp_path / out).exists(), f"{cmd}: wrote no {out}"
