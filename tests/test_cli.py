@@ -3,24 +3,10 @@
 import json
 
 import numpy as np
-import xarray as xr
 import yaml
 from conftest import REPO
 
 from leeway.cli import main
-
-
-def test_cfd_run_writes_history_and_scalars(tmp_path):
-    out = tmp_path / "case.nc"
-    rc = main(["cfd", "run", "--shape", "ellipse", "--re", "100", "--angle", "20", "--aspect", "0.5",
-               "--t-end", "1.5", "--t-avg-start", "0.5", "--params", str(REPO / "params.yaml"),
-               "--out", str(out)])
-    assert rc == 0
-    ds = xr.open_dataset(out)
-    for name in ("cd_mean", "cl_mean", "cl_amplitude", "strouhal", "cd", "cl"):
-        assert name in ds and np.isfinite(ds[name].values).all()
-    assert ds.cd.dims == ("time",) and ds.time.values[-1] >= 1.5
-    assert ds.attrs["shape_family"] == "ellipse" and ds.attrs["reynolds"] == 100
 
 
 def test_cfd_run_rejects_a_bad_window(tmp_path, capsys):

@@ -55,6 +55,17 @@ def test_a_cheap_quick_start_command_runs_as_written(cmd, tmp_path, monkeypatch,
     monkeypatch.chdir(tmp_path)
     rc = main(shlex.split(cmd)[1:])
     assert rc == 0, f"README command failed: {cmd}\n{capsys.readouterr().err[-2000:]}"
+    if shlex.split(cmd)[1:3] == ["cfd", "run"]:      # the case file: force histories and their scalars
+        import numpy as np
+        import xarray as xr
+
+        argv = shlex.split(cmd)
+        with xr.open_dataset(tmp_path / argv[argv.index("--out") + 1]) as ds:
+            for name in ("cd_mean", "cl_mean", "cl_amplitude", "strouhal", "cd", "cl"):
+                assert name in ds and np.isfinite(ds[name].values).all(), name
+            assert ds.cd.dims == ("time",) and ds.time.values[-1] >= float(argv[argv.index("--t-end") + 1])
+            assert ds.attrs["shape_family"] == argv[argv.index("--shape") + 1]
+            assert ds.attrs["reynolds"] == float(argv[argv.index("--re") + 1])
     outs = _outputs(cmd)
     for out in outs:
         assert (tmp_path / out).exists(), f"{cmd}: wrote no {out}"
