@@ -353,6 +353,7 @@ stages:
       - datasets.${item.dataset}.windows
       - datasets.${item.dataset}.folds
       - datasets.${item.dataset}.baselines.leeway_fit_by   # the physics each network corrects
+      - datasets.${item.dataset}.training                  # its epoch budget
       - train.common
       - train.${item.model}
     outs:

@@ -228,6 +228,9 @@ datasets:                      # every dataset the windows, train, baselines and
       wind_fraction: null
       opendrift_members: 10
       opendrift: true          # OpenDrift's Leeway as a baseline (false: off; the tables say so)
+    training:                  # this dataset's epoch budget (null: train.common's; reports/lake/training.md)
+      max_epochs: null
+      patience: null
   ocean:                       # any drifter dataset: CF trajectory files (README: the drifter format)
     source:
       kind: trajectories
@@ -271,3 +274,6 @@ datasets:                      # every dataset the windows, train, baselines and
       wind_fraction: 0.03
       opendrift_members: 10
       opendrift: true          # OpenDrift's Leeway as a baseline (false: off; the tables say so)
+    training:                  # early stopping ends every run inside it (reports/ocean/training.md, the learning curves)
+      max_epochs: 40           # 60 and patience 12 measured: the same headline verdicts at ~1.7x the cost
+      patience: 8

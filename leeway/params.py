@@ -429,6 +429,16 @@ class DatasetBaselines(_Section):
     opendrift: bool = knob(True, "run OpenDrift's Leeway as a baseline (false: off, and the tables say so)")
 
 
+class DatasetTraining(_Section):
+    """The dataset's training budget where it is not train.common's (null: train.common's): early
+    stopping should end every run, and how many epochs that takes depends on the data."""
+
+    max_epochs: int | None = knob(None, "maximum epochs of this dataset's networks (null: train.common.max_epochs)",
+                                  "-", ge=1)
+    patience: int | None = knob(None, "early-stopping patience of this dataset's networks (null: "
+                                "train.common.patience)", "epochs", ge=1)
+
+
 # no default: dvc.yaml's ingest@<name> depends on ${item.source.raw_dir}, which DVC reads from the file itself
 def _raw_dir() -> Any:
     return Field(description="directory of the dataset's raw files (the ingest@<name> stage reads it)", min_length=1)
@@ -476,6 +486,7 @@ class Dataset(_Section):
     folds: Folds = Folds()
     scoring: Scoring = Scoring()
     baselines: DatasetBaselines = DatasetBaselines()
+    training: DatasetTraining = DatasetTraining()
 
     @model_validator(mode="after")
     def _coefficients_from_known(self) -> Dataset:
@@ -494,6 +505,12 @@ class Dataset(_Section):
         if self.scoring.metric == "separation_km" and self.source.kind != "trajectories":
             raise ValueError("scoring.metric separation_km scores tracks of a trajectories source")
         return self
+
+    def budget(self, common: TrainCommon) -> tuple[int, int]:
+        """(max_epochs, patience) of the dataset's networks: its own ``training``, else train.common's."""
+        t = self.training
+        return (common.max_epochs if t.max_epochs is None else t.max_epochs,
+                common.patience if t.patience is None else t.patience)
 
     def protocols(self) -> list[str]:
         """The main windows sets: the folds' inputs, and forecast_notext with the text ablation."""
@@ -527,7 +544,7 @@ def _default_datasets() -> dict[str, Dataset]:
         windows=WindowSpecParams(t_h=[3600], encoder_length=6, decoder_length=24, velocity_window_s=10800.0),
         folds=Folds(rule="leave_type_out", protocols=["forecast"], text_ablation=True),
         scoring=Scoring(metric="separation_km", resampling="tracks"),
-        baselines=DatasetBaselines(wind_fraction=0.03))
+        baselines=DatasetBaselines(wind_fraction=0.03), training=DatasetTraining(max_epochs=40, patience=8))
     return {"lake": lake, "ocean": ocean}
 
 

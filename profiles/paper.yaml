@@ -32,3 +32,5 @@ datasets:
   lake:
     folds:
       ablation_models: []      # every network runs the split studies
+  ocean:
+    training: {max_epochs: null, patience: null}   # train.common's: the paper's 1000 epochs, patience 30

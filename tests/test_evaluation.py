@@ -399,3 +399,33 @@ def test_the_headline_per_type_table_is_each_types_own_mean_against_the_rows_bas
     lines = per_type_lines(sep, "persistence", "tcn", rows, obj, ["a", "b"], lead_h, {"tcn": "TCN"})
     assert "| a (2) | 1.00 / 2.00 (lower) | 1.00 / 2.00 (lower) | 1.00 / 2.00 (lower) |" in lines
     assert "lower on 1 of 2 types at 6 h, 1 of 2 types at 12 h, 1 of 2 types at 24 h." in lines[-2]
+
+
+def test_the_training_report_counts_the_runs_the_budget_ended(tmp_path):
+    """A run ends by early stopping when its best epoch plus the patience lies within the epochs its
+    fold ran (or the fold stopped before the cap); else the budget ended it, still improving."""
+    import xarray as xr
+
+    from leeway.errors import ArtifactError
+    from leeway.evaluation.convergence import run_ends, write_training_report
+
+    # fold 0 ran 12 of 40 epochs (stopped), fold 1 ran all 40: mode 0 best at 30 (+8 <= 40: stopped), mode 1 at 35
+    best, run = np.array([[4, 30], [4, 35]]), np.array([12, 40])
+    np.testing.assert_array_equal(run_ends(best, run, 40, 8), [[True, True], [True, False]])
+    np.testing.assert_array_equal(run_ends(np.array([5, 20]), np.array([11, 20]), 20, 6), [[True, False]])
+    d = tmp_path / "predictions" / "tcn"
+    d.mkdir(parents=True)
+    ds = xr.Dataset({"best_epoch": (("mode", "fold"), best), "epochs_run": ("fold", run)},
+                    attrs={"max_epochs": 40, "patience": 8})
+    ds.to_netcdf(d / "forecast_th3600.nc")
+    verdict = write_training_report(tmp_path / "predictions", ["curve_fit", "tcn"], tmp_path / "training.md", "ocean")
+    assert verdict.startswith("**1 of 4 training runs were ended by the epoch budget**")
+    text = (tmp_path / "training.md").read_text()
+    assert "| TCN | forecast_th3600 | 40, 8 | 40 | 17, 35 | 3 of 4 |" in text
+    ds.assign(best_epoch=(("mode", "fold"), np.array([[4, 30], [4, 31]]))).to_netcdf(d / "forecast_th3600.nc")
+    assert write_training_report(tmp_path / "predictions", ["tcn"], tmp_path / "t.md", "ocean").startswith(
+        "Early stopping ended all 4 training runs")
+    ds.attrs = {}
+    ds.to_netcdf(d / "forecast_th3600.nc")
+    with pytest.raises(ArtifactError, match="forecast_th3600.nc: no max_epochs attribute"):
+        write_training_report(tmp_path / "predictions", ["tcn"], tmp_path / "t.md", "ocean")

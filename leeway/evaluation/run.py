@@ -16,6 +16,7 @@ import numpy as np
 from leeway.data.catalogue import load_catalogue
 from leeway.data.windows import FORCING_MODES
 from leeway.evaluation import paper_table_iv, table_iv
+from leeway.evaluation.convergence import write_training_report
 from leeway.evaluation.drift import score, scorer_for, windows_key
 from leeway.evaluation.report import write_reports_readme
 from leeway.evaluation.selection import choose, selection_lines, validation_ratios
@@ -209,6 +210,8 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
             orows = headline_rows(every, base, ev.confidence) if every else []
             oracle += [f"## {MODE_TEXT[mode]}, t_h = {th} s", "", verdict_summary(orows) + ".", "",
                        *headline_table(orows, names_o), ""]
+    trained = write_training_report(predictions, models, R / "training.md", dataset)
+    hl += ["", f"Training (`reports/{dataset}/training.md`): {trained}", ""]
     atomic_write_text(R / "headline.md", "\n".join(hl))
     atomic_write_text(R / "headline_oracle.md", "\n".join(oracle))
 

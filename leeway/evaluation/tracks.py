@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from leeway.evaluation.bootstrap import Bootstrap
+from leeway.evaluation.convergence import write_training_report
 from leeway.evaluation.drift import Score
 from leeway.evaluation.selection import choose, selection_lines, validation_ratios
 from leeway.evaluation.separation import liu_weisberg, path_length_km, separation_km
@@ -251,6 +252,8 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
             (pdir / f"{mode}_th{th}.csv").write_text(buf.getvalue())
     atomic_write_text(reports / "lead_time.md", "\n".join(lines) + "\n")
     atomic_write_text(reports / "lead_time.csv", rows.getvalue())
+    trained = write_training_report(predictions, models, reports / "training.md", dataset)
+    head += ["", f"Training (`reports/{dataset}/training.md`): {trained}"]
     atomic_write_text(reports / "headline.md", "\n".join(head) + "\n")
     atomic_write_text(reports / "headline_oracle.md", "\n".join(oracle) + "\n")
     atomic_write_text(reports / "text_ablation.md", "\n".join(abl) + "\n")

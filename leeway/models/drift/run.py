@@ -67,7 +67,7 @@ def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Pa
     spec = MODELS[model]
     ds = read_dataset(wfile, variables=WINDOW_VARS, dims=["window", "fold", "lead"])
     d = load_fold_data(ds, p.train.common.val_fraction, fit_groups(p, dataset, [str(o) for o in ds.object.values]))
-    cfg = TrainConfig.from_params(p, model, cap, vcap)
+    cfg = TrainConfig.from_params(p, model, cap, vcap, dataset)
     res = train_folds(model, d, cfg, progress=True, desc=f"{model} {pr} t_h={th}")
     preds = res.predict(d, capacity=cap)
     extra = {"x_mean": d.x_mean, "x_std": d.x_std, "y_mean": d.y_mean, "y_std": d.y_std}
@@ -135,12 +135,14 @@ def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Pa
                        "1", "epochs trained before early stopping"), **val_vars},
                               seq2seq=spec.seq2seq or d.correction,
                               uses_forcing=d.correction or not spec.seq2seq)
+    out.attrs.update(max_epochs=cfg.max_epochs, patience=cfg.patience)     # the budget the epochs ran under
     write_dataset(out, Path(pdir) / f"{pr}_th{th}.nc", provenance("train", phash))
     rmse = float(np.sqrt(np.mean((out.prediction.values[-1] - out.truth.values) ** 2)))
-    log.info("%s %s t_h=%d: %d epochs (best %s), %.1f s (first epoch incl. compile %.1f s), "
-             "%.0f windows/s, test RMSE over all leads (persistence forcing) %.3f m", model, pr, th, res.epochs_run,
-             res.best_epoch.tolist(), res.seconds, res.compile_seconds,
-             res.windows_seen / max(res.seconds, 1e-9), rmse)
+    log.info("%s %s t_h=%d: %d epochs of %d (best %s; folds still training after the stack's compactions: %s), "
+             "%.1f s (first epoch incl. compile %.1f s), %.0f windows/s, test RMSE over all leads (persistence "
+             "forcing) %.3f m", model, pr, th, res.epochs_run, cfg.max_epochs, res.best_epoch.tolist(),
+             ", ".join(f"{n} from epoch {e + 1}" for e, n in res.extra["compactions"]) or "none", res.seconds,
+             res.compile_seconds, res.windows_seen / max(res.seconds, 1e-9), rmse)
     return rows
 
 
@@ -190,7 +192,8 @@ def train_model(p: Params, model: str, windows_dir: Path, models_dir: Path, pred
     windows = {c: read_dataset(f, variables=light, dims=["window", "fold"], only=True) if spec.neural else
                read_dataset(f, variables=WINDOW_VARS, dims=["window", "fold", "lead"]) for c, f in files.items()}
     section = getattr(p.train, model)
-    phash = params_hash({"seed": p.seed, "common": tc.model_dump(), model: section.model_dump(),
+    phash = params_hash({"seed": p.seed, "common": tc.model_dump(), "training": d.training.model_dump(),
+                         model: section.model_dump(),
                          "windows": windows_params, "leeway_fit_by": d.baselines.leeway_fit_by})
     curves = io.StringIO()
     cw = csv.writer(curves, lineterminator="\n")
