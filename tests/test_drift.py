@@ -100,33 +100,6 @@ def test_fold_batched_training_equals_one_fold_at_a_time():
             np.testing.assert_allclose(a[key], b[key], rtol=1e-4, atol=1e-6, err_msg=key)
 
 
-def test_folds_that_stop_early_leave_the_stack_and_the_others_train_as_alone():
-    """Folds 0 and 1 validate on windows from another distribution, so they stop after `patience`
-    epochs; the stack is then compacted to the folds still training, and every fold ends with the
-    weights, best epoch and curve it gets when it trains alone."""
-    d = tiny_data(n_per_fold=16, folds=4, seed=5)
-    own = [np.arange(16 * k, 16 * k + 16) for k in range(4)]
-    d.train_idx = [own[0][:8], own[1][:8], own[2], own[3]]
-    d.val_idx = [own[0][8:], own[1][8:], own[2], own[3]]
-    for k in (0, 1):
-        d.y_out[own[k][8:]] = -d.y_out[own[k][8:]]
-    cfg = TrainConfig(learning_rate=1e-2, batch_size=4, max_epochs=12, patience=2, steps_per_epoch=3, val_stride=1)
-    both = train_folds("rnn", d, cfg)
-    assert both.extra["compactions"] and both.extra["compactions"][0][1] == 2     # the stack shrank to 2
-    assert max(both.best_epoch[:2]) < both.epochs_run - cfg.patience              # folds 0 and 1 stopped early
-    assert both.windows_seen < cfg.steps_per_epoch * cfg.batch_size * 4 * both.epochs_run
-    for k in range(4):
-        alone = train_folds("rnn", d.subset([k]), cfg)
-        assert alone.best_epoch[0] == both.best_epoch[k]
-        a = _flat(jax.tree.map(lambda v, k=k: v[k], both.state))
-        b = _flat(jax.tree.map(lambda v: v[0], alone.state))
-        for key in a:
-            np.testing.assert_allclose(a[key], b[key], rtol=1e-4, atol=1e-6, err_msg=f"fold {k} {key}")
-        n = alone.epochs_run
-        np.testing.assert_allclose(both.history["val_loss"][:n, k], alone.history["val_loss"][:, 0], rtol=1e-4)
-        assert np.isnan(both.history["val_loss"][n:, k]).all()
-
-
 def test_same_seed_same_weights_and_other_seed_differs():
     d = tiny_data()
     cfg = TrainConfig(batch_size=4, max_epochs=2, patience=10, seed=3)

@@ -129,3 +129,16 @@ def test_the_root_stage_refuses_a_misspelt_key_and_writes_the_same_bytes_for_any
     assert other.read_text() != text
     assert run(root / "params.yaml", tmp_path / "a").returncode == 0 and run(other, tmp_path / "b").returncode == 0
     assert (tmp_path / "a").read_bytes() == (tmp_path / "b").read_bytes()
+
+
+def test_a_datasets_training_budget_overrides_train_common_and_null_falls_back(tmp_path):
+    from leeway.models.drift.train import TrainConfig
+    p = load_params(write(tmp_path, "train:\n  common: {max_epochs: 25, patience: 5}\n"
+                                    "datasets:\n  ocean:\n    training: {max_epochs: 40, patience: null}\n"))
+    assert p.datasets["ocean"].budget(p.train.common) == (40, 5)
+    assert p.datasets["lake"].budget(p.train.common) == (25, 5)       # the lake's are null: train.common's
+    cfg = TrainConfig.from_params(p, "tcn", dataset="ocean")
+    assert (cfg.max_epochs, cfg.patience) == (40, 5)
+    assert TrainConfig.from_params(p, "tcn").max_epochs == 25
+    with pytest.raises(ParamsError, match=r"datasets\.ocean\.training\.max_epochs"):
+        load_params(write(tmp_path, "datasets:\n  ocean:\n    training: {max_epochs: 0}\n"))

@@ -138,11 +138,10 @@ def train_combo(p: Params, model: str, dataset: str, pr: str, th: int, wfile: Pa
     out.attrs.update(max_epochs=cfg.max_epochs, patience=cfg.patience)     # the budget the epochs ran under
     write_dataset(out, Path(pdir) / f"{pr}_th{th}.nc", provenance("train", phash))
     rmse = float(np.sqrt(np.mean((out.prediction.values[-1] - out.truth.values) ** 2)))
-    log.info("%s %s t_h=%d: %d epochs of %d (best %s; folds still training after the stack's compactions: %s), "
-             "%.1f s (first epoch incl. compile %.1f s), %.0f windows/s, test RMSE over all leads (persistence "
-             "forcing) %.3f m", model, pr, th, res.epochs_run, cfg.max_epochs, res.best_epoch.tolist(),
-             ", ".join(f"{n} from epoch {e + 1}" for e, n in res.extra["compactions"]) or "none", res.seconds,
-             res.compile_seconds, res.windows_seen / max(res.seconds, 1e-9), rmse)
+    log.info("%s %s t_h=%d: %d epochs of %d (best %s), %.1f s (first epoch incl. compile %.1f s), "
+             "%.0f windows/s, test RMSE over all leads (persistence forcing) %.3f m", model, pr, th, res.epochs_run,
+             cfg.max_epochs, res.best_epoch.tolist(), res.seconds, res.compile_seconds,
+             res.windows_seen / max(res.seconds, 1e-9), rmse)
     return rows
 
 

@@ -16,11 +16,7 @@ validation loss is the forecast's own error, computed as the test computes it, a
 mode stops early on its own: a fold keeps one set of best weights per mode (the correction that
 helps under persistence forcing may hurt under the forcing product, and vice versa).  Folds with fewer
 training windows than the largest draw their epoch's batches from a second permutation (every
-fold takes the same number of steps per epoch).  When early stopping has ended at least half of
-the folds still in the stack, the stack is compacted to the folds still training (their weights,
-optimiser state, statistics and batch streams; one compile per compaction), so that a slow fold's
-long tail of epochs does not pay for the folds that have stopped: each fold's own arithmetic is
-unchanged.  At test time the sequence-to-sequence models
+fold takes the same number of steps per epoch).  At test time the sequence-to-sequence models
 decode autoregressively from the zero start token, and the one-step models are rolled forward
 over the same lead times (:mod:`leeway.models.drift.inference`; checkpoints: :mod:`leeway.models.drift.checkpoint`).
 """
@@ -61,7 +57,6 @@ class TrainConfig:
     capacity: int | None = None             # pad the window arrays to this many (one compile for all t_h)
     val_capacity: int | None = None         # pad each fold's validation slice to this many
     val_stride: int = TrainCommon().val_stride   # early stopping scores every n-th validation window
-    compact: bool = True                    # drop the folds that have stopped from the stack (bench/train.py: off)
 
     @classmethod
     def from_params(cls, p: Params, model: str, capacity: int | None = None,
@@ -212,46 +207,36 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
         initial = best = s / np.maximum(n, 1)[:, None]
     t0 = time.perf_counter()
     compile_s = 0.0
-    live = np.arange(K)            # the folds in the training stack (all, until a compaction)
-    seen, compactions = 0, []
     bar = Progress(cfg.max_epochs, desc or name, "epoch", enabled=progress, leave=False)
     for ep in range(cfg.max_epochs):
-        going = (wait < cfg.patience).any(axis=1)
-        if cfg.compact and 0 < going.sum() <= len(live) // 2:       # compact the stack to the folds still training
-            keep = np.flatnonzero(going[live])
-            params, rest, opt_state, a, v_idx, v_mask = _compact((params, rest, opt_state, a, v_idx, v_mask),
-                                                                 keep, len(live))
-            live = live[keep]
-            compactions.append((ep, len(live)))
-        idx = np.stack([streams[k].take(S * B).reshape(S, B) for k in live], axis=1)      # (S, K_live, B)
+        idx = np.stack([s.take(S * B).reshape(S, B) for s in streams], axis=1)      # (S, K, B)
         t_ep = time.perf_counter()
-        params, rest, opt_state, losses_live = epoch_fn(params, rest, opt_state, a, jnp.asarray(idx))
-        seen += S * B * len(live)
-        losses = np.full(K, np.nan)
-        losses[live] = np.asarray(losses_live)
+        params, rest, opt_state, losses = epoch_fn(params, rest, opt_state, a, jnp.asarray(idx))
+        losses = np.asarray(losses)
         if ep == 0:
             compile_s = time.perf_counter() - t_ep
-        bad = [k for k in live if not np.isfinite(losses[k])]
-        if bad:
+        bad = np.flatnonzero(~np.isfinite(losses))
+        if bad.size:
             k = int(bad[0])
             raise DivergenceError(f"{name}: training loss is {losses[k]} for fold {data.folds[k]} (held-out object) "
                                   f"at epoch {ep + 1} ({data.protocol} protocol, t_h = {data.t_h:g} s); "
                                   f"lower train.{name}.learning_rate")
         s, n = (np.asarray(t) for t in val_fn(params, rest, a, v_idx, v_mask))
-        val = np.full((K, M), np.inf)
-        val[live] = s / np.maximum(n, 1)[:, None]                            # (K, M)
+        val = s / np.maximum(n, 1)[:, None]                                  # (K, M)
         active = wait < cfg.patience
         fold_on = active.any(axis=1)
         hist_t.append(np.where(fold_on, losses, np.nan))
         hist_v.append(np.where(fold_on[:, None], val, np.nan))     # every mode's, while the fold trains
         improved = active & (val < best)
         for m in range(M):
-            if improved[live, m].any():
-                best_states[m] = _keep_best(best_states[m], (params, rest), live, improved[live, m])
+            if improved[:, m].any():
+                sel = jnp.asarray(improved[:, m])
+                pick = lambda new, old, sel=sel: jnp.where(sel.reshape((-1,) + (1,) * (new.ndim - 1)), new, old)
+                best_states[m] = jax.tree.map(pick, (params, rest), best_states[m])
         best = np.where(improved, val, best)
         best_epoch = np.where(improved, ep + 1, best_epoch)
         wait = np.where(improved, 0, wait + active)
-        bar.set_postfix(train=f"{np.nanmean(losses):.3g}", val=f"{np.mean(val[live]):.3g}")
+        bar.set_postfix(train=f"{np.nanmean(losses):.3g}", val=f"{np.nanmean(val):.3g}")
         # the epoch by which early stopping ends the run at the latest, as things stand
         going = wait < cfg.patience
         horizon = ep + 1 + (int((cfg.patience - wait[going]).max()) if going.any() else 0)
@@ -267,30 +252,5 @@ def train_folds(name: str, data: FoldData, cfg: TrainConfig, progress: bool = Fa
                        {"train_loss": np.array(hist_t), "val_loss": mean_v, "val_loss_mode": hv,
                         "initial_val_loss": initial.mean(axis=1), "initial_val_loss_mode": initial},
                        best_epoch if M > 1 else best_epoch[:, 0], len(hist_t), list(data.folds), S,
-                       seen, seconds, compile_s, {"learning_rate": cfg.learning_rate, "compactions": compactions},
+                       S * B * K * len(hist_t), seconds, compile_s, {"learning_rate": cfg.learning_rate},
                        best_states if M > 1 else None)
-
-
-def _compact(trees, keep: np.ndarray, n_before: int):
-    """The fold-stacked leaves of ``trees`` (leading axis ``n_before``: weights, optimiser moments,
-    the per-fold statistics, validation indices) cut to the folds ``keep``; the rest (the shared
-    arrays, Adam's step count) as they are."""
-    fold_keys = set(stats({k: None for k in trees[3]}))
-    sel = jnp.asarray(keep)
-
-    def cut(leaf):
-        if getattr(leaf, "ndim", 0) == 0:
-            return leaf
-        assert leaf.shape[0] == n_before, (leaf.shape, n_before)
-        return leaf[sel]
-    params, rest, opt_state, a, v_idx, v_mask = trees
-    a = {k: (v[sel] if k in fold_keys else v) for k, v in a.items()}
-    return (*jax.tree.map(cut, (params, rest, opt_state)), a, v_idx[sel], v_mask[sel])
-
-
-def _keep_best(best, new, live: np.ndarray, improved: np.ndarray):
-    """The full fold stack ``best`` with the folds ``live[improved]`` taken from ``new`` (the stack
-    of the folds ``live``)."""
-    rows = jnp.asarray(live[improved])
-    src = jnp.asarray(np.flatnonzero(improved))
-    return jax.tree.map(lambda old, nw: old.at[rows].set(nw[src]), best, new)
