@@ -275,5 +275,5 @@ datasets:                      # every dataset the windows, train, baselines and
       opendrift_members: 10
       opendrift: true          # OpenDrift's Leeway as a baseline (false: off; the tables say so)
     training:                  # early stopping ends every run inside it (reports/ocean/training.md, the learning curves)
-      max_epochs: 40           # 60 and patience 12 measured: the same headline verdicts at ~1.7x the cost
+      max_epochs: 40           # 60 / patience 12 measured: nearly the same verdicts (docs/profiles.md)
       patience: 8

@@ -252,8 +252,8 @@ def evaluate_tracks(windows: Path, predictions: Path, baselines: Path, reports: 
             (pdir / f"{mode}_th{th}.csv").write_text(buf.getvalue())
     atomic_write_text(reports / "lead_time.md", "\n".join(lines) + "\n")
     atomic_write_text(reports / "lead_time.csv", rows.getvalue())
-    trained = write_training_report(predictions, models, reports / "training.md", dataset)
-    head += ["", f"Training (`reports/{dataset}/training.md`): {trained}"]
+    trained = write_training_report(predictions, models, reports / "training.md", reports.name)
+    head += ["", f"Training (`reports/{reports.name}/training.md`): {trained}"]
     atomic_write_text(reports / "headline.md", "\n".join(head) + "\n")
     atomic_write_text(reports / "headline_oracle.md", "\n".join(oracle) + "\n")
     atomic_write_text(reports / "text_ablation.md", "\n".join(abl) + "\n")
