@@ -23,15 +23,6 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
 
 
-def workspace(root: Path) -> Path:
-    root.mkdir(parents=True)
-    shutil.copy(REPO / "params.yaml", root / "params.yaml")
-    shutil.copytree(REPO / "profiles", root / "profiles")
-    shutil.copytree(REPO / "data" / "examples", root / "data" / "examples")
-    shutil.copy(REPO / "data" / "objects.yaml", root / "data" / "objects.yaml")
-    return root
-
-
 def written(root: Path) -> dict[str, Path]:
     return {str(p.relative_to(root)): p for p in root.rglob("*.nc") if "examples" not in p.parts}
 
@@ -41,13 +32,13 @@ def main() -> None:
 
     import numpy as np
     import xarray as xr
-    from test_readme import CHEAP
+    from test_readme import CHEAP, lay_out_repository
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", type=Path)
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp())
-    sub, inproc = workspace(tmp / "subprocess"), workspace(tmp / "in_process")
+    sub, inproc = lay_out_repository(tmp / "subprocess"), lay_out_repository(tmp / "in_process")
     times = {}
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     for cmd in CHEAP:

@@ -39,6 +39,16 @@ def _outputs(cmd: str) -> list[str]:
     return ["forecast"] if argv[1] == "forecast" else []
 
 
+def lay_out_repository(root):
+    """What the cheap commands read, laid out in ``root`` as in the repository (bench/readme_commands.py too)."""
+    root.mkdir(parents=True, exist_ok=True)
+    shutil.copy(REPO / "params.yaml", root / "params.yaml")
+    shutil.copytree(REPO / "profiles", root / "profiles")
+    shutil.copytree(REPO / "data" / "examples", root / "data" / "examples")
+    shutil.copy(REPO / "data" / "objects.yaml", root / "data" / "objects.yaml")
+    return root
+
+
 @pytest.mark.parametrize("cmd", CHEAP, ids=[" ".join(c.split()[1:3]) + f" #{i}" for i, c in enumerate(CHEAP)])
 def test_a_cheap_quick_start_command_runs_as_written(cmd, tmp_path, monkeypatch, capsys):
     """Each command of the block that needs neither pipeline outputs nor minutes, in a folder laid out as
@@ -48,18 +58,15 @@ def test_a_cheap_quick_start_command_runs_as_written(cmd, tmp_path, monkeypatch,
     mask, compiled programs); the console script as a program is run by tests/test_bad_input_corpus.py."""
     from leeway.cli import main
 
-    shutil.copy(REPO / "params.yaml", tmp_path / "params.yaml")
-    shutil.copytree(REPO / "profiles", tmp_path / "profiles")
-    shutil.copytree(REPO / "data" / "examples", tmp_path / "data" / "examples")
-    shutil.copy(REPO / "data" / "objects.yaml", tmp_path / "data" / "objects.yaml")
+    lay_out_repository(tmp_path)
     monkeypatch.chdir(tmp_path)
-    rc = main(shlex.split(cmd)[1:])
+    argv = shlex.split(cmd)
+    rc = main(argv[1:])
     assert rc == 0, f"README command failed: {cmd}\n{capsys.readouterr().err[-2000:]}"
-    if shlex.split(cmd)[1:3] == ["cfd", "run"]:      # the case file: force histories and their scalars
+    if argv[1:3] == ["cfd", "run"]:      # the case file: force histories and their scalars
         import numpy as np
         import xarray as xr
 
-        argv = shlex.split(cmd)
         with xr.open_dataset(tmp_path / argv[argv.index("--out") + 1]) as ds:
             for name in ("cd_mean", "cl_mean", "cl_amplitude", "strouhal", "cd", "cl"):
                 assert name in ds and np.isfinite(ds[name].values).all(), name
