@@ -49,6 +49,13 @@ experiment:                    # the simulated lake experiment (stage simulate_e
   probe_interval_s: 300.0
   probe_speed_resolution_ftps: 0.1
   probe_direction_sigma_deg: 4.0
+  sessions: 8                  # the campaign: session 0 the paper's day, 7 more in their own weather (docs/data.md)
+  session_spacing_h: 24.0
+  session_wind_from_spread_deg: 90.0     # each session's weather drawn about the paper's:
+  session_wind_speed_scale: [0.6, 1.8]   # wind speeds x this (the chop's height x its square)
+  session_gust_intensity: [0.08, 0.25]
+  session_current_to_spread_deg: 90.0
+  session_current_speed_scale: [0.5, 1.5]
 
 ingest:                        # a lake dataset's raw logs -> observations.nc (stage ingest@<name>; the logs: its source.raw_dir)
   magnetic_declination_deg: 2.6
@@ -206,7 +213,10 @@ datasets:                      # every dataset the windows, train, baselines and
       velocity_window_s: 30.0  # causal: a line through the fixes of the last 30 s
       velocity_polyorder: 1
     folds:                     # leave one object out
-      rule: own_history        # ... trained on the other objects and the first half of its own record
+      rule: leave_sessions_out # paper protocols: own_history on session 0 (Table IV); forecast: unseen sessions
+      test_sessions: 1         # fold k tests object k on session k ...
+      validation_sessions: 1   # ... and stops early / chooses on its windows in session k + 1; trains on the rest
+      new_object: true         # also forecast_new_object: objects k and k + 1 never trained on
       protocols: [paper, forecast]
       train_fraction: 0.5
       ablations: [paper_random, paper_purged, paper_random_clock]   # split studies of Table IV (labelled so)
@@ -214,7 +224,7 @@ datasets:                      # every dataset the windows, train, baselines and
       ablation_models: [mm_attention_sts_lstm]   # the paper's model runs the split studies (paper profile: every network)
       purge_block: 4           # blocks per object in paper_purged, half of them train
       purge_km: null           # leave_type_out only (own_history purges concurrent windows in time already)
-      validation: slice        # early stopping and the model choice on the last val_fraction of each object's training part
+      validation: slice        # the paper protocols: early stopping and the model choice on the last val_fraction of each object's training part
       text_ablation: false
     scoring:                   # Table IV: RMSE/MAE/MAPE in metres, block-bootstrap intervals
       metric: rmse_m
@@ -255,6 +265,9 @@ datasets:                      # every dataset the windows, train, baselines and
       rule: leave_type_out
       validation: type         # nested: fold k stops early and chooses on type k + 1, never trained on
       purge_km: 50.0           # another type's window within 50 km of a test window, at the same time: unused
+      test_sessions: 1         # leave_sessions_out only (a lake campaign)
+      validation_sessions: 1
+      new_object: false
       protocols: [forecast]
       train_fraction: 0.5
       ablations: []

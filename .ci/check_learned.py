@@ -35,13 +35,17 @@ def main(model: str) -> int:
         test.append(pr.prediction.values[0].astype(np.float64))
     k = 2
     oid = str(pr.fold.values[k])
-    rows = np.flatnonzero(np.repeat(obs.object_type.values.astype(str), obs.rowSize.values) == oid)
-    tt = obs.time.values[rows].astype(float)                 # seconds since 1970 (the contract's CF time)
+    w = np.flatnonzero(pr.fold_index.values == k)[10]
+    origin_t = float(pr.origin_time_s.values[w])
+    # the object's trajectory holding the origin (a campaign: one per session, each on its own clock)
+    edges = np.concatenate([[0], np.cumsum(obs.rowSize.values)])
+    t_all = obs.time.values.astype(float)                    # seconds since 1970 (the contract's CF time)
+    rows = next(np.arange(a, b) for j, (a, b) in enumerate(zip(edges[:-1], edges[1:]))
+                if str(obs.object_type.values[j]) == oid and t_all[a] <= origin_t <= t_all[b - 1])
+    tt = t_all[rows]
     field = lambda u, v, what: Field(what, "observations", tt, np.zeros(1), np.zeros(1), u[:, None, None], v[:, None, None])
     forcing = Forcing(field(obs.wind_east_mps.values[rows], obs.wind_north_mps.values[rows], "wind"),
                       field(obs.current_east_mps.values[rows], obs.current_north_mps.values[rows], "current"))
-    w = np.flatnonzero(pr.fold_index.values == k)[10]
-    origin_t = float(pr.origin_time_s.values[w])
     past = tt <= origin_t
     fixes = (tt[past], obs.lat.values[rows][past], obs.lon.values[rows][past])
     *_, point, info = learned_forecast(model, oid, fixes, forcing, lake.windows.decoder_length * th, 20, 0, p, objs)

@@ -186,6 +186,21 @@ def main() -> int:
                 if (pr, mode, m) not in seen:
                     problems.append(f"reports/lake/drift_metrics.csv: no rows for {m}, {pr}, {mode} forcing")
 
+    # the lake campaign's forecast folds never train or validate on a session they test on
+    if lake.folds.rule == "leave_sessions_out":
+        for th, pr in lake.combos():
+            if not pr.startswith("forecast"):
+                continue
+            with xr.open_dataset(f"data/lake/windows/{pr}_th{th}.nc") as w:
+                ses, role = w.window_session.values, w.role.values
+            for k in range(role.shape[0]):
+                on = {c: set(ses[role[k] == c].tolist()) for c in (1, 2, 3)}
+                if not all(on.values()) or on[1] & on[2] or on[1] & on[3] or on[2] & on[3]:
+                    problems.append(f"data/lake/windows/{pr}_th{th}.nc fold {k}: sessions train {sorted(on[1])}, "
+                                    f"test {sorted(on[2])}, validation {sorted(on[3])} (expected disjoint, none empty)")
+        if lake.folds.new_object and "## A new object" not in Path("reports/lake/headline.md").read_text():
+            problems.append("reports/lake/headline.md: no new-object section (datasets.lake.folds.new_object is on)")
+
     # the ridge correction (a baseline of the correction form): the lake's forecast protocol,
     # and each object's own law + recent error (the main protocols)
     from leeway.models.ridge import RIDGE

@@ -120,6 +120,23 @@ class Experiment(_Section):
     probe_speed_resolution_ftps: float = knob(0.1, "display resolution of the flow probe", "ft/s", gt=0)
     probe_direction_sigma_deg: float = knob(4.0, "std of the ribbon/phone-compass direction reading",
                                             "deg", ge=0, le=45)
+    # the campaign: session 0 is the paper's day (the weather above); every other session a whole run of the
+    # five objects in its own weather, drawn from these ranges about the paper's (docs/data.md)
+    sessions: int = knob(8, "sessions of the campaign, each a whole duration_s run of every object (1: the "
+                         "paper's single session; the lake dataset's leave_sessions_out folds need >= 3)", "-",
+                         ge=1, le=100)
+    session_spacing_h: float = knob(24.0, "time between the starts of consecutive sessions", "h", gt=0, le=8760)
+    session_wind_from_spread_deg: float = knob(
+        90.0, "a session's mean wind direction: wind_from_deg + uniform(-spread, spread)", "deg", ge=0, le=180)
+    session_wind_speed_scale: Pair = knob(
+        (0.6, 1.8), "a session's wind speed range: [wind_speed_min, wind_speed_max] times a factor drawn in this "
+        "range (the wind chop's height scales with its square)", "-")
+    session_gust_intensity: Pair = knob((0.08, 0.25), "range of a session's gust_intensity", "-")
+    session_current_to_spread_deg: float = knob(
+        90.0, "a session's mean current direction: current_to_deg + uniform(-spread, spread)", "deg", ge=0, le=180)
+    session_current_speed_scale: Pair = knob(
+        (0.5, 1.5), "a session's current speed range: [current_speed_min, current_speed_max] times a factor drawn "
+        "in this range", "-")
 
     @model_validator(mode="after")
     def _ranges_ordered(self) -> Experiment:
@@ -131,6 +148,12 @@ class Experiment(_Section):
             raise ValueError(f"cd_range must be [low, high] with 0 < low <= high, got {list(self.cd_range)}")
         if self.probe_interval_s > self.duration_s:
             raise ValueError("probe_interval_s must not exceed duration_s")
+        for name in ("session_wind_speed_scale", "session_gust_intensity", "session_current_speed_scale"):
+            lo, hi = getattr(self, name)
+            if not 0 < lo <= hi:
+                raise ValueError(f"{name} must be [low, high] with 0 < low <= high, got {[lo, hi]}")
+        if self.session_gust_intensity[1] > 1:
+            raise ValueError(f"session_gust_intensity must lie in (0, 1], got {list(self.session_gust_intensity)}")
         return self
 
     @field_validator("start_utc")
@@ -348,9 +371,19 @@ class WindowSpecParams(_Section):
 class Folds(_Section):
     """A dataset's folds: fold k holds out object k under the rule; the windows sets it writes."""
 
-    rule: Literal["own_history", "leave_type_out"] = knob(
+    rule: Literal["own_history", "leave_sessions_out", "leave_type_out"] = knob(
         "own_history", "own_history: train on the other objects and the first train_fraction of the held-out "
-        "object's record; leave_type_out: train on the other object types alone")
+        "object's record; leave_sessions_out (a lake campaign): the paper protocols as own_history on session 0, the "
+        "forecast protocol tested on sessions never trained on and validated on other held-out sessions; "
+        "leave_type_out: train on the other object types alone")
+    test_sessions: int = knob(1, "leave_sessions_out: sessions each fold tests on (fold k: the k-th group, in turn)",
+                              "-", ge=1, le=50)
+    validation_sessions: int = knob(
+        1, "leave_sessions_out: sessions each fold stops early and chooses on (the group after its test sessions; "
+        "never trained on, never tested on)", "-", ge=1, le=50)
+    new_object: bool = knob(
+        False, "leave_sessions_out: also the new-object variant (forecast_new_object: fold k trains on neither "
+        "object k nor the object it validates on, k + 1, in any session)")
     protocols: list[Literal["paper", "forecast"]] = knob(["paper", "forecast"],
                                                         "inputs: paper (Algorithm 2) and forecast (with the track)")
     train_fraction: float = knob(0.5, "own_history: fraction of the held-out object's record used for training",
@@ -386,8 +419,12 @@ class Folds(_Section):
         if self.validation == "type" and self.rule != "leave_type_out":
             raise ValueError("validation = type holds out another object type for validation: it needs rule "
                              "leave_type_out (own_history validates on the last slice of each object's training part)")
-        if self.ablations and self.rule != "own_history":
-            raise ValueError("ablations split the held-out object's own windows: they need rule own_history")
+        if self.ablations and self.rule not in ("own_history", "leave_sessions_out"):
+            raise ValueError("ablations split the held-out object's own windows: they need rule own_history (or "
+                             "leave_sessions_out, whose paper protocols are own_history on session 0)")
+        if self.new_object and (self.rule != "leave_sessions_out" or "forecast" not in self.protocols):
+            raise ValueError("new_object is the leave_sessions_out variant of the forecast protocol: it needs rule "
+                             "leave_sessions_out and protocols with forecast")
         v = self.ablation_t_h
         if (v and min(v) < 1) or len(set(v)) != len(v):
             raise ValueError(f"ablation_t_h must be distinct whole seconds >= 1, got {v}")
@@ -514,7 +551,8 @@ class Dataset(_Section):
 
     def protocols(self) -> list[str]:
         """The main windows sets: the folds' inputs, and forecast_notext with the text ablation."""
-        return list(self.folds.protocols) + (["forecast_notext"] if self.folds.text_ablation else [])
+        return list(self.folds.protocols) + (["forecast_notext"] if self.folds.text_ablation else []) + \
+            (["forecast_new_object"] if self.folds.new_object else [])
 
     def combos(self) -> list[tuple[int, str]]:
         """Every (t_h, protocol) the windows stage writes: the main grid, then the split studies."""
@@ -531,12 +569,15 @@ class Dataset(_Section):
         return not network or model in self.folds.ablation_models
 
 
+SIMULATED_LAKE = "data/raw/lake"   # where stage simulate_experiment writes the campaign's logs
+
+
 def _default_datasets() -> dict[str, Dataset]:
     lake = Dataset(
         source=LakeSource(raw_dir="data/raw/lake"), catalogue="data/objects.yaml", coefficients_from=CNN_COEFFICIENTS,
         windows=WindowSpecParams(),
-        folds=Folds(rule="own_history", protocols=["paper", "forecast"], ablations=["paper_random", "paper_purged", "paper_random_clock"],
-                    ablation_t_h=[1]),
+        folds=Folds(rule="leave_sessions_out", protocols=["paper", "forecast"], new_object=True,
+                    ablations=["paper_random", "paper_purged", "paper_random_clock"], ablation_t_h=[1]),
         scoring=Scoring(), baselines=DatasetBaselines(leeway_fit_by="kind"))
     ocean = Dataset(
         source=TrajectorySource(raw_dir="data/raw/ocean"), catalogue="data/ocean/catalogue.yaml",
@@ -737,11 +778,22 @@ class Params(_Section):
         at every t_h."""
         dur = self.experiment.duration_s
         for name, d in self.datasets.items():
+            f = d.folds
+            if f.rule == "leave_sessions_out" and d.source.kind != "lake":
+                raise ValueError(f"datasets.{name}.folds.rule = leave_sessions_out leaves a lake campaign's sessions "
+                                 "out: it needs source.kind lake (a drifter set: leave_type_out)")
+            need_s = f.test_sessions + f.validation_sessions + 1
+            if (f.rule == "leave_sessions_out" and d.source.raw_dir.rstrip("/") == SIMULATED_LAKE
+                    and self.experiment.sessions < need_s):
+                raise ValueError(f"experiment.sessions = {self.experiment.sessions}: datasets.{name}.folds "
+                                 f"(leave_sessions_out, test_sessions {f.test_sessions}, validation_sessions "
+                                 f"{f.validation_sessions}) needs at least {need_s} sessions (one or more to train on)")
             if d.source.kind != "lake":
                 continue
             w, f = d.windows, d.folds
             need = w.encoder_length + w.decoder_length
-            part = min(f.train_fraction, 1 - f.train_fraction) if f.rule == "own_history" else 1.0
+            # the paper protocols split session 0 in time under own_history and under leave_sessions_out
+            part = min(f.train_fraction, 1 - f.train_fraction) if f.rule != "leave_type_out" else 1.0
             for k, t_hs in (("windows.t_h", w.t_h), ("folds.ablation_t_h", f.ablation_t_h if f.ablations else [])):
                 for t in t_hs:
                     pieces = [("each object's smaller split part", part * dur / t)]

@@ -21,6 +21,8 @@ cfd_label:
   reynolds: 100.0              # unsteady, shedding labels (the paper does not state its label Re)
 geometries:
   n: 179                       # paper: 179 geometries
+experiment:
+  sessions: 16                 # a larger campaign (the paper ran one session; the default 8)
 train:
   common:
     max_epochs: 1000           # paper: up to 1000 epochs

@@ -42,7 +42,8 @@ def main() -> None:
     with atomic_directory(at.windows) as out:
         for th, pr in d.combos():
             spec = protocol_spec(pr, f.rule, th, w.encoder_length, w.decoder_length, w.augment_noise, p.seed,
-                                 f.train_fraction, f.purge_block, f.purge_km, f.validation)
+                                 f.train_fraction, f.purge_block, f.purge_km, f.validation, f.test_sessions,
+                                 f.validation_sessions)
             ds = windows_from_observations(obs, objects, coef, emb, spec, w.velocity_window_s, w.velocity_polyorder,
                                            name=f"datasets.{args.dataset}.windows", category_laws=laws)
             ds.attrs["coefficient_source"] = "; ".join(f"{o.id}: {s}" for o, s in zip(objects, source))
@@ -51,6 +52,7 @@ def main() -> None:
             log.info("%s_th%d: %d windows (%s) of %d tracks, leads %g-%g s", pr, th, ds.sizes["window"], per,
                      len(np.unique(ds.window_segment.values)), ds.lead.values[0], ds.lead.values[-1])
     tracks, _ = observation_tracks(obs, objects, coef, w.velocity_window_s, w.velocity_polyorder)
+    tracks = [t for t in tracks if t.session in (None, 0)]     # a campaign: its first session's
     save_figure(plot_model_inputs(tracks, [o.name for o in objects]), at.figures / "model_inputs.png")
 
 

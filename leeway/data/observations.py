@@ -4,7 +4,8 @@
 
 Per trajectory (one lake object's record, or one gap-free segment of a drifter track):
 ``trajectory_id`` (``cf_role``), ``track_id``, ``object_type`` (a catalogue id), ``source_file``,
-the frame origin ``origin_lat`` / ``origin_lon`` (east/north metres are about it), ``rowSize``.
+the frame origin ``origin_lat`` / ``origin_lon`` (east/north metres are about it), ``rowSize``,
+and, from a lake campaign, ``session`` (the session the trajectory was logged in).
 Per sample on the trajectory's regular grid: CF ``time`` (seconds since 1970-01-01T00:00:00Z),
 ``lat`` / ``lon``, ``east_m`` / ``north_m``, ``fix_offset_s`` (fix time minus grid time),
 ``real_fix`` (1: a fix stands for the grid time; 0: held or filled), and the forcing along the
@@ -46,6 +47,7 @@ class Trajectory:
     current: np.ndarray     # (N, 2) m/s
     origin_lat: float
     origin_lon: float
+    session: int | None = None   # a lake campaign's session (None: a source without sessions)
 
 
 def observations_dataset(trajs: list[Trajectory], attrs: dict, forcing_note: str = "forcing product",
@@ -55,6 +57,9 @@ def observations_dataset(trajs: list[Trajectory], attrs: dict, forcing_note: str
     cat = lambda f: np.concatenate([f(s) for s in trajs])
     A = lambda u, n, **kw: {"units": u, "long_name": n, **kw}
     obj = lambda f: np.array([f(s) for s in trajs], dtype=object)
+    sessions = {} if all(s.session is None for s in trajs) else {"session": (
+        "trajectory", np.array([-1 if s.session is None else s.session for s in trajs], np.int32),
+        A("1", "the campaign session the trajectory was logged in (00: the paper protocol's)"))}
     return xr.Dataset(
         {
             "lat": ("obs", cat(lambda s: s.lat), A("degrees_north", "latitude of the fix", standard_name="latitude")),
@@ -83,6 +88,7 @@ def observations_dataset(trajs: list[Trajectory], attrs: dict, forcing_note: str
                            A("degrees_east", "longitude of the trajectory's frame origin")),
             "rowSize": ("trajectory", np.array([len(s.t) for s in trajs], np.int32),
                         A("1", "samples of each trajectory", sample_dimension="obs")),
+            **sessions,
         },
         coords={"time": ("obs", cat(lambda s: s.t), A("seconds since 1970-01-01T00:00:00Z", "grid time (UTC)",
                                                       standard_name="time", calendar="standard"))},

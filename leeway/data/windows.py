@@ -100,7 +100,7 @@ def integrands(wind: np.ndarray, current: np.ndarray) -> np.ndarray:
     return np.stack([current, wind, unit, right(wind), right(unit)], axis=-2)
 
 
-FOLD_RULES = ("own_history", "random", "purged", "leave_type_out")
+FOLD_RULES = ("own_history", "random", "purged", "leave_type_out", "leave_sessions_out")
 # protocol -> (inputs, fold rule): the lake's protocols and the drifter sets' are input choices and
 # fold rules of one builder, not two code paths
 PROTOCOL_RULES = {"paper": ("paper", "own_history"), "forecast": ("forecast", "own_history"),
@@ -118,8 +118,8 @@ def own_roles(starts: np.ndarray, n: int, l_e: int, l_d: int, rule: str, train_f
     ``leave_type_out``: every own window tests (the fold trains on the other objects alone).
     """
     span = l_e + l_d
-    if rule == "leave_type_out":
-        return np.full(len(starts), TEST, np.int8)
+    if rule in ("leave_type_out", "leave_sessions_out"):      # every own window a test candidate (sessions: see
+        return np.full(len(starts), TEST, np.int8)            # session_roles)
     if rule == "own_history":
         half = int(np.floor(train_fraction * n))
         return np.where(starts + span <= half, TRAIN, np.where(starts >= half, TEST, UNUSED))
@@ -201,6 +201,7 @@ class Track:
     velocity: np.ndarray           # (N, 2) causal velocity estimate (m/s)
     real: np.ndarray | None = None  # (N,) True at an observed fix; origins are real fixes only
     frame: tuple[float, float] | None = None   # (lat, lon) of the east/north frame's origin (drifter segments)
+    session: int | None = None     # a lake campaign's session (None: a source without sessions)
 
 
 @dataclass(frozen=True)
@@ -223,6 +224,10 @@ class WindowSpec:
     short_track: str = "error"     # a track too short for one window: error, or skip (logged)
     purge_km: float | None = None  # leave_type_out: other types' training windows this close to a test one, in time too, unused
     validation: str = "slice"      # slice: the trainers' last slice of each training type; type: another type held out
+    session: int | None = None     # the one campaign session the windows set uses (the paper protocols: 0)
+    test_sessions: int = 1         # leave_sessions_out: sessions each fold tests on, in turn
+    validation_sessions: int = 1   # leave_sessions_out: the sessions after them, each fold's validation
+    new_object: bool = False       # leave_sessions_out: fold k trains on neither object k nor k + 1 (its validation)
 
     def __post_init__(self):
         if self.t_h < 1 or self.encoder_length < 1 or self.decoder_length < 1:
@@ -262,6 +267,7 @@ def _cut_track(tr: Track, stride: int, spec: WindowSpec, j_stream: int) -> dict 
     else:
         lat0 = lon0 = np.full(len(starts), np.nan)
     return {"lat0": lat0, "lon0": lon0, "obj": np.full(len(starts), tr.obj), "start": starts, "x_enc": x_enc,
+            "session": np.full(len(starts), -1 if tr.session is None else tr.session),
             "y_dec": y_dec, "y_out": y_out,
             "origin": origin, "own": own, "forcing": forcing, "integral": integral, "integral_origin": cum[o_full],
             "elapsed_origin": tr.t[o_full] - tr.t[0], "track": y[enc_idx], "v0": tr.velocity[o_full],
@@ -348,6 +354,54 @@ def purge_nearby(role: np.ndarray, obj: np.ndarray, t0: np.ndarray, lat: np.ndar
     return role
 
 
+def session_roles(obj: np.ndarray, session: np.ndarray, n_folds: int, spec: WindowSpec,
+                  name: str = "windows") -> np.ndarray:
+    """Roles of a lake campaign's windows, leave sessions out: the sessions holding windows, in order,
+    take turns -- fold k tests object k on the ``test_sessions`` sessions from the k-th group on, stops
+    early and chooses on its windows in the ``validation_sessions`` sessions after them, and trains on
+    every object's windows in the other sessions.  A test or validation session's windows are never
+    trained on in that fold (nor those of the other objects: they are unused), so the test weather is
+    unseen.  ``new_object``: fold k trains on neither object k nor object k + 1 (its validation object)
+    in any session, so the test object is as unseen as its weather (the CNN's coefficients and the text
+    stand in for it)."""
+    key = name.removesuffix(".windows") + ".folds" if name.endswith(".windows") else "folds"
+    present = np.unique(session[session >= 0])
+    n_t, n_v = spec.test_sessions, spec.validation_sessions
+    if len(present) < n_t + n_v + 1:
+        raise ParamsError(f"{key}.rule = leave_sessions_out with test_sessions {n_t} and validation_sessions {n_v} "
+                          f"needs windows of at least {n_t + n_v + 1} campaign sessions; at t_h = {spec.t_h} s "
+                          f"{len(present)} hold any ({present.tolist()})")
+    if spec.new_object and n_folds < 3:
+        raise ParamsError(f"{key}.new_object needs windows of three or more objects (test, validation and training); "
+                          f"{n_folds} hold any")
+    role = np.zeros((n_folds, len(obj)), np.int8)
+    plan = []
+    for k in range(n_folds):
+        test_s = present[[(k * n_t + i) % len(present) for i in range(n_t)]]
+        val_s = present[[(k * n_t + n_t + i) % len(present) for i in range(n_v)]]
+        in_test, in_val = np.isin(session, test_s), np.isin(session, val_s)
+        train = ~in_test & ~in_val
+        v_obj = (k + 1) % n_folds if spec.new_object else k
+        if spec.new_object:
+            train &= (obj != k) & (obj != v_obj)
+        role[k, train] = TRAIN
+        role[k, in_val & (obj == v_obj)] = VALID
+        role[k, in_test & (obj == k)] = TEST
+        for code, what in ((TRAIN, "training"), (VALID, "validation"), (TEST, "test")):
+            if not (role[k] == code).any():
+                raise ParamsError(f"{key}.rule = leave_sessions_out: fold {k} keeps no {what} window at t_h = "
+                                  f"{spec.t_h} s (test sessions {test_s.tolist()}, validation {val_s.tolist()}); "
+                                  "expected more sessions or fewer test_sessions / validation_sessions")
+        plan.append(f"fold {k}: test {test_s.tolist()}, validation {val_s.tolist()}"
+                    + (f" (object {v_obj})" if spec.new_object else ""))
+    log.info("%s t_h=%d: leave sessions out%s: %s", name, spec.t_h, ", new object" if spec.new_object else "",
+             "; ".join(plan))
+    log.info("%s t_h=%d: %d windows (summed over folds) not used: other objects' windows in a fold's test or validation "
+             "sessions%s", name, spec.t_h, int((role == UNUSED).sum()),
+             ", and the test and validation objects' in its training sessions" if spec.new_object else "")
+    return role
+
+
 def validation_types(role: np.ndarray, obj: np.ndarray, ids: list[str], name: str = "windows") -> np.ndarray:
     """Roles with a nested leave-type-out validation: in fold k the windows of the next type
     (k + 1 mod K) become ``VALID``, so the trainers stop early and the model is chosen on a type
@@ -426,6 +480,8 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
     role = np.where(obj[None, :] == np.arange(len(ids))[:, None], own[None, :], TRAIN).astype(np.int8)
     if spec.folds == "own_history":
         role = purge_concurrent(role, obj, cat("t0"), l_e, l_d, t_h, name)
+    if spec.folds == "leave_sessions_out":
+        role = session_roles(obj, cat("session", np.int32), len(ids), spec, name)
     if spec.validation == "type":
         role = validation_types(role, obj, ids, name)
     if spec.folds != "own_history" and spec.purge_km is not None:
@@ -454,6 +510,10 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
     fold_text = {"own_history": f"hold out object k; train on the others and on the first {spec.train_fraction:g} "
                                 "of its own history", "random": "hold out object k; its own windows split at random",
                  "purged": f"hold out object k; its own windows in {spec.purge_block} blocks, half training, purged",
+                 "leave_sessions_out": f"hold out object k's windows in {spec.test_sessions} campaign session(s) never "
+                                       f"trained on; stop early and choose on {spec.validation_sessions} other "
+                                       "held-out session(s)" + ("; object k and its validation object k + 1 never "
+                                                                "trained on" if spec.new_object else ""),
                  "leave_type_out": "hold out object type k entirely" + (
                      f"; other types' training windows within {spec.purge_km:g} km of a test window while their spans "
                      "overlap in time not used" if spec.purge_km is not None else "")
@@ -481,6 +541,8 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
             "origin": (("window", "xy"), cat("origin", np.float32), A("m", "position at the forecast origin (track frame)")),
             "window_object": ("window", obj, A("1", "index of the window's object")),
             "window_segment": ("window", cat("seg", np.int32), A("1", "index of the window's track")),
+            **({"window_session": ("window", cat("session", np.int32), A("1", "campaign session of the window"))}
+               if any(tr.session is not None for tr in tracks) else {}),
             "window_start": ("window", start.astype(np.int32),
                              A("1", "first encoder sample, on one axis per object across its tracks")),
             "origin_time_s": ("window", cat("t0"), A("s", "time of the forecast origin (the observations' clock)")),
@@ -518,7 +580,11 @@ def build_windows(tracks: list[Track], ids: list[str], embedding: np.ndarray, fo
         attrs={"protocol": spec.protocol, "inputs": spec.inputs, "t_h_s": t_h, "encoder_length": l_e,
                "decoder_length": l_d, "augment": spec.augment, "fold_rule": spec.folds, "folds": fold_text,
                "p": n_feat + emb.shape[1],
-               **({"train_fraction": spec.train_fraction} if spec.folds != "leave_type_out" else {}),
+               **({"train_fraction": spec.train_fraction} if spec.folds not in ("leave_type_out", "leave_sessions_out")
+                  else {}),
+               **({"test_sessions": spec.test_sessions, "validation_sessions": spec.validation_sessions,
+                   "new_object": int(spec.new_object)} if spec.folds == "leave_sessions_out" else {}),
+               **({"session": spec.session} if spec.session is not None else {}),
                **({"purge_block": spec.purge_block} if spec.folds == "purged" else {}),
                **({"purge_km": spec.purge_km} if spec.purge_km is not None else {}),
                **({"validation": "type"} if spec.validation == "type" else {})},
@@ -559,6 +625,19 @@ def segment_rows(obs: xr.Dataset) -> list[slice]:
     return [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
 
 
+def select_session(obs: xr.Dataset, session: int, name: str = "windows") -> xr.Dataset:
+    """The trajectories of one campaign session of a ragged observations dataset (the rest logged
+    and counted, not dropped silently)."""
+    keep = obs.session.values == session
+    if not keep.any():
+        raise ParamsError(f"{name}: the paper protocols run on campaign session {session}, which holds no trajectory "
+                          f"(sessions {sorted(set(obs.session.values.tolist()))})")
+    rows = np.repeat(keep, obs.rowSize.values)
+    log.info("%s: the paper protocols use session %d alone (%d of %d trajectories; the other sessions are the "
+             "forecast protocol's)", name, session, int(keep.sum()), keep.size)
+    return obs.isel(trajectory=np.flatnonzero(keep), obs=np.flatnonzero(rows))
+
+
 def obs_seconds(obs: xr.Dataset) -> np.ndarray:
     """The observations' times as seconds since 1970-01-01T00:00:00Z (or as given when numeric)."""
     t = obs.time.values
@@ -569,14 +648,26 @@ def obs_seconds(obs: xr.Dataset) -> np.ndarray:
 
 def protocol_spec(protocol: str, folds: str, t_h: int, l_e: int, l_d: int, augment: float = 0.05, seed: int = 0,
                   train_fraction: float = 0.5, purge_block: int = 40, purge_km: float | None = None,
-                  validation: str = "slice") -> WindowSpec:
+                  validation: str = "slice", test_sessions: int = 1, validation_sessions: int = 1) -> WindowSpec:
     """The :class:`WindowSpec` of a windows set named ``protocol`` under a dataset's fold rule
     ``folds``: ``paper`` / ``forecast`` (the inputs), ``forecast_notext`` (the text ablation),
-    ``paper_random`` / ``paper_purged`` (split studies of the held-out object's own windows)."""
-    base = protocol.removesuffix("_notext")
+    ``forecast_new_object`` (leave_sessions_out: the test object never trained on either),
+    ``paper_random`` / ``paper_purged`` (split studies of the held-out object's own windows).
+    Under ``leave_sessions_out`` (a lake campaign) the paper protocols and the split studies are
+    the ``own_history`` ones on session 0 (Table IV), the forecast protocols leave sessions out."""
+    new_object = protocol == "forecast_new_object"
+    base = "forecast" if new_object else protocol.removesuffix("_notext")
     if base not in PROTOCOL_RULES:
-        raise ValueError(f"unknown protocol {protocol!r}; expected one of {PROTOCOLS + ABLATIONS} (or <inputs>_notext)")
+        raise ValueError(f"unknown protocol {protocol!r}; expected one of {PROTOCOLS + ABLATIONS} (or <inputs>_notext, "
+                         "forecast_new_object)")
     inputs, rule = PROTOCOL_RULES[base]
+    if new_object and folds != "leave_sessions_out":
+        raise ParamsError(f"protocol {protocol}: the new-object variant needs the leave_sessions_out fold rule, not "
+                          f"{folds}")
+    session = None
+    if folds == "leave_sessions_out" and inputs == "paper":
+        session = 0                               # the paper's single session, split in time as the paper
+        folds = "own_history"
     if rule != "own_history":                     # the split studies split the held-out object's own windows
         if folds != "own_history":
             raise ParamsError(f"protocol {protocol}: a split of the held-out object's own windows needs the "
@@ -584,11 +675,12 @@ def protocol_spec(protocol: str, folds: str, t_h: int, l_e: int, l_d: int, augme
     else:
         rule = folds
     # the random streams and the short-track rule of the two builders this one replaced (results unchanged)
-    stream, short = (5, "error") if folds == "own_history" else (13, "skip")
+    stream, short = (5, "error") if folds in ("own_history", "leave_sessions_out") else (13, "skip")
     return WindowSpec(protocol, t_h, l_e, l_d, inputs, rule, train_fraction, purge_block, augment, seed, stream=stream,
                       text=not protocol.endswith("_notext"), short_track=short,
                       purge_km=purge_km if rule == "leave_type_out" else None,
-                      validation=validation if rule == "leave_type_out" else "slice")
+                      validation=validation if rule == "leave_type_out" else "slice", session=session,
+                      test_sessions=test_sessions, validation_sessions=validation_sessions, new_object=new_object)
 
 
 def observation_tracks(obs: xr.Dataset, objects: list, coef: np.ndarray, velocity_window_s: float,
@@ -605,6 +697,7 @@ def observation_tracks(obs: xr.Dataset, objects: list, coef: np.ndarray, velocit
                       np.array([o.water_area_m2 for o in objects]))
     t_all = obs_seconds(obs)
     otype = [str(x) for x in obs.object_type.values]
+    sessions = obs.session.values if "session" in obs else None
     tracks = []
     for s_i, rows in enumerate(segment_rows(obs)):
         j = ids.index(otype[s_i])
@@ -615,7 +708,8 @@ def observation_tracks(obs: xr.Dataset, objects: list, coef: np.ndarray, velocit
         vel = np.stack([causal_velocity(y[:, c], dt, velocity_window_s, velocity_polyorder) for c in range(2)], 1)
         x = table_i_rows(wind, cur, vel, k[j][None], t - t[0], objects[j].mass_kg, objects[j].submersion_rate)
         tracks.append(Track(j, t, x, y, wind, cur, vel, obs.real_fix.values[rows] == 1,
-                            (float(obs.origin_lat.values[s_i]), float(obs.origin_lon.values[s_i]))))
+                            (float(obs.origin_lat.values[s_i]), float(obs.origin_lon.values[s_i])),
+                            None if sessions is None else int(sessions[s_i])))
     return tracks, k
 
 
@@ -626,6 +720,8 @@ def windows_from_observations(obs: xr.Dataset, objects: list, coef: np.ndarray, 
     ``spec`` (:func:`protocol_spec`); ``coef`` (O, 2) the catalogue's C_D, C_L, ``emb`` (O, 384)
     its embeddings, ``category_laws`` (O, 4) the leeway law of each object's SAR category
     (:func:`leeway.models.baselines.category_law`; None: not stored), all in catalogue order."""
+    if spec.session is not None and "session" in obs:
+        obs = select_session(obs, spec.session, name)
     tracks, k = observation_tracks(obs, objects, coef, velocity_window_s, velocity_polyorder)
     A = lambda u, n: {"units": u, "long_name": n}
     laws = {} if category_laws is None else {"category_law": (

@@ -31,7 +31,7 @@ from leeway.evaluation.tables import (
     verdict_summary,
 )
 from leeway.io import atomic_directory, atomic_write_text, read_dataset
-from leeway.models.baseline_run import OWN_LAW
+from leeway.models.baseline_run import OWN_LAW, own_law_runs
 from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES, OPENDRIFT_OFF, external_baselines
 from leeway.models.drift import MODELS
 from leeway.models.network_ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
@@ -41,7 +41,41 @@ from leeway.plots import plot_lead_time, plot_trajectories, save_figure
 
 log = logging.getLogger("leeway.evaluate")
 TRAJECTORY_MODELS = ("mm_attention_sts_lstm", "mm_sts_transformer")
+VALIDATION_TEXT = {
+    "own_history": "validation windows of the training objects, never the test fold",
+    "leave_sessions_out": "the held-out object's windows in campaign sessions the fold neither trains nor tests on; "
+                          "the test: its windows in other sessions, never trained on"}
 PRED_VARS = ["prediction", "truth", "window_index", "window_start", "fold_index", "origin_time_s"]
+
+
+NEW_OBJECT = "forecast_new_object"
+
+
+def new_object_section(predictions: Path, models: list[str], t_hs: list[int], modes: list[str], scores: dict,
+                       kinds: dict, labels: dict, level: float) -> list[str]:
+    """The headline's new-object part: the network chosen on the new-object variant's validation (an
+    unseen object in unseen sessions, as its test) against the best baseline on its windows, per
+    forcing mode, t_h and lead."""
+    ratios = validation_ratios(predictions, models, t_hs, NEW_OBJECT)
+    chosen = choose(ratios, modes)
+    out = ["## A new object (`forecast_new_object`: neither the test object nor its validation object trained on)",
+           "", "Fold k trains on the other three objects in the training sessions, stops early and chooses on object "
+           "k + 1 in its validation session, and is tested on object k in its test session: what the CNN's "
+           "coefficients, the object's mass and the text must carry for an object no fold has seen. The same choice "
+           "rule; the baselines fit on the same training windows.", "",
+           *selection_lines(ratios, chosen, modes, labels), ""]
+    for mode in modes:
+        for th in t_hs:
+            sc = scores[(NEW_OBJECT, th)]
+            base = {b: s for (m, b), s in sc.items() if m == mode and kinds.get(b) != "learned"}
+            rows, names = [], {}
+            if chosen:
+                key = f"{chosen[mode]}@{NEW_OBJECT}"
+                names[key] = f"{labels[chosen[mode]]} (`{NEW_OBJECT}`, chosen)"
+                rows = headline_rows({key: replace(sc[(mode, chosen[mode])], name=key)}, base, level)
+            out += [f"### {MODE_TEXT[mode]}, t_h = {th} s, a new object", "", verdict_summary(rows) + ".", "",
+                    *headline_table(rows, names), ""]
+    return out
 
 
 def observed_targets(wfile: Path, preds) -> np.ndarray:
@@ -68,7 +102,7 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     fp = protocols[-1]                 # the protocol of the correction form (the headline's)
     # the ridge correction (a baseline) corrects the correction form's physics: on fp's windows only
     ridge = [RIDGE] * (fp == "forecast")
-    own = list(OWN_LAW) * (d.folds.rule == "own_history")     # each object's own law (main protocols)
+    own = list(OWN_LAW) * own_law_runs(p, dataset)     # each object's own law (main protocols)
     external = list(external_baselines(d.baselines.opendrift))
     names = models + list(BASELINES) + own + external
     all_baselines = list(BASELINES) + own + ridge + external
@@ -86,7 +120,8 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     source = lambda n: (baselines if n in all_baselines else predictions) / n
     objects = {o.id: o.name for o in load_catalogue(d.catalogue, f"datasets.{dataset}.catalogue")}
     modes = list(FORCING_MODES)
-    ensemble_on = lambda pr: on_fp(pr, [ENSEMBLE] * bool(nets))
+    new_object = NEW_OBJECT if NEW_OBJECT in d.protocols() else None     # leave_sessions_out's variant
+    ensemble_on = lambda pr: [ENSEMBLE] * bool(nets) if pr in (fp, new_object) else []
     names_in = lambda pr: names_for(pr) + ensemble_on(pr)        # every forecaster scored on pr's windows
 
     scores = {}           # (split, th) -> {(mode, name): Score}
@@ -95,8 +130,9 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
         splits = [pr for t, pr in combos if t == th]
         loaded = {pr: {n: read_dataset(source(n) / f"{pr}_th{th}.nc", variables=PRED_VARS,
                                        dims=["mode", "window", "lead"]) for n in names_for(pr)} for pr in splits}
-        if nets and fp in loaded:
-            loaded[fp][ENSEMBLE] = ensemble_predictions(loaded[fp], nets)
+        for pr in (fp, new_object):
+            if nets and pr in loaded:
+                loaded[pr][ENSEMBLE] = ensemble_predictions(loaded[pr], nets)
         # one bootstrap draw for the splits that share their test windows (paper, forecast): paired
         scorers = {}
         for pr in splits:
@@ -162,7 +198,7 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
           "from the encoder alone (the same forecast in both forcing modes). Bold: best in the column, only where "
           "its paired-bootstrap difference to every other forecaster excludes zero.", ""]
     for th in t_hs:
-        for pr in protocols:
+        for pr in protocols + [new_object] * bool(new_object):
             for mode in modes:
                 sc = [scores[(pr, th)][(mode, n)] for n in names_in(pr)]
                 lt += [f"## t_h = {th} s, `{pr}` protocol, {MODE_TEXT[mode]}", ""] + lead_table(sc, ev.confidence) + [""]
@@ -176,7 +212,7 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     hl = ["# Headline: the learned model chosen on validation data vs the best baseline", "",
           f"One learned model per forcing mode, chosen before the test fold is scored: the `{fp}`-protocol network "
           "(physics plus a learned correction) of lowest validation RMSE relative to the physics', over every t_h "
-          "and fold (validation windows of the training objects, never the test fold). At each lead: that model "
+          f"and fold ({VALIDATION_TEXT.get(d.folds.rule, VALIDATION_TEXT['own_history'])}). At each lead: that model "
           f"and the lowest-RMSE baseline (the curve fit, a fitted physics law, among them), with {pct} block-"
           "bootstrap intervals, and the paired interval of their difference (negative: the learned model is "
           "better)." + (" The ridge correction is a baseline: the same physics corrected by a linear map of the "
@@ -210,6 +246,8 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
             orows = headline_rows(every, base, ev.confidence) if every else []
             oracle += [f"## {MODE_TEXT[mode]}, t_h = {th} s", "", verdict_summary(orows) + ".", "",
                        *headline_table(orows, names_o), ""]
+    if new_object:
+        hl += new_object_section(predictions, models, t_hs, modes, scores, kinds, labels, ev.confidence)
     trained = write_training_report(predictions, models, R / "training.md", dataset)
     hl += ["", f"Training (`reports/{dataset}/training.md`): {trained}", ""]
     atomic_write_text(R / "headline.md", "\n".join(hl))

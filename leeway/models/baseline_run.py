@@ -70,8 +70,9 @@ def harmonic_runs(p: Params, dataset: str) -> bool:
 
 
 def own_law_runs(p: Params, dataset: str) -> bool:
-    """Whether the dataset's folds train on the held-out object's own history (its own law can be fitted)."""
-    return p.dataset(dataset).folds.rule == "own_history"
+    """Whether the dataset's folds train on the held-out object's own windows (its own history, or its other
+    sessions of a campaign), so that its own law can be fitted."""
+    return p.dataset(dataset).folds.rule in ("own_history", "leave_sessions_out")
 
 
 def ridge_runs(p: Params, dataset: str) -> bool:
@@ -173,21 +174,26 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 summary[(RIDGE, th)] = out
         sites = TRACK_SITES if d.source.kind == "trajectories" else {}
         for th in d.windows.t_h if d.baselines.opendrift else []:
-            main = [pr for pr in d.folds.protocols]
-            ds = loaded[(th, main[0])]
-            idx = [np.flatnonzero(ds.role.values[k] == TEST) for k in range(ds.sizes["fold"])]
-            every = np.concatenate(idx)
-            ids = [str(o) for o in ds.object.values]
-            cat = [category[ids[j]] for j in ds.window_object.values[every]]
-            fc = leeway_forecasts(ds.origin.values[every].astype(float), ds.origin_time_s.values[every].astype(float),
-                                  ds.forcing_lead.values[every].astype(float), cat, ds.lead.values.astype(float),
-                                  float(th), members=d.baselines.opendrift_members, seed=p.seed + th, progress=True,
-                                  **sites)
-            preds = np.split(fc.astype(np.float32), np.cumsum([len(i) for i in idx])[:-1], axis=1)
-            for pr in main:
+            done = []      # (windows set, test windows, forecasts): one simulation per distinct test set
+            for pr in d.folds.protocols:
                 dd = loaded[(th, pr)]
-                if not all(np.array_equal(a, np.flatnonzero(dd.role.values[k] == TEST)) for k, a in enumerate(idx)):
-                    raise ValueError(f"windows {pr}_th{th}: other test windows than {main[0]}_th{th}")
+                idx = [np.flatnonzero(dd.role.values[k] == TEST) for k in range(dd.sizes["fold"])]
+                same = [(q, f) for q, i0, f in done if len(i0) == len(idx) and all(
+                    np.array_equal(a, b) for a, b in zip(i0, idx)) and np.array_equal(
+                    loaded[(th, q)].origin_time_s.values, dd.origin_time_s.values)]
+                if same:
+                    preds = same[0][1]
+                else:
+                    every = np.concatenate(idx)
+                    ids = [str(o) for o in dd.object.values]
+                    cat = [category[ids[j]] for j in dd.window_object.values[every]]
+                    fc = leeway_forecasts(dd.origin.values[every].astype(float),
+                                          dd.origin_time_s.values[every].astype(float),
+                                          dd.forcing_lead.values[every].astype(float), cat, dd.lead.values.astype(float),
+                                          float(th), members=d.baselines.opendrift_members,
+                                          seed=p.seed + th + 7919 * len(done), progress=True, **sites)
+                    preds = np.split(fc.astype(np.float32), np.cumsum([len(i) for i in idx])[:-1], axis=1)
+                    done.append((pr, idx, preds))
                 out = predictions_dataset("opendrift_leeway", EXTERNAL_BASELINES["opendrift_leeway"], dd, idx, preds, {},
                                           seq2seq=True, uses_forcing=True)
                 out.attrs["categories"] = "; ".join(f"{o.id}: {category[o.id]}" for o in objects)

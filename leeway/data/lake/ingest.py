@@ -148,13 +148,69 @@ def _check_overlap(wind_path: Path, wt: np.ndarray, tracks: list, params: Ingest
         log.warning("%s: %s", path, what)
 
 
-def ingest(raw_dir: str | Path, objects: list[CatalogueObject], site: Site, instruments: Instruments,
-           params: Ingest, key: str = "datasets.<name>.source.raw_dir") -> xr.Dataset:
-    """Parse every log in ``raw_dir`` (the param ``key``) into the observations contract (one
-    trajectory per object)."""
-    raw_dir = Path(raw_dir)
+SESSION_PREFIX = "session_"
+
+
+def session_dir(k: int) -> str:
+    """The folder of a campaign's session ``k`` under the raw directory."""
+    return f"{SESSION_PREFIX}{k:02d}"
+
+
+def session_dirs(raw_dir: Path, key: str) -> list[Path]:
+    """The session folders of a campaign (``session_00``, ``session_01``, ... in order), or
+    ``[raw_dir]`` where the logs lie in the raw directory itself (one session, as the paper's)."""
     if not raw_dir.is_dir():
         raise LogError(raw_dir, None, f"raw log directory not found (param {key})")
+    sessions = sorted(d for d in raw_dir.iterdir() if d.is_dir() and d.name.startswith(SESSION_PREFIX))
+    if (raw_dir / "wind.csv").exists():
+        if sessions:
+            raise LogError(raw_dir, None, f"both a wind.csv and session folders ({sessions[0].name}, ...): expected the "
+                           "logs of one session in the folder itself or one folder session_<kk>/ per session, not both")
+        return [raw_dir]
+    if not sessions:
+        raise LogError(raw_dir, None, "no wind.csv and no session_<kk>/ folders: expected the logs of one session "
+                       "(wind.csv, flow_probe.csv, gps_<id>.nmea) or one folder of them per session (docs/data.md)")
+    want = [session_dir(k) for k in range(len(sessions))]
+    if [d.name for d in sessions] != want:
+        raise LogError(raw_dir, None, f"session folders {[d.name for d in sessions]}: expected {want} (numbered "
+                       "from 00 without a gap; session 00 is the paper protocol's)")
+    return sessions
+
+
+def ingest(raw_dir: str | Path, objects: list[CatalogueObject], site: Site, instruments: Instruments,
+           params: Ingest, key: str = "datasets.<name>.source.raw_dir") -> xr.Dataset:
+    """Parse every log in ``raw_dir`` (the param ``key``) into the observations contract: one
+    trajectory per object and session (a campaign: one ``session_<kk>/`` folder of logs per
+    session, each on its own clock; their ``session`` numbers the trajectories)."""
+    raw_dir = Path(raw_dir)
+    dirs = session_dirs(raw_dir, key)
+    campaign = dirs != [raw_dir]
+    trajs, starts = [], []
+    for k, d in enumerate(dirs):
+        tr, start = _ingest_session(d, objects, site, instruments, params, k if campaign else None)
+        trajs += tr
+        starts.append(start)
+    held = sum(int((~t.real).sum()) for t in trajs)
+    if held:
+        log.info("%s: %d of %d object samples hold an older GPS fix (gaps <= ingest.max_gap_s); they are never a "
+                 "forecast origin", raw_dir, held, sum(len(t.t) for t in trajs))
+    attrs = {"sample_interval_s": params.sample_interval_s, "start_utc": format_utc(starts[0], 0),
+             "origin_lat_deg": site.origin_lat_deg, "origin_lon_deg": site.origin_lon_deg,
+             "origin_height_m": site.lake_height_m,
+             "frame": "local tangent plane (ENU) about the site origin (the dock), WGS84; x = east, y = north",
+             "magnetic_declination_deg": params.magnetic_declination_deg, "source_dir": str(raw_dir)}
+    if campaign:
+        attrs |= {"sessions": len(dirs), "session_start_utc": "; ".join(format_utc(s, 0) for s in starts)}
+        log.info("%s: a campaign of %d sessions, %d trajectories", raw_dir, len(dirs), len(trajs))
+    return observations_dataset(trajs, attrs,
+                                forcing_note="the site's instruments: wind monitor at 10 m, last flow-probe reading held",
+                                frame_note="the site origin (the dock)")
+
+
+def _ingest_session(raw_dir: Path, objects: list[CatalogueObject], site: Site, instruments: Instruments,
+                    params: Ingest, session: int | None) -> tuple[list[Trajectory], float]:
+    """One session's logs -> its trajectories (one per object, on the session's common grid) and its
+    start (POSIX s)."""
     wt, we, wn, wfrom = read_wind(raw_dir / "wind.csv", instruments, params)
     ct, ce, cn = read_current(raw_dir / "flow_probe.csv", params)
     frame = LocalFrame(site.origin_lat_deg, site.origin_lon_deg, site.lake_height_m)
@@ -184,19 +240,11 @@ def ingest(raw_dir: str | Path, objects: list[CatalogueObject], site: Site, inst
     trajs = []
     for obj, (tr, e, n) in zip(objects, tracks):
         offset = hold_last(grid, tr.time, tr.time) - grid                 # the held fix's age (<= 0)
-        trajs.append(Trajectory(obj.id, obj.id, obj.id, tr.path.name, grid.copy(), offset,
+        name = obj.id if session is None else f"{raw_dir.name}/{obj.id}"
+        trajs.append(Trajectory(name, name, obj.id, tr.path.name if session is None else f"{raw_dir.name}/{tr.path.name}",
+                                grid.copy(), offset,
                                 offset > -0.5 * params.sample_interval_s, hold_last(grid, tr.time, tr.lat_deg),
                                 hold_last(grid, tr.time, tr.lon_deg), hold_last(grid, tr.time, e),
-                                hold_last(grid, tr.time, n), wind, current, site.origin_lat_deg, site.origin_lon_deg))
-    held = sum(int((~t.real).sum()) for t in trajs)
-    if held:
-        log.info("%s: %d of %d object samples hold an older GPS fix (gaps <= ingest.max_gap_s); they are never a "
-                 "forecast origin", raw_dir, held, sum(len(t.t) for t in trajs))
-    return observations_dataset(trajs, {
-        "sample_interval_s": params.sample_interval_s, "start_utc": format_utc(start, 0),
-        "origin_lat_deg": site.origin_lat_deg, "origin_lon_deg": site.origin_lon_deg,
-        "origin_height_m": site.lake_height_m,
-        "frame": "local tangent plane (ENU) about the site origin (the dock), WGS84; x = east, y = north",
-        "magnetic_declination_deg": params.magnetic_declination_deg, "source_dir": str(raw_dir)},
-        forcing_note="the site's instruments: wind monitor at 10 m, last flow-probe reading held",
-        frame_note="the site origin (the dock)")
+                                hold_last(grid, tr.time, n), wind, current, site.origin_lat_deg, site.origin_lon_deg,
+                                session))
+    return trajs, start

@@ -32,9 +32,10 @@ def quantise(volts: np.ndarray, full_scale: float, bits: int) -> np.ndarray:
 
 
 def write_raw_logs(run: LakeRun, objects: list[CatalogueObject], site: Site, exp: Experiment,
-                   instruments: Instruments, seed: int, out_dir: Path) -> list[Path]:
-    """Write ``wind.csv``, ``flow_probe.csv`` and ``gps_<id>.nmea`` into ``out_dir``."""
-    rng = np.random.default_rng([seed, 2])  # stream 2: instrument noise
+                   instruments: Instruments, seed: int, out_dir: Path, session: int = 0) -> list[Path]:
+    """Write ``wind.csv``, ``flow_probe.csv`` and ``gps_<id>.nmea`` into ``out_dir`` (a campaign's
+    session ``session``: its own instrument noise)."""
+    rng = np.random.default_rng([seed, 2] if session == 0 else [seed, 2, session])  # stream 2: instrument noise
     t0 = parse_utc(exp.start_utc)
     fs = instruments.voltage_full_scale_v
     written = []

@@ -34,6 +34,7 @@ What the simulated objects have that the feature force law (:mod:`leeway.data.fe
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -193,6 +194,49 @@ def simulate(exp: Experiment, instruments: Instruments, objects: list[CatalogueO
     return integrate_drift(env, objects, coef, exp, instruments, rng)
 
 
+def session_experiment(exp: Experiment, k: int, rng: np.random.Generator) -> Experiment:
+    """Session ``k``'s experiment: session 0 is ``exp`` itself (the paper's day); any other session
+    draws its own weather about the paper's from the stated ranges (``experiment.session_*``): the
+    mean wind direction, the wind speed range (and the chop's height, with its square: a fetch-limited
+    sea), the gustiness, the mean current direction and speed; it starts ``session_spacing_h`` after
+    the one before it.  The objects, instruments and every other knob are the same."""
+    if k == 0:
+        return exp
+    from datetime import datetime, timedelta
+
+    ws, cs = rng.uniform(*exp.session_wind_speed_scale), rng.uniform(*exp.session_current_speed_scale)
+    start = datetime.fromisoformat(exp.start_utc[:-1]) + timedelta(hours=k * exp.session_spacing_h)
+    return exp.model_copy(update={
+        "start_utc": start.strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "wind_from_deg": float(np.mod(exp.wind_from_deg + rng.uniform(-1, 1) * exp.session_wind_from_spread_deg, 360)),
+        "wind_speed_min_mps": exp.wind_speed_min_mps * ws, "wind_speed_max_mps": exp.wind_speed_max_mps * ws,
+        "wave_height_m": exp.wave_height_m * ws ** 2,
+        "gust_intensity": float(rng.uniform(*exp.session_gust_intensity)),
+        "current_to_deg": float(np.mod(exp.current_to_deg + rng.uniform(-1, 1) * exp.session_current_to_spread_deg,
+                                       360)),
+        "current_speed_min_mps": exp.current_speed_min_mps * cs, "current_speed_max_mps": exp.current_speed_max_mps * cs})
+
+
+def campaign_sessions(exp: Experiment, instruments: Instruments, objects: list[CatalogueObject],
+                      seed: int) -> Iterator[tuple[Experiment, LakeRun]]:
+    """Every session of the campaign (``experiment.sessions``), one at a time: session 0 exactly
+    :func:`simulate` (the paper's single session), then each other session in its own weather
+    (:func:`session_experiment`, random stream ``[seed, 1, k]``), the objects drifting with the same
+    hidden coefficients: what a campaign can learn is each object's own leeway."""
+    first = simulate(exp, instruments, objects, seed)
+    yield exp, first
+    for k in range(1, exp.sessions):
+        rng = np.random.default_rng([seed, 1, k])
+        e = session_experiment(exp, k, rng)
+        yield e, integrate_drift(simulate_environment(e, rng), objects, first.coefficients, e, instruments, rng)
+
+
+def simulate_campaign(exp: Experiment, instruments: Instruments, objects: list[CatalogueObject],
+                      seed: int) -> list[tuple[Experiment, LakeRun]]:
+    """:func:`campaign_sessions` as a list."""
+    return list(campaign_sessions(exp, instruments, objects, seed))
+
+
 def count_jibes(heading_rel_deg: np.ndarray) -> np.ndarray:
     """Jibes per object: sign changes of the heading angle, with hysteresis (the angle must pass
     half the typical equilibrium on the other side, so noise about zero does not count)."""
@@ -245,3 +289,9 @@ def truth_dataset(run: LakeRun, objects: list[CatalogueObject], every_s: float =
         },
     )
     return ds
+
+
+def campaign_truth(runs: list[LakeRun], objects: list[CatalogueObject], every_s: float = 1.0) -> xr.Dataset:
+    """Every session's truth (:func:`truth_dataset`) along a ``session`` dimension (tests only)."""
+    ds = xr.concat([truth_dataset(r, objects, every_s) for r in runs], dim="session", data_vars="all")
+    return ds.assign_coords(session=("session", np.arange(len(runs)), {"units": "1", "long_name": "campaign session"}))
