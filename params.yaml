@@ -215,7 +215,7 @@ datasets:                      # every dataset the windows, train, baselines and
     folds:                     # leave one object out
       rule: leave_sessions_out # paper protocols: own_history on session 0 (Table IV); forecast: unseen sessions
       test_sessions: 1         # fold k tests object k on session k ...
-      validation_sessions: 1   # ... and stops early / chooses on its windows in session k + 1; trains on the rest
+      validation_sessions: 2   # ... and stops early / chooses on its windows in sessions k + 1, k + 2; trains on the rest
       new_object: true         # also forecast_new_object: objects k and k + 1 never trained on
       protocols: [paper, forecast]
       train_fraction: 0.5

@@ -165,3 +165,19 @@ def test_too_few_sessions_for_the_folds_are_refused_at_params_load_and_by_the_wi
     with pytest.raises(ParamsError, match=r"leave_sessions_out with test_sessions 1 and validation_sessions 1 needs "
                                           r"windows of at least 3 campaign sessions"):
         _windows(two, objects, "forecast")
+
+
+def test_a_new_object_whose_kind_no_training_object_shares_gets_the_law_of_every_training_object(campaign_obs,
+                                                                                                 objects):
+    from leeway.models.baselines import fit_windows, recent_error_fit
+
+    w = _windows(campaign_obs, objects, "forecast_new_object")
+    kinds = sorted({o.kind for o in objects})
+    groups = np.array([kinds.index(o.kind) for o in objects])
+    # fold 3 holds out both rigid objects (3 and its validation object 4): no training window of its kind
+    assert groups[3] == groups[4] and not (groups[w.window_object.values[w.role.values[3] == TRAIN]] == groups[3]).any()
+    assert np.array_equal(fit_windows(w, 3, groups), np.flatnonzero(w.role.values[3] == TRAIN))
+    assert np.isfinite(recent_error_fit(w, groups)[0]).all()
+    # a fold that trains on its kind fits that kind alone
+    k = 2
+    assert (groups[w.window_object.values[fit_windows(w, k, groups)]] == groups[k]).all()

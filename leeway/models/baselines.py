@@ -32,6 +32,8 @@ the forcing after t0 only through a forcing-forecast mode (``hindcast`` / ``pers
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 import xarray as xr
 
@@ -126,7 +128,6 @@ def category_laws(objects: list, p) -> np.ndarray | None:
     """(O, 4) the category law (:func:`category_law`) of each catalogue object: its own OpenDrift
     category, or the one params ``opendrift`` names for its kind; None (logged) when an object has
     neither, so that no category law competes with the fitted one."""
-    import logging
 
     from leeway.errors import ParamsError
     from leeway.leeway_table import category
@@ -178,6 +179,10 @@ def leeway_coefficients(ds: xr.Dataset, groups: np.ndarray | None = None) -> tup
     coefs, idx = [], []
     for k in range(ds.sizes["fold"]):
         tr = fit_windows(ds, k, groups)
+        if groups is not None and not np.any(np.asarray(groups)[ds.window_object.values[tr]] == np.asarray(groups)[k]):
+            logging.getLogger("leeway.baselines").info(
+                "fold %d (%s): no training window of its object's kind; the law is fitted on all %d training windows",
+                k, str(ds.fold.values[k]), len(tr))
         coefs.append(fit_leeway(reg_h[tr], disp[tr] - cur_h[tr]))
         idx.append(np.flatnonzero(ds.role.values[k] == TEST))
     return np.stack(coefs), idx
@@ -185,10 +190,14 @@ def leeway_coefficients(ds: xr.Dataset, groups: np.ndarray | None = None) -> tup
 
 def fit_windows(ds: xr.Dataset, k: int, groups: np.ndarray | None = None) -> np.ndarray:
     """Indices of fold ``k``'s training windows the physics is fitted on: all of them, or with
-    ``groups`` those of objects in the held-out object's category."""
+    ``groups`` those of objects in the held-out object's category -- or all of them where the fold
+    trains on no object of that category (a new object whose kind no training object shares: the
+    one law of every training object, as a planner without a table row for it would)."""
     tr = ds.role.values[k] == TRAIN
     if groups is not None:
-        tr &= np.asarray(groups)[ds.window_object.values] == np.asarray(groups)[k]
+        same = tr & (np.asarray(groups)[ds.window_object.values] == np.asarray(groups)[k])
+        if same.any():
+            return np.flatnonzero(same)
     return np.flatnonzero(tr)
 
 
