@@ -9,9 +9,9 @@ from leeway.data.catalogue import load_catalogue
 from leeway.data.lake.ingest import session_dir
 from leeway.data.lake.instruments import write_raw_logs
 from leeway.data.lake.simulate import campaign_sessions, campaign_truth, truth_dataset
-from leeway.progress import track
 from leeway.io import atomic_directory, provenance, write_dataset
 from leeway.params import load_params, params_hash
+from leeway.progress import track
 from leeway.stage import run_stage, stage_paths
 
 RAW_DIR = Path("data/raw/lake")

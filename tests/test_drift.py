@@ -251,7 +251,8 @@ def test_training_windows_sets_side_by_side_gives_the_same_artifacts(tmp_path, c
     base = Params().model_dump()
     lake = base["datasets"]["lake"]
     lake["windows"].update(t_h=[T_H], encoder_length=L_E, decoder_length=L_D)
-    lake["folds"].update(protocols=["paper", "forecast"], ablations=[], ablation_t_h=[], ablation_models=[])
+    lake["folds"].update(rule="own_history", new_object=False, protocols=["paper", "forecast"], ablations=[],
+                         ablation_t_h=[], ablation_models=[])
     lake["baselines"]["leeway_fit_by"] = "all"
     base["train"]["common"].update(max_epochs=2, steps_per_epoch=2)
     out = {}

@@ -60,7 +60,7 @@ def new_object_section(predictions: Path, models: list[str], t_hs: list[int], mo
     chosen = choose(ratios, modes)
     out = ["## A new object (`forecast_new_object`: neither the test object nor its validation object trained on)",
            "", "Fold k trains on the other three objects in the training sessions, stops early and chooses on object "
-           "k + 1 in its validation session, and is tested on object k in its test session: what the CNN's "
+           "k + 1 in its validation sessions, and is tested on object k in its test session: what the CNN's "
            "coefficients, the object's mass and the text must carry for an object no fold has seen. The same choice "
            "rule; the baselines fit on the same training windows.", "",
            *selection_lines(ratios, chosen, modes, labels), ""]
@@ -249,7 +249,7 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
     if new_object:
         hl += new_object_section(predictions, models, t_hs, modes, scores, kinds, labels, ev.confidence)
     trained = write_training_report(predictions, models, R / "training.md", dataset)
-    hl += ["", f"Training (`reports/{dataset}/training.md`): {trained}", ""]
+    hl += [f"Training (`reports/{dataset}/training.md`): {trained}", ""]
     atomic_write_text(R / "headline.md", "\n".join(hl))
     atomic_write_text(R / "headline_oracle.md", "\n".join(oracle))
 
