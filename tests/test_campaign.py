@@ -3,8 +3,6 @@ forecast protocol scored leave-sessions-out (the paper protocols stay on session
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -16,7 +14,6 @@ from leeway.data.windows import TEST, TRAIN, UNUSED, VALID, protocol_spec, windo
 from leeway.errors import ParamsError
 from leeway.params import Params, load_params
 
-REPO = Path(__file__).resolve().parents[1]
 SESSIONS = 4
 
 
@@ -77,7 +74,7 @@ def test_session_zero_is_the_papers_experiment_and_the_others_draw_their_own_wea
 
 
 def test_a_campaign_is_ingested_as_one_trajectory_per_object_and_session(campaign, campaign_obs, campaign_params,
-                                                                         objects, tmp_path):
+                                                                         objects):
     raw, _ = campaign
     obs = campaign_obs
     ids = [o.id for o in objects]
