@@ -29,8 +29,9 @@ experiment:                    # the simulated lake experiment (stage simulate_e
   current_to_deg: 300.0
   current_turn_deg: 25.0
   current_period_s: 2400.0
-  wave_height_m: 0.06
-  wave_period_s: 1.7
+  fetch_m: 3000.0               # the wind chop grows over this fetch and lags the wind (docs/data.md)
+  sea_spinup_s: 3600.0
+  draft_range_m: [0.02, 0.15]  # hidden: the chop's Stokes drift is averaged over an object's draft
   object_gust_intensity: 0.10  # each object's own wind: gusts and veer about the anemometer's
   object_gust_time_s: 5.0
   object_veer_deg: 8.0
@@ -52,7 +53,7 @@ experiment:                    # the simulated lake experiment (stage simulate_e
   sessions: 8                  # the campaign: session 0 the paper's day, 7 more in their own weather (docs/data.md)
   session_spacing_h: 24.0
   session_wind_from_spread_deg: 90.0     # each session's weather drawn about the paper's:
-  session_wind_speed_scale: [0.6, 1.8]   # wind speeds x this (the chop's height x its square)
+  session_wind_speed_scale: [0.6, 1.8]   # wind speeds x this
   session_gust_intensity: [0.08, 0.25]
   session_current_to_spread_deg: 90.0
   session_current_speed_scale: [0.5, 1.5]
@@ -175,6 +176,11 @@ ocean:                         # the synthetic ocean drifter set (stage simulate
   tide_amp_range: [0.05, 0.25]
   inertial_amp_range: [0.03, 0.12]
   ekman_factor: 0.015
+  ekman_damping_days: 4.0      # the wind-driven current spins up and rings at f (slab; docs/data.md)
+  fetch_km: 1000.0             # the wind sea grows with the wind's duration (SPM) ...
+  stokes_drift: true           # ... and its Stokes drift, averaged over a type's hidden draft, moves the objects
+  sea_spinup_h: 48.0
+  draft_range_m: [0.2, 1.2]
   unresolved_sigma_mps: 0.02
   unresolved_time_h: 6.0
   cd_range: [0.6, 1.4]         # the simulator's own hidden truth, not the catalogue's

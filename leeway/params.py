@@ -87,8 +87,12 @@ class Experiment(_Section):
     current_turn_deg: float = knob(25.0, "amplitude of the slow veering of the current", "deg",
                                    ge=0, le=180)
     current_period_s: float = knob(2400.0, "period of the slow current variation", "s", gt=0)
-    wave_height_m: float = knob(0.06, "significant height of the wind chop", "m", ge=0, le=2)
-    wave_period_s: float = knob(1.7, "peak period of the wind chop", "s", gt=0.3, le=20)
+    fetch_m: float = knob(3000.0, "open-water fetch the wind chop grows over (SPM growth curves, "
+                          "leeway/data/sea_state.py; the forecaster never sees the waves)", "m", gt=0, le=1e6)
+    sea_spinup_s: float = knob(3600.0, "how long the session's first wind blew before the start (the chop "
+                               "it found: grown from calm over this time)", "s", ge=0, le=864000)
+    draft_range_m: Pair = knob((0.02, 0.15), "range of the objects' hidden drafts (the Stokes drift and "
+                               "orbital motion they feel are averaged over it)", "m")
     cd_range: Pair = knob(
         (0.6, 1.4), "range of the hidden true drag coefficients (air and water)", "-")
     cl_abs_max: float = knob(0.3, "largest magnitude of the hidden true lift coefficients", "-",
@@ -148,7 +152,8 @@ class Experiment(_Section):
             raise ValueError(f"cd_range must be [low, high] with 0 < low <= high, got {list(self.cd_range)}")
         if self.probe_interval_s > self.duration_s:
             raise ValueError("probe_interval_s must not exceed duration_s")
-        for name in ("session_wind_speed_scale", "session_gust_intensity", "session_current_speed_scale"):
+        for name in ("session_wind_speed_scale", "session_gust_intensity", "session_current_speed_scale",
+                     "draft_range_m"):
             lo, hi = getattr(self, name)
             if not 0 < lo <= hi:
                 raise ValueError(f"{name} must be [low, high] with 0 < low <= high, got {[lo, hi]}")
@@ -702,7 +707,20 @@ class Ocean(_Section):
     current_speed_range: Pair = knob((0.02, 0.15), "mean current speed of a track", "m/s")
     tide_amp_range: Pair = knob((0.05, 0.25), "M2 tidal current amplitude (major axis)", "m/s")
     inertial_amp_range: Pair = knob((0.03, 0.12), "inertial oscillation amplitude", "m/s")
-    ekman_factor: float = knob(0.015, "wind-driven current / U10, 45 deg right of the wind", "-", ge=0, le=0.1)
+    ekman_factor: float = knob(0.015, "wind-driven current / U10, 45 deg right of the wind (its steady state)",
+                               "-", ge=0, le=0.1)
+    ekman_damping_days: float | None = knob(
+        4.0, "the wind-driven current spins up and rings at the inertial frequency (a damped slab, "
+        "Pollard and Millard 1970) with this decay time; null: it follows the wind at once", "d", gt=0, le=100)
+    fetch_km: float = knob(1000.0, "open-ocean fetch of the wind sea (SPM growth: it lags the wind by hours)",
+                           "km", gt=0, le=1e5)
+    stokes_drift: bool = knob(True, "the objects drift with the wind sea's Stokes drift, averaged over their "
+                              "draft (leeway/data/sea_state.py); the forecaster never sees the waves")
+    sea_spinup_h: float = knob(48.0, "the wind sea and the wind-driven current are spun up from calm over "
+                               "this time before a track starts, under the track's weather-scale wind", "h",
+                               ge=0, le=1000)
+    draft_range_m: Pair = knob((0.2, 1.2), "range of the types' hidden drafts (the depth the Stokes drift "
+                               "is averaged over)", "m")
     unresolved_sigma_mps: float = knob(0.02, "std of the unresolved current (OU)", "m/s", ge=0, le=1)
     unresolved_time_h: float = knob(6.0, "its time scale", "h", gt=0)
     cd_range: Pair = knob((0.6, 1.4), "range of the types' hidden true drag coefficients (air and water)", "-")
@@ -736,12 +754,13 @@ class Ocean(_Section):
             raise ValueError(f"ocean.released_together = {self.released_together}: at most ocean.tracks_per_type = "
                              f"{self.tracks_per_type} (track k < released_together of every type is a joint release)")
         for name in ("lat_range", "lon_range", "wind_speed_range", "current_speed_range", "tide_amp_range",
-                     "inertial_amp_range", "cd_range", "outage_h"):
+                     "inertial_amp_range", "cd_range", "outage_h", "draft_range_m"):
             lo, hi = getattr(self, name)
             if not lo <= hi:
                 raise ValueError(f"ocean.{name} = [{lo}, {hi}]: expected low <= high")
-        if not (-90 < self.lat_range[0] and self.lat_range[1] < 90 and min(self.cd_range) > 0):
-            raise ValueError("ocean.lat_range inside (-90, 90) and ocean.cd_range positive expected")
+        if not (-90 < self.lat_range[0] and self.lat_range[1] < 90 and min(self.cd_range) > 0
+                and self.draft_range_m[0] > 0):
+            raise ValueError("ocean.lat_range inside (-90, 90), ocean.cd_range and ocean.draft_range_m positive expected")
         return self
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from leeway.data import sea_state
 from leeway.data.lake.ingest import ingest, session_dir
 from leeway.data.lake.instruments import write_raw_logs
 from leeway.data.lake.simulate import simulate, simulate_campaign
@@ -13,6 +14,7 @@ from leeway.data.readers.lake_logs import LogError, parse_utc
 from leeway.data.windows import TEST, TRAIN, UNUSED, VALID, protocol_spec, windows_from_observations
 from leeway.errors import ParamsError
 from leeway.params import Params, load_params
+from leeway.wind import power_law
 
 SESSIONS = 4
 
@@ -63,7 +65,11 @@ def test_session_zero_is_the_papers_experiment_and_the_others_draw_their_own_wea
             assert np.array_equal(v, alone.coefficients[name]), name
         scale = ek.wind_speed_max_mps / e.wind_speed_max_mps
         assert lo <= scale <= hi and np.isclose(ek.wind_speed_min_mps / e.wind_speed_min_mps, scale)
-        assert np.isclose(ek.wave_height_m, e.wave_height_m * scale ** 2)
+        # the chop grows from the session's own wind: never above the fetch-limited sea of its strongest 10 m wind
+        w10 = power_law(ek.wind_speed_max_mps, p.instruments.anemometer_height_m, 10.0, 0.10)
+        ua = sea_state.adjusted_wind(w10)
+        assert 0 < run.wave_height_m.min() and run.wave_height_m.max() <= sea_state.height_period(
+            sea_state.limit(ua, ek.fetch_m), ua)[0] * (1 + 1e-9)
         turn = (ek.wind_from_deg - e.wind_from_deg + 180) % 360 - 180
         assert abs(turn) <= e.session_wind_from_spread_deg
         assert e.session_gust_intensity[0] <= ek.gust_intensity <= e.session_gust_intensity[1]

@@ -307,7 +307,7 @@ def test_joint_releases_share_the_water_and_the_purge_removes_them_from_the_othe
     for j, t in enumerate(cat):
         for k in range(2):
             rng, water = track_streams(7, j, k, oc.released_together)
-            out[j, k] = simulate_track(rng, t, (1.0, 1.0, 0.1 * j), oc, epoch, water)
+            out[j, k] = simulate_track(rng, t, (1.0, 1.0, 0.1 * j, 0.5), oc, epoch, water)
             track_file(out[j, k][1], t.id, f"{t.id}_{k}").to_netcdf(tmp_path / f"{t.id}_{k}.nc")
     frame = LocalFrame(out[0, 0][0]["lat0"], out[0, 0][0]["lon0"])
     for j in (1, 2):

@@ -9,9 +9,14 @@ the rest each in its own patch of ocean):
   oscillations of ~``synoptic_period_h``) plus gusts (Ornstein-Uhlenbeck, ``gust_sigma_mps``,
   ``gust_time_h``);
 * **true current**: a mean current, an M2 tidal ellipse (12.42 h), inertial oscillations at the
-  local Coriolis frequency (clockwise in the north), a wind-driven (Ekman) part
-  ``ekman_factor`` x U10 45 deg to the right of the wind, and unresolved motion (OU);
-* **the object**: moves with the current plus its leeway, the velocity at which air drag and lift
+  local Coriolis frequency (clockwise in the north), a wind-driven (Ekman) part whose steady state is
+  ``ekman_factor`` x U10 45 deg to the right of the wind, spun up as a damped slab (Pollard and
+  Millard 1970; decay ``ekman_damping_days``): a change of wind sets it ringing at the inertial
+  frequency, and unresolved motion (OU);
+* **the wind sea** (``stokes_drift``): grown with the wind's duration over ``fetch_km`` (SPM growth,
+  :mod:`leeway.data.sea_state`: it lags the wind by hours), its Stokes drift along the wind, averaged
+  over the type's hidden draft (``draft_range_m``);
+* **the object**: moves with the current (plus the Stokes drift) plus its leeway, the velocity at which air drag and lift
   balance water drag and lift, ``k_a |r_a| (1 + c_a R) r_a = k_w |u| (1 + c_w R) u`` (u the leeway,
   r_a the wind relative to the object, k = 1/2 rho C_D A, c = C_L / C_D, R a 90 deg rotation) --
   with each type's *hidden* true coefficients (drawn from ``cd_range`` / ``cl_abs_max`` and spread
@@ -25,6 +30,8 @@ the rest each in its own patch of ocean):
   stated in the README.
 
 The truth (true forcing and positions every ``dt_s``) goes to a separate file for figures only.
+The wind sea, the slab's ringing and the drafts are in the truth only: the forecaster's forcing is
+wind and current.
 """
 
 from __future__ import annotations
@@ -35,6 +42,7 @@ from datetime import datetime
 import numpy as np
 import xarray as xr
 
+from leeway.data import sea_state
 from leeway.drag import RHO_AIR, RHO_WATER
 from leeway.geo import LocalFrame
 
@@ -79,10 +87,26 @@ def leeway_velocity(wind, ka, kw, ca, cw, iters=30):
 
 
 def hidden_coefficients(types, oc, seed):
-    """Per type the simulator's own true C_D (air, water) and |C_L| (hidden from the forecaster)."""
-    rng = np.random.default_rng([seed, 31])
-    return {t.id: (rng.uniform(*oc.cd_range), rng.uniform(*oc.cd_range), rng.uniform(0, oc.cl_abs_max))
-            for t in types}
+    """Per type the simulator's own true C_D (air, water), |C_L| and draft (m) (hidden from the forecaster)."""
+    rng, drafts = np.random.default_rng([seed, 31]), np.random.default_rng([seed, 33])
+    coef = {t.id: (rng.uniform(*oc.cd_range), rng.uniform(*oc.cd_range), rng.uniform(0, oc.cl_abs_max)) for t in types}
+    return {t.id: (*coef[t.id], drafts.uniform(*oc.draft_range_m)) for t in types}
+
+
+def wind_driven(forcing, dt, f, damping_days):
+    """The wind-driven current of a damped slab (Pollard and Millard 1970) whose steady state is
+    ``forcing`` (n, 2): ``dZ/dt = -(r + i f)(Z - Z_ss)``, integrated exactly over each step with the
+    step's mean forcing, from the steady state of the first sample; ``damping_days`` None: ``forcing``."""
+    if damping_days is None:
+        return forcing
+    z_ss = forcing[:, 0] + 1j * forcing[:, 1]
+    decay = np.exp(-(1.0 / (damping_days * 86400.0) + 1j * f) * dt)
+    z = np.empty_like(z_ss)
+    z[0] = z_ss[0]
+    for i in range(1, len(z)):
+        target = 0.5 * (z_ss[i] + z_ss[i - 1])
+        z[i] = target + (z[i - 1] - target) * decay
+    return np.stack([z.real, z.imag], 1)
 
 
 def simulate_track(rng, otype, coef, oc, epoch_s, env=None):
@@ -113,6 +137,9 @@ def simulate_track(rng, otype, coef, oc, epoch_s, env=None):
     rng_syn = np.column_stack([env.uniform(0.7, 1.3, 2), env.uniform(0, 2 * np.pi, 2), env.uniform(0, 2 * np.pi, 2)])
     gust = ou(env, n, dt, oc.gust_sigma_mps, oc.gust_time_h * 3600)
     wind = mean_w + synoptic(t) + gust
+    # before the start: the weather-scale wind alone, spinning up the slab and the wind sea from calm
+    n_spin = int(round(oc.sea_spinup_h * 3600 / dt))
+    wind_spun = np.concatenate([mean_w + synoptic((np.arange(n_spin) - n_spin) * dt), wind]) if n_spin else wind
     # true current: mean + M2 ellipse + inertial + Ekman + unresolved
     cs, cdir = env.uniform(*oc.current_speed_range), env.uniform(0, 360)
     mean_c = cs * np.array([np.sin(np.deg2rad(cdir)), np.cos(np.deg2rad(cdir))])
@@ -130,7 +157,8 @@ def simulate_track(rng, otype, coef, oc, epoch_s, env=None):
         return frac * A_i * np.stack([np.cos(ph), np.sin(ph)], 1)
     ekman = lambda w: oc.ekman_factor * rot(w, -45.0)
     unresolved = ou(env, n, dt, oc.unresolved_sigma_mps, oc.unresolved_time_h * 3600)
-    current = mean_c + tide(t) + inertial(t) + ekman(wind) + unresolved
+    current = mean_c + tide(t) + inertial(t) + wind_driven(ekman(wind_spun), dt, f, oc.ekman_damping_days)[n_spin:] \
+        + unresolved
     # the forcing model's errors: drawn once for the water, on the hour (read at each track's fix times)
     hours = np.arange(0, oc.duration_h * 3600 + 1e-6, 3600.0)
     wind_noise = ou(env, len(hours), 3600.0, oc.model_wind_noise_mps, oc.model_wind_noise_time_h * 3600)
@@ -138,7 +166,7 @@ def simulate_track(rng, otype, coef, oc, epoch_s, env=None):
     inertial_err = env.uniform(-1, 1) * oc.model_inertial_phase_error_deg * np.pi / 180
     current_noise = ou(env, len(hours), 3600.0, oc.model_current_noise_mps, oc.model_current_noise_time_h * 3600)
     # the object: current + leeway from the hidden coefficients, lift side switched by jibes
-    cda, cdw, cl = coef
+    cda, cdw, cl, draft = coef
     spread = lambda: 1 + oc.coefficient_spread * rng.uniform(-1, 1)
     ka = 0.5 * RHO_AIR * cda * spread() * otype.air_area_m2
     kw = 0.5 * RHO_WATER * cdw * spread() * otype.water_area_m2
@@ -146,8 +174,17 @@ def simulate_track(rng, otype, coef, oc, epoch_s, env=None):
     flips = rng.random(n) < dt / (oc.jibe_time_h * 3600)
     side = side * np.cumprod(np.where(flips, -1.0, 1.0))
     c_l = cl * side
-    u = leeway_velocity(wind - current, np.full(n, ka), np.full(n, kw), c_l / cda, c_l / cdw)
-    vel = current + u
+    stokes = np.zeros_like(wind)
+    if oc.stokes_drift:                                 # the wind sea's Stokes drift along the wind, over the draft
+        speed = np.linalg.norm(wind_spun, axis=1)
+        hs, tp = sea_state.grow(speed, dt, oc.fetch_km * 1000.0, 0.0)
+        hs, tp, speed = hs[n_spin:], tp[n_spin:], speed[n_spin:]
+        k = (2 * np.pi / tp) ** 2 / sea_state.G
+        us = sea_state.stokes_drift(hs, tp) * sea_state.depth_mean(k, draft, 2.0)
+        stokes = us[:, None] * wind / np.maximum(speed, 1e-9)[:, None]
+    water = current + stokes
+    u = leeway_velocity(wind - water, np.full(n, ka), np.full(n, kw), c_l / cda, c_l / cdw)
+    vel = water + u
     pos = np.concatenate([np.zeros((1, 2)), np.cumsum(0.5 * (vel[1:] + vel[:-1]) * dt, axis=0)])
     if env is not rng:                                  # a joint release: this object's own spot near the others
         r, a = RELEASE_RADIUS_M * np.sqrt(rng.random()), rng.uniform(0, 2 * np.pi)
@@ -173,7 +210,7 @@ def simulate_track(rng, otype, coef, oc, epoch_s, env=None):
     cur_model = (mean_c + oc.model_mean_current_error_mps * np.array([np.cos(err_dir), np.sin(err_dir)])
                  + tide(tf, oc.model_tide_phase_error_h * 3600, 1 + oc.model_tide_amp_error)
                  + inertial(tf, oc.model_inertial_fraction, inertial_err) + ekman(wind_model) + at(current_noise, hours))
-    truth = {"t": epoch_s + t, "wind": wind, "current": current, "velocity": vel, "pos": pos,
+    truth = {"t": epoch_s + t, "wind": wind, "current": current, "stokes": stokes, "velocity": vel, "pos": pos,
              "leeway": u, "lat0": lat0, "lon0": lon0}
     fixes = {"t": epoch_s + tf, "lat": flat, "lon": flon, "wind": wind_model, "current": cur_model}
     return truth, fixes
@@ -218,7 +255,10 @@ def truth_dataset(truths: list, types: list, hidden: dict) -> xr.Dataset:
          "wind_north_mps": (("track", "time"), st("wind", 1), A("m s-1", "true 10 m wind, north")),
          "current_east_mps": (("track", "time"), st("current", 0), A("m s-1", "true surface current, east")),
          "current_north_mps": (("track", "time"), st("current", 1), A("m s-1", "true surface current, north")),
-         "leeway_east_mps": (("track", "time"), st("leeway", 0), A("m s-1", "true leeway (object - current), east")),
+         "stokes_east_mps": (("track", "time"), st("stokes", 0), A("m s-1", "Stokes drift felt over the draft, east")),
+         "stokes_north_mps": (("track", "time"), st("stokes", 1), A("m s-1", "Stokes drift felt over the draft, north")),
+         "leeway_east_mps": (("track", "time"), st("leeway", 0),
+                             A("m s-1", "true leeway (object - current - Stokes drift), east")),
          "leeway_north_mps": (("track", "time"), st("leeway", 1), A("m s-1", "true leeway, north")),
          "east_m": (("track", "time"), st("pos", 0), A("m", "true position east of the release")),
          "north_m": (("track", "time"), st("pos", 1), A("m", "true position north of the release")),
@@ -227,7 +267,8 @@ def truth_dataset(truths: list, types: list, hidden: dict) -> xr.Dataset:
          "object_type": ("track", np.array([tr[1] for tr in truths], dtype=object), A("1", "catalogue type")),
          "hidden_cd_air": ("type", np.array([hidden[t.id][0] for t in types]), A("1", "hidden true air C_D")),
          "hidden_cd_water": ("type", np.array([hidden[t.id][1] for t in types]), A("1", "hidden true water C_D")),
-         "hidden_cl_abs": ("type", np.array([hidden[t.id][2] for t in types]), A("1", "hidden true |C_L|"))},
+         "hidden_cl_abs": ("type", np.array([hidden[t.id][2] for t in types]), A("1", "hidden true |C_L|")),
+         "hidden_draft_m": ("type", np.array([hidden[t.id][3] for t in types]), A("m", "hidden true draft"))},
         coords={"track": ("track", [tr[0] for tr in truths], A("1", "track identifier")),
                 "type": ("type", [t.id for t in types], A("1", "catalogue type")),
                 "time": ("time", truths[0][2]["t"], A("seconds since 1970-01-01T00:00:00Z", "time (UTC)"))},

@@ -10,8 +10,8 @@ Physics, per object (x = east, y = north):
     m (1 + c_a) dv/dt = D_a + L_a + D_w + L_w
 
 with the forces of :mod:`leeway.drag` evaluated on the relative velocities
-``v_a - v`` (10 m wind) and ``v_w + u_wave - v`` (current plus the surface orbital and
-Stokes-drift velocity of a deep-water wave train travelling downwind).  Water drag
+``v_a - v`` (10 m wind) and ``v_w + u_wave - v`` (current plus the orbital and Stokes-drift
+velocity of the wind chop, a deep-water wave travelling downwind, averaged over the object's draft).  Water drag
 makes the system stiff (time constants well below a second for the light inflatables),
 so drag is integrated semi-implicitly (linearised about the current step), which is
 unconditionally stable; lift is explicit.
@@ -28,7 +28,10 @@ What the simulated objects have that the feature force law (:mod:`leeway.data.fe
 * **its own wind**: each object feels the anemometer's wind with its own gusts
   (``object_gust_intensity``, ``object_gust_time_s``) and direction offset (``object_veer_deg``,
   ``object_veer_time_s``): the wind 20-40 m away is not the wind at the mast;
-* **wave forcing**: orbital velocity and Stokes drift of the wind chop in the relative water flow;
+* **wave forcing**: orbital velocity and Stokes drift of the wind chop in the relative water flow,
+  the chop growing with the wind's duration over ``fetch_m`` and so lagging the wind (SPM growth,
+  :mod:`leeway.data.sea_state`), each felt over the object's hidden draft (``draft_range_m``): a
+  young, short chop pushes a deep object less;
 * **added mass** ``added_mass_coefficient``.
 """
 
@@ -41,6 +44,7 @@ import numpy as np
 import xarray as xr
 from scipy.signal import lfilter
 
+from leeway.data import sea_state
 from leeway.data.catalogue import CatalogueObject
 from leeway.drag import RHO_AIR, RHO_WATER, lift
 from leeway.geo import bearing_to_vector
@@ -59,8 +63,6 @@ class Environment:
     wind_from_deg: np.ndarray  # true bearing the wind blows from
     current_speed: np.ndarray  # m/s
     current_to_deg: np.ndarray  # true bearing the current flows towards
-    wave_height_m: float
-    wave_period_s: float
 
 
 @dataclass(frozen=True)
@@ -80,6 +82,8 @@ class LakeRun:
     heading_rel_deg: np.ndarray | None = None  # (time, object) angle of the axis to the relative wind
     object_wind_east: np.ndarray | None = None  # (time, object) the 10 m wind each object feels
     object_wind_north: np.ndarray | None = None
+    wave_height_m: np.ndarray | None = None  # (time,) the chop's significant height and peak period
+    wave_period_s: np.ndarray | None = None
 
 
 def _ou(rng: np.random.Generator, n: int, dt: float, tau: float, sigma: float) -> np.ndarray:
@@ -109,14 +113,15 @@ def simulate_environment(exp: Experiment, rng: np.random.Generator) -> Environme
     cur_to = np.mod(exp.current_to_deg
                     + exp.current_turn_deg * np.sin(2 * np.pi * t / (0.7 * exp.current_period_s) + pc[1]),
                     360.0)
-    return Environment(t, speed, wind_from, cur_speed, cur_to, exp.wave_height_m, exp.wave_period_s)
+    return Environment(t, speed, wind_from, cur_speed, cur_to)
 
 
 def draw_coefficients(exp: Experiment, n_objects: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
     """The hidden true coefficients the objects drift with (never read downstream)."""
     lo, hi = exp.cd_range
     return {"cd_air": rng.uniform(lo, hi, n_objects), "cl_air": rng.uniform(-1, 1, n_objects) * exp.cl_abs_max,
-            "cd_water": rng.uniform(lo, hi, n_objects), "cl_water": rng.uniform(-1, 1, n_objects) * exp.cl_abs_max}
+            "cd_water": rng.uniform(lo, hi, n_objects), "cl_water": rng.uniform(-1, 1, n_objects) * exp.cl_abs_max,
+            "draft_m": rng.uniform(*exp.draft_range_m, n_objects)}
 
 
 def integrate_drift(env: Environment, objects: list[CatalogueObject], coef: dict[str, np.ndarray],
@@ -132,11 +137,16 @@ def integrate_drift(env: Environment, objects: list[CatalogueObject], coef: dict
     # wind blows *from* wind_from: its velocity points the opposite way
     we, wn = bearing_to_vector(w10, env.wind_from_deg + 180.0)
     ce, cn = bearing_to_vector(env.current_speed, env.current_to_deg)
-    # deep-water wave train travelling downwind: surface orbital velocity + Stokes drift
-    omega = 2 * np.pi / env.wave_period_s
+    # the wind chop, grown over the fetch under the 10 m wind (it lags the wind), a deep-water wave
+    # travelling downwind: orbital velocity and Stokes drift, each averaged over the object's draft
+    hs, tp = sea_state.grow(w10, dt, exp.fetch_m, sea_state.spun_up(w10[0], exp.sea_spinup_s, exp.fetch_m))
+    omega = 2 * np.pi / tp
     k = omega ** 2 / G
-    amp = 0.5 * env.wave_height_m
-    stokes = omega * k * amp ** 2
+    amp = hs / (2 * np.sqrt(2))                                   # the wave of the sea's energy
+    draft = coef["draft_m"][None, :]
+    orbital = (amp * omega)[:, None] * sea_state.depth_mean(k[:, None], draft, 1.0)
+    stokes = sea_state.stokes_drift(hs, tp)[:, None] * sea_state.depth_mean(k[:, None], draft, 2.0)
+    theta = np.concatenate([[0.0], np.cumsum(omega[:-1]) * dt])   # the wave's phase, its frequency changing
     ke, kn = bearing_to_vector(1.0, env.wind_from_deg + 180.0)  # unit propagation direction
     phase0 = rng.uniform(0, 2 * np.pi, n_obj)
     # each object's own wind: gusts and a direction offset about the anemometer's wind
@@ -162,11 +172,11 @@ def integrate_drift(env: Environment, objects: list[CatalogueObject], coef: dict
     v = np.stack([np.full(n_obj, ce[0]), np.full(n_obj, cn[0])])
     xs = np.empty((env.t.size, 2, n_obj))
     vs = np.empty_like(xs)
-    for i, t in enumerate(env.t):
+    for i in range(n_t):
         xs[i], vs[i] = x, v
         alphas[i] = alpha
-        phase = omega * t - k * (ke[i] * x[0] + kn[i] * x[1]) + phase0
-        u_orb = amp * omega * np.cos(phase) + stokes
+        phase = theta[i] - k[i] * (ke[i] * x[0] + kn[i] * x[1]) + phase0
+        u_orb = orbital[i] * np.cos(phase) + stokes[i]
         water = np.stack([ce[i] + u_orb * ke[i], cn[i] + u_orb * kn[i]])
         air = np.stack([owe[i], own[i]])
         rel_a, rel_w = air - v, water - v
@@ -182,7 +192,7 @@ def integrate_drift(env: Environment, objects: list[CatalogueObject], coef: dict
         v = (mass / dt * v + ca * air + cw * water + la + lw) / (mass / dt + ca + cw)
         x = x + dt * v
     return LakeRun(env, we, wn, ce, cn, xs[:, 0], xs[:, 1], vs[:, 0], vs[:, 1], coef,
-                   np.rad2deg(alphas), owe, own)
+                   np.rad2deg(alphas), owe, own, hs, tp)
 
 
 def simulate(exp: Experiment, instruments: Instruments, objects: list[CatalogueObject],
@@ -197,9 +207,8 @@ def simulate(exp: Experiment, instruments: Instruments, objects: list[CatalogueO
 def session_experiment(exp: Experiment, k: int, rng: np.random.Generator) -> Experiment:
     """Session ``k``'s experiment: session 0 is ``exp`` itself (the paper's day); any other session
     draws its own weather about the paper's from the stated ranges (``experiment.session_*``): the
-    mean wind direction, the wind speed range (and the chop's height, with its square: a fetch-limited
-    sea), the gustiness, the mean current direction and speed; it starts ``session_spacing_h`` after
-    the one before it.  The objects, instruments and every other knob are the same."""
+    mean wind direction, the wind speed range (the chop grows from that wind), the gustiness, the
+    mean current direction and speed; it starts ``session_spacing_h`` after the one before it.  The objects, instruments and every other knob are the same."""
     if k == 0:
         return exp
     from datetime import datetime, timedelta
@@ -210,7 +219,6 @@ def session_experiment(exp: Experiment, k: int, rng: np.random.Generator) -> Exp
         "start_utc": start.strftime("%Y-%m-%dT%H:%M:%SZ"),
         "wind_from_deg": float(np.mod(exp.wind_from_deg + rng.uniform(-1, 1) * exp.session_wind_from_spread_deg, 360)),
         "wind_speed_min_mps": exp.wind_speed_min_mps * ws, "wind_speed_max_mps": exp.wind_speed_max_mps * ws,
-        "wave_height_m": exp.wave_height_m * ws ** 2,
         "gust_intensity": float(rng.uniform(*exp.session_gust_intensity)),
         "current_to_deg": float(np.mod(exp.current_to_deg + rng.uniform(-1, 1) * exp.session_current_to_spread_deg,
                                        360)),
@@ -280,8 +288,11 @@ def truth_dataset(run: LakeRun, objects: list[CatalogueObject], every_s: float =
                                        "10 m wind the object feels, north"),
             "jibes": v(count_jibes(run.heading_rel_deg), ("object",), "1",
                        "number of jibes (the heading angle crossing from one side past half the other's equilibrium)"),
+            "wave_height_m": v(run.wave_height_m[sl], ("time",), "m", "significant height of the wind chop"),
+            "wave_period_s": v(run.wave_period_s[sl], ("time",), "s", "peak period of the wind chop"),
             **{name: v(val, ("object",), "1", f"hidden true {name.replace('_', ' ')} coefficient")
-               for name, val in run.coefficients.items()},
+               for name, val in run.coefficients.items() if name != "draft_m"},
+            "draft_m": v(run.coefficients["draft_m"], ("object",), "m", "hidden true draft"),
         },
         coords={
             "time": ("time", run.env.t[sl], {"units": "s", "long_name": "time since the start of the experiment"}),
