@@ -208,7 +208,8 @@ def session_experiment(exp: Experiment, k: int, rng: np.random.Generator) -> Exp
     """Session ``k``'s experiment: session 0 is ``exp`` itself (the paper's day); any other session
     draws its own weather about the paper's from the stated ranges (``experiment.session_*``): the
     mean wind direction, the wind speed range (the chop grows from that wind), the gustiness, the
-    mean current direction and speed; it starts ``session_spacing_h`` after the one before it.  The objects, instruments and every other knob are the same."""
+    mean current direction and speed; it starts ``session_spacing_h`` after the one before it.
+    The objects, instruments and every other knob are the same."""
     if k == 0:
         return exp
     from datetime import datetime, timedelta
