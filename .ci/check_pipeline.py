@@ -160,7 +160,9 @@ def main() -> int:
     from leeway.params import load_params
     pv = load_params()
     lake = pv.dataset("lake")
-    main = {(t, q) for q in lake.folds.protocols for t in lake.windows.t_h}
+    from leeway.params import NEW_OBJECT
+    main = {(t, q) for q in lake.folds.protocols for t in lake.windows.t_h} | \
+        {(t, NEW_OBJECT) for t in lake.t_hs(NEW_OBJECT) if lake.folds.new_object}      # OpenDrift: the main sets and the new-object variant
     for m in list(pv.train.common.models) + list(BASELINES) + list(EXTERNAL_BASELINES):
         for th, pr in lake.combos():
             if (m in EXTERNAL_BASELINES and (th, pr) not in main) or not lake.trains(m, pr):
@@ -201,10 +203,11 @@ def main() -> int:
         if lake.folds.new_object and "## A new object" not in Path("reports/lake/headline.md").read_text():
             problems.append("reports/lake/headline.md: no new-object section (datasets.lake.folds.new_object is on)")
 
-    # the ridge correction (a baseline of the correction form): the lake's forecast protocol,
-    # and each object's own law + recent error (the main protocols)
+    # the ridge correction (a baseline of the correction form): the lake's forecast protocol and its
+    # new-object variant, and each object's own law + recent error (the main protocols)
     from leeway.models.ridge import RIDGE
     for th, pr, m in [(th, "forecast", RIDGE) for th in lake.windows.t_h] + \
+            [(th, NEW_OBJECT, RIDGE) for th in lake.t_hs(NEW_OBJECT) if lake.folds.new_object] + \
             [(th, pr, "recent_error_own") for th, pr in sorted(main)]:
         f = Path(f"data/lake/baselines/{m}/{pr}_th{th}.nc")
         if not f.exists():

@@ -373,6 +373,9 @@ class WindowSpecParams(_Section):
         return v
 
 
+NEW_OBJECT = "forecast_new_object"   # the leave_sessions_out variant: the test object and its validation object unseen
+
+
 class Folds(_Section):
     """A dataset's folds: fold k holds out object k under the rule; the windows sets it writes."""
 
@@ -570,11 +573,11 @@ class Dataset(_Section):
     def protocols(self) -> list[str]:
         """The main windows sets: the folds' inputs, and forecast_notext with the text ablation."""
         return list(self.folds.protocols) + (["forecast_notext"] if self.folds.text_ablation else []) + \
-            (["forecast_new_object"] if self.folds.new_object else [])
+            ([NEW_OBJECT] if self.folds.new_object else [])
 
     def t_hs(self, protocol: str) -> list[int]:
         """The time horizons of a main windows set: windows.t_h, the new-object variant's own subset."""
-        if protocol == "forecast_new_object" and self.folds.new_object_t_h is not None:
+        if protocol == NEW_OBJECT and self.folds.new_object_t_h is not None:
             return [t for t in self.windows.t_h if t in self.folds.new_object_t_h]
         return list(self.windows.t_h)
 

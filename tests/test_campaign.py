@@ -204,3 +204,20 @@ def test_a_new_object_whose_kind_no_training_object_shares_gets_the_law_of_every
     # a fold that trains on its kind fits that kind alone
     k = 2
     assert (groups[w.window_object.values[fit_windows(w, k, groups)]] == groups[k]).all()
+
+
+def test_the_ridge_correction_runs_on_the_new_object_variant_fitted_without_the_test_or_validation_object(
+        campaign_obs, objects, campaign_params):
+    from leeway.models.drift.data import load_fold_data
+    from leeway.models.ridge import ridge_folds
+
+    w = _windows(campaign_obs, objects, "forecast_new_object")
+    d = load_fold_data(w, campaign_params.train.common.val_fraction, None)
+    r = ridge_folds(d)
+    n_obj = len(objects)
+    for k in range(len(d.folds)):
+        tr = np.unique(d.train_idx[k][d.train_idx[k] < d.n_windows])
+        held = {k, (k + 1) % n_obj}                         # the test object and its validation object
+        assert not held & set(w.window_object.values[tr].tolist())
+        assert set(w.window_object.values[d.val_idx[k]].tolist()) == {(k + 1) % n_obj}
+        assert r["preds"][k].shape[1] == len(d.test_idx[k]) and np.isfinite(r["preds"][k]).all()

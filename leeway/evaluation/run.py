@@ -36,7 +36,7 @@ from leeway.models.baselines import BASELINES, EXTERNAL_BASELINES, OPENDRIFT_OFF
 from leeway.models.drift import MODELS
 from leeway.models.network_ensemble import ENSEMBLE, ENSEMBLE_LABEL, ensemble_predictions, members
 from leeway.models.ridge import RIDGE, RIDGE_LABEL
-from leeway.params import Params
+from leeway.params import NEW_OBJECT, Params
 from leeway.plots import plot_lead_time, plot_trajectories, save_figure
 
 log = logging.getLogger("leeway.evaluate")
@@ -48,7 +48,6 @@ VALIDATION_TEXT = {
 PRED_VARS = ["prediction", "truth", "window_index", "window_start", "fold_index", "origin_time_s"]
 
 
-NEW_OBJECT = "forecast_new_object"
 
 
 def new_object_section(predictions: Path, models: list[str], t_hs: list[int], modes: list[str], scores: dict,
@@ -115,7 +114,8 @@ def evaluate(p: Params, dataset: str, windows: Path, predictions: Path, baseline
         kinds[ENSEMBLE], labels[ENSEMBLE] = "learned", ENSEMBLE_LABEL
     on_fp = lambda pr, extra: list(extra) if pr == fp else []
     names_for = lambda pr: (names + on_fp(pr, ridge) if pr in protocols else
-                            [n for n in models + list(BASELINES) if d.trains(n, pr)])
+                            [n for n in models + list(BASELINES) if d.trains(n, pr)]
+                            + (ridge + external) * (pr == NEW_OBJECT))
     combos = [(t, pr) for t, pr in d.combos() if not pr.endswith("_notext")]
     source = lambda n: (baselines if n in all_baselines else predictions) / n
     objects = {o.id: o.name for o in load_catalogue(d.catalogue, f"datasets.{dataset}.catalogue")}

@@ -10,12 +10,13 @@
   baseline fitted on the held-out object's own training windows only, on the main windows sets;
 * the ridge correction (:mod:`leeway.models.ridge`): the networks' physics plus a ridge regression
   of its residual on the networks' numeric inputs, on the correction form's windows (the last main
-  protocol: ``forecast``), its penalty chosen on the networks' validation windows;
+  protocol, ``forecast``, and its new-object variant), its penalty chosen on the networks' validation
+  windows;
 * a drifter set's physics + its recent error with fitted M2 and inertial harmonics
   (:mod:`leeway.models.harmonic`, ``recent_harmonic``), on the main windows sets;
 * OpenDrift's Leeway with each object's category (its own ``opendrift_category`` or its kind's,
-  ``opendrift``), on the main windows sets (not the split studies), run once per t_h for the
-  protocols that share their test windows.
+  ``opendrift``), on the main windows sets and the new-object variant (not the split studies), run
+  once per t_h for the protocols that share their test windows.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from leeway.models.baselines import (
 )
 from leeway.models.harmonic import HARMONIC, HARMONIC_LABEL, harmonic_folds
 from leeway.models.ridge import RIDGE, RIDGE_LABEL
-from leeway.params import Params, ParamsError, params_hash
+from leeway.params import NEW_OBJECT, Params, ParamsError, params_hash
 
 log = logging.getLogger("leeway.models.baselines")
 VARS = ["y_out", "origin", "role", "window_object", "window_start", "origin_time_s", "track_enc",
@@ -168,14 +169,15 @@ def write_baselines(p: Params, dataset: str, windows_dir: Path, out_dir: Path) -
                 if pr == last:
                     summary[(HARMONIC, th)] = out
                 log.info("%s_th%d %s (lambda, T s) per fold and mode: %s", pr, th, HARMONIC, chosen.tolist())
-            if RIDGE in names and pr == last:
+            if RIDGE in names and pr in (last, NEW_OBJECT):     # the correction form's windows
                 out = ridge_predictions(p, dataset, windows_dir / f"{pr}_th{th}.nc", groups)
                 write_dataset(out, opened[RIDGE] / f"{pr}_th{th}.nc", provenance("baselines", phash))
-                summary[(RIDGE, th)] = out
+                if pr == last:
+                    summary[(RIDGE, th)] = out
         sites = TRACK_SITES if d.source.kind == "trajectories" else {}
         for th in d.windows.t_h if d.baselines.opendrift else []:
             done = []      # (windows set, test windows, forecasts): one simulation per distinct test set
-            for pr in d.folds.protocols:
+            for pr in [q for q in d.folds.protocols + [NEW_OBJECT] if (th, q) in loaded]:
                 dd = loaded[(th, pr)]
                 idx = [np.flatnonzero(dd.role.values[k] == TEST) for k in range(dd.sizes["fold"])]
                 same = [(q, f) for q, i0, f in done if len(i0) == len(idx) and all(
