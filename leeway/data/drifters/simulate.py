@@ -137,7 +137,8 @@ def simulate_track(rng, otype, coef, oc, epoch_s, env=None):
     rng_syn = np.column_stack([env.uniform(0.7, 1.3, 2), env.uniform(0, 2 * np.pi, 2), env.uniform(0, 2 * np.pi, 2)])
     gust = ou(env, n, dt, oc.gust_sigma_mps, oc.gust_time_h * 3600)
     wind = mean_w + synoptic(t) + gust
-    # before the start: the weather-scale wind alone, spinning up the slab and the wind sea from calm
+    # before the start: the weather-scale wind alone, growing the wind sea from calm and running the slab
+    # from its steady state (ocean.sea_spinup_h)
     n_spin = int(round(oc.sea_spinup_h * 3600 / dt))
     wind_spun = np.concatenate([mean_w + synoptic((np.arange(n_spin) - n_spin) * dt), wind]) if n_spin else wind
     # true current: mean + M2 ellipse + inertial + Ekman + unresolved
