@@ -161,11 +161,12 @@ def main() -> int:
     pv = load_params()
     lake = pv.dataset("lake")
     from leeway.params import NEW_OBJECT
-    main = {(t, q) for q in lake.folds.protocols for t in lake.windows.t_h} | \
-        {(t, NEW_OBJECT) for t in lake.t_hs(NEW_OBJECT) if lake.folds.new_object}      # OpenDrift: the main sets and the new-object variant
+    main = {(t, q) for q in lake.folds.protocols for t in lake.windows.t_h}
+    # OpenDrift: the main windows sets and the new-object variant
+    external_sets = main | {(t, NEW_OBJECT) for t in lake.t_hs(NEW_OBJECT) if lake.folds.new_object}
     for m in list(pv.train.common.models) + list(BASELINES) + list(EXTERNAL_BASELINES):
         for th, pr in lake.combos():
-            if (m in EXTERNAL_BASELINES and (th, pr) not in main) or not lake.trains(m, pr):
+            if (m in EXTERNAL_BASELINES and (th, pr) not in external_sets) or not lake.trains(m, pr):
                 continue
             f = Path(f"data/lake/{'baselines' if m in BASELINES or m in EXTERNAL_BASELINES else 'predictions'}/{m}/"
                      f"{pr}_th{th}.nc")
@@ -182,7 +183,7 @@ def main() -> int:
         seen = {(r["protocol"], r["mode"], r["model"]) for r in csv.DictReader(f)}
     for m in list(pv.train.common.models) + list(BASELINES) + list(EXTERNAL_BASELINES):
         for th, pr in lake.combos():
-            if (m in EXTERNAL_BASELINES and (th, pr) not in main) or not lake.trains(m, pr):
+            if (m in EXTERNAL_BASELINES and (th, pr) not in external_sets) or not lake.trains(m, pr):
                 continue
             for mode in FORCING_MODES:
                 if (pr, mode, m) not in seen:
