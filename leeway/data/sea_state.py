@@ -13,8 +13,8 @@ wind's history (issue 36, item 4; sources and magnitudes in docs/data.md):
   with a wind that changes integrated by the equivalent-duration method (the sea keeps its height
   when the wind changes and goes on growing under the new wind; a sea above the new wind's limit
   takes that limit at once: a wind sea that outruns its wind is swell and leaves the local budget).
-  At 10 m/s it takes ~24 h to develop fully (H = 3.6 m, T = 10 s); on a 3 km lake fetch at 2 m/s,
-  ~1.6 h: longer than a 25-min session, so the chop there is still growing.
+  At 10 m/s it takes ~19 h to develop fully (H = 3.6 m, T = 10 s); on a 3 km lake fetch at 2 m/s,
+  ~1.5 h: longer than a 25-min session, so the chop there is still growing.
 * **its Stokes drift**, the surface drift of a deep-water wave of the sea's energy
   (amplitude ``a = H / (2 sqrt 2)``, so ``a^2 / 2 = H^2 / 16``): ``u_s = omega k a^2 = omega^3 H^2 / (8 g)``
   at the peak frequency, along the wind.  At full development it is 0.3-0.4 % of U10 (0.041 m/s at

@@ -51,7 +51,7 @@ from leeway.geo import bearing_to_vector
 from leeway.params import Experiment, Instruments
 from leeway.wind import power_law
 
-G = 9.80665
+G = sea_state.G
 
 
 @dataclass(frozen=True)
