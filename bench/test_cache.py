@@ -25,14 +25,21 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ["tests/test_drift.py", "tests/test_no_future.py", "tests/test_cfd.py", "tests/test_coefficients.py"]
 
 
-def run(files: list[str], cache: bool) -> float:
-    env = {**os.environ, "LEEWAY_TEST_JAX_CACHE": "1" if cache else "0"}
-    t = time.perf_counter()
+def run_suite(files: list[str], env: dict[str, str], what: str) -> tuple[float, float]:
+    """Wall and CPU time (user + system, every process) of ``make test``'s pytest command on ``files``
+    with ``env`` set; refuses a failing run."""
+    import resource
+    cpu = lambda: (lambda u: u.ru_utime + u.ru_stime)(resource.getrusage(resource.RUSAGE_CHILDREN))
+    t, c = time.perf_counter(), cpu()
     r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "2", "--dist", "loadfile", "-p", "no:cacheprovider",
-                        *files], cwd=ROOT, env=env, capture_output=True, text=True)
+                        *files], cwd=ROOT, env={**os.environ, **env}, capture_output=True, text=True)
     if r.returncode != 0:
-        raise SystemExit(f"the tests failed (cache {'on' if cache else 'off'}):\n{r.stdout[-3000:]}")
-    return time.perf_counter() - t
+        raise SystemExit(f"the tests failed ({what}):\n{r.stdout[-3000:]}")
+    return time.perf_counter() - t, cpu() - c
+
+
+def run(files: list[str], cache: bool) -> float:
+    return run_suite(files, {"LEEWAY_TEST_JAX_CACHE": "1" if cache else "0"}, f"cache {'on' if cache else 'off'}")[0]
 
 
 def main() -> None:

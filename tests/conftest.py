@@ -28,6 +28,20 @@ if os.environ.get("LEEWAY_TEST_JAX_CACHE", "1") != "0":   # 0: off (bench/test_c
     jax.config.update("jax_compilation_cache_dir", TEST_JAX_CACHE)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.2)
 
+# Most tests run small programs once: XLA's optimisation passes cost them more than they save (a
+# drift model's training epoch on a tiny windows set compiles in half the time and runs as fast),
+# so the suite compiles with JAX's `jax_disable_most_optimizations` (XLA backend level 0, no
+# expensive LLVM passes). Tests that integrate a flow for thousands of steps are marked
+# `xla_optimized` and compile as the pipeline does. The programs compute the same thing up to
+# round-off (LLVM may fuse multiply-adds differently); every test passes at either effort
+# (bench/test_compile.py runs both). The environment variable reaches the stage and CLI processes
+# that tests start; the pipeline itself (`dvc repro`) never sets it, and the compilation cache keys
+# hold the effort, so no program compiled here is served to a stage. `LEEWAY_TEST_FAST_COMPILE=0`
+# compiles every test fully.
+FAST_COMPILE = os.environ.get("LEEWAY_TEST_FAST_COMPILE", "1") != "0"
+if FAST_COMPILE:
+    os.environ["JAX_DISABLE_MOST_OPTIMIZATIONS"] = "1"
+
 from leeway.data.catalogue import load_catalogue  # noqa: E402 (after the cache set-up)
 from leeway.data.lake.instruments import write_raw_logs  # noqa: E402 (after the cache set-up)
 from leeway.data.lake.simulate import simulate, truth_dataset  # noqa: E402 (after the cache set-up)
@@ -74,7 +88,17 @@ def raw_copy(lake, tmp_path) -> Path:
     return copy_logs(lake[0], tmp_path / "raw")
 
 
+@pytest.fixture(autouse=True)
+def _compile_effort(request):
+    """Full XLA optimisation for tests marked ``xla_optimized``, most optimisations off for the rest."""
+    optimized = request.node.get_closest_marker("xla_optimized") is not None
+    jax.config.update("jax_disable_most_optimizations", FAST_COMPILE and not optimized)
+    yield
+
+
 def pytest_configure(config):
+    config.addinivalue_line("markers", "xla_optimized: compile with XLA's full optimisation (a long flow "
+                                       "integration, whose run time the optimisation repays)")
     if not hasattr(config, "workerinput") and getattr(config.option, "numprocesses", None):
         config.option.testrunuid = config.option.testrunuid or uuid.uuid4().hex   # xdist uses ours
 

@@ -13,6 +13,8 @@ from leeway.cfd.geometry import FAMILIES, Shape, outline, polygon_centroid, rast
 from leeway.cfd.mesh import KIND, MeshSpec, generate_mesh, read_mesh
 from leeway.cfd.solver import DivergenceError, SolverSettings, run
 
+pytestmark = pytest.mark.xla_optimized      # flow integrations: the optimised programs repay their compile
+
 
 @pytest.fixture(scope="module", autouse=True)
 def x64():

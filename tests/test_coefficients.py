@@ -79,6 +79,7 @@ def test_fast_trainer_equals_the_reference_trainer():
     assert one.history["train_mse"][1] != one.history["train_mse"][0]
 
 
+@pytest.mark.xla_optimized           # a few hundred training steps: the optimised program repays its compile
 def test_lightweight_cnn_overfits_eight_images():
     x, y = shapes_dataset(8)
     idx = np.arange(8)

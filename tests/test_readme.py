@@ -49,7 +49,8 @@ def lay_out_repository(root):
     return root
 
 
-@pytest.mark.parametrize("cmd", CHEAP, ids=[" ".join(c.split()[1:3]) + f" #{i}" for i, c in enumerate(CHEAP)])
+@pytest.mark.parametrize("cmd", [pytest.param(c, marks=[pytest.mark.xla_optimized] if c.split()[1] == "cfd" else [])
+                                 for c in CHEAP], ids=[" ".join(c.split()[1:3]) + f" #{i}" for i, c in enumerate(CHEAP)])
 def test_a_cheap_quick_start_command_runs_as_written(cmd, tmp_path, monkeypatch, capsys):
     """Each command of the block that needs neither pipeline outputs nor minutes, in a folder laid out as
     the repository (one test each, so that the workers share them); the README's CF check runs on the
