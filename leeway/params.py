@@ -719,8 +719,9 @@ class Ocean(_Section):
                            "km", gt=0, le=1e5)
     stokes_drift: bool = knob(True, "the objects drift with the wind sea's Stokes drift, averaged over their "
                               "draft (leeway/data/sea_state.py); the forecaster never sees the waves")
-    sea_spinup_h: float = knob(48.0, "the wind sea and the wind-driven current are spun up from calm over "
-                               "this time before a track starts, under the track's weather-scale wind", "h",
+    sea_spinup_h: float = knob(48.0, "the wind sea grows from calm and the wind-driven current runs from its "
+                               "steady state over this time before a track starts, under the track's weather-scale "
+                               "wind", "h",
                                ge=0, le=1000)
     draft_range_m: Pair = knob((0.2, 1.2), "range of the types' hidden drafts (the depth the Stokes drift "
                                "is averaged over)", "m")
