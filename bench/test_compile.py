@@ -39,5 +39,6 @@ def main() -> None:
                        "wall_speedup": round(wall[False] / wall[True], 3), "cpu_speedup": round(cpu[False] / cpu[True], 3),
                        "machine": platform.platform()}, f, indent=1)
 
+
 if __name__ == "__main__":
     main()

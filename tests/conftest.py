@@ -28,16 +28,16 @@ if os.environ.get("LEEWAY_TEST_JAX_CACHE", "1") != "0":   # 0: off (bench/test_c
     jax.config.update("jax_compilation_cache_dir", TEST_JAX_CACHE)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.2)
 
-# Most tests run small programs once: XLA's optimisation passes cost them more than they save (a
-# drift model's training epoch on a tiny windows set compiles in half the time and runs as fast),
-# so the suite compiles with JAX's `jax_disable_most_optimizations` (XLA backend level 0, no
-# expensive LLVM passes). Tests that integrate a flow for thousands of steps are marked
-# `xla_optimized` and compile as the pipeline does. The programs compute the same thing up to
-# round-off (LLVM may fuse multiply-adds differently); every test passes at either effort
-# (bench/test_compile.py runs both). The environment variable reaches the stage and CLI processes
-# that tests start; the pipeline itself (`dvc repro`) never sets it, and the compilation cache keys
-# hold the effort, so no program compiled here is served to a stage. `LEEWAY_TEST_FAST_COMPILE=0`
-# compiles every test fully.
+# Most tests run small programs once: XLA's optimisation passes cost them more than they save
+# (compiling was ~57 % of the drift, no-future, CFD and forecast tests' time; without the passes
+# the drift models' and the no-future tests took 20-60 % less), so the suite compiles with JAX's
+# `jax_disable_most_optimizations` (XLA backend level 0, no expensive LLVM passes). Tests that
+# integrate a flow for thousands of steps are marked `xla_optimized` and compile as the pipeline
+# does. The programs compute the same thing up to round-off (LLVM may fuse multiply-adds
+# differently); every test passes at either effort (bench/test_compile.py runs both). The
+# environment variable reaches the stage and CLI processes that tests start; the pipeline itself
+# (`dvc repro`) never sets it, and the compilation cache keys hold the effort, so no program
+# compiled here is served to a stage. `LEEWAY_TEST_FAST_COMPILE=0` compiles every test fully.
 FAST_COMPILE = os.environ.get("LEEWAY_TEST_FAST_COMPILE", "1") != "0"
 if FAST_COMPILE:
     os.environ["JAX_DISABLE_MOST_OPTIMIZATIONS"] = "1"
