@@ -29,7 +29,10 @@ def run_suite(files: list[str], env: dict[str, str], what: str) -> tuple[float, 
     """Wall and CPU time (user + system, every process) of ``make test``'s pytest command on ``files``
     with ``env`` set; refuses a failing run."""
     import resource
-    cpu = lambda: (lambda u: u.ru_utime + u.ru_stime)(resource.getrusage(resource.RUSAGE_CHILDREN))
+
+    def cpu() -> float:
+        u = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return u.ru_utime + u.ru_stime
     t, c = time.perf_counter(), cpu()
     r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "2", "--dist", "loadfile", "-p", "no:cacheprovider",
                         *files], cwd=ROOT, env={**os.environ, **env}, capture_output=True, text=True)
