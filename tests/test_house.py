@@ -179,3 +179,18 @@ def test_no_two_modules_import_each_other_even_lazily():
         if m not in state:
             visit(m, [m])
     assert not circles, "\n".join(circles)
+
+
+def test_the_suite_compiles_unmarked_tests_with_most_optimisations_off():
+    """tests/conftest.py: an unmarked test compiles with JAX's most optimisations off (and tells the
+    processes it starts so), unless LEEWAY_TEST_FAST_COMPILE=0 asked for full optimisation."""
+    import os
+
+    from conftest import FAST_COMPILE
+    assert jax.config.values["jax_disable_most_optimizations"] is FAST_COMPILE
+    assert (os.environ.get("JAX_DISABLE_MOST_OPTIMIZATIONS") == "1") is FAST_COMPILE
+
+
+@pytest.mark.xla_optimized
+def test_a_test_marked_xla_optimized_compiles_as_the_pipeline_does():
+    assert jax.config.values["jax_disable_most_optimizations"] is False
